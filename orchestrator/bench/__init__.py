@@ -1,0 +1,1 @@
+"""Benchmarks runnable as ``uavplan bench ...``; each returns one JSON-able dict."""

@@ -1,0 +1,143 @@
+"""The ``uavplan`` command line (SPEC §10).
+
+Exit status: 0 done, 2 bad input (every problem printed, no traceback), 1 failure.
+Sub-commands import their machinery lazily so ``uavplan validate`` starts fast and never
+touches Ray.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _print_problems(problems: Sequence[str], source: str) -> None:
+    print(f"{source}: {len(problems)} problem{'s' if len(problems) != 1 else ''}", file=sys.stderr)
+    for problem in problems:
+        print(f"  {problem}", file=sys.stderr)
+
+
+def _load(path: str):
+    """Load a scenario for a command; ``None`` after printing its problems."""
+    from scenarios.loader import ScenarioError, load_scenario
+
+    try:
+        return load_scenario(path)
+    except ScenarioError as exc:
+        _print_problems(exc.problems, path)
+        return None
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    """``uavplan validate SCENARIO``: check a file and print a one-screen summary."""
+    from orchestrator.summary import scenario_summary
+
+    scenario = _load(args.scenario)
+    if scenario is None:
+        return EXIT_BAD_INPUT
+    print(scenario_summary(scenario))
+    return EXIT_OK
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    """``uavplan show SCENARIO --png FILE``: draw terrain, regions, start and final points."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        print("uavplan show needs matplotlib: pip install 'uavplan[plot]'", file=sys.stderr)
+        return EXIT_FAILURE
+    from orchestrator.mapplot import save_scenario_map
+
+    scenario = _load(args.scenario)
+    if scenario is None:
+        return EXIT_BAD_INPUT
+    save_scenario_map(scenario, args.png)
+    print(f"wrote {args.png}")
+    return EXIT_OK
+
+
+def cmd_assign(args: argparse.Namespace) -> int:
+    """``uavplan assign SCENARIO [--json]``: distances and the mTSP assignment."""
+    from orchestrator.assign import assign_command
+
+    return assign_command(args.scenario, as_json=args.json)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """``uavplan run SCENARIO ...``: the whole planner on Ray."""
+    from orchestrator.run import run_command
+
+    return run_command(args)
+
+
+_BENCHES = {
+    "sim": "orchestrator.bench.sim",
+    "eval": "orchestrator.bench.eval",
+    "mtsp": "orchestrator.bench.mtsp",
+    "runtime": "orchestrator.bench.runtime",
+}
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """``uavplan bench NAME [ARGS...]``: run one benchmark, print its JSON."""
+    import importlib
+
+    module = importlib.import_module(_BENCHES[args.name])
+    return module.main(args.bench_args) or EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every sub-command."""
+    parser = argparse.ArgumentParser(
+        prog="uavplan",
+        description="3D path planning for multiple UAVs for maximum information collection.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("validate", help="check a scenario file and summarize it")
+    p.add_argument("scenario", help="scenario YAML file")
+    p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("show", help="draw a scenario map as PNG (needs the plot extra)")
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--png", required=True, help="output PNG file")
+    p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("assign", help="solve the DR assignment (distances + mTSP GA)")
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_assign)
+
+    p = sub.add_parser("run", help="plan every UAV's path on Ray")
+    try:
+        from orchestrator.run import add_run_arguments
+    except ImportError:  # pragma: no cover - the runtime ships with the package
+        add_run_arguments = None
+    if add_run_arguments is not None:
+        add_run_arguments(p)
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("bench", help="run a benchmark and print JSON")
+    p.add_argument("name", choices=sorted(_BENCHES))
+    p.add_argument("bench_args", nargs=argparse.REMAINDER, help="arguments for the benchmark")
+    p.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``uavplan`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

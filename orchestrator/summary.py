@@ -1,0 +1,48 @@
+"""One-screen text summary of a validated scenario (``uavplan validate``)."""
+
+from __future__ import annotations
+
+import math
+
+from planning.regions import rasterize
+from planning.scenario import Scenario
+from planning.terrain import make_terrain
+
+__all__ = ["scenario_summary"]
+
+
+def scenario_summary(scenario: Scenario) -> str:
+    """ROI, terrain range, regions with areas, UAVs and planner seed, as plain text."""
+    roi, terrain = scenario.roi, make_terrain(scenario)
+    rasters = rasterize(scenario)
+    rows, cols = roi.shape
+    t = scenario.terrain
+    source = f"file {t.file}" if t.method == "file" else f"diamond-square seed {t.seed}, roughness {t.roughness:g}"
+    lo, hi = scenario.aircraft.airspeed_fps
+    lines = [
+        f"scenario {scenario.name} (version {scenario.version}) is valid",
+        f"ROI       {roi.width_ft:g} x {roi.height_ft:g} ft, {roi.cell_ft:g} ft cells ({rows} x {cols})",
+        f"terrain   {source}: {terrain.min_ft:.0f} .. {terrain.max_ft:.0f} ft",
+        f"aircraft  {scenario.aircraft.model}, airspeed {lo:g} .. {hi:g} ft/s, "
+        f"min AGL {scenario.aircraft.min_agl_ft:g} ft",
+    ]
+    for kind, regions, areas in (
+        ("desired", scenario.regions.desired, rasters.dr_areas_ft2),
+        ("forbidden", scenario.regions.forbidden, rasters.fr_areas_ft2),
+    ):
+        total = float(areas.sum())
+        lines.append(f"{kind:9s} {len(regions)} regions, {total / 1e6:.2f} million ft² in cells")
+        cells = [f"{r.id} {a / 1e6:.2f}" for r, a in zip(regions, areas, strict=True)]
+        for k in range(0, len(cells), 6):
+            lines.append("            " + "  ".join(cells[k : k + 6]))
+    lines.append(f"UAVs      {len(scenario.uavs)}")
+    for u in scenario.uavs:
+        limit = "" if math.isinf(u.max_path_length_ft) else f", path <= {u.max_path_length_ft:g} ft"
+        lines.append(
+            f"  {u.id}: start ({u.start[0]:g}, {u.start[1]:g}, {u.start[2]:g}) heading "
+            f"{math.degrees(u.start_heading_rad):g} deg at {u.start_airspeed_fps:g} ft/s -> final "
+            f"({u.final[0]:g}, {u.final[1]:g}, {u.final[2]:g}); {u.mission_time_s:g} s, "
+            f"DRs {u.min_drs}..{u.max_drs}{limit}"
+        )
+    lines.append(f"planner   seed {scenario.planner.seed}, distances {scenario.planner.distance_method}")
+    return "\n".join(lines)
