@@ -31,19 +31,38 @@ def save_scenario_map(scenario: Scenario, png: str | Path, paths=None) -> None:
     terrain = make_terrain(scenario)
     roi = scenario.roi
     fig, ax = plt.subplots(figsize=(8, 7.2), dpi=110)
-    image = ax.imshow(terrain.heights_ft, origin="lower", cmap="gray",
-                      extent=(0, roi.width_ft, 0, roi.height_ft))
+    image = ax.imshow(
+        terrain.heights_ft, origin="lower", cmap="gray", extent=(0, roi.width_ft, 0, roi.height_ft)
+    )
     fig.colorbar(image, ax=ax, label="terrain height (ft)", shrink=0.85)
-    for regions, color in ((scenario.regions.desired, "tab:blue"), (scenario.regions.forbidden, "tab:red")):
+    for regions, color in (
+        (scenario.regions.desired, "tab:blue"),
+        (scenario.regions.forbidden, "tab:red"),
+    ):
         for r in regions:
-            ax.add_patch(Polygon(r.polygon, closed=True, facecolor=color, edgecolor="black",
-                                 alpha=0.55, linewidth=0.8))
-            ax.annotate(r.id, r.center, ha="center", va="center", fontsize=7, color="white",
-                        weight="bold")
+            ax.add_patch(
+                Polygon(
+                    r.polygon,
+                    closed=True,
+                    facecolor=color,
+                    edgecolor="black",
+                    alpha=0.55,
+                    linewidth=0.8,
+                )
+            )
+            ax.annotate(
+                r.id, r.center, ha="center", va="center", fontsize=7, color="white", weight="bold"
+            )
     for u in scenario.uavs:
         ax.plot(*u.start[:2], marker="^", color="black", markersize=9, linestyle="none")
-        ax.plot(*u.final[:2], marker="s", color="gold", markeredgecolor="black", markersize=7,
-                linestyle="none")
+        ax.plot(
+            *u.final[:2],
+            marker="s",
+            color="gold",
+            markeredgecolor="black",
+            markersize=7,
+            linestyle="none",
+        )
     for uav_id, (east, north) in (paths or {}).items():
         ax.plot(east, north, linewidth=1.2, label=uav_id)
     if paths:

@@ -17,11 +17,16 @@ def scenario_summary(scenario: Scenario) -> str:
     rasters = rasterize(scenario)
     rows, cols = roi.shape
     t = scenario.terrain
-    source = f"file {t.file}" if t.method == "file" else f"diamond-square seed {t.seed}, roughness {t.roughness:g}"
+    source = (
+        f"file {t.file}"
+        if t.method == "file"
+        else f"diamond-square seed {t.seed}, roughness {t.roughness:g}"
+    )
     lo, hi = scenario.aircraft.airspeed_fps
     lines = [
         f"scenario {scenario.name} (version {scenario.version}) is valid",
-        f"ROI       {roi.width_ft:g} x {roi.height_ft:g} ft, {roi.cell_ft:g} ft cells ({rows} x {cols})",
+        f"ROI       {roi.width_ft:g} x {roi.height_ft:g} ft, "
+        f"{roi.cell_ft:g} ft cells ({rows} x {cols})",
         f"terrain   {source}: {terrain.min_ft:.0f} .. {terrain.max_ft:.0f} ft",
         f"aircraft  {scenario.aircraft.model}, airspeed {lo:g} .. {hi:g} ft/s, "
         f"min AGL {scenario.aircraft.min_agl_ft:g} ft",
@@ -44,5 +49,7 @@ def scenario_summary(scenario: Scenario) -> str:
             f"({u.final[0]:g}, {u.final[1]:g}, {u.final[2]:g}); {u.mission_time_s:g} s, "
             f"DRs {u.min_drs}..{u.max_drs}{limit}"
         )
-    lines.append(f"planner   seed {scenario.planner.seed}, distances {scenario.planner.distance_method}")
+    lines.append(
+        f"planner   seed {scenario.planner.seed}, distances {scenario.planner.distance_method}"
+    )
     return "\n".join(lines)

@@ -55,8 +55,17 @@ class RegionRasters:
     fr_penalty_base: np.ndarray
 
     def __post_init__(self):
-        for name in ("dr_labels", "fr_labels", "dr_centers", "fr_centers", "dr_cell_counts",
-                     "fr_cell_counts", "dr_areas_ft2", "fr_areas_ft2", "fr_penalty_base"):
+        for name in (
+            "dr_labels",
+            "fr_labels",
+            "dr_centers",
+            "fr_centers",
+            "dr_cell_counts",
+            "fr_cell_counts",
+            "dr_areas_ft2",
+            "fr_areas_ft2",
+            "fr_penalty_base",
+        ):
             getattr(self, name).setflags(write=False)
 
     @property

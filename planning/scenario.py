@@ -157,11 +157,19 @@ class TerrainSpec:
         p = _Problems()
         if self.file is not None and self.method == "diamond-square":
             object.__setattr__(self, "method", "file")
-        p.check(self.method in ("diamond-square", "file"), "method",
-                f"unknown terrain method {self.method!r} (diamond-square or file)")
-        p.check(0.0 < self.roughness <= 1.0, "roughness", f"must be in (0, 1], got {self.roughness}")
-        p.check(self.max_ft > self.min_ft, "max_ft",
-                f"must be greater than min_ft ({self.min_ft:g}), got {self.max_ft:g}")
+        p.check(
+            self.method in ("diamond-square", "file"),
+            "method",
+            f"unknown terrain method {self.method!r} (diamond-square or file)",
+        )
+        p.check(
+            0.0 < self.roughness <= 1.0, "roughness", f"must be in (0, 1], got {self.roughness}"
+        )
+        p.check(
+            self.max_ft > self.min_ft,
+            "max_ft",
+            f"must be greater than min_ft ({self.min_ft:g}), got {self.max_ft:g}",
+        )
         p.check(self.method != "file" or bool(self.file), "file", "required for method 'file'")
         p.raise_if_any()
 
@@ -183,7 +191,9 @@ class AircraftSpec:
     def __post_init__(self):
         p = _Problems()
         lo, hi = self.airspeed_fps
-        p.check(0 < lo < hi, "airspeed_fps", f"must be [low, high] with 0 < low < high, got {[lo, hi]}")
+        p.check(
+            0 < lo < hi, "airspeed_fps", f"must be [low, high] with 0 < low < high, got {[lo, hi]}"
+        )
         p.check(self.min_agl_ft >= 0, "min_agl_ft", f"must be >= 0, got {self.min_agl_ft}")
         p.check(bool(self.model), "model", "must name an aircraft")
         p.raise_if_any()
@@ -217,11 +227,17 @@ class SensorSpec:
     def __post_init__(self):
         p = _Problems()
         a = self.view_angles_rad
-        p.check(0 < a[0] < a[1] < a[2] < math.pi, "view_angles_deg",
-                "must be increasing and inside (0, 180)")
+        p.check(
+            0 < a[0] < a[1] < a[2] < math.pi,
+            "view_angles_deg",
+            "must be increasing and inside (0, 180)",
+        )
         w = self.ring_weights
-        p.check(w[0] >= w[1] >= w[2] > 0, "ring_weights",
-                "must be positive and non-increasing (eq. 5: alpha_1 >= alpha_2 >= alpha_3)")
+        p.check(
+            w[0] >= w[1] >= w[2] > 0,
+            "ring_weights",
+            "must be positive and non-increasing (eq. 5: alpha_1 >= alpha_2 >= alpha_3)",
+        )
         p.raise_if_any()
 
 
@@ -248,9 +264,13 @@ class Region:
         if len(poly) >= 3:
             p.check(bool(np.isfinite(poly).all()), "polygon", "vertices must be finite")
             crossings = geometry.self_intersections(poly)
-            p.check(not crossings, "polygon",
-                    "self-intersecting (edges " + ", ".join(f"{i}-{j}" for i, j in crossings[:3]) + ")")
-            p.check(geometry.polygon_area(poly) > 0, "polygon", "has zero area")
+            p.check(
+                not crossings,
+                "polygon",
+                "self-intersecting (edges " + ", ".join(f"{i}-{j}" for i, j in crossings[:3]) + ")",
+            )
+            if not crossings:
+                p.check(geometry.polygon_area(poly) > 0, "polygon", "has zero area")
         p.raise_if_any()
 
     def __eq__(self, other):
@@ -304,7 +324,9 @@ class Uav:
     start: tuple[float, float, float]
     final: tuple[float, float, float]
     mission_time_s: float
-    start_heading_rad: float = field(default=0.0, metadata=_yaml("start_heading_deg", scale=math.pi / 180.0))
+    start_heading_rad: float = field(
+        default=0.0, metadata=_yaml("start_heading_deg", scale=math.pi / 180.0)
+    )
     start_airspeed_fps: float = 70.0
     min_drs: int = 1
     max_drs: int = 1000
@@ -317,8 +339,11 @@ class Uav:
         p.check(self.max_path_length_ft > 0, "max_path_length_ft", "must be > 0")
         p.check(self.min_drs >= 0, "min_drs", f"must be >= 0, got {self.min_drs}")
         p.check(self.max_drs >= 1, "max_drs", f"must be >= 1, got {self.max_drs}")
-        p.check(self.min_drs <= self.max_drs, "min_drs",
-                f"must be <= max_drs ({self.max_drs}), got {self.min_drs}")
+        p.check(
+            self.min_drs <= self.max_drs,
+            "min_drs",
+            f"must be <= max_drs ({self.max_drs}), got {self.min_drs}",
+        )
         p.check(math.isfinite(self.start_heading_rad), "start_heading_deg", "must be finite")
         for name in ("start", "final"):
             p.check(all(math.isfinite(v) for v in getattr(self, name)), name, "must be finite")
@@ -391,8 +416,11 @@ class SeedPathSettings:
         _check_ge(p, self, 2, "population")
         _check_ge(p, self, 0, "elites")
         _check_ge(p, self, 1, "max_generations", "same_result_limit")
-        p.check(self.elites < self.population, "elites",
-                f"must be < population ({self.population}), got {self.elites}")
+        p.check(
+            self.elites < self.population,
+            "elites",
+            f"must be < population ({self.population}), got {self.elites}",
+        )
         _check_fraction(p, self, "mutation_rate")
         p.raise_if_any()
 
@@ -414,7 +442,16 @@ class FinalSettings:
     same_result_limit: int = 20
     operator_repeats: int = 3
     operators: tuple[str, ...] = (
-        "PFFR", "CALT", "ATES", "SRDR", "PTDR", "PTDR2", "RIDR", "PTFP", "crossover", "mutation",
+        "PFFR",
+        "CALT",
+        "ATES",
+        "SRDR",
+        "PTDR",
+        "PTDR2",
+        "RIDR",
+        "PTFP",
+        "crossover",
+        "mutation",
     )
 
     def __post_init__(self):
@@ -422,8 +459,11 @@ class FinalSettings:
         _check_ge(p, self, 2, "population")
         _check_ge(p, self, 0, "elites")
         _check_ge(p, self, 1, "max_generations", "same_result_limit", "operator_repeats")
-        p.check(self.elites < self.population, "elites",
-                f"must be < population ({self.population}), got {self.elites}")
+        p.check(
+            self.elites < self.population,
+            "elites",
+            f"must be < population ({self.population}), got {self.elites}",
+        )
         _check_fraction(p, self, "mutation_rate")
         p.check(len(self.operators) > 0, "operators", "at least one operator is needed")
         p.raise_if_any()
@@ -448,8 +488,11 @@ class IslandSettings:
         p = _Problems()
         _check_ge(p, self, 1, "per_uav", "migration_interval")
         _check_ge(p, self, 0, "migrants")
-        p.check(self.topology in ("ring", "full"), "topology",
-                f"unknown topology {self.topology!r} (ring or full)")
+        p.check(
+            self.topology in ("ring", "full"),
+            "topology",
+            f"unknown topology {self.topology!r} (ring or full)",
+        )
         p.raise_if_any()
 
 
@@ -478,8 +521,11 @@ class WeightSettings:
         for name in ("info", "force", "forbidden", "energy"):
             v = getattr(self, name)
             p.check(v >= 0, name, f"must be >= 0, got {v}")
-        p.check(self.final_point is None or self.final_point >= 0, "final_point",
-                "must be >= 0 or 'auto'")
+        p.check(
+            self.final_point is None or self.final_point >= 0,
+            "final_point",
+            "must be >= 0 or 'auto'",
+        )
         _check_ge(p, self, 1, "adapt_every")
         p.check(self.adapt_factor >= 1, "adapt_factor", f"must be >= 1, got {self.adapt_factor}")
         p.raise_if_any()
@@ -506,8 +552,11 @@ class PlannerSettings:
     def __post_init__(self):
         p = _Problems()
         p.check(self.seed >= 0, "seed", f"must be >= 0, got {self.seed}")
-        p.check(self.distance_method in ("visibility", "pattern-search"), "distance_method",
-                f"unknown method {self.distance_method!r} (visibility or pattern-search)")
+        p.check(
+            self.distance_method in ("visibility", "pattern-search"),
+            "distance_method",
+            f"unknown method {self.distance_method!r} (visibility or pattern-search)",
+        )
         p.raise_if_any()
 
 
@@ -551,21 +600,31 @@ class Scenario:
         seen: dict[str, str] = {}
         for kind, i, region in self.regions.all():
             path = f"regions.{kind}[{i}].id"
-            p.check(region.id not in seen, path, f"duplicate id {region.id!r} (also {seen.get(region.id)})")
+            p.check(
+                region.id not in seen,
+                path,
+                f"duplicate id {region.id!r} (also {seen.get(region.id)})",
+            )
             seen.setdefault(region.id, path)
         uav_ids: dict[str, int] = {}
         for i, uav in enumerate(self.uavs):
-            p.check(uav.id not in uav_ids, f"uavs[{i}].id",
-                    f"duplicate id {uav.id!r} (also uavs[{uav_ids.get(uav.id)}])")
+            p.check(
+                uav.id not in uav_ids,
+                f"uavs[{i}].id",
+                f"duplicate id {uav.id!r} (also uavs[{uav_ids.get(uav.id)}])",
+            )
             uav_ids.setdefault(uav.id, i)
 
     def _check_regions(self, p: _Problems) -> None:
         regions = self.regions.all()
         for kind, i, r in regions:
             outside = [k for k, (e, n) in enumerate(r.polygon) if not self.roi.contains(e, n)]
-            p.check(not outside, f"regions.{kind}[{i}].polygon",
-                    f"vertex {outside[0] if outside else 0} outside the ROI "
-                    f"[0, {self.roi.width_ft:g}] x [0, {self.roi.height_ft:g}]")
+            p.check(
+                not outside,
+                f"regions.{kind}[{i}].polygon",
+                f"vertex {outside[0] if outside else 0} outside the ROI "
+                f"[0, {self.roi.width_ft:g}] x [0, {self.roi.height_ft:g}]",
+            )
         boxes = [(r.polygon.min(axis=0), r.polygon.max(axis=0)) for _, _, r in regions]
         for a in range(len(regions)):
             for b in range(a + 1, len(regions)):
@@ -574,14 +633,20 @@ class Scenario:
                     continue
                 ka, ia, ra = regions[a]
                 kb, ib, rb = regions[b]
-                p.check(not geometry.polygons_overlap(ra.polygon, rb.polygon),
-                        f"regions.{kb}[{ib}].polygon", f"overlaps {ra.id} (regions.{ka}[{ia}])")
+                p.check(
+                    not geometry.polygons_overlap(ra.polygon, rb.polygon),
+                    f"regions.{kb}[{ib}].polygon",
+                    f"overlaps {ra.id} (regions.{ka}[{ia}])",
+                )
 
     def _check_uavs(self, p: _Problems) -> None:
         n_dr = len(self.regions.desired)
         total_min = sum(u.min_drs for u in self.uavs)
-        p.check(total_min <= n_dr, "uavs",
-                f"sum of min_drs ({total_min}) exceeds the number of desired regions ({n_dr})")
+        p.check(
+            total_min <= n_dr,
+            "uavs",
+            f"sum of min_drs ({total_min}) exceeds the number of desired regions ({n_dr})",
+        )
         lo, hi = self.aircraft.airspeed_fps
         for i, u in enumerate(self.uavs):
             for name in ("start", "final"):
@@ -594,15 +659,24 @@ class Scenario:
                     if geometry.point_in_polygon((e, n), r.polygon):
                         label = "desired" if kind == "desired" else "forbidden"
                         p.append(f"{path}: inside {label} region {r.id}")
-            p.check(lo <= u.start_airspeed_fps <= hi, f"uavs[{i}].start_airspeed_fps",
-                    f"{u.start_airspeed_fps:g} ft/s outside aircraft.airspeed_fps [{lo:g}, {hi:g}]")
+            p.check(
+                lo <= u.start_airspeed_fps <= hi,
+                f"uavs[{i}].start_airspeed_fps",
+                f"{u.start_airspeed_fps:g} ft/s outside aircraft.airspeed_fps [{lo:g}, {hi:g}]",
+            )
             direct = math.dist(u.start, u.final)
-            p.check(direct / hi <= u.mission_time_s, f"uavs[{i}].mission_time_s",
-                    f"{u.mission_time_s:g} s is too short to fly {direct:.0f} ft from start to "
-                    f"final at {hi:g} ft/s")
-            p.check(direct <= u.max_path_length_ft, f"uavs[{i}].max_path_length_ft",
-                    f"{u.max_path_length_ft:g} ft is shorter than the direct start-final "
-                    f"distance {direct:.0f} ft")
+            p.check(
+                direct / hi <= u.mission_time_s,
+                f"uavs[{i}].mission_time_s",
+                f"{u.mission_time_s:g} s is too short to fly {direct:.0f} ft from start to "
+                f"final at {hi:g} ft/s",
+            )
+            p.check(
+                direct <= u.max_path_length_ft,
+                f"uavs[{i}].max_path_length_ft",
+                f"{u.max_path_length_ft:g} ft is shorter than the direct start-final "
+                f"distance {direct:.0f} ft",
+            )
 
     # ------------------------------------------------------------------ helpers
 

@@ -131,13 +131,20 @@ def diamond_square(n: int, roughness: float, rng: np.random.Generator) -> np.nda
     while step > 1:
         half = step // 2
         # Diamond step: centres of all squares of this level.
-        corners = g[0:-1:step, 0:-1:step] + g[0:-1:step, step::step] + g[step::step, 0:-1:step] + g[step::step, step::step]
+        corners = (
+            g[0:-1:step, 0:-1:step]
+            + g[0:-1:step, step::step]
+            + g[step::step, 0:-1:step]
+            + g[step::step, step::step]
+        )
         shape = corners.shape
         g[half::step, half::step] = corners / 4.0 + amp * rng.uniform(-1.0, 1.0, shape)
         # Square step: edge midpoints; rows of kind A (i % step == 0, j odd multiple of half)
         # and kind B (i odd multiple of half, j % step == 0).
         for i0, j0 in ((0, half), (half, 0)):
-            ii, jj = np.meshgrid(np.arange(i0, size, step), np.arange(j0, size, step), indexing="ij")
+            ii, jj = np.meshgrid(
+                np.arange(i0, size, step), np.arange(j0, size, step), indexing="ij"
+            )
             total = np.zeros(ii.shape)
             count = np.zeros(ii.shape)
             for di, dj in ((-half, 0), (half, 0), (0, -half), (0, half)):
@@ -166,9 +173,16 @@ def load_terrain_file(path: Path, shape: tuple[int, int]) -> np.ndarray:
     try:
         heights = np.load(path, allow_pickle=False)
     except (OSError, ValueError) as exc:
-        raise ScenarioError([f"{where}: {path.name} is not a readable .npy array ({exc})"]) from None
+        raise ScenarioError(
+            [f"{where}: {path.name} is not a readable .npy array ({exc})"]
+        ) from None
     if heights.shape != shape:
-        raise ScenarioError([f"{where}: shape {heights.shape} does not match the ROI cell grid {shape} (rows=north, cols=east)"])
+        raise ScenarioError(
+            [
+                f"{where}: shape {heights.shape} does not match the ROI cell grid {shape} "
+                "(rows=north, cols=east)"
+            ]
+        )
     if not np.issubdtype(heights.dtype, np.number) or not np.isfinite(heights).all():
         raise ScenarioError([f"{where}: heights must be finite numbers"])
     return heights.astype(np.float64)

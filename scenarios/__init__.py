@@ -25,7 +25,9 @@ def shipped(name: str) -> Path:
     """
     path = _HERE / (name if name.endswith(".yaml") else f"{name}.yaml")
     if not path.is_file():
-        raise FileNotFoundError(f"no shipped scenario {name!r} (have: {', '.join(shipped_names())})")
+        raise FileNotFoundError(
+            f"no shipped scenario {name!r} (have: {', '.join(shipped_names())})"
+        )
     return path
 
 

@@ -46,21 +46,54 @@ class Layout:
 
 
 LAYOUTS = (
-    Layout("paper-s1", "Scenario 1 of Ergezer & Leblebicioglu (2013), §6: 3 UAVs, 14 DRs, 13 FRs, "
-           "at least 3 DRs per UAV; finals at 2500 and 2300 ft as stated, the third ours.",
-           seed=101, n_dr=14, n_fr=13, dr_radius_ft=(900, 1700), fr_radius_ft=(500, 1200),
-           final_alts_ft=(2500, 2300, 2400), min_drs=3, max_drs=6, mission_time_s=1800,
-           max_path_length_ft=130_000, terrain_seed=11),
-    Layout("paper-s2", "Scenario 2 of Ergezer & Leblebicioglu (2013), §6: 2 UAVs, 11 DRs, 10 FRs, "
-           "at least 3 DRs per UAV; start (0, 0, 2000), final (0, 0, 2400) for both.",
-           seed=202, n_dr=11, n_fr=10, dr_radius_ft=(900, 1800), fr_radius_ft=(500, 1300),
-           final_alts_ft=(2400, 2400), min_drs=3, max_drs=8, mission_time_s=2400,
-           max_path_length_ft=170_000, terrain_seed=12),
-    Layout("paper-s3", "Scenario 3 of Ergezer & Leblebicioglu (2013), §6: 4 UAVs, 24 DRs, 4 FRs, "
-           "at least 5 DRs per UAV; start and finals as in scenario 2 (the paper gives none).",
-           seed=303, n_dr=24, n_fr=4, dr_radius_ft=(550, 1150), fr_radius_ft=(1100, 1800),
-           final_alts_ft=(2400, 2400, 2400, 2400), min_drs=5, max_drs=7, mission_time_s=1800,
-           max_path_length_ft=130_000, terrain_seed=13),
+    Layout(
+        "paper-s1",
+        "Scenario 1 of Ergezer & Leblebicioglu (2013), §6: 3 UAVs, 14 DRs, 13 FRs, "
+        "at least 3 DRs per UAV; finals at 2500 and 2300 ft as stated, the third ours.",
+        seed=101,
+        n_dr=14,
+        n_fr=13,
+        dr_radius_ft=(900, 1700),
+        fr_radius_ft=(500, 1200),
+        final_alts_ft=(2500, 2300, 2400),
+        min_drs=3,
+        max_drs=6,
+        mission_time_s=1800,
+        max_path_length_ft=130_000,
+        terrain_seed=11,
+    ),
+    Layout(
+        "paper-s2",
+        "Scenario 2 of Ergezer & Leblebicioglu (2013), §6: 2 UAVs, 11 DRs, 10 FRs, "
+        "at least 3 DRs per UAV; start (0, 0, 2000), final (0, 0, 2400) for both.",
+        seed=202,
+        n_dr=11,
+        n_fr=10,
+        dr_radius_ft=(900, 1800),
+        fr_radius_ft=(500, 1300),
+        final_alts_ft=(2400, 2400),
+        min_drs=3,
+        max_drs=8,
+        mission_time_s=2400,
+        max_path_length_ft=170_000,
+        terrain_seed=12,
+    ),
+    Layout(
+        "paper-s3",
+        "Scenario 3 of Ergezer & Leblebicioglu (2013), §6: 4 UAVs, 24 DRs, 4 FRs, "
+        "at least 5 DRs per UAV; start and finals as in scenario 2 (the paper gives none).",
+        seed=303,
+        n_dr=24,
+        n_fr=4,
+        dr_radius_ft=(550, 1150),
+        fr_radius_ft=(1100, 1800),
+        final_alts_ft=(2400, 2400, 2400, 2400),
+        min_drs=5,
+        max_drs=7,
+        mission_time_s=1800,
+        max_path_length_ft=130_000,
+        terrain_seed=13,
+    ),
 )
 
 
@@ -78,7 +111,9 @@ def random_polygon(center, radius: float, rng: np.random.Generator) -> np.ndarra
 def place_regions(layout: Layout, rng: np.random.Generator) -> tuple[list, list]:
     """Rejection-sample non-overlapping discs, then draw one polygon inside each."""
     discs: list[tuple[float, float, float]] = []
-    wanted = [("DR", layout.dr_radius_ft)] * layout.n_dr + [("FR", layout.fr_radius_ft)] * layout.n_fr
+    wanted = [("DR", layout.dr_radius_ft)] * layout.n_dr + [
+        ("FR", layout.fr_radius_ft)
+    ] * layout.n_fr
     kinds = []
     for kind, (r_lo, r_hi) in wanted:
         for _ in range(20_000):
@@ -137,7 +172,8 @@ def render(layout: Layout) -> str:
         "planner:",
         "  seed: 1",
         "  distance_method: visibility",
-        "  mtsp:      {population: 100, max_generations: 2000, same_result_limit: 200, turn_weight: 0.1}",
+        "  mtsp:      {population: 100, max_generations: 2000, same_result_limit: 200, "
+        "turn_weight: 0.1}",
         "  seed_path: {population: 50, elites: 3, mutation_rate: 0.05, max_generations: 100, "
         "same_result_limit: 15}",
         "  final:     {population: 50, elites: 3, max_generations: 200, same_result_limit: 20, "

@@ -114,7 +114,9 @@ def _build(cls, data, path: str, problems: list[str], extra: dict | None = None)
     ok = True
     for key, f in by_key.items():
         value = data.get(key, _MISSING)
-        has_default = f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
+        has_default = (
+            f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
+        )
         if value is _MISSING or (value is None and has_default and "none" not in f.metadata):
             if not has_default:
                 problems.append(f"{_at(path, key)}: required")
@@ -166,7 +168,9 @@ def _convert(hint, value, path: str, problems: list[str], meta) -> object:
             return _MISSING
         return float(value) * meta.get("scale", 1.0)
     if hint is int:
-        if isinstance(value, bool) or not (isinstance(value, int) or (isinstance(value, float) and value.is_integer())):
+        if isinstance(value, bool) or not (
+            isinstance(value, int) or (isinstance(value, float) and value.is_integer())
+        ):
             problems.append(f"{path}: expected a whole number, got {_kind(value)}")
             return _MISSING
         return int(value)
@@ -227,4 +231,3 @@ def _kind(value) -> str:
 
 def _at(path: str, key: str) -> str:
     return f"{path}.{key}" if path else key
-
