@@ -639,6 +639,17 @@ class Scenario:
                     f"overlaps {ra.id} (regions.{ka}[{ia}])",
                 )
 
+        # Distances and forces use DR centres (§5.3.1, §3.2): a concave DR's centroid may not
+        # lie inside an FR.
+        for i, dr in enumerate(self.regions.desired):
+            for fr in self.regions.forbidden:
+                p.check(
+                    not geometry.point_in_polygon(dr.center, fr.polygon),
+                    f"regions.desired[{i}].polygon",
+                    f"centre ({dr.center[0]:.0f}, {dr.center[1]:.0f}) lies inside forbidden "
+                    f"region {fr.id}",
+                )
+
     def _check_uavs(self, p: _Problems) -> None:
         n_dr = len(self.regions.desired)
         total_min = sum(u.min_drs for u in self.uavs)
