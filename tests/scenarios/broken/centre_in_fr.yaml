@@ -16,7 +16,7 @@ regions:
   forbidden:
     - {id: FR1, polygon: [[2500, 2300], [3200, 2400], [3100, 3300], [2400, 3100]]}
     - {id: FR2, polygon: [[1000, 4000], [1700, 4100], [1600, 4800], [900, 4700]]}
-    - {id: FR3, polygon: [[4600, 2600], [5200, 2600], [5200, 2900], [4600, 2900]]}
+    - {id: FR3, polygon: [[4600, 2510], [5200, 2510], [5200, 2900], [4600, 2900]]}
 uavs:
   - {id: UAV1, start: [0, 0, 1200], start_heading_deg: 20, start_airspeed_fps: 70,
      final: [0, 0, 1300], mission_time_s: 300, min_drs: 1, max_drs: 3, max_path_length_ft: 21000}
