@@ -41,7 +41,7 @@ __all__ = [
     "InfeasibleAssignmentError",
     "MtspProblem",
     "MtspResult",
-    "MtspSettings",
+    "MtspGaParams",
     "UavAssignment",
     "check_feasibility",
     "cruise_airspeed_fps",
@@ -307,7 +307,7 @@ class MtspProblem:
 
 
 @dataclass(frozen=True)
-class MtspSettings:
+class MtspGaParams:
     """GA parameters of the mTSP step.
 
     Parameters
@@ -505,7 +505,7 @@ def _tournament(pop: _Population, rng: np.random.Generator) -> np.ndarray:
     return pop.chromosomes[a if _deb_better(pop, a, b) else b]
 
 
-def _offspring(pop: _Population, problem: MtspProblem, settings: MtspSettings,
+def _offspring(pop: _Population, problem: MtspProblem, settings: MtspGaParams,
                rng: np.random.Generator) -> list[np.ndarray]:
     kids = []
     for _ in range(settings.population):
@@ -560,7 +560,7 @@ def _stats(gen: int, pop: _Population) -> GenerationStats:
     return GenerationStats(gen, best, float(pop.cost.mean()), float(feasible.mean()))
 
 
-def solve_mtsp(problem: MtspProblem, settings: MtspSettings | None = None,
+def solve_mtsp(problem: MtspProblem, settings: MtspGaParams | None = None,
                rng: np.random.Generator | None = None) -> MtspResult:
     """Assign DRs to UAVs and order them by the GA of §5.3.2–5.3.7.
 
@@ -568,7 +568,7 @@ def solve_mtsp(problem: MtspProblem, settings: MtspSettings | None = None,
     ----------
     problem : MtspProblem
         The instance.
-    settings : MtspSettings, optional
+    settings : MtspGaParams, optional
         GA parameters (defaults as SPEC §3).
     rng : numpy.random.Generator
         The only source of randomness; the same seed gives the same result (unless a
@@ -584,7 +584,7 @@ def solve_mtsp(problem: MtspProblem, settings: MtspSettings | None = None,
         If the problem is provably infeasible, or the GA found no assignment within the
         length limits (the message names the UAV whose limit is exceeded).
     """
-    settings = settings or MtspSettings()
+    settings = settings or MtspGaParams()
     if rng is None:
         raise ValueError("solve_mtsp needs an explicit numpy Generator (rng)")
     check_feasibility(problem)
@@ -729,7 +729,7 @@ def problem_from_scenario(scenario, table, turn_weight: float | None = None) -> 
 
 
 def settings_from_scenario(scenario, time_limit_s: float | str | None = "scenario"
-                           ) -> MtspSettings:
+                           ) -> MtspGaParams:
     """GA settings from ``planner.mtsp``: population, generations, stall limit, time limit.
 
     Parameters
@@ -743,7 +743,7 @@ def settings_from_scenario(scenario, time_limit_s: float | str | None = "scenari
     cfg = scenario.planner.mtsp
     if isinstance(time_limit_s, str):
         time_limit_s = getattr(cfg, "time_limit_s", None)
-    return MtspSettings(
+    return MtspGaParams(
         population=int(cfg.population),
         max_generations=int(cfg.max_generations),
         same_result_limit=int(cfg.same_result_limit),

@@ -24,7 +24,7 @@ import numpy as np
 from planning.distances import distance_matrix
 from planning.mtsp import (
     MtspProblem,
-    MtspSettings,
+    MtspGaParams,
     problem_from_scenario,
     scenario_points,
     solve_mtsp,
@@ -149,7 +149,7 @@ def rescore(problem: MtspProblem, routes: list[list[int]]) -> tuple[float, float
 
 
 def _ga(problem: MtspProblem, budget_s: float, seed: int):
-    settings = MtspSettings(population=100, max_generations=100_000, same_result_limit=200,
+    settings = MtspGaParams(population=100, max_generations=100_000, same_result_limit=200,
                             time_limit_s=budget_s)
     return solve_mtsp(problem, settings, np.random.default_rng(np.random.SeedSequence(seed)))
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from orchestrator.assign import assign_command
-from planning.mtsp import MtspProblem, MtspSettings, solve_mtsp
+from planning.mtsp import MtspProblem, MtspGaParams, solve_mtsp
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = ROOT / "scenarios" / "tiny.yaml"
@@ -58,7 +58,7 @@ def test_ga_matches_ortools_on_a_small_instance():
     dist = np.linalg.norm(coords[:, None] - coords[None], axis=-1)
     problem = MtspProblem(dist, (0, 0, 0), (0, 0, 0), (2, 2, 2), (10, 10, 10),
                           (np.inf,) * 3, tuple(range(1, 21)), coords)
-    ga = solve_mtsp(problem, MtspSettings(population=30, same_result_limit=20),
+    ga = solve_mtsp(problem, MtspGaParams(population=30, same_result_limit=20),
                     np.random.default_rng(0))
     ort, _ = rescore(problem, ortools_routes(problem, 1.0))
     assert ga.cost <= ort * 1.01

@@ -15,7 +15,7 @@ from planning.mtsp import (
     InfeasibleAssignmentError,
     MtspProblem,
     MtspResult,
-    MtspSettings,
+    MtspGaParams,
     check_feasibility,
     problem_from_scenario,
     scenario_points,
@@ -26,7 +26,7 @@ from planning.mtsp import (
 from planning.mtsp_operators import decode
 
 ROOT = Path(__file__).resolve().parents[2]
-SMALL = MtspSettings(population=30, max_generations=300, same_result_limit=40)
+SMALL = MtspGaParams(population=30, max_generations=300, same_result_limit=40)
 
 
 def make_problem(n_drs, n_uavs, seed, turn_weight=0.0, limit=math.inf, lo=0, hi=None,
@@ -116,7 +116,7 @@ def test_constraints_always_respected(seed):
     n = int(rng.integers(m * 2, 16))
     problem = make_problem(n, m, seed, turn_weight=float(rng.choice([0.0, 0.2])),
                            limit=45000.0, lo=2, hi=n // 2 + 1)
-    result = solve_mtsp(problem, MtspSettings(population=20, same_result_limit=15),
+    result = solve_mtsp(problem, MtspGaParams(population=20, same_result_limit=15),
                         np.random.default_rng(seed))
     assert_feasible(problem, result)
     assert result.cost == pytest.approx(problem.evaluate(result.chromosome)[0])
@@ -124,7 +124,7 @@ def test_constraints_always_respected(seed):
 
 def test_same_seed_same_result():
     problem = make_problem(12, 3, 9, turn_weight=0.1, lo=2)
-    settings = MtspSettings(population=20, same_result_limit=10)
+    settings = MtspGaParams(population=20, same_result_limit=10)
     a = solve_mtsp(problem, settings, np.random.default_rng(42))
     b = solve_mtsp(problem, settings, np.random.default_rng(42))
     np.testing.assert_array_equal(a.chromosome, b.chromosome)
@@ -134,7 +134,7 @@ def test_same_seed_same_result():
 
 def test_generation_statistics():
     problem = make_problem(10, 2, 3, lo=1)
-    result = solve_mtsp(problem, MtspSettings(population=20, same_result_limit=10),
+    result = solve_mtsp(problem, MtspGaParams(population=20, same_result_limit=10),
                         np.random.default_rng(1))
     gens = result.generations
     assert [g.generation for g in gens] == list(range(len(gens)))
@@ -220,7 +220,7 @@ def test_no_feasible_combination_is_reported():
                           (1, 2, 3, 4), coords)
     check_feasibility(problem)  # every DR alone is reachable ...
     with pytest.raises(InfeasibleAssignmentError, match="no feasible assignment found"):
-        solve_mtsp(problem, MtspSettings(population=10, same_result_limit=5),
+        solve_mtsp(problem, MtspGaParams(population=10, same_result_limit=5),
                    np.random.default_rng(0))  # ... but no two together
 
 
@@ -236,7 +236,7 @@ def test_invalid_problems_and_settings():
         MtspProblem(good.distance_ft, good.starts, good.finals, good.min_drs, good.max_drs,
                     good.max_length_ft, (0, 5, 6, 7), good.coords)
     with pytest.raises(ValueError, match="unknown mTSP operators"):
-        MtspSettings(operators=("two_opt",))
+        MtspGaParams(operators=("two_opt",))
     with pytest.raises(ValueError, match="Generator"):
         solve_mtsp(good, SMALL, None)
 
@@ -312,6 +312,6 @@ def test_adapter_with_the_real_loader():
     problem = problem_from_scenario(sc, table, turn_weight=0.0)
     assert (problem.n_uavs, problem.n_drs) == (2, 11)
     assert problem.min_drs == (3, 3)
-    result = solve_mtsp(problem, MtspSettings(population=30, same_result_limit=15),
+    result = solve_mtsp(problem, MtspGaParams(population=30, same_result_limit=15),
                         np.random.default_rng(0))
     assert_feasible(problem, result)
