@@ -1,0 +1,104 @@
+"""Progress of a run: one status line on a terminal, plain log lines otherwise (SPEC §10).
+
+Every figure shown here also lands in a table (``generations``); this is only a view.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+__all__ = ["Progress", "format_duration"]
+
+
+def format_duration(seconds: float) -> str:
+    """``h:mm:ss`` (or ``m:ss``) of ``seconds``; ``--`` when unknown."""
+    if not math.isfinite(seconds) or seconds < 0:
+        return "--"
+    s = round(seconds)
+    h, rem = divmod(s, 3600)
+    m, s = divmod(rem, 60)
+    return f"{h}:{m:02d}:{s:02d}" if h else f"{m}:{s:02d}"
+
+
+class Progress:
+    """Reports stages and GA epochs.
+
+    Parameters
+    ----------
+    stream : file-like, optional
+        Where to write (default ``sys.stderr``).
+    tty : bool, optional
+        Force terminal (status line) or log mode; default: ``stream.isatty()``.
+    quiet : bool
+        Print nothing.
+    """
+
+    def __init__(self, stream=None, tty: bool | None = None, quiet: bool = False):
+        self.stream = sys.stderr if stream is None else stream
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)()) if tty is None else tty
+        self.quiet = quiet
+        self._line = False
+        self._t0 = time.perf_counter()
+
+    def _clear(self) -> None:
+        if self._line:
+            self.stream.write("\r\x1b[2K")
+            self._line = False
+
+    def log(self, message: str) -> None:
+        """One permanent line, prefixed with the elapsed time."""
+        if self.quiet:
+            return
+        self._clear()
+        elapsed = format_duration(time.perf_counter() - self._t0)
+        self.stream.write(f"[{elapsed:>7}] {message}\n")
+        self.stream.flush()
+
+    def epoch(self, stage: str, islands: list[dict], evals_per_s: float, eta_s: float) -> None:
+        """Report the end of an epoch.
+
+        Parameters
+        ----------
+        stage : str
+            GA stage (``seed``; ``final`` later).
+        islands : list of dict
+            One per island that ran: ``uav_id``, ``island``, ``generation``,
+            ``max_generations``, ``best_fitness``, ``stopped``.
+        evals_per_s : float
+            Evaluations per second over the stage so far.
+        eta_s : float
+            Estimated seconds left in the stage (upper bound: max generations).
+        """
+        if self.quiet:
+            return
+        tail = f"{evals_per_s:.1f} eval/s  ETA {format_duration(eta_s)}"
+        if self.tty:
+            by_uav: dict[str, list[dict]] = {}
+            for r in islands:
+                by_uav.setdefault(r["uav_id"], []).append(r)
+            parts = []
+            for uav, rs in by_uav.items():
+                best = max(rs, key=lambda r: r["best_fitness"])
+                g = min(r["generation"] for r in rs)
+                parts.append(f"{uav} g{g}/{rs[0]['max_generations']} i{best['island']} "
+                             f"{best['best_fitness']:.4g}")
+            line = f"{stage}: " + " | ".join(parts) + "  " + tail
+            self.stream.write("\r\x1b[2K" + line[:200])
+            self.stream.flush()
+            self._line = True
+        else:
+            for r in islands:
+                state = " stopped" if r["stopped"] else ""
+                self.log(f"{stage} {r['uav_id']} island {r['island']} generation "
+                         f"{r['generation']}/{r['max_generations']} best "
+                         f"{r['best_fitness']:.6g}{state}")
+            self.log(f"{stage}: {tail}")
+
+    def close(self) -> None:
+        """End the status line."""
+        if not self.quiet and self._line:
+            self.stream.write("\n")
+            self.stream.flush()
+            self._line = False

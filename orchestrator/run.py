@@ -1,0 +1,94 @@
+"""``uavplan run``: arguments and the command (SPEC §10).
+
+``orchestrator.cli`` calls :func:`add_run_arguments` on its ``run`` sub-parser and
+:func:`run_command` with the parsed arguments. Exit status: 0 done, 2 bad input (scenario
+problems, bad budget or seed, infeasible assignment, an existing run directory — all found
+before Ray starts or anything is written), 1 failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+
+__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILURE", "EXIT_OK", "add_run_arguments", "run_command"]
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def add_run_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``run`` arguments to ``parser``."""
+    from orchestrator.budget import BUDGETS
+
+    parser.add_argument("scenario", help="scenario YAML file")
+    parser.add_argument("--out", metavar="DIR",
+                        help="run directory (default: runs/<scenario>-<UTC time>)")
+    parser.add_argument("--seed", type=int, metavar="N", help="override planner.seed")
+    parser.add_argument("--budget", choices=BUDGETS,
+                        help="preset of GA sizes (default: the scenario file's settings)")
+    parser.add_argument("--address", metavar="ADDR",
+                        help="Ray cluster address (default: RAY_ADDRESS, else a local "
+                             "instance on 127.0.0.1)")
+    parser.add_argument("--cpus", type=int, metavar="N",
+                        help="evaluator actors, and CPUs of a local Ray (default: all)")
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def _namespace(args) -> argparse.Namespace:
+    if isinstance(args, argparse.Namespace):
+        return args
+    parser = argparse.ArgumentParser(prog="uavplan run")
+    add_run_arguments(parser)
+    return parser.parse_args(list(args))
+
+
+def _problems(source: str, problems: Sequence[str]) -> None:
+    n = len(problems)
+    print(f"{source}: {n} problem{'s' if n != 1 else ''}", file=sys.stderr)
+    for p in problems:
+        print(f"  {p}", file=sys.stderr)
+
+
+def run_command(args) -> int:
+    """Run ``uavplan run`` with parsed arguments (or an argv-like list); return the exit code."""
+    from orchestrator.driver import RunOptions, execute, prepare
+    from orchestrator.progress import Progress
+    from planning.mtsp import InfeasibleAssignmentError
+    from planning.scenario import ScenarioError
+
+    ns = _namespace(args)
+    if ns.cpus is not None and ns.cpus < 1:
+        _problems(ns.scenario, [f"--cpus: must be >= 1, got {ns.cpus}"])
+        return EXIT_BAD_INPUT
+    options = RunOptions(scenario=ns.scenario, out=ns.out, seed=ns.seed, budget=ns.budget,
+                         address=ns.address, cpus=ns.cpus)
+    progress = Progress(quiet=getattr(ns, "quiet", False))
+    if ns.out and (Path(ns.out) / "run.json").exists():
+        _problems(ns.scenario, [f"--out: {ns.out} already holds a run (run.json)"])
+        return EXIT_BAD_INPUT
+    try:
+        prep = prepare(options, progress)
+    except ScenarioError as exc:
+        _problems(ns.scenario, exc.problems)
+        return EXIT_BAD_INPUT
+    except InfeasibleAssignmentError as exc:
+        _problems(ns.scenario, [f"assignment: {exc}"])
+        return EXIT_BAD_INPUT
+    except ValueError as exc:
+        _problems(ns.scenario, [str(exc)])
+        return EXIT_BAD_INPUT
+    try:
+        outcome = execute(prep, progress)
+    except FileExistsError as exc:
+        _problems(ns.scenario, [str(exc)])
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        raise
+    except Exception:  # reported, recorded in run.json: exit 1
+        traceback.print_exc()
+        return EXIT_FAILURE
+    print(outcome.run_dir)
+    return EXIT_OK

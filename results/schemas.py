@@ -1,0 +1,178 @@
+"""Arrow schemas of the result tables (SPEC §9).
+
+Each table is described by a :class:`TableSpec`: its full Arrow schema (the columns an analyst
+sees after :func:`results.load`), the columns it is hive-partitioned by (they live in the
+directory names ``stage=seed/uav_id=UAV1/`` and not inside the part files) and its key, the
+columns that identify one row.
+
+Fitness components are reported everywhere fitness is (SPEC §5): :data:`COMPONENTS`. The
+objective weights in force are reported beside them with a ``w_`` prefix: :data:`WEIGHTS`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pyarrow as pa
+
+__all__ = [
+    "COMPONENTS",
+    "PATH_COLUMNS",
+    "TABLES",
+    "WEIGHTS",
+    "TableSpec",
+    "file_schema",
+    "table_spec",
+]
+
+#: Fitness components of one path, in the order of the fitness formula (SPEC §5).
+COMPONENTS: tuple[str, ...] = (
+    "info",
+    "forces",
+    "forbidden",
+    "final_dist_ft",
+    "energy_ft_lbf",
+    "clearance",
+)
+
+#: Objective weights (``planner.weights`` of the scenario), reported as ``w_<name>``.
+WEIGHTS: tuple[str, ...] = ("info", "force", "forbidden", "final_point", "energy")
+
+#: Columns of the ``paths`` table after ``uav_id`` (SPEC §9), in order.
+PATH_COLUMNS: tuple[str, ...] = (
+    "t_s", "east_ft", "north_ft", "alt_ft", "terrain_ft", "airspeed_fps", "heading_rad",
+    "roll_rad", "pitch_rad", "yaw_rad", "u_fps", "v_fps", "w_fps", "p_rad_s", "q_rad_s",
+    "r_rad_s", "alpha_rad", "beta_rad", "throttle", "elevator", "aileron", "rudder",
+    "heading_cmd_rad", "airspeed_cmd_fps", "alt_cmd_ft",
+)
+
+
+@dataclass(frozen=True)
+class TableSpec:
+    """One result table.
+
+    Parameters
+    ----------
+    name : str
+        Directory name under ``run_dir/tables``.
+    schema : pyarrow.Schema
+        Every column, partition columns included.
+    partition_by : tuple of str
+        Hive partition columns, outermost first (string columns).
+    key : tuple of str
+        Columns identifying one row; :func:`results.load` sorts by them.
+    """
+
+    name: str
+    schema: pa.Schema
+    partition_by: tuple[str, ...] = ()
+    key: tuple[str, ...] = ()
+
+
+def _components(prefix: str = "") -> list[pa.Field]:
+    return [pa.field(prefix + c, pa.float64()) for c in COMPONENTS]
+
+
+def _weights() -> list[pa.Field]:
+    return [pa.field("w_" + w, pa.float64()) for w in WEIGHTS]
+
+
+_STR = pa.string()
+_F64 = pa.float64()
+_I32 = pa.int32()
+
+TABLES: dict[str, TableSpec] = {
+    t.name: t
+    for t in (
+        TableSpec(
+            "distances",
+            pa.schema([
+                ("from_id", _STR), ("to_id", _STR), ("distance_ft", _F64), ("method", _STR),
+                # polyline vertices [[east, north], ...] including both end points
+                ("waypoints", pa.list_(pa.list_(_F64))),
+            ]),
+            key=("from_id", "to_id"),
+        ),
+        TableSpec(
+            "assignment",
+            pa.schema([
+                ("uav_id", _STR), ("dr_order", pa.list_(_STR)), ("path_length_ft", _F64),
+                ("turn_cost", _F64), ("mtsp_generations", _I32),
+            ]),
+            key=("uav_id",),
+        ),
+        TableSpec(
+            "mtsp_generations",
+            pa.schema([
+                ("generation", _I32), ("best_cost", _F64), ("mean_cost", _F64),
+                ("feasible_fraction", _F64),
+            ]),
+            key=("generation",),
+        ),
+        TableSpec(
+            "generations",
+            pa.schema([
+                ("stage", _STR), ("uav_id", _STR), ("island", _I32), ("generation", _I32),
+                ("best_fitness", _F64), ("mean_fitness", _F64), ("std_fitness", _F64),
+                ("worst_fitness", _F64),
+                *_components(),
+                *_weights(),
+                ("evaluations", pa.int64()),  # cumulative evaluations of this island
+                ("immigrants", _I32),  # individuals received by migration before this generation
+                ("wall_s", _F64),  # seconds since the stage started
+            ]),
+            partition_by=("stage", "uav_id"),
+            key=("stage", "uav_id", "island", "generation"),
+        ),
+        TableSpec(
+            "elites",
+            pa.schema([
+                ("stage", _STR), ("uav_id", _STR), ("island", _I32), ("generation", _I32),
+                ("rank", _I32), ("fitness", _F64),
+                *_components(),
+                ("genome", pa.list_(pa.float32())),
+            ]),
+            partition_by=("stage", "uav_id"),
+            key=("stage", "uav_id", "island", "generation", "rank"),
+        ),
+        TableSpec(
+            "paths",
+            pa.schema([
+                ("uav_id", _STR),
+                *[pa.field(c, _F64) for c in PATH_COLUMNS],
+                ("region_id", _STR),  # null outside every region
+            ]),
+            partition_by=("uav_id",),
+            key=("uav_id", "t_s"),
+        ),
+        TableSpec(
+            "summary",
+            pa.schema([
+                ("uav_id", _STR), ("info", _F64), ("dr_visited", _I32), ("dr_assigned", _I32),
+                ("forbidden_s", _F64), ("final_error_ft", _F64), ("energy_ft_lbf", _F64),
+                ("path_length_ft", _F64), ("mission_time_s", _F64),
+            ]),
+            key=("uav_id",),
+        ),
+    )
+}
+
+
+def table_spec(name: str) -> TableSpec:
+    """Return the :class:`TableSpec` of table ``name``.
+
+    Raises
+    ------
+    KeyError
+        If there is no such table (the message lists the known ones).
+    """
+    try:
+        return TABLES[name]
+    except KeyError:
+        raise KeyError(f"unknown table {name!r}; known: {', '.join(TABLES)}") from None
+
+
+def file_schema(name: str) -> pa.Schema:
+    """Return the schema of one part file of ``name``: all columns but the partition ones."""
+    spec = table_spec(name)
+    return pa.schema([f for f in spec.schema if f.name not in spec.partition_by])

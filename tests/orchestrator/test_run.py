@@ -1,0 +1,107 @@
+import io
+
+import numpy as np
+import pytest
+import yaml
+
+from orchestrator import budget, driver, progress
+from orchestrator.run import EXIT_BAD_INPUT, add_run_arguments, run_command
+from scenarios.loader import load_scenario
+
+TINY = "scenarios/tiny.yaml"
+
+
+def test_budget_presets():
+    sc = load_scenario(TINY)
+    q = budget.apply_budget(sc, "quick", seed=7)
+    assert q.planner.seed == 7
+    assert q.planner.seed_path.population == 16  # the file's 16 is below the cap of 20
+    assert q.planner.seed_path.max_generations == 20
+    assert q.planner.mtsp.max_generations == 300
+    p = budget.apply_budget(sc, "paper")
+    assert p.planner.seed_path.population == 50 and p.planner.seed_path.max_generations == 100
+    assert budget.apply_budget(sc, None) == sc
+    assert q.sha256 == sc.sha256
+    with pytest.raises(ValueError, match="unknown budget"):
+        budget.apply_budget(sc, "huge")
+
+
+def test_streams_are_fixed_and_distinct():
+    a = driver.stage_streams(3, 1, 2, 2)
+    b = driver.stage_streams(3, 1, 2, 2)
+    draws = [[g.random() for g in row] for row in a]
+    assert draws == [[g.random() for g in row] for row in b]
+    flat = [x for row in draws for x in row]
+    assert len(set(flat)) == 4
+    assert driver.stage_streams(3, 2, 2, 2)[0][0].random() != draws[0][0]
+
+
+def test_topologies():
+    assert driver.migration_sources("ring", 3) == [[2], [0], [1]]
+    assert driver.migration_sources("full", 3) == [[1, 2], [0, 2], [0, 1]]
+    assert driver.migration_sources("ring", 1) == [[]]
+    with pytest.raises(ValueError):
+        driver.migration_sources("star", 3)
+
+
+def test_progress_log_and_tty():
+    out = io.StringIO()
+    p = progress.Progress(out, tty=False)
+    rows = [{"uav_id": "U1", "island": 0, "generation": 5, "max_generations": 10,
+             "best_fitness": 1.5, "stopped": False}]
+    p.epoch("seed", rows, 12.0, 30.0)
+    text = out.getvalue()
+    assert "seed U1 island 0 generation 5/10 best 1.5" in text and "12.0 eval/s" in text
+    out = io.StringIO()
+    p = progress.Progress(out, tty=True)
+    p.epoch("seed", rows, 12.0, 30.0)
+    p.close()
+    assert out.getvalue().startswith("\r\x1b[2Kseed: U1 g5/10") and out.getvalue().endswith("\n")
+    assert progress.format_duration(3725) == "1:02:05"
+    assert progress.format_duration(float("nan")) == "--"
+
+
+def test_arguments():
+    import argparse
+
+    p = argparse.ArgumentParser()
+    add_run_arguments(p)
+    ns = p.parse_args([TINY, "--budget", "quick", "--cpus", "2", "--seed", "4"])
+    assert (ns.budget, ns.cpus, ns.seed, ns.address) == ("quick", 2, 4, None)
+
+
+def test_invalid_scenario_exits_2_before_ray_and_writes_nothing(tmp_path, monkeypatch, capsys):
+    data = yaml.safe_load(open(TINY))
+    data["uavs"][0]["min_drs"] = 5
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(data))
+
+    def no_ray(*a, **k):
+        raise AssertionError("Ray must not start for a bad scenario")
+
+    monkeypatch.setattr(driver._RaySession, "__enter__", no_ray)
+    out = tmp_path / "run"
+    assert run_command([str(bad), "--out", str(out)]) == EXIT_BAD_INPUT
+    assert not out.exists()
+    assert "min_drs" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]
+
+
+def test_existing_run_dir_exits_2(tmp_path):
+    (tmp_path / "run.json").write_text("{}")
+    assert run_command([TINY, "--out", str(tmp_path)]) == EXIT_BAD_INPUT
+
+
+def test_bad_cpus_exits_2(tmp_path):
+    assert run_command([TINY, "--out", str(tmp_path / "x"), "--cpus", "0"]) == EXIT_BAD_INPUT
+    assert not (tmp_path / "x").exists()
+
+
+def test_numpy_only_in_planning():
+    import subprocess
+    import sys
+
+    code = ("import sys, planning.ga, planning.seed_path; "
+            "sys.exit(1 if 'ray' in sys.modules else 0)")
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+    assert np.__name__ == "numpy"

@@ -1,0 +1,100 @@
+"""End-to-end runs on a shrunken tiny.yaml, on the shared 2-CPU Ray."""
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+import results
+from orchestrator.run import EXIT_OK, run_command
+from results.schemas import COMPONENTS, TABLES
+
+pytestmark = [pytest.mark.ray, pytest.mark.slow]
+
+
+@pytest.fixture(scope="module")
+def small_scenario(tmp_path_factory):
+    data = yaml.safe_load(open("scenarios/tiny.yaml"))
+    data["planner"]["mtsp"].update(population=20, max_generations=40, same_result_limit=20)
+    data["planner"]["seed_path"].update(population=8, max_generations=4, same_result_limit=10)
+    data["planner"]["islands"].update(per_uav=2, migration_interval=2, migrants=2)
+    path = tmp_path_factory.mktemp("scn") / "small.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def _run(scenario, out, cpus):
+    args = [str(scenario), "--out", str(out), "--cpus", str(cpus), "--quiet"]
+    assert run_command(args) == EXIT_OK
+    return out
+
+
+@pytest.fixture(scope="module")
+def run2(ray_session, small_scenario, tmp_path_factory):
+    return _run(small_scenario, tmp_path_factory.mktemp("r") / "cpus2", 2)
+
+
+@pytest.fixture(scope="module")
+def run1(ray_session, small_scenario, tmp_path_factory):
+    return _run(small_scenario, tmp_path_factory.mktemp("r") / "cpus1", 1)
+
+
+def test_every_table_with_documented_columns(run2):
+    for name, spec in TABLES.items():
+        df = results.load(run2, name)
+        assert list(df.columns) == spec.schema.names, name
+        assert len(df) > 0, name
+        raw = pd.read_parquet(run2 / "tables" / name)
+        assert set(raw.columns) == set(spec.schema.names)
+    info = results.read_run_json(run2)
+    assert info["status"] == "done" and info["scenario"]["name"] == "tiny"
+    assert (run2 / "scenario.yaml").exists() and (run2 / "checkpoint").is_dir()
+    assert not list(run2.rglob("*.tmp"))
+
+
+def test_generations_have_no_gaps(run2):
+    g = results.load(run2, "generations")
+    assert not g.duplicated(["stage", "uav_id", "island", "generation"]).any()
+    for _, grp in g.groupby(["stage", "uav_id", "island"]):
+        assert grp.generation.tolist() == list(range(grp.generation.max() + 1))
+    assert set(g.uav_id) == {"UAV1", "UAV2"} and set(g.island) == {0, 1}
+    assert g.immigrants.max() == 2  # ring migration of two migrants
+
+
+def test_elitism_never_lowers_best_under_fixed_weights(run2):
+    g = results.load(run2, "generations")
+    wcols = [c for c in g.columns if c.startswith("w_")]
+    for _, grp in g.groupby(["uav_id", "island"]):
+        grp = grp.sort_values("generation")
+        same_w = (grp[wcols].diff().abs().sum(axis=1) == 0).to_numpy()[1:]
+        diffs = np.diff(grp.best_fitness.to_numpy())
+        assert (diffs[same_w] >= 0).all()
+
+
+def test_best_elite_reflown_gives_recorded_components(run2, small_scenario):
+    from orchestrator.driver import RunOptions, _seed_stage_inputs, prepare
+    from planning.scenario_arrays import build_scenario_arrays
+    from workers.evaluator import build_resources
+
+    el = results.load(run2, "elites")
+    prep = prepare(RunOptions(small_scenario))
+    arrays = build_scenario_arrays(prep.scenario)
+    res = build_resources(arrays)
+    inputs = _seed_stage_inputs(prep.scenario, prep.table, prep.mtsp, arrays, res.terrain)
+    for layout, task, _, _ in inputs:
+        e = el[(el.uav_id == layout.uav_id) & (el["rank"] == 0)]
+        e = e[e.generation == e.generation.max()].iloc[0]
+        ev = task.fly(res, np.asarray(e.genome, dtype=np.float32))
+        got = ev.components.as_dict()
+        assert [got[c] for c in COMPONENTS] == [e[c] for c in COMPONENTS]
+
+
+def test_one_cpu_and_two_cpus_give_identical_results(run1, run2):
+    for name in ("elites", "assignment"):
+        a, b = results.load(run1, name), results.load(run2, name)
+        pd.testing.assert_frame_equal(a, b)
+    drop = ["wall_s"]
+    a = results.load(run1, "generations").drop(columns=drop)
+    b = results.load(run2, "generations").drop(columns=drop)
+    pd.testing.assert_frame_equal(a, b)
+    pd.testing.assert_frame_equal(results.load(run1, "summary"), results.load(run2, "summary"))

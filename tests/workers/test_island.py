@@ -1,0 +1,112 @@
+import itertools
+import pickle
+
+import numpy as np
+import pytest
+from workers_helpers import PARAMS, SyntheticModel, SyntheticTask, make_state
+
+from planning import ga
+from workers.evaluator import Evaluator, LocalPool, PoolClient, TaskHandle
+from workers.island import EpochReport, IslandRunner
+
+
+@pytest.fixture
+def synthetic():
+    return SyntheticTask(np.linspace(-1, 1, 6)), SyntheticModel(), PARAMS
+
+
+def _runner(synthetic, island=0, n_eval=1):
+    task, model, params = synthetic
+    pool = LocalPool([Evaluator(arrays=None) for _ in range(n_eval)])
+    return IslandRunner(make_state(island), params, model, None, pool, task, None, 3)
+
+
+def test_epoch_records_and_elites(synthetic):
+    r = _runner(synthetic)
+    rep = r.run_epoch(4)
+    assert [x["generation"] for x in rep.records] == [0, 1, 2, 3, 4]
+    assert rep.evaluations == 10 + 4 * 7
+    assert [e["rank"] for e in rep.elites] == [0, 1, 2] * 5  # every generation
+    assert [e["generation"] for e in rep.elites] == [g for g in range(5) for _ in range(3)]
+    assert rep.elites[-3]["fitness"] == rep.best_fitness
+    assert [e["fitness"] for e in rep.elites[::3]] == [x["best_fitness"] for x in rep.records]
+    rep2 = r.run_epoch(4)
+    assert [x["generation"] for x in rep2.records] == [5, 6, 7, 8]
+    best = [x["best_fitness"] for x in rep.records + rep2.records]
+    assert all(b >= a for a, b in itertools.pairwise(best))  # elitism
+    rep3 = r.run_epoch(10)
+    assert rep3.generation == 12 and rep3.stopped
+
+
+def test_pool_size_does_not_change_results(synthetic):
+    a, b = _runner(synthetic, n_eval=1), _runner(synthetic, n_eval=3)
+    a.run_epoch(6)
+    b.run_epoch(6)
+    np.testing.assert_array_equal(a.state.genomes, b.state.genomes)
+
+
+def test_migration_between_runners(synthetic):
+    a, b = _runner(synthetic, 0), _runner(synthetic, 1)
+    a.run_epoch(3)
+    b.run_epoch(0)
+    sent = a.emigrants(2)
+    worst_b = b.state.genomes[-2:].copy()
+    assert b.immigrate(sent) == 2
+    for g in sent.genomes:
+        assert any(np.array_equal(g, h) for h in b.state.genomes)
+    for g in worst_b:
+        assert not any(np.array_equal(g, h) for h in b.state.genomes)
+    rep = b.run_epoch(1)
+    assert rep.records[0]["immigrants"] == 2
+
+
+def test_pickle_roundtrip_of_messages(synthetic):
+    r = _runner(synthetic)
+    rep = r.run_epoch(2)
+    for obj in (rep, r.emigrants(2), r.get_state(), synthetic[0], synthetic[2],
+                TaskHandle("ref"), PoolClient([]), ga.Evaluations(np.zeros((2, 6)), None, 1.0)):
+        back = pickle.loads(pickle.dumps(obj))
+        assert type(back) is type(obj)
+    back = pickle.loads(pickle.dumps(rep))
+    assert isinstance(back, EpochReport) and back.records[0]["generation"] == 0
+
+
+@pytest.mark.ray
+def test_ray_islands_and_pool(ray_session):
+    import workers_helpers
+    from ray import cloudpickle
+
+    from workers.evaluator import evaluator_actor_class
+    from workers.island import island_actor_class
+
+    cloudpickle.register_pickle_by_value(workers_helpers)  # workers cannot import tests/
+    ray = ray_session
+    layout = workers_helpers.seed_layout()
+    task = SyntheticTask(layout.plan.astype(np.float64) + 1.0)
+    model, params = SyntheticModel(), workers_helpers.SEED_PARAMS
+    evaluators = [evaluator_actor_class().remote(None) for _ in range(2)]
+    try:
+        pool = PoolClient(evaluators)
+        cls = island_actor_class()
+        islands = [cls.remote(workers_helpers.seed_state(layout, i), params, model, layout, pool,
+                              TaskHandle(ray.put(task)), None, 3) for i in range(2)]
+        reps = ray.get([h.run_epoch.remote(3) for h in islands])
+        assert [r.generation for r in reps] == [3, 3]
+        out = [h.emigrants.remote(2) for h in islands]
+        n = ray.get([islands[1].immigrate.remote(out[0]), islands[0].immigrate.remote(out[1])])
+        assert n == [2, 2]
+        best0 = ray.get(out[0]).genomes[0]
+        state1 = ray.get(islands[1].get_state.remote())
+        assert any(np.array_equal(best0, g) for g in state1.genomes)
+        # the same islands in-process give the same populations
+        local = [IslandRunner(workers_helpers.seed_state(layout, i), params, model, layout,
+                              LocalPool([Evaluator(None)]), task, None, 3) for i in range(2)]
+        for r in local:
+            r.run_epoch(3)
+        local[1].immigrate(local[0].emigrants(2))
+        np.testing.assert_array_equal(state1.genomes, local[1].state.genomes)
+        for h in islands:
+            ray.kill(h)
+    finally:
+        for e in evaluators:
+            ray.kill(e)

@@ -1,0 +1,171 @@
+"""Island actors: light coordinators that hold one GA population and its random stream (SPEC §8).
+
+An :class:`IslandRunner` owns one :class:`planning.ga.IslandState` and runs whole epochs of
+``migration_interval`` generations: it breeds children with its own Generator (cheap, on the
+island) and sends them to the evaluator pool (:class:`workers.evaluator.PoolClient`), where the
+simulation and objective run. Islands request no CPU (``num_cpus=0``): they sleep in
+``ray.get`` while the evaluators work.
+
+The class is plain Python (usable in-process, as the tests and a serial runner do);
+:func:`island_actor_class` wraps it as a Ray actor lazily, so importing this module does not
+import Ray. The controller (the driver) restores an island by handing it an
+:class:`~planning.ga.IslandState` (Ray's "controller restores the actor" pattern).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+import planning.seed_path  # noqa: F401  (registers the seed-stage operators in this process)
+from planning import ga
+
+__all__ = ["EpochReport", "IslandRunner", "island_actor_class"]
+
+
+@dataclass
+class EpochReport:
+    """What an island returns after an epoch (small, picklable).
+
+    Parameters
+    ----------
+    island : int
+        Island index within its UAV.
+    generation : int
+        Last evaluated generation.
+    records : list of dict
+        One :func:`planning.ga.generation_record` per generation run in the epoch, with
+        ``wall_s`` (seconds since the island started) added.
+    elites : list of dict
+        :func:`planning.ga.elite_rows` (best ``n_elites_rows``) of every generation run.
+    stopped : bool
+        Whether the island met its stopping rule (SameResult limit or max generations).
+    best_fitness : float
+        Current best fitness.
+    eval_s : float
+        Evaluator busy seconds spent on this island's batches during the epoch.
+    evaluations : int
+        Evaluations requested during the epoch.
+    """
+
+    island: int
+    generation: int
+    records: list[dict] = field(default_factory=list)
+    elites: list[dict] = field(default_factory=list)
+    stopped: bool = False
+    best_fitness: float = float("nan")
+    eval_s: float = 0.0
+    evaluations: int = 0
+
+
+class IslandRunner:
+    """One island of the island model.
+
+    Parameters
+    ----------
+    state : planning.ga.IslandState
+        Initial (or restored) state.
+    params : planning.ga.GaParams
+        GA parameters of the stage.
+    model : planning.ga.FitnessModel
+        Scores components under the island's weights and adapts them.
+    problem : object
+        The operators' ``problem`` (a :class:`planning.seed_path.SeedLayout` for the seed
+        stage).
+    pool : workers.evaluator.PoolClient
+        Where genomes are evaluated.
+    task : object
+        The evaluation task (or its Ray ObjectRef) passed to the pool with every batch.
+    adapt_every : int or None
+        Weight adaptation period in generations (``None`` = never).
+    n_elites_rows : int
+        Elites written per generation to the ``elites`` table.
+    """
+
+    def __init__(self, state: ga.IslandState, params: ga.GaParams, model: ga.FitnessModel,
+                 problem: Any, pool, task: Any, adapt_every: int | None = None,
+                 n_elites_rows: int = 3):
+        self.state = state
+        self.params = params
+        self.model = model
+        self.problem = problem
+        self.pool = pool
+        self.task = task
+        self.adapt_every = adapt_every
+        self.n_elites_rows = n_elites_rows
+        self._t0 = time.perf_counter()
+        self._eval_s = 0.0
+
+    def _evaluate(self, genomes: np.ndarray) -> ga.Evaluations:
+        ev = self.pool.evaluate(self.task, genomes, offset=self.state.island)
+        self._eval_s += getattr(ev, "busy_s", 0.0)
+        return ev
+
+    def run_epoch(self, n_generations: int) -> EpochReport:
+        """Run up to ``n_generations`` generations (plus generation 0 if not yet evaluated)."""
+        self._eval_s = 0.0
+        evals0 = self.state.evaluations
+        report = EpochReport(island=self.state.island, generation=self.state.generation)
+        s, p = self.state, self.params
+        records, elites = [], []
+
+        def keep(rec):
+            rec["wall_s"] = time.perf_counter() - self._t0
+            records.append(rec)
+            elites.extend(ga.elite_rows(s, self.n_elites_rows))
+
+        if s.generation < 0:
+            keep(ga.evaluate_initial(s, self.model, self._evaluate))
+        for _ in range(n_generations):
+            if s.generation >= p.max_generations:
+                break
+            children = ga.breed(s, p, self.problem)
+            keep(ga.advance(s, p, self.model, children, self._evaluate(children),
+                            self.adapt_every))
+        report.records = records
+        report.elites = elites
+        report.generation = self.state.generation
+        report.stopped = ga.stopped(self.state, self.params)
+        report.best_fitness = float(self.state.fitness[0])
+        report.eval_s = self._eval_s
+        report.evaluations = self.state.evaluations - evals0
+        return report
+
+    def emigrants(self, k: int) -> ga.Migrants:
+        """Copies of the island's best ``k`` individuals."""
+        return ga.emigrants(self.state, k)
+
+    def immigrate(self, *arrivals: ga.Migrants) -> int:
+        """Let ``arrivals`` replace the worst individuals; return how many came in.
+
+        Each sender's :class:`~planning.ga.Migrants` is a separate argument so that Ray
+        resolves their ObjectRefs (it does not look inside containers).
+        """
+        return ga.immigrate(self.state, self.model, list(arrivals))
+
+    def get_state(self) -> ga.IslandState:
+        """The island's whole state (for checkpoints and the final result)."""
+        return self.state
+
+    def set_state(self, state: ga.IslandState) -> None:
+        """Restore the island from a checkpointed state."""
+        self.state = state
+
+    def ping(self) -> bool:
+        """Liveness check (the driver waits for every island before the GA clock starts)."""
+        return True
+
+    def best(self) -> tuple[np.ndarray, float, np.ndarray]:
+        """``(genome, fitness, components)`` of the current best individual."""
+        s = self.state
+        return s.genomes[0].copy(), float(s.fitness[0]), s.components[0].copy()
+
+
+def island_actor_class():
+    """The Ray actor class of :class:`IslandRunner` (``num_cpus=0``); imports Ray lazily."""
+    import ray
+
+    return ray.remote(num_cpus=0, max_restarts=0)(IslandRunner)
