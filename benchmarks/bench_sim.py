@@ -1,0 +1,6 @@
+"""Closed-loop simulator benchmark; same as ``uavplan bench sim``."""
+
+from orchestrator.bench.sim import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())

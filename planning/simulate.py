@@ -1,0 +1,732 @@
+"""Closed-loop flight simulation: numba fixed-step kernel and a solve_ivp reference.
+
+The aircraft (:mod:`planning.dynamics`) under its gain-scheduled LQR autopilot
+(:mod:`planning.autopilot`) is flown along piecewise-constant commands (zero-order hold):
+heading every 1 s (paper §5.1), airspeed and altitude every 5 s (§5.2). The integrator is a
+fixed-step fourth-order Runge-Kutta method — by default the five-stage low-storage scheme of
+Carpenter & Kennedy (1994), whose real-axis stability interval (-4.66) is 1.7x that of
+classical RK4, so that ``dt = 0.1 s`` stays stable on the fast roll mode at the top of the
+envelope; classical RK4 is available as ``method="rk4"``. ``dt = 1 / steps_per_second``
+divides the command grid, so command discontinuities fall on step boundaries. The default step
+was chosen by measuring the error against ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-9)
+over a 600 s manoeuvring flight (see ``docs/decisions.md``, "Flight model").
+
+Units: SI inside, feet at this boundary (inputs converted once on entry, samples written in
+feet by the kernel). Ground frame East-North-Up; heading clockwise from North.
+
+The kernel evaluates the same derivative and control law (``@njit(inline="always")`` functions)
+that the Python reference (:func:`simulate_reference`) runs as plain Python through
+:func:`planning.dynamics.python_twin`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from planning.aircraft import P_ETA, P_G, P_MASS
+from planning.autopilot import (
+    A_DVA,
+    A_ENV_HI,
+    A_ENV_LO,
+    A_NG,
+    A_VA0,
+    N_CL,
+    R_H,
+    R_V,
+    S_DT,
+    S_U,
+    S_V,
+    S_W,
+    Z_H,
+    Z_PSI,
+    Z_V,
+    ClosedLoopModel,
+    _closed_loop_rhs,
+    _closed_loop_rhs_call,
+    _control_call,
+)
+from planning.dynamics import (
+    I_DA,
+    I_DE,
+    I_DR,
+    I_DT,
+    N_INPUT,
+    X_P,
+    X_PD,
+    X_PE,
+    X_PHI,
+    X_PN,
+    X_PSI,
+    X_Q,
+    X_R,
+    X_THETA,
+    X_U,
+    X_V,
+    X_W,
+    python_twin,
+)
+from planning.trim import N_TRIM, _trim_newton, _trim_state
+
+__all__ = [
+    "COLUMNS",
+    "DEFAULT_STEPS_PER_SECOND",
+    "METHODS",
+    "STATUS_DIVERGED",
+    "STATUS_OK",
+    "Trajectory",
+    "initial_state",
+    "manoeuvre_commands",
+    "simulate",
+    "simulate_into",
+    "simulate_reference",
+]
+
+M_PER_FT = 0.3048
+FT_PER_M = 1.0 / M_PER_FT
+J_TO_FTLBF = 0.7375621492772654
+DEFAULT_STEPS_PER_SECOND = 10  # dt = 0.1 s with "lsrk45"; see module docstring
+
+STATUS_OK = 0
+STATUS_DIVERGED = 1
+
+COLUMNS = (
+    "t_s", "east_ft", "north_ft", "alt_ft", "airspeed_fps", "heading_rad",
+    "roll_rad", "pitch_rad", "yaw_rad", "u_fps", "v_fps", "w_fps",
+    "p_rad_s", "q_rad_s", "r_rad_s", "alpha_rad", "beta_rad",
+    "throttle", "elevator", "aileron", "rudder",
+    "heading_cmd_rad", "airspeed_cmd_fps", "alt_cmd_ft", "energy_ft_lbf",
+    "alt_ref_ft", "airspeed_ref_fps",
+)
+N_COL = len(COLUMNS)
+_COL = {c: i for i, c in enumerate(COLUMNS)}
+
+_TWO_PI = 2.0 * math.pi
+
+
+# ---------------------------------------------------------------------------------------------
+# Kernels (private; the public wrappers below validate and convert units).
+# ---------------------------------------------------------------------------------------------
+@njit(error_model="numpy")
+def _write_sample(row, t, x, dx, delta, va, alpha, beta, chi_c, v_c, h_c, energy_j, P):
+    """Fill one output row (feet, radians) from the state, its derivative and the inputs."""
+    row[0] = t
+    row[1] = x[X_PE] * FT_PER_M
+    row[2] = x[X_PN] * FT_PER_M
+    row[3] = -x[X_PD] * FT_PER_M
+    row[4] = va * FT_PER_M
+    chi = math.atan2(dx[X_PE], dx[X_PN])  # course over ground, clockwise from North
+    if chi < 0.0:
+        chi += _TWO_PI
+    row[5] = chi
+    row[6] = x[X_PHI]
+    row[7] = x[X_THETA]
+    row[8] = x[X_PSI] - _TWO_PI * math.floor(x[X_PSI] / _TWO_PI)
+    row[9] = x[X_U] * FT_PER_M
+    row[10] = x[X_V] * FT_PER_M
+    row[11] = x[X_W] * FT_PER_M
+    row[12] = x[X_P]
+    row[13] = x[X_Q]
+    row[14] = x[X_R]
+    row[15] = alpha
+    row[16] = beta
+    row[17] = delta[I_DT]
+    row[18] = delta[I_DE]
+    row[19] = delta[I_DA]
+    row[20] = delta[I_DR]
+    row[21] = chi_c
+    row[22] = v_c * FT_PER_M
+    row[23] = h_c * FT_PER_M
+    row[24] = energy_j * J_TO_FTLBF / P[P_ETA]
+    row[25] = x[R_H] * FT_PER_M
+    row[26] = x[R_V] * FT_PER_M
+
+
+# Carpenter & Kennedy (1994), "Fourth-order 2N-storage Runge-Kutta schemes", NASA TM-109112,
+# solution 3: five stages, fourth order, real-axis stability to about -4.66 (classical RK4:
+# -2.79). The extra stage buys a step twice as long on this stiff-ish closed loop (roll
+# subsidence up to ~30 1/s at the top of the envelope).
+_LSRK_A = np.array([
+    0.0,
+    -567301805773.0 / 1357537059087.0,
+    -2404267990393.0 / 2016746695238.0,
+    -3550918686646.0 / 2091501179385.0,
+    -1275806237668.0 / 842570457699.0,
+])
+_LSRK_B = np.array([
+    1432997174477.0 / 9575080441755.0,
+    5161836677717.0 / 13612068292357.0,
+    1720146321549.0 / 2090206949498.0,
+    3134564353537.0 / 4481467310338.0,
+    2277821191437.0 / 14882151754819.0,
+])
+_RK4_B = np.array([1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0])
+_RK4_C = np.array([0.0, 0.5, 0.5, 1.0])
+METHODS = ("lsrk45", "rk4")
+
+
+@njit(cache=True, error_model="numpy")
+def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, n_sub, sample_every, method, out):
+    """Fly the closed loop at a fixed step; write samples into ``out``; return (rows, status).
+
+    ``chi_cmd`` has one heading per second [rad], ``v_cmd``/``h_cmd`` one value per 5 s
+    [m/s, m]; ``n_sub`` steps per second; ``method`` 0 = 5-stage fourth-order low-storage RK
+    (Carpenter-Kennedy), 1 = classical RK4. A sample every ``sample_every`` steps, the first at
+    t = 0 and the last at the end (unless the flight diverges first). Energy (SPEC 3.4) is the
+    sum of positive increments of m g h + m Va^2 / 2 between steps.
+    """
+    nx = x0.shape[0]
+    x = x0.copy()
+    xt = np.empty(nx)
+    kk = np.empty(nx)
+    acc = np.empty(nx)
+    dy = np.zeros(nx)  # A_0 = 0, but 0 * garbage could be NaN
+    delta = np.empty(N_INPUT)
+    zdot = np.empty(3)
+    fm = np.empty(6)
+    n_sec = chi_cmd.shape[0]
+    dt = 1.0 / n_sub
+    n_stage = 5 if method == 0 else 4
+    mass = P[P_MASS]
+    g = P[P_G]
+    v_lo = 0.5 * A[A_ENV_LO]
+    v_hi = 1.5 * A[A_ENV_HI]
+    e_prev = 0.0
+    energy = 0.0
+    row = 0
+    step = 0
+    chi_c = chi_cmd[0]
+    v_c = v_cmd[0]
+    h_c = h_cmd[0]
+    for k in range(n_sec):
+        chi_c = chi_cmd[k]
+        v_c = v_cmd[k // 5]
+        h_c = h_cmd[k // 5]
+        for _s in range(n_sub):
+            # One call site for the (inlined) closed-loop derivative keeps the kernel small.
+            # (No array variables are re-bound inside the loop: that would cost NRT
+            # reference-count updates at every stage.)
+            for st in range(n_stage):
+                if method == 0 or st == 0:
+                    for i in range(nx):
+                        xt[i] = x[i]
+                va, alpha, beta = _closed_loop_rhs(xt, chi_c, v_c, h_c, P, A, S, delta, zdot,
+                                                   fm, kk)
+                if st == 0:
+                    # Step start: energy bookkeeping, sample, divergence check.
+                    e_now = mass * (g * (-x[X_PD]) + 0.5 * va * va)
+                    if step > 0 and e_now > e_prev:
+                        energy += e_now - e_prev
+                    e_prev = e_now
+                    if step % sample_every == 0:
+                        _write_sample(out[row], step * dt, x, kk, delta, va, alpha, beta,
+                                      chi_c, v_c, h_c, energy, P)
+                        row += 1
+                    if ((not (va > v_lo and va < v_hi)) or abs(x[X_PHI]) > 1.5
+                            or abs(x[X_THETA]) > 1.4):
+                        return row, 1
+                if method == 0:
+                    # 2N-storage update: dy = A_s dy + dt f; x += B_s dy.
+                    a_s = _LSRK_A[st]
+                    b_s = _LSRK_B[st]
+                    for i in range(nx):
+                        dy[i] = a_s * dy[i] + dt * kk[i]
+                        x[i] += b_s * dy[i]
+                else:
+                    # Classical RK4 written stage by stage: weights 1/6, 1/3, 1/3, 1/6.
+                    w_s = _RK4_B[st]
+                    if st == 0:
+                        for i in range(nx):
+                            acc[i] = w_s * kk[i]
+                    else:
+                        for i in range(nx):
+                            acc[i] += w_s * kk[i]
+                    if st < 3:
+                        c_n = _RK4_C[st + 1] * dt
+                        for i in range(nx):
+                            xt[i] = x[i] + c_n * kk[i]
+                    else:
+                        for i in range(nx):
+                            x[i] += dt * acc[i]
+            step += 1
+    va, alpha, beta = _closed_loop_rhs_call(x, chi_c, v_c, h_c, P, A, S, delta, zdot, fm, kk)
+    e_now = mass * (g * (-x[X_PD]) + 0.5 * va * va)
+    if step > 0 and e_now > e_prev:
+        energy += e_now - e_prev
+    status = 0
+    if not (va > v_lo and va < v_hi):
+        status = 1
+    if step % sample_every == 0 and row < out.shape[0]:
+        _write_sample(out[row], step * dt, x, kk, delta, va, alpha, beta,
+                      chi_c, v_c, h_c, energy, P)
+        row += 1
+    return row, status
+
+
+@njit(cache=True, error_model="numpy")
+def _initial_state(north, east, h, psi, va, P, A, S, x):
+    """Trimmed level flight at (va, h) heading psi, with bumpless integrator states.
+
+    Returns the trim residual norm (the table trim is used if Newton fails at this altitude).
+    """
+    # Seed from the schedule table (design altitude), then Newton at this altitude.
+    ng = int(A[A_NG])
+    ns = S.shape[0] // ng
+    z = np.empty(N_TRIM)
+    s = (va - A[A_VA0]) / A[A_DVA]
+    i = min(max(int(s), 0), ng - 2)
+    f1 = min(max(s - i, 0.0), 1.0)
+    f0 = 1.0 - f1
+    o0 = i * ns
+    o1 = o0 + ns
+    u_ = f0 * S[o0 + S_U] + f1 * S[o1 + S_U]
+    v_ = f0 * S[o0 + S_V] + f1 * S[o1 + S_V]
+    w_ = f0 * S[o0 + S_W] + f1 * S[o1 + S_W]
+    z[0] = math.atan2(w_, u_)
+    z[1] = math.asin(v_ / math.sqrt(u_ * u_ + v_ * v_ + w_ * w_))
+    for j in range(4):  # throttle, elevator, aileron, rudder
+        z[2 + j] = f0 * S[o0 + S_DT + j] + f1 * S[o1 + S_DT + j]
+    z_seed = z.copy()
+    res = _trim_newton(va, h, z, P, 20)
+    if not (res < 1e-8) or z[0] > 0.4 or abs(z[1]) > 0.3:
+        z[:] = z_seed
+    x12 = np.empty(12)
+    dtrim = np.empty(N_INPUT)
+    _trim_state(z, va, h, x12, dtrim)
+    for k in range(12):
+        x[k] = x12[k]
+    x[X_PN] = north
+    x[X_PE] = east
+    x[X_PSI] = psi
+    x[Z_PSI] = 0.0
+    x[Z_H] = 0.0
+    x[Z_V] = 0.0
+    x[R_H] = h
+    x[R_V] = va
+    # Bumpless start: the controller output is affine in the integrator states; choose them so
+    # that it reproduces the trim inputs (exact for the 2x2 longitudinal block, least squares
+    # for the single lateral integrator).
+    d0 = np.empty(N_INPUT)
+    d1 = np.empty(N_INPUT)
+    d2 = np.empty(N_INPUT)
+    zd = np.empty(3)
+    _control_call(x, psi, P, A, S, d0, zd)
+    x[Z_H] = 1e-3
+    _control_call(x, psi, P, A, S, d1, zd)
+    x[Z_H] = 0.0
+    x[Z_V] = 1e-3
+    _control_call(x, psi, P, A, S, d2, zd)
+    x[Z_V] = 0.0
+    a11 = (d1[I_DE] - d0[I_DE]) / 1e-3
+    a21 = (d1[I_DT] - d0[I_DT]) / 1e-3
+    a12 = (d2[I_DE] - d0[I_DE]) / 1e-3
+    a22 = (d2[I_DT] - d0[I_DT]) / 1e-3
+    r1 = dtrim[I_DE] - d0[I_DE]
+    r2 = dtrim[I_DT] - d0[I_DT]
+    det = a11 * a22 - a12 * a21
+    if abs(det) > 1e-12:
+        x[Z_H] = (r1 * a22 - a12 * r2) / det
+        x[Z_V] = (a11 * r2 - a21 * r1) / det
+    x[Z_PSI] = 1e-3
+    _control_call(x, psi, P, A, S, d1, zd)
+    x[Z_PSI] = 0.0
+    ga = (d1[I_DA] - d0[I_DA]) / 1e-3
+    gr = (d1[I_DR] - d0[I_DR]) / 1e-3
+    den = ga * ga + gr * gr
+    if den > 1e-12:
+        x[Z_PSI] = (ga * (dtrim[I_DA] - d0[I_DA]) + gr * (dtrim[I_DR] - d0[I_DR])) / den
+    return res
+
+
+@njit(cache=True, error_model="numpy")
+def _rhs_nb(x, chi_c, v_c, h_c, P, A, S):
+    """Compiled closed-loop derivative (allocating), for solve_ivp with a compiled rhs."""
+    out = np.empty(x.shape[0])
+    delta = np.empty(N_INPUT)
+    zdot = np.empty(3)
+    fm = np.empty(6)
+    _closed_loop_rhs_call(x, chi_c, v_c, h_c, P, A, S, delta, zdot, fm, out)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Public API.
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Trajectory:
+    """Sampled closed-loop flight.
+
+    Attributes
+    ----------
+    data : ndarray of shape (n_samples, n_columns)
+        Samples, row 0 at t = 0, in the units of ``columns`` (ft, ft/s, rad, ft*lbf).
+    columns : tuple of str
+        Column names (:data:`COLUMNS`), e.g. ``traj["east_ft"]``.
+    status : int
+        :data:`STATUS_OK`, or :data:`STATUS_DIVERGED` if the closed loop left the flight
+        envelope (airspeed below half / above 1.5x the envelope, |roll| > 86 deg,
+        |pitch| > 80 deg, or non-finite); the samples then stop early.
+    dt_s : float
+        Integrator step.
+    """
+
+    data: np.ndarray
+    columns: tuple[str, ...] = COLUMNS
+    status: int = STATUS_OK
+    dt_s: float = 1.0 / DEFAULT_STEPS_PER_SECOND
+
+    @property
+    def diverged(self) -> bool:
+        """True when the flight was stopped because the closed loop blew up."""
+        return self.status == STATUS_DIVERGED
+
+    @property
+    def energy_ft_lbf(self) -> float:
+        """Total dissipated energy (SPEC §3.4) at the last sample."""
+        return float(self.data[-1, _COL["energy_ft_lbf"]]) if len(self.data) else 0.0
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.data[:, self.columns.index(name)]
+
+    def __len__(self) -> int:
+        return self.data.shape[0]
+
+
+def _check_commands(model: ClosedLoopModel, heading, airspeed, alt, airspeed0, alt0):
+    chi = np.ascontiguousarray(heading, dtype=np.float64)
+    vc = np.ascontiguousarray(airspeed, dtype=np.float64)
+    hc = np.ascontiguousarray(alt, dtype=np.float64)
+    if chi.ndim != 1 or chi.size == 0:
+        raise ValueError("heading_cmd_rad: need a 1-D array with one value per second")
+    n5 = -(-chi.size // 5)
+    for name, arr in (("airspeed_cmd_fps", vc), ("alt_cmd_ft", hc)):
+        if arr.ndim != 1 or arr.size != n5:
+            raise ValueError(
+                f"{name}: need one value per 5 s, i.e. {n5} values for {chi.size} s, "
+                f"got shape {arr.shape}"
+            )
+    lo, hi = model.envelope_fps
+    tol = 1e-6
+    for name, arr in (("heading_cmd_rad", chi), ("airspeed_cmd_fps", vc), ("alt_cmd_ft", hc)):
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise ValueError(f"{name}[{bad[0]}] = {arr[bad[0]]} is not finite")
+    bad = np.flatnonzero((vc < lo - tol) | (vc > hi + tol))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(
+            f"airspeed_cmd_fps[{i}] = {vc[i]:.6g} ft/s is outside the trimmed envelope "
+            f"[{lo:.2f}, {hi:.2f}] ft/s of {model.params.name}"
+        )
+    bad = np.flatnonzero((hc < -1000.0) | (hc > 36000.0))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"alt_cmd_ft[{i}] = {hc[i]:.6g} ft is outside [-1000, 36000] ft")
+    if not (math.isfinite(airspeed0) and lo - tol <= airspeed0 <= hi + tol):
+        raise ValueError(
+            f"airspeed_fps = {airspeed0} ft/s (initial) is outside the trimmed envelope "
+            f"[{lo:.2f}, {hi:.2f}] ft/s of {model.params.name}"
+        )
+    if not (math.isfinite(alt0) and -1000.0 <= alt0 <= 36000.0):
+        raise ValueError(f"alt_ft = {alt0} ft (initial) is outside [-1000, 36000] ft")
+    return chi, np.clip(vc, lo, hi) * M_PER_FT, hc * M_PER_FT
+
+
+def initial_state(
+    model: ClosedLoopModel, *, east_ft: float, north_ft: float, alt_ft: float,
+    heading_rad: float, airspeed_fps: float,
+) -> np.ndarray:
+    """Closed-loop initial state: trimmed level flight, integrators set for a bumpless start.
+
+    Parameters
+    ----------
+    model : ClosedLoopModel
+        Aircraft and autopilot.
+    east_ft, north_ft, alt_ft : float
+        Position (ENU, ft).
+    heading_rad : float
+        Heading, clockwise from North.
+    airspeed_fps : float
+        Airspeed (inside ``model.envelope_fps``).
+
+    Returns
+    -------
+    ndarray of shape (17,)
+        SI state for :func:`simulate_into`.
+    """
+    lo, hi = model.envelope_fps
+    if not (lo - 1e-6 <= airspeed_fps <= hi + 1e-6):
+        raise ValueError(
+            f"airspeed_fps = {airspeed_fps} ft/s (initial) is outside the trimmed envelope "
+            f"[{lo:.2f}, {hi:.2f}] ft/s of {model.params.name}"
+        )
+    x0 = np.zeros(N_CL)
+    va = min(max(airspeed_fps, lo), hi) * M_PER_FT
+    _initial_state(north_ft * M_PER_FT, east_ft * M_PER_FT, alt_ft * M_PER_FT,
+                   float(heading_rad), va, model.p, model.ap, model.schedule_flat, x0)
+    return x0
+
+
+def _method_id(method: str) -> int:
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    return METHODS.index(method)
+
+
+def _steps(model: ClosedLoopModel, steps_per_second: int, sample_dt_s: float) -> int:
+    if int(steps_per_second) != steps_per_second or steps_per_second < 1:
+        raise ValueError(f"steps_per_second must be a positive integer, got {steps_per_second}")
+    every = round(sample_dt_s * steps_per_second)
+    if every < 1 or abs(every / steps_per_second - sample_dt_s) > 1e-9:
+        raise ValueError(
+            f"sample_dt_s = {sample_dt_s} must be a positive multiple of the step "
+            f"1/{steps_per_second} s"
+        )
+    return every
+
+
+def simulate_into(
+    model: ClosedLoopModel, x0: np.ndarray, heading_cmd_rad: np.ndarray,
+    airspeed_cmd_mps: np.ndarray, alt_cmd_m: np.ndarray, out: np.ndarray, *,
+    steps_per_second: int = DEFAULT_STEPS_PER_SECOND, sample_every: int = 1,
+    method: str = "lsrk45",
+) -> tuple[int, int]:
+    """Low-level entry for hot loops: no validation, SI commands, preallocated output.
+
+    Parameters
+    ----------
+    model : ClosedLoopModel
+        Aircraft and autopilot.
+    x0 : ndarray of shape (17,)
+        Initial closed-loop state from :func:`initial_state`.
+    heading_cmd_rad : ndarray of shape (N,)
+        Heading command per second (float64, contiguous).
+    airspeed_cmd_mps, alt_cmd_m : ndarray of shape (ceil(N/5),)
+        Airspeed [m/s] and altitude [m] commands per 5 s, already validated.
+    out : ndarray of shape (>= N*steps_per_second/sample_every + 1, len(COLUMNS))
+        Filled with samples in the :data:`COLUMNS` units.
+    steps_per_second : int, optional
+        Integrator steps per second.
+    sample_every : int, optional
+        Steps between samples.
+    method : {"lsrk45", "rk4"}, optional
+        Integrator: five-stage fourth-order low-storage Runge-Kutta (default) or classical RK4.
+
+    Returns
+    -------
+    tuple of int
+        ``(rows_written, status)``.
+    """
+    n, status = _run(x0, heading_cmd_rad, airspeed_cmd_mps, alt_cmd_m, model.p, model.ap,
+                     model.schedule_flat, int(steps_per_second), int(sample_every),
+                     _method_id(method), out)
+    return int(n), int(status)
+
+
+def simulate(
+    model: ClosedLoopModel, *, east_ft: float, north_ft: float, alt_ft: float,
+    heading_rad: float, airspeed_fps: float, heading_cmd_rad: np.ndarray,
+    airspeed_cmd_fps: np.ndarray, alt_cmd_ft: np.ndarray, sample_dt_s: float = 0.1,
+    steps_per_second: int = DEFAULT_STEPS_PER_SECOND, method: str = "lsrk45",
+) -> Trajectory:
+    """Fly one closed-loop mission from trimmed level flight.
+
+    Parameters
+    ----------
+    model : ClosedLoopModel
+        Aircraft and autopilot (:func:`planning.autopilot.closed_loop_model`).
+    east_ft, north_ft, alt_ft : float
+        Start position (ENU, ft).
+    heading_rad : float
+        Initial heading, clockwise from North.
+    airspeed_fps : float
+        Initial (trimmed) airspeed, inside ``model.envelope_fps``.
+    heading_cmd_rad : array_like of shape (N,)
+        Heading command for each 1 s interval; N is the mission time in seconds.
+    airspeed_cmd_fps, alt_cmd_ft : array_like of shape (ceil(N/5),)
+        Airspeed and altitude commands for each 5 s interval.
+    sample_dt_s : float, optional
+        Output sampling interval, a multiple of the step (default 0.1 s).
+    steps_per_second : int, optional
+        Integrator steps per second (default :data:`DEFAULT_STEPS_PER_SECOND`).
+    method : {"lsrk45", "rk4"}, optional
+        Fixed-step integrator (see :func:`simulate_into`).
+
+    Returns
+    -------
+    Trajectory
+        ``N / sample_dt_s + 1`` samples unless the flight diverged (then fewer, and
+        ``status == STATUS_DIVERGED``).
+
+    Raises
+    ------
+    ValueError
+        If a command or the initial condition is non-finite or outside the trimmed envelope;
+        the message names the offending array, index and value.
+    """
+    chi, vc, hc = _check_commands(model, heading_cmd_rad, airspeed_cmd_fps, alt_cmd_ft,
+                                  float(airspeed_fps), float(alt_ft))
+    every = _steps(model, steps_per_second, sample_dt_s)
+    x0 = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
+                       heading_rad=heading_rad, airspeed_fps=airspeed_fps)
+    n_rows = chi.size * steps_per_second // every + 1
+    out = np.empty((n_rows, N_COL))
+    n, status = simulate_into(model, x0, chi, vc, hc, out, steps_per_second=steps_per_second,
+                              sample_every=every, method=method)
+    return Trajectory(out[:n], COLUMNS, status, 1.0 / steps_per_second)
+
+
+def simulate_reference(
+    model: ClosedLoopModel, *, east_ft: float, north_ft: float, alt_ft: float,
+    heading_rad: float, airspeed_fps: float, heading_cmd_rad: np.ndarray,
+    airspeed_cmd_fps: np.ndarray, alt_cmd_ft: np.ndarray, sample_dt_s: float = 1.0,
+    method: str = "DOP853", rtol: float = 1e-9, atol: float | None = None,
+    python: bool = True,
+) -> Trajectory:
+    """The same closed loop integrated by ``scipy.integrate.solve_ivp`` (reference).
+
+    Each 1 s command interval is a separate ``solve_ivp`` call, so the zero-order-hold
+    command discontinuities are honoured exactly as in the fixed-step kernel. The energy
+    column is accumulated from the samples only (coarser than the kernel's per-step sum).
+
+    Parameters
+    ----------
+    model : ClosedLoopModel
+        Aircraft and autopilot.
+    east_ft, north_ft, alt_ft, heading_rad, airspeed_fps : float
+        Initial condition, as for :func:`simulate`.
+    heading_cmd_rad, airspeed_cmd_fps, alt_cmd_ft : array_like
+        Commands, as for :func:`simulate`.
+    sample_dt_s : float, optional
+        Sampling interval; must divide 1 s (default 1 s).
+    method : str, optional
+        ``solve_ivp`` method (default DOP853).
+    rtol : float, optional
+        Relative tolerance.
+    atol : float, optional
+        Absolute tolerance in SI units (default ``rtol * 1e-2``).
+    python : bool, optional
+        True (default): the derivative and control law run as plain Python (lists and the
+        ``math`` module); False: the numba-compiled derivative is called instead.
+
+    Returns
+    -------
+    Trajectory
+    """
+    from scipy.integrate import solve_ivp
+
+    chi, vc, hc = _check_commands(model, heading_cmd_rad, airspeed_cmd_fps, alt_cmd_ft,
+                                  float(airspeed_fps), float(alt_ft))
+    per = round(1.0 / sample_dt_s)
+    if per < 1 or abs(per * sample_dt_s - 1.0) > 1e-9:
+        raise ValueError("sample_dt_s must divide 1 s")
+    x = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
+                      heading_rad=heading_rad, airspeed_fps=airspeed_fps)
+    atol = rtol * 1e-2 if atol is None else atol
+    rhs_py = python_twin(_closed_loop_rhs)
+    if python:
+        P, A, S = model.p.tolist(), model.ap.tolist(), model.schedule_flat.tolist()
+        delta, zdot, fm = [0.0] * 4, [0.0] * 3, [0.0] * 6
+
+        def rhs(_t, y, chi_c, v_c, h_c):
+            out = [0.0] * N_CL
+            rhs_py(y.tolist(), chi_c, v_c, h_c, P, A, S, delta, zdot, fm, out)
+            return out
+    else:
+        P, A, S = model.p, model.ap, model.schedule_flat
+
+        def rhs(_t, y, chi_c, v_c, h_c):
+            return _rhs_nb(y, chi_c, v_c, h_c, P, A, S)
+
+    write_py = python_twin(_write_sample)
+    rows = []
+    dx = np.empty(N_CL)
+    dl, zd, fm2 = np.empty(N_INPUT), np.empty(3), np.empty(6)
+    energy = 0.0
+    e_prev = None
+    mass, g = model.p[P_MASS], model.p[P_G]
+    status = STATUS_OK
+
+    def sample(t, y, chi_c, v_c, h_c):
+        nonlocal energy, e_prev
+        va, al, be = rhs_py(y, chi_c, v_c, h_c, model.p, model.ap, model.schedule_flat,
+                            dl, zd, fm2, dx)
+        e_now = mass * (g * (-y[X_PD]) + 0.5 * va * va)
+        if e_prev is not None and e_now > e_prev:
+            energy += e_now - e_prev
+        e_prev = e_now
+        row = np.empty(N_COL)
+        write_py(row, t, y, dx, dl, va, al, be, chi_c, v_c, h_c, energy, model.p)
+        rows.append(row)
+
+    for k in range(chi.size):
+        args = (float(chi[k]), float(vc[k // 5]), float(hc[k // 5]))
+        t_eval = k + np.arange(per + 1) / per
+        t_eval[-1] = k + 1.0
+        sol = solve_ivp(rhs, (k, k + 1.0), x, method=method, rtol=rtol, atol=atol,
+                        t_eval=t_eval, args=args)
+        if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
+            status = STATUS_DIVERGED
+            break
+        for j in range(per):
+            sample(float(sol.t[j]), sol.y[:, j], *args)
+        x = sol.y[:, -1].copy()
+    if status == STATUS_OK:
+        sample(float(chi.size), x, *args)
+    return Trajectory(np.array(rows), COLUMNS, status, float("nan"))
+
+def manoeuvre_commands(
+    duration_s: int = 600, *, airspeed_fps: tuple[float, float] = (60.0, 95.0),
+    alt_ft: float = 2000.0, seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A deterministic, realistic command schedule with turns, climbs and speed changes.
+
+    Every 20–60 s a new heading (steps of 30–150 deg, sometimes as a per-second ramp like the
+    GA's heading genes), every 25–60 s a new airspeed inside ``airspeed_fps`` (steps of at most
+    20 ft/s) and a new altitude within +-300 ft of ``alt_ft`` (steps of at most 200 ft).
+
+    Parameters
+    ----------
+    duration_s : int, optional
+        Mission length in seconds.
+    airspeed_fps : tuple of float, optional
+        Airspeed command range.
+    alt_ft : float, optional
+        Base altitude.
+    seed : int, optional
+        Random seed.
+
+    Returns
+    -------
+    heading_cmd_rad, airspeed_cmd_fps, alt_cmd_ft : ndarray
+        Per-second headings and per-5-s airspeeds and altitudes.
+    """
+    rng = np.random.default_rng(seed)
+    n = int(duration_s)
+    n5 = -(-n // 5)
+    chi = np.empty(n)
+    t, h = 0, 0.0
+    while t < n:
+        leg = int(rng.integers(20, 61))
+        turn = math.radians(rng.uniform(30.0, 150.0)) * rng.choice((-1.0, 1.0))
+        ramp = int(rng.integers(1, 16)) if rng.random() < 0.5 else 1
+        for j in range(min(leg, n - t)):
+            chi[t + j] = h + turn * min(1.0, (j + 1) / ramp)
+        h += turn
+        t += leg
+    v = np.empty(n5)
+    a = np.empty(n5)
+    lo, hi = airspeed_fps
+    cur_v, cur_a = 0.5 * (lo + hi), alt_ft
+    i = 0
+    while i < n5:
+        blk = int(rng.integers(5, 13))
+        cur_v = float(np.clip(cur_v + rng.uniform(-20.0, 20.0), lo, hi))
+        cur_a = float(np.clip(cur_a + rng.uniform(-200.0, 200.0), alt_ft - 300, alt_ft + 300))
+        v[i:i + blk] = cur_v
+        a[i:i + blk] = cur_a
+        i += blk
+    return np.mod(chi, 2 * math.pi), v, a

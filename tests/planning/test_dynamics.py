@@ -1,0 +1,81 @@
+import math
+
+import numpy as np
+import pytest
+
+from planning import dynamics as dyn
+from planning.aircraft import load_aircraft
+from planning.autopilot import _eom_nb
+
+
+@pytest.fixture(scope="module")
+def p():
+    return load_aircraft("aerosonde").to_array()
+
+
+def _state(rng):
+    x = np.zeros(12)
+    x[0:3] = rng.uniform(-500, 500, 3)
+    x[2] = -600.0
+    x[3:6] = [24.0, rng.uniform(-1, 1), rng.uniform(-1, 2)]
+    x[6:9] = rng.uniform(-0.5, 0.5, 3)
+    x[9:12] = rng.uniform(-0.3, 0.3, 3)
+    return x
+
+
+def test_numba_and_python_twins_agree(p):
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        x = _state(rng)
+        d = np.array([rng.uniform(0, 1), *rng.uniform(-0.4, 0.4, 3)])
+        py = dyn.derivatives(x, d, p, saturate=False)  # plain Python (register_jitable)
+        nb = _eom_nb(x, d, p)
+        np.testing.assert_allclose(nb, py, rtol=1e-13, atol=1e-13)
+
+
+def test_python_path_really_is_python(p):
+    # the twin is a plain function whose callees are plain functions too
+    import types
+
+    twin = dyn.python_twin(dyn._eom)
+    assert isinstance(twin, types.FunctionType)
+    assert isinstance(twin.__globals__["_fm_core"], types.FunctionType)
+    assert isinstance(twin.__globals__["_fm_core"].__globals__["_propeller"], types.FunctionType)
+    out = [0.0] * 12
+    twin(list(_state(np.random.default_rng(0))), [0.5, 0, 0, 0], list(p), [0.0] * 6, out)
+    assert all(isinstance(v, float) for v in out)
+
+
+def test_kinematics_and_gravity(p):
+    # Straight along the body x axis, heading east, level: position rate is (0, Va, 0).
+    x = np.zeros(12)
+    x[2] = -100.0
+    x[3] = 20.0
+    x[8] = math.pi / 2
+    f = dyn.derivatives(x, np.array([0.0, 0.0, 0.0, 0.0]), p)
+    np.testing.assert_allclose(f[0:3], [0.0, 20.0, 0.0], atol=1e-12)
+    # No lift at alpha = -C_L0/C_La... gravity acts along body z when level.
+    assert f[5] > 0  # w-dot: lift at alpha = 0 is C_L0 > 0 but too small at 20 m/s -> sinks
+
+
+def test_symmetric_state_has_only_propeller_roll_moment(p):
+    x = np.zeros(12)
+    x[2] = -100.0
+    x[3] = 25.0
+    fm0 = dyn.forces_moments(x, np.array([0.0, -0.1, 0, 0]), p)
+    assert abs(fm0[1]) < 1e-12 and abs(fm0[5]) < 1e-12
+    t, q, om = dyn.propeller(25.0, 0.8, p, altitude_m=100.0)
+    assert t > 0 and q > 0 and om > 0
+    fm = dyn.forces_moments(x, np.array([0.8, -0.1, 0, 0]), p)
+    q0 = dyn.propeller(25.0, 0.0, p, altitude_m=100.0)[1]
+    assert fm[3] == pytest.approx(fm0[3] - q + q0, rel=1e-9)
+
+
+def test_propeller_monotone_in_throttle(p):
+    thrusts = [dyn.propeller(25.0, d, p)[0] for d in np.linspace(0.2, 1.0, 9)]
+    assert np.all(np.diff(thrusts) > 0)
+
+
+def test_saturation(p):
+    s = dyn.saturate_inputs(np.array([1.5, -1.0, 0.9, -0.1]), p)
+    np.testing.assert_allclose(s, [1.0, -math.radians(30), math.radians(30), -0.1])
