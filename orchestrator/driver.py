@@ -254,8 +254,9 @@ class _RaySession:
         if address:
             ray.init(address=address, log_to_driver=True)
         else:
-            ray.init(num_cpus=self.cpus or os.cpu_count(), include_dashboard=False,
-                     _node_ip_address="127.0.0.1", log_to_driver=True)
+            from orchestrator.local_ray import start_local_ray
+
+            start_local_ray(self.cpus or os.cpu_count() or 1)
         self.started = True
         return self
 
