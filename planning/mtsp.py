@@ -39,9 +39,9 @@ from planning.mtsp_operators import (
 __all__ = [
     "GenerationStats",
     "InfeasibleAssignmentError",
+    "MtspGaParams",
     "MtspProblem",
     "MtspResult",
-    "MtspGaParams",
     "UavAssignment",
     "check_feasibility",
     "cruise_airspeed_fps",

@@ -23,8 +23,8 @@ import numpy as np
 
 from planning.distances import distance_matrix
 from planning.mtsp import (
-    MtspProblem,
     MtspGaParams,
+    MtspProblem,
     problem_from_scenario,
     scenario_points,
     solve_mtsp,

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from orchestrator.assign import assign_command
-from planning.mtsp import MtspProblem, MtspGaParams, solve_mtsp
+from planning.mtsp import MtspGaParams, MtspProblem, solve_mtsp
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = ROOT / "scenarios" / "tiny.yaml"

@@ -13,9 +13,9 @@ import pytest
 from planning.distances import distance_matrix
 from planning.mtsp import (
     InfeasibleAssignmentError,
+    MtspGaParams,
     MtspProblem,
     MtspResult,
-    MtspGaParams,
     check_feasibility,
     problem_from_scenario,
     scenario_points,
