@@ -23,8 +23,8 @@ The tables are cached in a JSON file keyed by the SHA-256 of the parameter set a
 then ``$UAVPLAN_CACHE`` or ``~/.cache/uavplan``; a missing table is designed (a few seconds)
 and written atomically to the user cache.
 
-Control law (continuous time, evaluated at every derivative call)
------------------------------------------------------------------
+Control law (designed in continuous time, flown as a digital autopilot)
+----------------------------------------------------------------------
 Controller states: ``int dpsi``, ``int dh``, ``int dVa`` and two reference states, ``h_ref``
 and ``V_ref``. The references follow the piecewise-constant commands through first-order,
 rate-limited filters (``dh_ref/dt = sat(k_h (h_cmd - h_ref), max climb rate)``, likewise for
@@ -36,7 +36,13 @@ them, which bounds bank angle and pitch in large manoeuvres. Outputs are saturat
 Anti-windup is conditional integration: an integrator fades out as its error approaches its
 limit, and as an actuator it pushes further into saturation goes past that limit (sign test on
 ``-K[k, j] * e_j``). All limiters and gates are smooth (``sat(e, L) = e / sqrt(1 + (e/L)^2)``,
-C1 fades) rather than hard switches, so the fixed-step integrator keeps its fourth order.
+C1 fades) rather than hard switches.
+
+The simulator runs it as a sampled-data (digital) autopilot at the integration rate
+(``planning.simulate.DEFAULT_STEPS_PER_SECOND``): :func:`_control_step` once at the start of
+every step, its outputs and the controller-state rates held over the step
+(:func:`_held_rhs`). :func:`_closed_loop_rhs` is the continuous-time loop of the design
+(linearization tests).
 """
 
 from __future__ import annotations
@@ -81,6 +87,7 @@ from planning.dynamics import (
     X_W,
     _eom,
     _eom_call,
+    _eom_held,
 )
 from planning.trim import TrimPoint, trim_envelope, trim_grid
 
@@ -309,18 +316,54 @@ def _control(x, chi_c, P, A, S, delta, zdot):
 
 
 @njit(inline="always")
-def _closed_loop_rhs(x, chi_c, v_c, h_c, P, A, S, delta, zdot, fm, out):
-    """Closed-loop derivative of the 17-element state into ``out``; inputs into ``delta``.
+def _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot):
+    """The digital autopilot's update at the start of a step.
 
-    Commands: heading ``chi_c`` [rad], airspeed ``v_c`` [m/s], altitude ``h_c`` [m], held
-    constant by the caller over each command interval. Returns ``(va, alpha, beta)``.
+    :func:`_control` plus the rates of the two reference filters into ``zdot[3:5]``
+    (``zdot`` has five elements). Commands: heading ``chi_c`` [rad], airspeed ``v_c``
+    [m/s], altitude ``h_c`` [m].
+    """
+    _control(x, chi_c, P, A, S, delta, zdot)
+    # Rate-limited first-order reference filters for altitude and airspeed.
+    zdot[3] = _soft_clip(A[A_KH] * (h_c - x[R_H]), A[A_CLIMB])
+    zdot[4] = _soft_clip(A[A_KV] * (v_c - x[R_V]), A[A_ACC])
+
+
+@njit(inline="always")
+def _held_rhs(x, delta, zdot, hold, P, fm, out):
+    """Closed-loop derivative with the autopilot outputs held (one sampled-data step).
+
+    ``delta`` (saturated inputs) and ``zdot`` (rates of the three integrators and the two
+    reference filters) come from :func:`_control_step` at the start of the step and are
+    constant over it (a digital autopilot: its states advance by ``dt * zdot`` per step);
+    the aircraft evolves continuously. ``hold`` holds the expansions of the density and the
+    attitude trigonometry about the step-start state
+    (:func:`planning.dynamics._step_expansion`, exact to machine precision over a step).
+    Writes all 17 rates into ``out``; returns ``(va, alpha, beta)``.
+    """
+    va, alpha, beta = _eom_held(x, delta, P, hold, fm, out)
+    out[Z_PSI] = zdot[0]
+    out[Z_H] = zdot[1]
+    out[Z_V] = zdot[2]
+    out[R_H] = zdot[3]
+    out[R_V] = zdot[4]
+    return va, alpha, beta
+
+
+@njit(inline="always")
+def _closed_loop_rhs(x, chi_c, v_c, h_c, P, A, S, delta, zdot, fm, out):
+    """Continuous-time closed-loop derivative of the 17-element state into ``out``.
+
+    The controller evaluated at ``x`` itself (the continuous design the LQR assumes; used for
+    the linearization tests). The simulator flies the sampled-data loop instead
+    (:func:`_control` once per step, then :func:`_held_rhs`). Commands: heading ``chi_c``
+    [rad], airspeed ``v_c`` [m/s], altitude ``h_c`` [m]. Returns ``(va, alpha, beta)``.
     """
     _control(x, chi_c, P, A, S, delta, zdot)
     va, alpha, beta = _eom(x, delta, P, fm, out)
     out[Z_PSI] = zdot[0]
     out[Z_H] = zdot[1]
     out[Z_V] = zdot[2]
-    # Rate-limited first-order reference filters for altitude and airspeed.
     out[R_H] = _soft_clip(A[A_KH] * (h_c - x[R_H]), A[A_CLIMB])
     out[R_V] = _soft_clip(A[A_KV] * (v_c - x[R_V]), A[A_ACC])
     return va, alpha, beta
@@ -330,6 +373,18 @@ def _closed_loop_rhs(x, chi_c, v_c, h_c, P, A, S, delta, zdot, fm, out):
 def _control_call(x, chi_c, P, A, S, delta, zdot):
     """:func:`_control` behind a real call (not inlined), for code off the hot path."""
     _control(x, chi_c, P, A, S, delta, zdot)
+
+
+@njit(error_model="numpy")
+def _held_rhs_call(x, delta, zdot, hold, P, fm, out):
+    """:func:`_held_rhs` behind a real call (not inlined), for code off the hot path."""
+    return _held_rhs(x, delta, zdot, hold, P, fm, out)
+
+
+@njit(error_model="numpy")
+def _control_step_call(x, chi_c, v_c, h_c, P, A, S, delta, zdot):
+    """:func:`_control_step` behind a real call (not inlined), for code off the hot path."""
+    _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
 
 
 @njit(error_model="numpy")

@@ -99,7 +99,7 @@ from planning.aircraft import (
     P_THR_MIN,
     AircraftParams,
 )
-from planning.atmosphere import _density_ratio
+from planning.atmosphere import _EXPONENT, _H_TROPOPAUSE, _K_H, _density_ratio
 
 __all__ = [
     "INPUT_NAMES",
@@ -207,6 +207,13 @@ def _propeller(va, dt, rho, P):
 @njit(inline="always")
 def _fm_core(x, delta, P, fm, sphi, cphi, sth, cth):
     """Forces and moments given the attitude trigonometry; returns ``(va, alpha, beta)``."""
+    return _fm_core_rho(x, delta, P, P[P_RHO] * _density_ratio(-x[X_PD]), fm, sphi, cphi,
+                        sth, cth)
+
+
+@njit(inline="always")
+def _fm_core_rho(x, delta, P, rho, fm, sphi, cphi, sth, cth):
+    """:func:`_fm_core` with the air density ``rho`` [kg/m^3] given."""
     u = x[X_U]
     v = x[X_V]
     w = x[X_W]
@@ -218,7 +225,6 @@ def _fm_core(x, delta, P, fm, sphi, cphi, sth, cth):
     da = delta[I_DA]
     dr = delta[I_DR]
 
-    rho = P[P_RHO] * _density_ratio(-x[X_PD])
     uw2 = u * u + w * w
     va2 = uw2 + v * v
     va = math.sqrt(va2)
@@ -303,16 +309,66 @@ def _eom(x, delta, P, fm, out):
 
     Returns ``(va, alpha, beta)``.
     """
+    return _eom_rho(x, delta, P, P[P_RHO] * _density_ratio(-x[X_PD]), fm, out)
+
+
+N_HOLD = 5  # length of the step-start expansion vector (_step_expansion)
+
+
+@njit(inline="always")
+def _step_expansion(x, P, hold):
+    """Cubic Taylor expansion of the ISA density about the step-start altitude, into ``hold``.
+
+    ``hold = (h0, rho(h0), c1, c2, c3)`` with ``h0 = -x[down]`` and
+    ``rho(h) = rho(h0) (1 + c1 d + c2 d^2 + c3 d^3)``, ``d = h - h0``. For
+    ``sigma = (1 - K h)^n`` the relative truncation error is
+    ``C(n, 4) (K d / (1 - K h0))^4`` ~ 1e-18 (d / 1 m)^4, so over one integration step (an
+    aircraft climbs or sinks well under a metre in 0.05 s) it is the exact density to machine
+    precision, for one power per step instead of one per derivative evaluation. Constant above
+    the tropopause.
+    """
+    h0 = -x[X_PD]
+    hold[0] = h0
+    hold[1] = P[P_RHO] * _density_ratio(h0)
+    if h0 > _H_TROPOPAUSE:
+        hold[2] = 0.0
+        hold[3] = 0.0
+        hold[4] = 0.0
+    else:
+        e = _K_H / (1.0 - _K_H * h0)
+        n = _EXPONENT
+        hold[2] = -n * e
+        hold[3] = 0.5 * n * (n - 1.0) * e * e
+        hold[4] = -n * (n - 1.0) * (n - 2.0) / 6.0 * e * e * e
+
+
+@njit(inline="always")
+def _density_at(h, hold):
+    """Density [kg/m^3] at ``h`` [m] from :func:`_step_expansion`'s ``hold``."""
+    d = h - hold[0]
+    return hold[1] * (1.0 + d * (hold[2] + d * (hold[3] + d * hold[4])))
+
+
+@njit(inline="always")
+def _eom_held(x, delta, P, hold, fm, out):
+    """:func:`_eom` with the density from :func:`_step_expansion` (simulator stages)."""
+    return _eom_rho(x, delta, P, _density_at(-x[X_PD], hold), fm, out)
+
+
+@njit(inline="always")
+def _eom_rho(x, delta, P, rho, fm, out):
+    """:func:`_eom` with the air density ``rho`` [kg/m^3] given."""
     phi = x[X_PHI]
     theta = x[X_THETA]
     psi = x[X_PSI]
-    sphi = math.sin(phi)
-    cphi = math.cos(phi)
-    sth = math.sin(theta)
-    cth = math.cos(theta)
-    spsi = math.sin(psi)
-    cpsi = math.cos(psi)
-    va, alpha, beta = _fm_core(x, delta, P, fm, sphi, cphi, sth, cth)
+    return _eom_trig(x, delta, P, rho, math.sin(phi), math.cos(phi), math.sin(theta),
+                     math.cos(theta), math.sin(psi), math.cos(psi), fm, out)
+
+
+@njit(inline="always")
+def _eom_trig(x, delta, P, rho, sphi, cphi, sth, cth, spsi, cpsi, fm, out):
+    """:func:`_eom` given the density and the sines/cosines of the Euler angles."""
+    va, alpha, beta = _fm_core_rho(x, delta, P, rho, fm, sphi, cphi, sth, cth)
     u = x[X_U]
     v = x[X_V]
     w = x[X_W]

@@ -801,7 +801,7 @@ class Evaluator:
     """Hot-loop evaluation with a reused trajectory buffer (what evaluator actors hold).
 
     Same results as :func:`evaluate`; the simulator writes into one preallocated buffer
-    (``planning.simulate.simulate_into``) instead of a fresh 4 MB array per call. One
+    (``planning.simulate.simulate(..., out=)``) instead of a fresh array per call. One
     evaluator per thread (the buffer is shared between calls); pickles without its buffer.
 
     Parameters
@@ -826,37 +826,25 @@ class Evaluator:
 
     def fly(self, task: UavTask, commands, *, copy: bool = True):
         """Fly the commands; ``copy=False`` returns a view of the reused buffer."""
-        from planning.simulate import (
-            COLUMNS,
-            DEFAULT_STEPS_PER_SECOND,
-            Trajectory,
-            initial_state,
-            simulate_into,
-        )
+        from planning.simulate import COLUMNS, DEFAULT_STEPS_PER_SECOND, Trajectory, simulate
 
         if self.model is None:
             self.model = default_model(self.arrays)
         c = Commands.of(commands)
         sps = DEFAULT_STEPS_PER_SECOND
-        every = round(self.sample_dt_s * sps)
-        n_rows = c.heading_cmd_rad.size * sps // every + 1
+        n_rows = c.heading_cmd_rad.size * sps // round(self.sample_dt_s * sps) + 1
         if self._buffer is None or self._buffer.shape[0] < n_rows:
             self._buffer = np.empty((n_rows, len(COLUMNS)))
-        lo, hi = self.model.envelope_fps
-        v = c.airspeed_cmd_fps
-        if v.size and (v.min() < lo - 1e-6 or v.max() > hi + 1e-6):
-            raise ValueError(f"airspeed_cmd_fps outside the trimmed envelope [{lo:.2f}, {hi:.2f}]"
-                             f" ft/s (got {v.min():.6g}..{v.max():.6g})")
         e, n, a = task.start
-        x0 = initial_state(self.model, east_ft=e, north_ft=n, alt_ft=a,
-                           heading_rad=task.start_heading_rad,
-                           airspeed_fps=task.start_airspeed_fps)
-        rows, status = simulate_into(self.model, x0, c.heading_cmd_rad,
-                                     np.clip(c.airspeed_cmd_fps, lo, hi) * 0.3048,
-                                     c.alt_cmd_ft * 0.3048, self._buffer,
-                                     steps_per_second=sps, sample_every=every)
-        data = self._buffer[:rows]
-        return Trajectory(data.copy() if copy else data, COLUMNS, status, 1.0 / sps)
+        traj = simulate(self.model, east_ft=e, north_ft=n, alt_ft=a,
+                        heading_rad=task.start_heading_rad,
+                        airspeed_fps=task.start_airspeed_fps,
+                        heading_cmd_rad=c.heading_cmd_rad, airspeed_cmd_fps=c.airspeed_cmd_fps,
+                        alt_cmd_ft=c.alt_cmd_ft, sample_dt_s=self.sample_dt_s,
+                        steps_per_second=sps, out=self._buffer)
+        if not copy:
+            return traj
+        return Trajectory(traj.data.copy(), COLUMNS, traj.status, traj.dt_s)
 
     def evaluate(self, task: UavTask, commands, weights: Weights, *, info_dt_s: float = 1.0,
                  keep_trajectory: bool = False, keep_coverage: bool = False) -> Evaluation:

@@ -2,21 +2,28 @@
 
 The aircraft (:mod:`planning.dynamics`) under its gain-scheduled LQR autopilot
 (:mod:`planning.autopilot`) is flown along piecewise-constant commands (zero-order hold):
-heading every 1 s (paper §5.1), airspeed and altitude every 5 s (§5.2). The integrator is a
-fixed-step fourth-order Runge-Kutta method — by default the five-stage low-storage scheme of
-Carpenter & Kennedy (1994), whose real-axis stability interval (-4.66) is 1.7x that of
-classical RK4, so that ``dt = 0.1 s`` stays stable on the fast roll mode at the top of the
-envelope; classical RK4 is available as ``method="rk4"``. ``dt = 1 / steps_per_second``
-divides the command grid, so command discontinuities fall on step boundaries. The default step
-was chosen by measuring the error against ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-9)
-over a 600 s manoeuvring flight (see ``docs/decisions.md``, "Flight model").
+heading every 1 s (paper §5.1), airspeed and altitude every 5 s (§5.2).
+
+The autopilot is digital (sampled-data) and runs at the integration rate
+``steps_per_second`` (default :data:`DEFAULT_STEPS_PER_SECOND` = 20 Hz): at the start of every
+step the control law is evaluated once (gain interpolation, control law, saturation,
+anti-windup decision, reference-filter rates), and the four inputs and the five
+controller-state rates are held over the step while a fixed-step Runge-Kutta method
+integrates the aircraft. By default Ralston's three-stage third-order scheme
+(``method="rk3"``); classical RK4 and the five-stage low-storage RK4 of Carpenter & Kennedy
+(1994) are options. ``dt = 1 / steps_per_second`` divides the command grid, so command
+discontinuities fall on step boundaries. The rate and scheme were chosen by measurement: a
+10 Hz autopilot is unstable at the top of the envelope (the one-step map of the sampled-data
+roll loop has an eigenvalue of modulus 1.24), 20 Hz is stable everywhere, and rk3 at 0.05 s
+stays within ~0.01 ft of ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-9) on the same
+sampled-data loop over a 600 s manoeuvring flight (see ``docs/decisions-flight.md``).
 
 Units: SI inside, feet at this boundary (inputs converted once on entry, samples written in
 feet by the kernel). Ground frame East-North-Up; heading clockwise from North.
 
-The kernel evaluates the same derivative and control law (``@njit(inline="always")`` functions)
-that the Python reference (:func:`simulate_reference`) runs as plain Python through
-:func:`planning.dynamics.python_twin`.
+The kernel evaluates the same held-input derivative and control law
+(``@njit(inline="always")`` functions) that the Python reference (:func:`simulate_reference`)
+runs as plain Python through :func:`planning.dynamics.python_twin`.
 """
 
 from __future__ import annotations
@@ -45,15 +52,19 @@ from planning.autopilot import (
     Z_PSI,
     Z_V,
     ClosedLoopModel,
-    _closed_loop_rhs,
     _closed_loop_rhs_call,
     _control_call,
+    _control_step,
+    _control_step_call,
+    _held_rhs,
+    _held_rhs_call,
 )
 from planning.dynamics import (
     I_DA,
     I_DE,
     I_DR,
     I_DT,
+    N_HOLD,
     N_INPUT,
     X_P,
     X_PD,
@@ -67,6 +78,7 @@ from planning.dynamics import (
     X_U,
     X_V,
     X_W,
+    _step_expansion,
     python_twin,
 )
 from planning.trim import N_TRIM, _trim_newton, _trim_state
@@ -88,7 +100,8 @@ __all__ = [
 M_PER_FT = 0.3048
 FT_PER_M = 1.0 / M_PER_FT
 J_TO_FTLBF = 0.7375621492772654
-DEFAULT_STEPS_PER_SECOND = 10  # dt = 0.1 s with "lsrk45"; see module docstring
+DEFAULT_STEPS_PER_SECOND = 20  # dt = 0.05 s, also the autopilot's rate; see module docstring
+DEFAULT_METHOD = "rk3"
 
 STATUS_OK = 0
 STATUS_DIVERGED = 1
@@ -163,33 +176,91 @@ _LSRK_B = np.array([
     3134564353537.0 / 4481467310338.0,
     2277821191437.0 / 14882151754819.0,
 ])
+# Explicit RK schemes whose Butcher matrix is a sub-diagonal (stage s+1 evaluates at
+# x + C[s+1] dt k_s): classical RK4 (weights 1/6, 1/3, 1/3, 1/6) and Ralston's third-order
+# method (1975; minimum error bound among 3-stage third-order schemes; weights 2/9, 1/3, 4/9).
 _RK4_B = np.array([1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0])
 _RK4_C = np.array([0.0, 0.5, 0.5, 1.0])
-METHODS = ("lsrk45", "rk4")
+_RK3_B = np.array([2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0, 0.0])
+_RK3_C = np.array([0.0, 0.5, 0.75, 0.0])
+METHODS = ("lsrk45", "rk4", "rk3")
+
+
+@njit(inline="always")
+def _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, fm):
+    """Advance ``x`` by one step of ``dt`` with the autopilot outputs held.
+
+    On entry ``kk`` holds the derivative at ``x`` (stage 0, already evaluated by the caller for
+    the bookkeeping); the remaining stages evaluate :func:`_held_rhs` with the same ``delta``
+    and ``zdot``. ``method`` 0 = Carpenter-Kennedy 5-stage low-storage RK4, 1 = classical RK4.
+    """
+    nx = x.shape[0]
+    n_stage = 5 if method == 0 else (4 if method == 1 else 3)
+    for st in range(n_stage):
+        if st > 0:
+            # One call site for the (inlined) derivative keeps the kernel small. (No array
+            # variables are re-bound inside the loop: that would cost NRT reference-count
+            # updates at every stage.)
+            if method == 0:
+                for i in range(nx):
+                    xt[i] = x[i]
+            _held_rhs(xt, delta, zdot, hold, P, fm, kk)
+        if method == 0:
+            # 2N-storage update: dy = A_s dy + dt f; x += B_s dy.
+            a_s = _LSRK_A[st]
+            b_s = _LSRK_B[st]
+            if st == 0:
+                for i in range(nx):
+                    dy[i] = dt * kk[i]
+                    x[i] += b_s * dy[i]
+            else:
+                for i in range(nx):
+                    dy[i] = a_s * dy[i] + dt * kk[i]
+                    x[i] += b_s * dy[i]
+        else:
+            # Classical RK4 or Ralston RK3, written stage by stage.
+            w_s = _RK4_B[st] if method == 1 else _RK3_B[st]
+            if st == 0:
+                for i in range(nx):
+                    acc[i] = w_s * kk[i]
+            else:
+                for i in range(nx):
+                    acc[i] += w_s * kk[i]
+            if st < n_stage - 1:
+                c_n = (_RK4_C[st + 1] if method == 1 else _RK3_C[st + 1]) * dt
+                for i in range(nx):
+                    xt[i] = x[i] + c_n * kk[i]
+            else:
+                for i in range(nx):
+                    x[i] += dt * acc[i]
 
 
 @njit(cache=True, error_model="numpy")
 def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, n_sub, sample_every, method, out):
-    """Fly the closed loop at a fixed step; write samples into ``out``; return (rows, status).
+    """Fly the sampled-data closed loop at a fixed step; fill ``out``; return (rows, status).
 
     ``chi_cmd`` has one heading per second [rad], ``v_cmd``/``h_cmd`` one value per 5 s
-    [m/s, m]; ``n_sub`` steps per second; ``method`` 0 = 5-stage fourth-order low-storage RK
-    (Carpenter-Kennedy), 1 = classical RK4. A sample every ``sample_every`` steps, the first at
-    t = 0 and the last at the end (unless the flight diverges first). Energy (SPEC 3.4) is the
-    sum of positive increments of m g h + m Va^2 / 2 between steps.
+    [m/s, m]; ``n_sub`` steps per second, which is also the autopilot's rate: at the start of
+    every step the control law is evaluated once (gain interpolation, saturation,
+    anti-windup) and its four outputs and three integrator rates are held over the step while
+    the Runge-Kutta stages integrate the aircraft and the reference filters. ``method``
+    0 = 5-stage fourth-order low-storage RK (Carpenter-Kennedy), 1 = classical RK4. A sample
+    every ``sample_every`` steps, the first at t = 0 and the last at the end (unless the flight
+    diverges first). Energy (SPEC 3.4) is the sum of positive increments of
+    m g h + m Va^2 / 2 between steps.
     """
     nx = x0.shape[0]
     x = x0.copy()
     xt = np.empty(nx)
     kk = np.empty(nx)
     acc = np.empty(nx)
-    dy = np.zeros(nx)  # A_0 = 0, but 0 * garbage could be NaN
+    dy = np.empty(nx)
     delta = np.empty(N_INPUT)
-    zdot = np.empty(3)
+    zdot = np.empty(5)
+    hold = np.empty(N_HOLD)
     fm = np.empty(6)
     n_sec = chi_cmd.shape[0]
     dt = 1.0 / n_sub
-    n_stage = 5 if method == 0 else 4
     mass = P[P_MASS]
     g = P[P_G]
     v_lo = 0.5 * A[A_ENV_LO]
@@ -201,58 +272,35 @@ def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, n_sub, sample_every, method, out):
     chi_c = chi_cmd[0]
     v_c = v_cmd[0]
     h_c = h_cmd[0]
+    countdown = 0  # steps to the next sample (no integer division in the loop)
     for k in range(n_sec):
         chi_c = chi_cmd[k]
         v_c = v_cmd[k // 5]
         h_c = h_cmd[k // 5]
         for _s in range(n_sub):
-            # One call site for the (inlined) closed-loop derivative keeps the kernel small.
-            # (No array variables are re-bound inside the loop: that would cost NRT
-            # reference-count updates at every stage.)
-            for st in range(n_stage):
-                if method == 0 or st == 0:
-                    for i in range(nx):
-                        xt[i] = x[i]
-                va, alpha, beta = _closed_loop_rhs(xt, chi_c, v_c, h_c, P, A, S, delta, zdot,
-                                                   fm, kk)
-                if st == 0:
-                    # Step start: energy bookkeeping, sample, divergence check.
-                    e_now = mass * (g * (-x[X_PD]) + 0.5 * va * va)
-                    if step > 0 and e_now > e_prev:
-                        energy += e_now - e_prev
-                    e_prev = e_now
-                    if step % sample_every == 0:
-                        _write_sample(out[row], step * dt, x, kk, delta, va, alpha, beta,
-                                      chi_c, v_c, h_c, energy, P)
-                        row += 1
-                    if ((not (va > v_lo and va < v_hi)) or abs(x[X_PHI]) > 1.5
-                            or abs(x[X_THETA]) > 1.4):
-                        return row, 1
-                if method == 0:
-                    # 2N-storage update: dy = A_s dy + dt f; x += B_s dy.
-                    a_s = _LSRK_A[st]
-                    b_s = _LSRK_B[st]
-                    for i in range(nx):
-                        dy[i] = a_s * dy[i] + dt * kk[i]
-                        x[i] += b_s * dy[i]
-                else:
-                    # Classical RK4 written stage by stage: weights 1/6, 1/3, 1/3, 1/6.
-                    w_s = _RK4_B[st]
-                    if st == 0:
-                        for i in range(nx):
-                            acc[i] = w_s * kk[i]
-                    else:
-                        for i in range(nx):
-                            acc[i] += w_s * kk[i]
-                    if st < 3:
-                        c_n = _RK4_C[st + 1] * dt
-                        for i in range(nx):
-                            xt[i] = x[i] + c_n * kk[i]
-                    else:
-                        for i in range(nx):
-                            x[i] += dt * acc[i]
+            # The digital autopilot: once per step, outputs held until the next step.
+            _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
+            _step_expansion(x, P, hold)
+            va, alpha, beta = _held_rhs(x, delta, zdot, hold, P, fm, kk)
+            # Step start: energy bookkeeping, sample, divergence check.
+            e_now = mass * (g * (-x[X_PD]) + 0.5 * va * va)
+            if step > 0 and e_now > e_prev:
+                energy += e_now - e_prev
+            e_prev = e_now
+            if countdown == 0:
+                _write_sample(out[row], step * dt, x, kk, delta, va, alpha, beta,
+                              chi_c, v_c, h_c, energy, P)
+                row += 1
+                countdown = sample_every
+            countdown -= 1
+            if ((not (va > v_lo and va < v_hi)) or abs(x[X_PHI]) > 1.5
+                    or abs(x[X_THETA]) > 1.4):
+                return row, 1
+            _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, fm)
             step += 1
-    va, alpha, beta = _closed_loop_rhs_call(x, chi_c, v_c, h_c, P, A, S, delta, zdot, fm, kk)
+    _control_step_call(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
+    _step_expansion(x, P, hold)
+    va, alpha, beta = _held_rhs_call(x, delta, zdot, hold, P, fm, kk)
     e_now = mass * (g * (-x[X_PD]) + 0.5 * va * va)
     if step > 0 and e_now > e_prev:
         energy += e_now - e_prev
@@ -264,6 +312,26 @@ def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, n_sub, sample_every, method, out):
                       chi_c, v_c, h_c, energy, P)
         row += 1
     return row, status
+
+
+@njit(cache=True, error_model="numpy")
+def _step_nb(x0, chi_c, v_c, h_c, P, A, S, dt, method):
+    """One sampled-data step from ``x0`` (allocating), for tests (discrete closed loop)."""
+    nx = x0.shape[0]
+    x = x0.copy()
+    xt = np.empty(nx)
+    kk = np.empty(nx)
+    acc = np.empty(nx)
+    dy = np.empty(nx)
+    delta = np.empty(N_INPUT)
+    zdot = np.empty(5)
+    hold = np.empty(N_HOLD)
+    fm = np.empty(6)
+    _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
+    _step_expansion(x, P, hold)
+    _held_rhs(x, delta, zdot, hold, P, fm, kk)
+    _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, fm)
+    return x
 
 
 @njit(cache=True, error_model="numpy")
@@ -349,6 +417,15 @@ def _rhs_nb(x, chi_c, v_c, h_c, P, A, S):
     zdot = np.empty(3)
     fm = np.empty(6)
     _closed_loop_rhs_call(x, chi_c, v_c, h_c, P, A, S, delta, zdot, fm, out)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _held_nb(x, delta, zdot, hold, P):
+    """Compiled held-input derivative (allocating), for solve_ivp with a compiled rhs."""
+    out = np.empty(x.shape[0])
+    fm = np.empty(6)
+    _held_rhs_call(x, delta, zdot, hold, P, fm, out)
     return out
 
 
@@ -492,7 +569,7 @@ def simulate_into(
     model: ClosedLoopModel, x0: np.ndarray, heading_cmd_rad: np.ndarray,
     airspeed_cmd_mps: np.ndarray, alt_cmd_m: np.ndarray, out: np.ndarray, *,
     steps_per_second: int = DEFAULT_STEPS_PER_SECOND, sample_every: int = 1,
-    method: str = "lsrk45",
+    method: str = DEFAULT_METHOD,
 ) -> tuple[int, int]:
     """Low-level entry for hot loops: no validation, SI commands, preallocated output.
 
@@ -512,8 +589,10 @@ def simulate_into(
         Integrator steps per second.
     sample_every : int, optional
         Steps between samples.
-    method : {"lsrk45", "rk4"}, optional
-        Integrator: five-stage fourth-order low-storage Runge-Kutta (default) or classical RK4.
+    method : {"rk3", "rk4", "lsrk45"}, optional
+        Integrator of the aircraft over each step (the autopilot's outputs held): Ralston's
+        third-order three-stage scheme (default, :data:`DEFAULT_METHOD`), classical RK4, or
+        the five-stage fourth-order low-storage scheme of Carpenter & Kennedy.
 
     Returns
     -------
@@ -530,7 +609,8 @@ def simulate(
     model: ClosedLoopModel, *, east_ft: float, north_ft: float, alt_ft: float,
     heading_rad: float, airspeed_fps: float, heading_cmd_rad: np.ndarray,
     airspeed_cmd_fps: np.ndarray, alt_cmd_ft: np.ndarray, sample_dt_s: float = 0.1,
-    steps_per_second: int = DEFAULT_STEPS_PER_SECOND, method: str = "lsrk45",
+    steps_per_second: int = DEFAULT_STEPS_PER_SECOND, method: str = DEFAULT_METHOD,
+    out: np.ndarray | None = None,
 ) -> Trajectory:
     """Fly one closed-loop mission from trimmed level flight.
 
@@ -552,8 +632,13 @@ def simulate(
         Output sampling interval, a multiple of the step (default 0.1 s).
     steps_per_second : int, optional
         Integrator steps per second (default :data:`DEFAULT_STEPS_PER_SECOND`).
-    method : {"lsrk45", "rk4"}, optional
+    method : {"rk3", "rk4", "lsrk45"}, optional
         Fixed-step integrator (see :func:`simulate_into`).
+    out : ndarray of shape (n_rows, len(COLUMNS)), optional
+        Preallocated float64 sample buffer, reused when it has at least
+        ``N / sample_dt_s + 1`` rows (C-contiguous); the returned trajectory's ``data`` is
+        then a *view* of its first rows, overwritten by the next call with the same buffer
+        (copy it to keep it). Default (or too small): a fresh array.
 
     Returns
     -------
@@ -573,7 +658,10 @@ def simulate(
     x0 = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
                        heading_rad=heading_rad, airspeed_fps=airspeed_fps)
     n_rows = chi.size * steps_per_second // every + 1
-    out = np.empty((n_rows, N_COL))
+    if not (out is not None and out.ndim == 2 and out.shape[0] >= n_rows
+            and out.shape[1] == N_COL and out.dtype == np.float64
+            and out.flags.c_contiguous and out.flags.writeable):
+        out = np.empty((n_rows, N_COL))
     n, status = simulate_into(model, x0, chi, vc, hc, out, steps_per_second=steps_per_second,
                               sample_every=every, method=method)
     return Trajectory(out[:n], COLUMNS, status, 1.0 / steps_per_second)
@@ -584,13 +672,17 @@ def simulate_reference(
     heading_rad: float, airspeed_fps: float, heading_cmd_rad: np.ndarray,
     airspeed_cmd_fps: np.ndarray, alt_cmd_ft: np.ndarray, sample_dt_s: float = 1.0,
     method: str = "DOP853", rtol: float = 1e-9, atol: float | None = None,
-    python: bool = True,
+    python: bool = True, steps_per_second: int = DEFAULT_STEPS_PER_SECOND,
 ) -> Trajectory:
-    """The same closed loop integrated by ``scipy.integrate.solve_ivp`` (reference).
+    """The same sampled-data closed loop integrated by ``scipy.integrate.solve_ivp``.
 
-    Each 1 s command interval is a separate ``solve_ivp`` call, so the zero-order-hold
-    command discontinuities are honoured exactly as in the fixed-step kernel. The energy
-    column is accumulated from the samples only (coarser than the kernel's per-step sum).
+    The autopilot runs at ``steps_per_second`` as in the fixed-step kernel: at the start of
+    every control step the control law is evaluated once and its outputs (inputs and
+    integrator rates) are held while ``solve_ivp`` integrates the aircraft and the reference
+    filters over that step, one ``solve_ivp`` call per control step. The command and
+    control discontinuities are thus honoured exactly as in the kernel, and only the
+    integration of the plant differs. The energy column is accumulated from the samples only
+    (coarser than the kernel's per-step sum).
 
     Parameters
     ----------
@@ -601,7 +693,8 @@ def simulate_reference(
     heading_cmd_rad, airspeed_cmd_fps, alt_cmd_ft : array_like
         Commands, as for :func:`simulate`.
     sample_dt_s : float, optional
-        Sampling interval; must divide 1 s (default 1 s).
+        Sampling interval; must divide 1 s and be a multiple of the control step
+        (default 1 s).
     method : str, optional
         ``solve_ivp`` method (default DOP853).
     rtol : float, optional
@@ -610,7 +703,10 @@ def simulate_reference(
         Absolute tolerance in SI units (default ``rtol * 1e-2``).
     python : bool, optional
         True (default): the derivative and control law run as plain Python (lists and the
-        ``math`` module); False: the numba-compiled derivative is called instead.
+        ``math`` module); False: the numba-compiled functions are called instead.
+    steps_per_second : int, optional
+        Autopilot rate (control steps per second), default :data:`DEFAULT_STEPS_PER_SECOND`;
+        compare with a kernel flown at the same rate.
 
     Returns
     -------
@@ -620,63 +716,86 @@ def simulate_reference(
 
     chi, vc, hc = _check_commands(model, heading_cmd_rad, airspeed_cmd_fps, alt_cmd_ft,
                                   float(airspeed_fps), float(alt_ft))
-    per = round(1.0 / sample_dt_s)
-    if per < 1 or abs(per * sample_dt_s - 1.0) > 1e-9:
+    sps = int(steps_per_second)
+    every = _steps(model, sps, sample_dt_s)
+    if sps % every:
         raise ValueError("sample_dt_s must divide 1 s")
     x = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
                       heading_rad=heading_rad, airspeed_fps=airspeed_fps)
     atol = rtol * 1e-2 if atol is None else atol
-    rhs_py = python_twin(_closed_loop_rhs)
+    held_py = python_twin(_held_rhs)
+    control_py = python_twin(_control_step)
+    expand_py = python_twin(_step_expansion)
     if python:
         P, A, S = model.p.tolist(), model.ap.tolist(), model.schedule_flat.tolist()
-        delta, zdot, fm = [0.0] * 4, [0.0] * 3, [0.0] * 6
+        fm = [0.0] * 6
 
-        def rhs(_t, y, chi_c, v_c, h_c):
+        def control(y, chi_c, v_c, h_c):
+            delta, zdot, hold = [0.0] * N_INPUT, [0.0] * 5, [0.0] * N_HOLD
+            yl = y.tolist()
+            control_py(yl, chi_c, v_c, h_c, P, A, S, delta, zdot)
+            expand_py(yl, P, hold)
+            return delta, zdot, hold
+
+        def rhs(_t, y, delta, zdot, hold):
             out = [0.0] * N_CL
-            rhs_py(y.tolist(), chi_c, v_c, h_c, P, A, S, delta, zdot, fm, out)
+            held_py(y.tolist(), delta, zdot, hold, P, fm, out)
             return out
     else:
         P, A, S = model.p, model.ap, model.schedule_flat
 
-        def rhs(_t, y, chi_c, v_c, h_c):
-            return _rhs_nb(y, chi_c, v_c, h_c, P, A, S)
+        def control(y, chi_c, v_c, h_c):
+            delta, zdot, hold = np.empty(N_INPUT), np.empty(5), np.empty(N_HOLD)
+            _control_step_call(y, chi_c, v_c, h_c, P, A, S, delta, zdot)
+            expand_py(y, P, hold)
+            return delta, zdot, hold
+
+        def rhs(_t, y, delta, zdot, hold):
+            return _held_nb(y, delta, zdot, hold, P)
 
     write_py = python_twin(_write_sample)
     rows = []
     dx = np.empty(N_CL)
-    dl, zd, fm2 = np.empty(N_INPUT), np.empty(3), np.empty(6)
+    fm2 = np.empty(6)
     energy = 0.0
     e_prev = None
     mass, g = model.p[P_MASS], model.p[P_G]
     status = STATUS_OK
+    dt = 1.0 / sps
 
-    def sample(t, y, chi_c, v_c, h_c):
+    def sample(t, y, delta, zdot, hold, chi_c, v_c, h_c):
         nonlocal energy, e_prev
-        va, al, be = rhs_py(y, chi_c, v_c, h_c, model.p, model.ap, model.schedule_flat,
-                            dl, zd, fm2, dx)
+        va, al, be = held_py(y, delta, zdot, hold, model.p, fm2, dx)
         e_now = mass * (g * (-y[X_PD]) + 0.5 * va * va)
         if e_prev is not None and e_now > e_prev:
             energy += e_now - e_prev
         e_prev = e_now
         row = np.empty(N_COL)
-        write_py(row, t, y, dx, dl, va, al, be, chi_c, v_c, h_c, energy, model.p)
+        write_py(row, t, y, dx, delta, va, al, be, chi_c, v_c, h_c, energy, model.p)
         rows.append(row)
 
+    x = np.asarray(x, dtype=np.float64)
     for k in range(chi.size):
-        args = (float(chi[k]), float(vc[k // 5]), float(hc[k // 5]))
-        t_eval = k + np.arange(per + 1) / per
-        t_eval[-1] = k + 1.0
-        sol = solve_ivp(rhs, (k, k + 1.0), x, method=method, rtol=rtol, atol=atol,
-                        t_eval=t_eval, args=args)
-        if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
-            status = STATUS_DIVERGED
+        chi_c, v_c, h_c = float(chi[k]), float(vc[k // 5]), float(hc[k // 5])
+        for j in range(sps):
+            delta, zdot, hold = control(x, chi_c, v_c, h_c)
+            if j % every == 0:
+                sample(k + j * dt, x, delta, zdot, hold, chi_c, v_c, h_c)
+            t0 = k + j * dt
+            t1 = k + 1.0 if j == sps - 1 else k + (j + 1) * dt
+            sol = solve_ivp(rhs, (t0, t1), x, method=method, rtol=rtol, atol=atol,
+                            args=(delta, zdot, hold))
+            if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
+                status = STATUS_DIVERGED
+                break
+            x = sol.y[:, -1].copy()
+        if status != STATUS_OK:
             break
-        for j in range(per):
-            sample(float(sol.t[j]), sol.y[:, j], *args)
-        x = sol.y[:, -1].copy()
     if status == STATUS_OK:
-        sample(float(chi.size), x, *args)
+        delta, zdot, hold = control(x, chi_c, v_c, h_c)
+        sample(float(chi.size), x, delta, zdot, hold, chi_c, v_c, h_c)
     return Trajectory(np.array(rows), COLUMNS, status, float("nan"))
+
 
 def manoeuvre_commands(
     duration_s: int = 600, *, airspeed_fps: tuple[float, float] = (60.0, 95.0),

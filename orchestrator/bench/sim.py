@@ -10,11 +10,13 @@ object:
 - ``sim_seconds_per_second``: simulated seconds per wall second;
 - ``compile_s``: wall time of the first call (numba compilation, or loading numba's on-disk
   cache when it is warm — ``numba_cache`` says which was likely);
-- ``dt_s``, ``method``: the fixed step and integrator;
+- ``dt_s``, ``method``, ``autopilot_hz``: the fixed step, the integrator and the rate of the
+  sampled-data (digital) autopilot, which is the step rate;
 - ``max_error_ft``: the kernel's maximum 3-D position deviation from a ``solve_ivp`` reference
-  (DOP853, rtol 1e-9, per 1 s command interval) of the same closed loop, sampled every 1 s;
+  (DOP853, rtol 1e-9) of the same sampled-data closed loop (one ``solve_ivp`` call per control
+  step, the autopilot's outputs held), sampled every 1 s;
 - ``speedup_vs_solve_ivp``: the race against ``solve_ivp`` RK45 on the identical model and
-  commands, per 1 s command interval, at the loosest tolerance (rtol from 1e-1 down by
+  commands, per control step, at the loosest tolerance (rtol from 1e-1 down by
   factors of ~3, ``atol = rtol * 1e-2`` in SI units) that still meets the same 1 ft bound,
   timed in this run. As for the reference of the issue, the derivative and control law run as
   plain Python; ``speedup_vs_solve_ivp_numba_rhs`` repeats the race with solve_ivp calling the
@@ -103,8 +105,9 @@ def run(
         "aircraft": model.params.name,
         "duration_s": duration_s,
         "seed": seed,
-        "method": "lsrk45",
+        "method": sim.DEFAULT_METHOD,
         "dt_s": 1.0 / sim.DEFAULT_STEPS_PER_SECOND,
+        "autopilot_hz": sim.DEFAULT_STEPS_PER_SECOND,
         "sample_dt_s": sample_dt_s,
         "n_samples": len(traj),
         "status": traj.status,

@@ -7,7 +7,16 @@ import pytest
 
 from planning import autopilot as ap
 from planning.aircraft import load_aircraft
-from planning.simulate import _LSRK_A, _LSRK_B, DEFAULT_STEPS_PER_SECOND, _rhs_nb, initial_state
+from planning.simulate import (
+    _LSRK_A,
+    _LSRK_B,
+    DEFAULT_METHOD,
+    DEFAULT_STEPS_PER_SECOND,
+    METHODS,
+    _rhs_nb,
+    _step_nb,
+    initial_state,
+)
 
 
 @pytest.fixture(scope="module")
@@ -56,8 +65,40 @@ def test_full_coupled_closed_loop_is_stable_and_integrable(model):
         # north/east do not feed back: two zero eigenvalues; the rest must be stable
         lam = lam[np.argsort(np.abs(lam))][2:]
         assert np.max(lam.real) < -0.02, va
-        # and the fixed-step scheme is stable on every mode at the default step
+        # and the low-storage scheme is stable on every continuous mode at the default step
         assert np.max(np.abs([_lsrk_amplification(z * dt) for z in lam])) < 1.0
+
+
+def _step_jacobian(model, va, sps, method):
+    x0 = initial_state(model, east_ft=0.0, north_ft=0.0, alt_ft=0.0, heading_rad=0.0,
+                       airspeed_fps=va / 0.3048)
+    args = (0.0, va, 0.0, model.p, model.ap, model.schedule_flat, 1.0 / sps, method)
+    n = x0.size
+    jac = np.empty((n, n))
+    for j in range(n):
+        h = 1e-6 * max(1.0, abs(x0[j]))
+        xp, xm = x0.copy(), x0.copy()
+        xp[j] += h
+        xm[j] -= h
+        jac[:, j] = (_step_nb(xp, *args) - _step_nb(xm, *args)) / (2 * h)
+    return jac
+
+
+def test_sampled_data_closed_loop_is_stable_at_the_default_rate(model):
+    """The digital autopilot (outputs held per step) with the integrator: one-step map."""
+    method = METHODS.index(DEFAULT_METHOD)
+    for va in model.grid_mps:
+        mu = np.linalg.eigvals(_step_jacobian(model, va, DEFAULT_STEPS_PER_SECOND, method))
+        # north/east: two eigenvalues 1; every other mode decays (|mu| < 1), as fast as in
+        # continuous time (slowest ~ -0.06 1/s)
+        mu = mu[np.argsort(np.abs(mu - 1.0))][2:]
+        assert np.max(np.abs(mu)) < 1.0 - 0.02 / DEFAULT_STEPS_PER_SECOND, va
+
+
+def test_ten_hertz_autopilot_is_unstable_at_the_top_of_the_envelope(model):
+    """Why the autopilot runs at 20 Hz: held for 0.1 s, the roll loop goes unstable."""
+    mu = np.linalg.eigvals(_step_jacobian(model, model.grid_mps[-1], 10, 0))
+    assert np.max(np.abs(mu)) > 1.1
 
 
 def test_control_law_reproduces_trim_at_grid_points(model):

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from planning import dynamics as dyn
-from planning.aircraft import load_aircraft
+from planning.aircraft import P_RHO, load_aircraft
+from planning.atmosphere import density_ratio
 from planning.autopilot import _eom_nb
 
 
@@ -39,11 +40,43 @@ def test_python_path_really_is_python(p):
 
     twin = dyn.python_twin(dyn._eom)
     assert isinstance(twin, types.FunctionType)
-    assert isinstance(twin.__globals__["_fm_core"], types.FunctionType)
-    assert isinstance(twin.__globals__["_fm_core"].__globals__["_propeller"], types.FunctionType)
+    # follow the actual call chain _eom -> _eom_rho -> _eom_trig -> _fm_core_rho -> _propeller
+    f = twin
+    for name in ("_eom_rho", "_eom_trig", "_fm_core_rho", "_propeller"):
+        f = f.__globals__[name]
+        assert isinstance(f, types.FunctionType), name
+    # and the held-input variant the simulator's stages use
+    held = dyn.python_twin(dyn._eom_held)
+    for name in ("_density_at", "_eom_rho"):
+        assert isinstance(held.__globals__[name], types.FunctionType), name
     out = [0.0] * 12
     twin(list(_state(np.random.default_rng(0))), [0.5, 0, 0, 0], list(p), [0.0] * 6, out)
     assert all(isinstance(v, float) for v in out)
+
+
+def test_step_expansion_is_exact_over_a_step(p):
+    """The density series about the step-start altitude is the exact density."""
+    rng = np.random.default_rng(5)
+    fm = np.empty(6)
+    for _ in range(20):
+        x = _state(rng)
+        hold = np.empty(dyn.N_HOLD)
+        dyn.python_twin(dyn._step_expansion)(x, p, hold)
+        y = x.copy()
+        y[2] += rng.uniform(-2.0, 2.0)  # a step climbs or sinks less than 2 m
+        y[3:12] = _state(rng)[3:12]
+        d = np.array([rng.uniform(0, 1), *rng.uniform(-0.4, 0.4, 3)])
+        exact = dyn.derivatives(y, d, p, saturate=False)
+        out = np.empty(12)
+        dyn.python_twin(dyn._eom_held)(y, d, p, hold, fm, out)
+        np.testing.assert_allclose(out, exact, rtol=1e-13, atol=1e-13)
+    rho = dyn.python_twin(dyn._density_at)
+    for h0 in (-300.0, 0.0, 600.0, 5000.0):
+        hold = np.empty(dyn.N_HOLD)
+        dyn.python_twin(dyn._step_expansion)(np.r_[0.0, 0.0, -h0, np.zeros(14)], p, hold)
+        for dh in (-3.0, -0.4, 0.0, 0.7, 3.0):
+            assert rho(h0 + dh, hold) == pytest.approx(
+                p[P_RHO] * density_ratio(h0 + dh), rel=2e-15)
 
 
 def test_kinematics_and_gravity(p):

@@ -141,13 +141,15 @@ def test_numba_and_python_kernels_agree(model):
     h = np.array([640.0])
     x0 = sim.initial_state(model, east_ft=0.0, north_ft=0.0, alt_ft=2000.0, heading_rad=0.0,
                            airspeed_fps=80.0)
-    out_nb = np.zeros((21, sim.N_COL))
-    out_py = np.zeros((21, sim.N_COL))
-    args = (model.p, model.ap, model.schedule_flat, 10, 1)
-    for method in (0, 1):
+    sps = sim.DEFAULT_STEPS_PER_SECOND
+    n = 2 * sps + 1
+    out_nb = np.zeros((n, sim.N_COL))
+    out_py = np.zeros((n, sim.N_COL))
+    args = (model.p, model.ap, model.schedule_flat, sps, 1)
+    for method in range(len(sim.METHODS)):
         r_nb = sim._run(x0, chi, v, h, *args, method, out_nb)
         r_py = python_twin(sim._run)(x0, chi, v, h, *args, method, out_py)  # plain Python
-        assert r_nb == r_py == (21, 0)
+        assert r_nb == r_py == (n, 0)
         np.testing.assert_allclose(out_nb, out_py, rtol=1e-12, atol=1e-12)
         # one step alone, to machine precision
         np.testing.assert_allclose(out_nb[1], out_py[1], rtol=1e-14, atol=1e-14)
@@ -176,7 +178,7 @@ def test_fixed_step_within_1ft_of_tight_solve_ivp_over_600s(model):
     assert np.max(np.abs(mine["roll_rad"])) > math.radians(20)
     err = np.sqrt(sum((mine[c] - ref[c]) ** 2 for c in ("east_ft", "north_ft", "alt_ft")))
     assert err.max() < 1.0
-    assert err.max() < 0.2  # measured ~0.03 ft at dt = 0.1 s
+    assert err.max() < 0.2  # measured 0.011 ft (rk3, dt = 0.05 s)
 
 
 def test_energy_of_a_pure_climb(model):
@@ -235,17 +237,36 @@ def test_simulate_into_matches_simulate(model):
     x0 = sim.initial_state(model, east_ft=10.0, north_ft=20.0, alt_ft=1500.0,
                            heading_rad=chi[0], airspeed_fps=v[0])
     out = np.full((2000, sim.N_COL), np.nan)
-    rows, status = sim.simulate_into(model, x0, chi, v * 0.3048, a * 0.3048, out)
+    every = round(0.1 * sim.DEFAULT_STEPS_PER_SECOND)
+    rows, status = sim.simulate_into(model, x0, chi, v * 0.3048, a * 0.3048, out,
+                                     sample_every=every)
     assert (rows, status) == (1201, 0)
     np.testing.assert_array_equal(out[:rows], tr.data)
+
+
+def test_simulate_reuses_a_preallocated_buffer(model):
+    chi, v, a = sim.manoeuvre_commands(60, seed=2)
+    kw = dict(east_ft=0.0, north_ft=0.0, alt_ft=1500.0, heading_rad=chi[0], airspeed_fps=v[0],
+              heading_cmd_rad=chi, airspeed_cmd_fps=v, alt_cmd_ft=a)
+    fresh = sim.simulate(model, **kw)
+    buf = np.full((1000, sim.N_COL), np.nan)
+    tr = sim.simulate(model, **kw, out=buf)
+    assert np.shares_memory(tr.data, buf) and len(tr) == 601
+    np.testing.assert_array_equal(tr.data, fresh.data)
+    small = np.empty((10, sim.N_COL))
+    tr2 = sim.simulate(model, **kw, out=small)  # too small: a fresh array
+    assert not np.shares_memory(tr2.data, small)
+    np.testing.assert_array_equal(tr2.data, fresh.data)
 
 
 def test_rk4_option_and_bad_steps(model):
     a = fly(model, 20, 0.5, 80.0, 2000.0, method="rk4", steps_per_second=20)
     b = fly(model, 20, 0.5, 80.0, 2000.0)
-    assert len(a) == len(b) == 201
+    c = fly(model, 20, 0.5, 80.0, 2000.0, method="lsrk45", steps_per_second=20)
+    assert len(a) == len(b) == len(c) == 201
     assert np.max(np.abs(a["east_ft"] - b["east_ft"])) < 0.05
+    assert np.max(np.abs(c["east_ft"] - b["east_ft"])) < 0.05
     with pytest.raises(ValueError, match="multiple of the step"):
-        fly(model, 20, 0.5, 80.0, 2000.0, sample_dt_s=0.05)
+        fly(model, 20, 0.5, 80.0, 2000.0, sample_dt_s=0.025)
     with pytest.raises(ValueError, match="method"):
         fly(model, 20, 0.5, 80.0, 2000.0, method="euler")
