@@ -162,7 +162,7 @@ class UavTask:
 
 def _energy_budget(weight_lbf: float, efficiency: float, start_alt: float, final_alt: float,
                    relief_ft: float, v_lo: float, v_hi: float, mission_s: float) -> float:
-    """"Too much energy" threshold (decisions-objective.md).
+    """"Too much energy" threshold (docs/decisions.md, Objective).
 
     The climb the mission needs (start to final altitude, if higher) plus one climb over the
     terrain relief, plus one full acceleration across the airspeed range, plus a

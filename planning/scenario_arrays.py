@@ -6,7 +6,7 @@ objective component in the same currency as the collected information (CI, in ft
 built once per scenario (:func:`build_scenario_arrays`), pickles cheaply, and is meant to be
 ``ray.put`` once and shared by every evaluator.
 
-Scale constants (all documented in ``docs/decisions-objective.md``):
+Scale constants (all documented in ``docs/decisions.md`` (Objective)):
 
 ``ci_per_ft``
     CI collected per foot of straight flight over a DR,

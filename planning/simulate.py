@@ -16,7 +16,7 @@ discontinuities fall on step boundaries. The rate and scheme were chosen by meas
 10 Hz autopilot is unstable at the top of the envelope (the one-step map of the sampled-data
 roll loop has an eigenvalue of modulus 1.24), 20 Hz is stable everywhere, and rk3 at 0.05 s
 stays within ~0.01 ft of ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-9) on the same
-sampled-data loop over a 600 s manoeuvring flight (see ``docs/decisions-flight.md``).
+sampled-data loop over a 600 s manoeuvring flight (see ``docs/decisions.md``, Flight model).
 
 Units: SI inside, feet at this boundary (inputs converted once on entry, samples written in
 feet by the kernel). Ground frame East-North-Up; heading clockwise from North.
