@@ -30,11 +30,11 @@ from planning.mtsp import (
     solve_mtsp,
 )
 from planning.mtsp_operators import encode
+from scenarios import shipped
 
 __all__ = ["eil51_problem", "main", "ortools_routes", "paper_problems", "rescore", "run"]
 
-ROOT = Path(__file__).resolve().parents[2]
-EIL51 = ROOT.parent / "shared" / "data" / "eil51.tsp"
+EIL51 = Path(__file__).resolve().parent / "data" / "eil51.tsp"  # TSPLIB, public
 PAPER = ("paper-s1", "paper-s2", "paper-s3")
 BEST_KNOWN = {3: 445.99, 5: 471.69}
 
@@ -74,7 +74,7 @@ def paper_problems(name: str) -> tuple[MtspProblem, MtspProblem]:
     """
     from scenarios.loader import load_scenario
 
-    scenario = load_scenario(ROOT / "scenarios" / f"{name}.yaml", check_environment=False)
+    scenario = load_scenario(shipped(name), check_environment=False)
     points, ids = scenario_points(scenario)
     forbidden = [r.polygon for r in scenario.regions.forbidden]
     table = distance_matrix(points, ids, forbidden, method=scenario.planner.distance_method)
