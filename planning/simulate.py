@@ -244,8 +244,9 @@ def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, n_sub, sample_every, method, out):
     every step the control law is evaluated once (gain interpolation, saturation,
     anti-windup) and its four outputs and three integrator rates are held over the step while
     the Runge-Kutta stages integrate the aircraft and the reference filters. ``method``
-    0 = 5-stage fourth-order low-storage RK (Carpenter-Kennedy), 1 = classical RK4. A sample
-    every ``sample_every`` steps, the first at t = 0 and the last at the end (unless the flight
+    indexes :data:`METHODS`: 0 = 5-stage fourth-order low-storage RK (Carpenter-Kennedy),
+    1 = classical RK4, 2 = Ralston's 3-stage third-order RK (the default). A sample every
+    ``sample_every`` steps, the first at t = 0 and the last at the end (unless the flight
     diverges first). Energy (SPEC 3.4) is the sum of positive increments of
     m g h + m Va^2 / 2 between steps.
     """
