@@ -51,7 +51,7 @@ def plan_assignment(scenario, rng: np.random.Generator | None = None):
     table = distances.distance_matrix(points, ids, forbidden, scenario.planner.distance_method)
     problem = mtsp.problem_from_scenario(scenario, table)
     # No wall-clock limit: the same seed gives the same assignment on any machine.
-    settings = mtsp.settings_from_scenario(scenario, time_limit_s=None)
+    settings = mtsp.settings_from_scenario(scenario)
     return table, problem, mtsp.solve_mtsp(problem, settings, rng)
 
 

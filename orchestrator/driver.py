@@ -168,7 +168,7 @@ def prepare(options: RunOptions, progress=None) -> Prepared:
     problem = mtsp.problem_from_scenario(scenario, table)
     mtsp.check_feasibility(problem)
     # no wall-clock limit: it would make the assignment depend on the machine's speed
-    settings = mtsp.settings_from_scenario(scenario, time_limit_s=None)
+    settings = mtsp.settings_from_scenario(scenario)
     result = mtsp.solve_mtsp(problem, settings, mtsp_stream(scenario.planner.seed))
     t3 = time.perf_counter()
     if progress:
@@ -228,8 +228,6 @@ def _run_info(prep: Prepared, run_dir: Path) -> dict:
         "runtime": {},
         "streams": "SeedSequence(seed).spawn(4): 0 mtsp, 1 seed stage, 2 final stage; "
                    "stage -> spawn(#uav) -> spawn(islands.per_uav)",
-        "notes": ["planner.mtsp.time_limit_s is not applied: a wall-clock cap would make the "
-                  "assignment depend on the machine's speed"],
         "run_dir": str(run_dir),
     }
 

@@ -728,21 +728,18 @@ def problem_from_scenario(scenario, table, turn_weight: float | None = None) -> 
     )
 
 
-def settings_from_scenario(scenario, time_limit_s: float | str | None = "scenario"
-                           ) -> MtspGaParams:
-    """GA settings from ``planner.mtsp``: population, generations, stall limit, time limit.
+def settings_from_scenario(scenario, time_limit_s: float | None = None) -> MtspGaParams:
+    """GA settings from ``planner.mtsp``: population, generations, stall limit.
 
     Parameters
     ----------
     scenario : planning.scenario.Scenario
         Uses ``planner.mtsp``.
-    time_limit_s : float, None or "scenario"
-        ``"scenario"`` (default) takes ``planner.mtsp.time_limit_s`` if the scenario has one;
-        ``None`` means no wall-clock limit (reproducible on any machine); a number overrides.
+    time_limit_s : float, optional
+        Wall-clock cap; ``None`` (default) means none, so the same seed gives the same
+        assignment on any machine. The scenario has no such setting on purpose.
     """
     cfg = scenario.planner.mtsp
-    if isinstance(time_limit_s, str):
-        time_limit_s = getattr(cfg, "time_limit_s", None)
     return MtspGaParams(
         population=int(cfg.population),
         max_generations=int(cfg.max_generations),

@@ -384,14 +384,12 @@ class MtspSettings:
     max_generations: int = 2000
     same_result_limit: int = 200
     turn_weight: float = 0.1
-    time_limit_s: float = 10.0
 
     def __post_init__(self):
         p = _Problems()
         _check_ge(p, self, 4, "population")
         _check_ge(p, self, 1, "max_generations", "same_result_limit")
         p.check(self.turn_weight >= 0, "turn_weight", f"must be >= 0, got {self.turn_weight}")
-        p.positive(self, "time_limit_s")
         p.raise_if_any()
 
 

@@ -279,8 +279,7 @@ def _stand_in():
         uavs=(uav("UAV1", 1800.0), uav("UAV2", 500.0)),
         aircraft=SimpleNamespace(airspeed_fps=(55.0, 95.0)),
         planner=SimpleNamespace(seed=1, distance_method="visibility", mtsp=SimpleNamespace(
-            population=20, max_generations=50, same_result_limit=10, turn_weight=0.1,
-            time_limit_s=5.0)),
+            population=20, max_generations=50, same_result_limit=10, turn_weight=0.1)),
     )
 
 
@@ -295,9 +294,9 @@ def test_adapter_with_a_stand_in_scenario():
     assert problem.turn_weight == 0.1 and problem.uav_ids == ("UAV1", "UAV2")
     assert [problem.point_ids[i] for i in problem.dr_indices] == ["DR1", "DR2", "DR3"]
     assert table.distance_ft[0, 2] > np.hypot(8000, 8000)  # around FR1
-    settings = settings_from_scenario(sc, time_limit_s=None)
+    settings = settings_from_scenario(sc)
     assert (settings.population, settings.time_limit_s) == (20, None)
-    assert settings_from_scenario(sc).time_limit_s == 5.0
+    assert settings_from_scenario(sc, time_limit_s=5.0).time_limit_s == 5.0
     result = solve_mtsp(problem, settings, np.random.default_rng(0))
     assert_feasible(problem, result)
     assert sorted(d for u in result.uavs for d in u.dr_ids) == ["DR1", "DR2", "DR3"]
