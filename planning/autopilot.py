@@ -73,7 +73,6 @@ from planning.dynamics import (
     I_DE,
     I_DR,
     I_DT,
-    N_INPUT,
     N_STATE,
     X_P,
     X_PD,
@@ -95,6 +94,7 @@ __all__ = [
     "DESIGN_VERSION",
     "ClosedLoopModel",
     "cache_dir",
+    "central_jacobian",
     "closed_loop_model",
     "design",
     "linearize",
@@ -404,6 +404,33 @@ def _eom_nb(x, delta, P):
     return out
 
 
+def central_jacobian(f, x0: np.ndarray, rel_step: float = 1e-6) -> np.ndarray:
+    """Central-difference Jacobian of ``f`` at ``x0``.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x) -> ndarray of shape (m,)``.
+    x0 : ndarray of shape (n,)
+        Point of linearization (not modified).
+    rel_step : float, optional
+        Column ``j`` uses the step ``rel_step * max(1, |x0[j]|)``.
+
+    Returns
+    -------
+    ndarray of shape (m, n)
+    """
+    x0 = np.asarray(x0, float)
+    columns = []
+    for j in range(x0.size):
+        h = rel_step * max(1.0, abs(x0[j]))
+        xp, xm = x0.copy(), x0.copy()
+        xp[j] += h
+        xm[j] -= h
+        columns.append((f(xp) - f(xm)) / (2 * h))
+    return np.column_stack(columns)
+
+
 def linearize(
     params: AircraftParams | np.ndarray, x0: np.ndarray, delta0: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -426,20 +453,9 @@ def linearize(
     P = params.to_array() if isinstance(params, AircraftParams) else np.asarray(params, float)
     x0 = np.asarray(x0, float)
     delta0 = np.asarray(delta0, float)
-    a = np.empty((N_STATE, N_STATE))
-    b = np.empty((N_STATE, N_INPUT))
-    for j in range(N_STATE):
-        h = 1e-6 * max(1.0, abs(x0[j]))
-        xp, xm = x0.copy(), x0.copy()
-        xp[j] += h
-        xm[j] -= h
-        a[:, j] = (_eom_nb(xp, delta0, P) - _eom_nb(xm, delta0, P)) / (2 * h)
-    for j in range(N_INPUT):
-        h = 1e-6
-        dp, dm = delta0.copy(), delta0.copy()
-        dp[j] += h
-        dm[j] -= h
-        b[:, j] = (_eom_nb(x0, dp, P) - _eom_nb(x0, dm, P)) / (2 * h)
+    a = central_jacobian(lambda x: _eom_nb(x, delta0, P), x0)
+    # Inputs are within [-1, 1], so their step is the absolute 1e-6.
+    b = central_jacobian(lambda d: _eom_nb(x0, d, P), delta0)
     return a, b
 
 

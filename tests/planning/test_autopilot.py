@@ -37,15 +37,7 @@ def _closed_loop_jacobian(model, va):
     x0 = initial_state(model, east_ft=0.0, north_ft=0.0, alt_ft=0.0, heading_rad=0.0,
                        airspeed_fps=va / 0.3048)
     args = (0.0, va, 0.0, model.p, model.ap, model.schedule_flat)
-    n = x0.size
-    jac = np.empty((n, n))
-    for j in range(n):
-        h = 1e-6 * max(1.0, abs(x0[j]))
-        xp, xm = x0.copy(), x0.copy()
-        xp[j] += h
-        xm[j] -= h
-        jac[:, j] = (_rhs_nb(xp, *args) - _rhs_nb(xm, *args)) / (2 * h)
-    return x0, jac
+    return x0, ap.central_jacobian(lambda x: _rhs_nb(x, *args), x0)
 
 
 def _lsrk_amplification(z):
@@ -73,15 +65,7 @@ def _step_jacobian(model, va, sps, method):
     x0 = initial_state(model, east_ft=0.0, north_ft=0.0, alt_ft=0.0, heading_rad=0.0,
                        airspeed_fps=va / 0.3048)
     args = (0.0, va, 0.0, model.p, model.ap, model.schedule_flat, 1.0 / sps, method)
-    n = x0.size
-    jac = np.empty((n, n))
-    for j in range(n):
-        h = 1e-6 * max(1.0, abs(x0[j]))
-        xp, xm = x0.copy(), x0.copy()
-        xp[j] += h
-        xm[j] -= h
-        jac[:, j] = (_step_nb(xp, *args) - _step_nb(xm, *args)) / (2 * h)
-    return jac
+    return ap.central_jacobian(lambda x: _step_nb(x, *args), x0)
 
 
 def test_sampled_data_closed_loop_is_stable_at_the_default_rate(model):
