@@ -23,7 +23,7 @@ def plan_assignment(scenario, rng: np.random.Generator | None = None):
 
     Parameters
     ----------
-    scenario : planning.scenario.Scenario
+    scenario : planning.world.scenario.Scenario
         A validated scenario.
     rng : numpy.random.Generator, optional
         The mTSP's stream; default the run's (``orchestrator.driver.mtsp_stream``) from
@@ -31,25 +31,29 @@ def plan_assignment(scenario, rng: np.random.Generator | None = None):
 
     Returns
     -------
-    table : planning.distances.DistanceTable
-    problem : planning.mtsp.MtspProblem
-    result : planning.mtsp.MtspResult
+    table : planning.assignment.distances.DistanceTable
+    problem : planning.assignment.problem.MtspProblem
+    result : planning.assignment.mtsp.MtspResult
 
     Raises
     ------
-    planning.mtsp.InfeasibleAssignmentError
+    planning.assignment.problem.InfeasibleAssignmentError
         If no assignment satisfies the constraints.
     """
-    from planning import distances, mtsp
+    from planning.assignment import distances, mtsp
+    from planning.assignment.problem import (
+        problem_from_scenario,
+        scenario_points,
+    )
 
     if rng is None:
         from orchestrator.driver import mtsp_stream
 
         rng = mtsp_stream(scenario.planner.seed)
-    points, ids = mtsp.scenario_points(scenario)
+    points, ids = scenario_points(scenario)
     forbidden = [r.polygon for r in scenario.regions.forbidden]
     table = distances.distance_matrix(points, ids, forbidden, scenario.planner.distance_method)
-    problem = mtsp.problem_from_scenario(scenario, table)
+    problem = problem_from_scenario(scenario, table)
     # No wall-clock limit: the same seed gives the same assignment on any machine.
     settings = mtsp.settings_from_scenario(scenario)
     return table, problem, mtsp.solve_mtsp(problem, settings, rng)
@@ -90,7 +94,7 @@ def assign_command(scenario_path: str, as_json: bool) -> int:
     as_json : bool
         Print one JSON object instead of the table.
     """
-    from planning.mtsp import InfeasibleAssignmentError
+    from planning.assignment.problem import InfeasibleAssignmentError
     from scenarios.loader import ScenarioError, load_scenario
 
     try:

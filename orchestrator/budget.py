@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from planning.scenario import (
+from planning.world.scenario import (
     FinalSettings,
     IslandSettings,
     MtspSettings,
@@ -66,7 +66,7 @@ def apply_budget(scenario, budget: str | None, seed: int | None = None):
 
     Parameters
     ----------
-    scenario : planning.scenario.Scenario
+    scenario : planning.world.scenario.Scenario
         A validated scenario.
     budget : {"quick", "standard", "paper"} or None
         ``None`` keeps the file's settings.
@@ -75,7 +75,7 @@ def apply_budget(scenario, budget: str | None, seed: int | None = None):
 
     Returns
     -------
-    planning.scenario.Scenario
+    planning.world.scenario.Scenario
 
     Raises
     ------

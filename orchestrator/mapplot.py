@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from planning.scenario import Scenario
-from planning.terrain import make_terrain
+from planning.world.scenario import Scenario
+from planning.world.terrain import make_terrain
 
 __all__ = ["save_scenario_map"]
 

@@ -62,10 +62,12 @@ class Progress:
         Parameters
         ----------
         stage : str
-            GA stage (``seed``; ``final`` later).
+            GA stage (``seed`` or ``final``).
         islands : list of dict
             One per island that ran: ``uav_id``, ``island``, ``generation``,
-            ``max_generations``, ``best_fitness``, ``stopped``.
+            ``max_generations``, ``stopped`` and its best under the reference rule (SPEC §5):
+            ``best_fitness_ref``, ``best_feasible``, ``info``, ``forbidden_s`` (FRs and
+            outside the ROI), ``final_error_ft`` (horizontal), ``dr_visited``, ``dr_assigned``.
         evals_per_s : float
             Evaluations per second over the stage so far.
         eta_s : float
@@ -80,21 +82,29 @@ class Progress:
                 by_uav.setdefault(r["uav_id"], []).append(r)
             parts = []
             for uav, rs in by_uav.items():
-                best = max(rs, key=lambda r: r["best_fitness"])
+                best = max(rs, key=lambda r: (r["best_feasible"], r["best_fitness_ref"]))
                 g = min(r["generation"] for r in rs)
-                parts.append(f"{uav} g{g}/{rs[0]['max_generations']} i{best['island']} "
-                             f"{best['best_fitness']:.4g}")
+                parts.append(f"{uav} g{g}/{rs[0]['max_generations']} {_best_text(best, True)}")
             line = f"{stage}: " + " | ".join(parts) + "  " + tail
-            self.stream.write("\r\x1b[2K" + line[:200])
+            self.stream.write("\r\x1b[2K" + line[:240])
             self.stream.flush()
             self._line = True
         else:
             for r in islands:
                 state = " stopped" if r["stopped"] else ""
                 self.log(f"{stage} {r['uav_id']} island {r['island']} generation "
-                         f"{r['generation']}/{r['max_generations']} best "
-                         f"{r['best_fitness']:.6g}{state}")
+                         f"{r['generation']}/{r['max_generations']} {_best_text(r, False)}"
+                         f"{state}")
             self.log(f"{stage}: {tail}")
+
+    def summary(self, stage: str, rows: list[dict]) -> None:
+        """One line per UAV (and the team) of a stage's ``summary`` rows."""
+        for r in rows:
+            self.log(f"{stage} {r['uav_id']}: info {r['info']:.0f}, DRs visited "
+                     f"{r['dr_visited']}/{r['dr_assigned']}, {r['forbidden_s']:.1f} s in FRs, "
+                     f"{r['outside_roi_s']:.1f} s outside the ROI, final error "
+                     f"{r['final_error_ft']:.0f} ft (altitude {r['final_alt_error_ft']:.0f} ft), "
+                     f"min AGL {r['min_agl_ft']:.0f} ft, fitness_ref {r['fitness_ref']:.5g}")
 
     def close(self) -> None:
         """End the status line."""
@@ -102,3 +112,18 @@ class Progress:
             self.stream.write("\n")
             self.stream.flush()
             self._line = False
+
+
+def _best_text(r: dict, short: bool) -> str:
+    """The reference best of an island (or UAV) as text."""
+    ok = "feasible" if r["best_feasible"] else "infeasible"
+    if "info" not in r:
+        return f"ref {r['best_fitness_ref']:.5g} {ok}"
+    if short:
+        return (f"{r['best_fitness_ref']:.4g}{'' if r['best_feasible'] else '*'} info "
+                f"{r['info']:.0f} FR {r['forbidden_s']:.0f}s end {r['final_error_ft']:.0f}ft "
+                f"DR {r['dr_visited']}/{r['dr_assigned']}")
+    return (f"ref {r['best_fitness_ref']:.6g} {ok}: info {r['info']:.0f}, "
+            f"{r['forbidden_s']:.1f} s in FRs, end {r['final_error_ft']:.0f} ft, DRs "
+            f"{r['dr_visited']}/{r['dr_assigned']}")
+

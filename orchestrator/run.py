@@ -56,8 +56,8 @@ def run_command(args) -> int:
     """Run ``uavplan run`` with parsed arguments (or an argv-like list); return the exit code."""
     from orchestrator.driver import RunOptions, execute, prepare
     from orchestrator.progress import Progress
-    from planning.mtsp import InfeasibleAssignmentError
-    from planning.scenario import ScenarioError
+    from planning.assignment.problem import InfeasibleAssignmentError
+    from planning.world.scenario import ScenarioError
 
     ns = _namespace(args)
     if ns.cpus is not None and ns.cpus < 1:
@@ -70,7 +70,7 @@ def run_command(args) -> int:
         _problems(ns.scenario, [f"--out: {ns.out} already holds a run (run.json)"])
         return EXIT_BAD_INPUT
     try:
-        prep = prepare(options, progress)
+        prep = prepare(options, progress, warm=True)
     except ScenarioError as exc:
         _problems(ns.scenario, exc.problems)
         return EXIT_BAD_INPUT

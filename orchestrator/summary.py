@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import math
 
-from planning.regions import rasterize
-from planning.scenario import Scenario
-from planning.terrain import make_terrain
+from planning.world.regions import rasterize
+from planning.world.scenario import Scenario
+from planning.world.terrain import make_terrain
 
 __all__ = ["scenario_summary"]
 

@@ -1,10 +1,19 @@
-"""Pure numerics of the planner: scenario model, terrain, flight model, objective, mTSP, GA.
+"""Pure numerics of the planner, one subpackage per part of the paper. Nothing here imports Ray.
 
-Nothing here imports Ray.
+- :mod:`planning.world` — scenario model, terrain, regions, geometry, the kernels' arrays
+  (SPEC §2, §3);
+- :mod:`planning.flight` — aircraft, atmosphere, dynamics, trim, autopilot, simulator (§4,
+  §5.1, §5.2);
+- :mod:`planning.objective` — collected information, objective terms, weights, the reference
+  rule (§3);
+- :mod:`planning.assignment` — FR-aware distances and the mTSP with its operators (§5.3);
+- :mod:`planning.paths` — the GA engine, the seed-path and final stages, their operators
+  (§5.4, §5.5).
+
+Importing the package first points numba's on-disk cache of every kernel here at one folder
+per content fingerprint (:mod:`planning._jitcache`), so kernels compile once per machine.
 """
 
-from pathlib import Path as _Path
+from planning._jitcache import install as _install_jit_cache
 
-from planning._jitcache import invalidate_stale_cache as _invalidate_stale_cache
-
-_invalidate_stale_cache(_Path(__file__).resolve().parent)
+_install_jit_cache()

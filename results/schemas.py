@@ -115,6 +115,9 @@ TABLES: dict[str, TableSpec] = {
                 ("stage", _STR), ("uav_id", _STR), ("island", _I32), ("generation", _I32),
                 ("best_fitness", _F64), ("mean_fitness", _F64), ("std_fitness", _F64),
                 ("worst_fitness", _F64),
+                # the island's best under the reference rule (SPEC §5): feasible first, then
+                # fitness under the scenario's base weights; never worse under elitism
+                ("best_fitness_ref", _F64), ("best_feasible", pa.bool_()),
                 *_components(),
                 *_weights(),
                 ("evaluations", pa.int64()),  # cumulative evaluations of this island
@@ -136,23 +139,39 @@ TABLES: dict[str, TableSpec] = {
             key=("stage", "uav_id", "island", "generation", "rank"),
         ),
         TableSpec(
+            "operators",
+            pa.schema([
+                ("stage", _STR), ("uav_id", _STR), ("island", _I32), ("generation", _I32),
+                ("operator", _STR),
+                ("applications", pa.int64()),  # times the operator changed a child
+                ("improved", pa.int64()),  # of those, children that beat their parent
+            ]),
+            partition_by=("stage",),
+            key=("stage", "uav_id", "island", "generation", "operator"),
+        ),
+        TableSpec(
             "paths",
             pa.schema([
-                ("uav_id", _STR),
+                ("stage", _STR), ("uav_id", _STR),
                 *[pa.field(c, _F64) for c in PATH_COLUMNS],
                 ("region_id", _STR),  # null outside every region
             ]),
-            partition_by=("uav_id",),
-            key=("uav_id", "t_s"),
+            partition_by=("stage", "uav_id"),
+            key=("stage", "uav_id", "t_s"),
         ),
         TableSpec(
             "summary",
             pa.schema([
-                ("uav_id", _STR), ("info", _F64), ("dr_visited", _I32), ("dr_assigned", _I32),
-                ("forbidden_s", _F64), ("final_error_ft", _F64), ("energy_ft_lbf", _F64),
-                ("path_length_ft", _F64), ("mission_time_s", _F64),
+                ("stage", _STR), ("uav_id", _STR), ("info", _F64), ("dr_visited", _I32),
+                ("dr_assigned", _I32), ("forbidden_s", _F64), ("outside_roi_s", _F64),
+                ("final_error_ft", _F64),  # horizontal distance from the final point
+                ("final_alt_error_ft", _F64),  # |altitude - final altitude| at the end
+                ("min_agl_ft", _F64), ("energy_ft_lbf", _F64), ("path_length_ft", _F64),
+                ("mission_time_s", _F64),
+                ("fitness_ref", _F64),  # fitness under the scenario's base weights
             ]),
-            key=("uav_id",),
+            partition_by=("stage",),
+            key=("stage", "uav_id"),
         ),
     )
 }

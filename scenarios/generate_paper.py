@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planning import geometry
+from planning.world import geometry
 
 SIDE_FT = 20_000.0
 CORNER_CLEARANCE_FT = 2_500.0  # start/final at (0, 0): keep regions away from it

@@ -1,6 +1,6 @@
-"""Read a scenario YAML file (SPEC §3) into :class:`planning.scenario.Scenario`.
+"""Read a scenario YAML file (SPEC §3) into :class:`planning.world.scenario.Scenario`.
 
-The loader walks the dataclass tree of :mod:`planning.scenario` and builds each component from
+The loader walks the dataclass tree of :mod:`planning.world.scenario` and builds each component from
 its YAML mapping, driven by the fields' type hints: unknown keys, missing keys and wrong types
 are reported with their path in the file (``uavs[1].final: expected 3 numbers``). Each
 component then validates itself; all problems from all components are gathered and raised once
@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from planning.scenario import Scenario, ScenarioError
+from planning.world.scenario import Scenario, ScenarioError
 
 __all__ = ["ScenarioError", "load_scenario", "parse_scenario"]
 

@@ -1,13 +1,13 @@
 """Scenario checks that need the terrain or the flight model (SPEC §3).
 
 :func:`scenarios.loader.load_scenario` runs these after the scenario itself is valid, so they
-can assume a consistent :class:`~planning.scenario.Scenario`.
+can assume a consistent :class:`~planning.world.scenario.Scenario`.
 """
 
 from __future__ import annotations
 
-from planning.scenario import Scenario, ScenarioError
-from planning.terrain import Terrain, make_terrain
+from planning.world.scenario import Scenario, ScenarioError
+from planning.world.terrain import Terrain, make_terrain
 
 __all__ = ["check_environment", "flight_envelope_fps"]
 
@@ -21,8 +21,8 @@ def flight_envelope_fps(model: str) -> tuple[float, float] | None:
         If the model cannot be loaded.
     """
     try:
-        from planning.aircraft import load_aircraft
-        from planning.autopilot import closed_loop_model
+        from planning.flight.aircraft import load_aircraft
+        from planning.flight.autopilot import closed_loop_model
     except ImportError:  # flight model not built in this checkout
         return None
     try:

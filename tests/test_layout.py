@@ -1,11 +1,21 @@
-"""Architecture guards: `planning/` is pure numerics and never imports Ray (DEVELOPERS.md)."""
+"""Architecture guards (DEVELOPERS.md): `planning/` is pure numerics, by concept, without circles.
+
+- `planning`, `scenarios` and `results` never import Ray (nor `workers`/`orchestrator`), and
+  importing every module of them does not load it;
+- `planning/` is one subpackage per part of the paper, each with its public names in its
+  `__init__`;
+- no import circle anywhere in `planning/`: every `import` statement counts, at module level,
+  inside functions and under `TYPE_CHECKING` alike.
+"""
 
 import ast
+import importlib
 import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+SUBPACKAGES = ("world", "flight", "objective", "assignment", "paths")
 
 
 def _imports(path: Path) -> set[str]:
@@ -17,6 +27,68 @@ def _imports(path: Path) -> set[str]:
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             names.add(node.module.split(".")[0])
     return names
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _planning_modules() -> dict[str, Path]:
+    return {_module_name(p): p for p in (ROOT / "planning").rglob("*.py")}
+
+
+def _import_graph() -> dict[str, set[str]]:
+    """``module -> planning modules it imports`` (a ``from pkg import name`` of a submodule
+    points at the submodule, else at ``pkg``)."""
+    modules = _planning_modules()
+    graph: dict[str, set[str]] = {m: set() for m in modules}
+    for name, path in modules.items():
+        for node in ast.walk(ast.parse(path.read_text())):
+            targets = []
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                targets = [f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in modules
+                           else node.module for a in node.names]
+            for t in targets:
+                if t in modules and t != name:
+                    graph[name].add(t)
+    return graph
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    sys.setrecursionlimit(10_000)
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
 
 
 def test_planning_and_scenarios_never_import_ray():
@@ -32,12 +104,40 @@ def test_planning_and_scenarios_never_import_ray():
 def test_importing_planning_does_not_load_ray():
     code = (
         "import importlib, pkgutil, sys, planning\n"
-        "for m in pkgutil.iter_modules(planning.__path__):\n"
-        "    importlib.import_module('planning.' + m.name)\n"
-        "import scenarios.loader, orchestrator.cli\n"
+        "for m in pkgutil.walk_packages(planning.__path__, 'planning.'):\n"
+        "    importlib.import_module(m.name)\n"
+        "import scenarios.loader, results, orchestrator.cli\n"
         "orchestrator.cli.build_parser()\n"
         "print('ray' in sys.modules)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=ROOT, timeout=300, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_planning_is_one_subpackage_per_part_of_the_paper():
+    top = sorted(p.stem for p in (ROOT / "planning").glob("*.py"))
+    assert top == ["__init__", "_jitcache", "warmup"]  # no flat numerics modules left
+    for sub in SUBPACKAGES:
+        pkg = importlib.import_module(f"planning.{sub}")
+        assert pkg.__doc__, sub
+        for name in pkg.__all__:
+            assert hasattr(pkg, name), f"planning.{sub}.{name}"
+
+
+def test_no_import_circles_in_planning():
+    graph = _import_graph()
+    assert len(graph) > 30
+    assert _cycles(graph) == []
+
+
+def test_the_cycle_finder_finds_a_circle():
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_no_public_name_shadows_a_submodule():
+    # `from planning.flight import simulator` must give the module, whatever __init__ exports
+    for sub in SUBPACKAGES:
+        pkg = importlib.import_module(f"planning.{sub}")
+        modules = {p.stem for p in (ROOT / "planning" / sub).glob("*.py")}
+        assert not modules & set(pkg.__all__), sub

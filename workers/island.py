@@ -1,15 +1,17 @@
 """Island actors: light coordinators that hold one GA population and its random stream (SPEC §8).
 
-An :class:`IslandRunner` owns one :class:`planning.ga.IslandState` and runs whole epochs of
-``migration_interval`` generations: it breeds children with its own Generator (cheap, on the
-island) and sends them to the evaluator pool (:class:`workers.evaluator.PoolClient`), where the
-simulation and objective run. Islands request no CPU (``num_cpus=0``): they sleep in
+An :class:`IslandRunner` owns one :class:`planning.paths.ga.IslandState` and runs whole epochs
+of ``migration_interval`` generations: it breeds children with its own Generator (cheap, on the
+island; the stage's *breeder*, :data:`planning.paths.ga.Breeder`) and sends them to the
+evaluator pool (:class:`workers.evaluator.PoolClient`), where the simulation and objective
+run. The final stage's breeder sends a proposed child back to the pool after each application
+of its operators (§5.5.7). Islands request no CPU (``num_cpus=0``): they sleep in
 ``ray.get`` while the evaluators work.
 
 The class is plain Python (usable in-process, as the tests and a serial runner do);
 :func:`island_actor_class` wraps it as a Ray actor lazily, so importing this module does not
 import Ray. The controller (the driver) restores an island by handing it an
-:class:`~planning.ga.IslandState` (Ray's "controller restores the actor" pattern).
+:class:`~planning.paths.ga.IslandState` (Ray's "controller restores the actor" pattern).
 """
 
 from __future__ import annotations
@@ -20,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-import planning.seed_path  # noqa: F401  (registers the seed-stage operators in this process)
-from planning import ga
+import planning.paths  # noqa: F401  (registers every stage's operators in this process)
+from planning.paths import ga
 
 __all__ = ["EpochReport", "IslandRunner", "island_actor_class"]
 
@@ -37,16 +39,21 @@ class EpochReport:
     generation : int
         Last evaluated generation.
     records : list of dict
-        One :func:`planning.ga.generation_record` per generation run in the epoch, with
+        One :func:`planning.paths.ga.generation_record` per generation run in the epoch, with
         ``wall_s`` (seconds since the island started) added.
     elites : list of dict
-        :func:`planning.ga.elite_rows` (best ``n_elites_rows``) of every generation run.
+        :func:`planning.paths.ga.elite_rows` (best ``n_elites_rows``) of every generation run.
     stopped : bool
         Whether the island met its stopping rule (SameResult limit or max generations).
     best_fitness : float
-        Current best fitness.
+        Current best fitness (under the island's weights).
+    best_fitness_ref, best_feasible : float, bool
+        The island's best under the reference rule (SPEC §5): its fitness under the base
+        weights and whether it is feasible.
     eval_s : float
-        Evaluator busy seconds spent on this island's batches during the epoch.
+        Evaluator busy (wall) seconds spent on this island's batches during the epoch.
+    eval_cpu_s : float
+        Evaluator CPU seconds (thread time) spent on them.
     evaluations : int
         Evaluations requested during the epoch.
     """
@@ -57,7 +64,10 @@ class EpochReport:
     elites: list[dict] = field(default_factory=list)
     stopped: bool = False
     best_fitness: float = float("nan")
+    best_fitness_ref: float = float("nan")
+    best_feasible: bool = False
     eval_s: float = 0.0
+    eval_cpu_s: float = 0.0
     evaluations: int = 0
 
 
@@ -66,14 +76,14 @@ class IslandRunner:
 
     Parameters
     ----------
-    state : planning.ga.IslandState
+    state : planning.paths.ga.IslandState
         Initial (or restored) state.
-    params : planning.ga.GaParams
+    params : planning.paths.ga.GaParams
         GA parameters of the stage.
-    model : planning.ga.FitnessModel
+    model : planning.paths.ga.FitnessModel
         Scores components under the island's weights and adapts them.
     problem : object
-        The operators' ``problem`` (a :class:`planning.seed_path.SeedLayout` for the seed
+        The operators' ``problem`` (a :class:`planning.paths.seed_path.SeedLayout` for the seed
         stage).
     pool : workers.evaluator.PoolClient
         Where genomes are evaluated.
@@ -83,11 +93,13 @@ class IslandRunner:
         Weight adaptation period in generations (``None`` = never).
     n_elites_rows : int
         Elites written per generation to the ``elites`` table.
+    breeder : planning.paths.ga.Breeder
+        How the stage breeds and evaluates children (default: classical, one evaluation).
     """
 
     def __init__(self, state: ga.IslandState, params: ga.GaParams, model: ga.FitnessModel,
                  problem: Any, pool, task: Any, adapt_every: int | None = None,
-                 n_elites_rows: int = 3):
+                 n_elites_rows: int = 3, breeder: ga.Breeder = ga.classical_breeder):
         self.state = state
         self.params = params
         self.model = model
@@ -96,17 +108,20 @@ class IslandRunner:
         self.task = task
         self.adapt_every = adapt_every
         self.n_elites_rows = n_elites_rows
+        self.breeder = breeder
         self._t0 = time.perf_counter()
         self._eval_s = 0.0
+        self._eval_cpu_s = 0.0
 
     def _evaluate(self, genomes: np.ndarray) -> ga.Evaluations:
         ev = self.pool.evaluate(self.task, genomes, offset=self.state.island)
-        self._eval_s += getattr(ev, "busy_s", 0.0)
+        self._eval_s += ev.busy_s
+        self._eval_cpu_s += ev.cpu_s
         return ev
 
     def run_epoch(self, n_generations: int) -> EpochReport:
         """Run up to ``n_generations`` generations (plus generation 0 if not yet evaluated)."""
-        self._eval_s = 0.0
+        self._eval_s = self._eval_cpu_s = 0.0
         evals0 = self.state.evaluations
         report = EpochReport(island=self.state.island, generation=self.state.generation)
         s, p = self.state, self.params
@@ -122,15 +137,19 @@ class IslandRunner:
         for _ in range(n_generations):
             if s.generation >= p.max_generations:
                 break
-            children = ga.breed(s, p, self.problem)
-            keep(ga.advance(s, p, self.model, children, self._evaluate(children),
-                            self.adapt_every))
+            keep(ga.step(s, p, self.model, self.problem, self._evaluate, self.adapt_every,
+                         self.breeder))
         report.records = records
         report.elites = elites
         report.generation = self.state.generation
         report.stopped = ga.stopped(self.state, self.params)
         report.best_fitness = float(self.state.fitness[0])
+        feasible, fitness_ref = self.model.reference(self.state.components)
+        r = ga.reference_index(self.state, self.model)
+        report.best_fitness_ref = float(fitness_ref[r])
+        report.best_feasible = bool(feasible[r])
         report.eval_s = self._eval_s
+        report.eval_cpu_s = self._eval_cpu_s
         report.evaluations = self.state.evaluations - evals0
         return report
 
@@ -141,7 +160,7 @@ class IslandRunner:
     def immigrate(self, *arrivals: ga.Migrants) -> int:
         """Let ``arrivals`` replace the worst individuals; return how many came in.
 
-        Each sender's :class:`~planning.ga.Migrants` is a separate argument so that Ray
+        Each sender's :class:`~planning.paths.ga.Migrants` is a separate argument so that Ray
         resolves their ObjectRefs (it does not look inside containers).
         """
         return ga.immigrate(self.state, self.model, list(arrivals))

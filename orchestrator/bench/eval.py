@@ -12,7 +12,7 @@ evaluations through :class:`planning.objective.Evaluator` (the GA's hot path, bu
 ``sim_ms`` and ``objective_ms`` are medians of the two parts timed separately on the same
 path; ``*_cpu_ms`` are the same medians in thread CPU time (less sensitive to other
 processes on a shared machine; ``load_average_1min`` says how shared it was);
-``evaluate_fn_ms`` is the convenience :func:`planning.objective.evaluate` (fresh arrays per
+``evaluate_fn_ms`` is the convenience :func:`planning.objective.evaluator` (fresh arrays per
 call).
 """
 
@@ -141,8 +141,8 @@ def run(scenario_path: str | Path = _SCENARIO, *, repeats: int = 30, pin: bool =
         objective_from_trajectory,
         task_from_scenario,
     )
-    from planning.scenario_arrays import build_scenario_arrays
-    from planning.weights import Weights
+    from planning.objective.weights import Weights
+    from planning.world.arrays import build_scenario_arrays
     from scenarios.loader import load_scenario
 
     t0 = time.perf_counter()
@@ -193,7 +193,7 @@ def run(scenario_path: str | Path = _SCENARIO, *, repeats: int = 30, pin: bool =
         "fitness": ev.fitness,
         "components": ev.components.as_dict(),
         "dr_order": list(task.dr_order),
-        "dr_entered": int(ev.dr_entered.sum()),
+        "dr_visited": int(ev.dr_visited.sum()),
         "time_over_dr_fraction": round(float(inside.mean()), 3),
         "footprints": ev.n_footprints,
         "dr_cells": arrays.n_dr_cells,

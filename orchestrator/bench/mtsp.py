@@ -21,15 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from planning.distances import distance_matrix
-from planning.mtsp import (
-    MtspGaParams,
-    MtspProblem,
-    problem_from_scenario,
-    scenario_points,
-    solve_mtsp,
-)
-from planning.mtsp_operators import encode
+from planning.assignment.chromosome import encode
+from planning.assignment.distances import distance_matrix
+from planning.assignment.mtsp import MtspGaParams, solve_mtsp
+from planning.assignment.problem import MtspProblem, problem_from_scenario, scenario_points
 from scenarios import shipped
 
 __all__ = ["eil51_problem", "main", "ortools_routes", "paper_problems", "rescore", "run"]

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from orchestrator.assign import assign_command
-from planning.mtsp import MtspGaParams, MtspProblem, solve_mtsp
+from planning.assignment.mtsp import MtspGaParams, solve_mtsp
+from planning.assignment.problem import MtspProblem
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = ROOT / "scenarios" / "tiny.yaml"

@@ -48,15 +48,25 @@ def test_progress_log_and_tty():
     out = io.StringIO()
     p = progress.Progress(out, tty=False)
     rows = [{"uav_id": "U1", "island": 0, "generation": 5, "max_generations": 10,
-             "best_fitness": 1.5, "stopped": False}]
+             "best_fitness_ref": 1.5, "best_feasible": False, "info": 812.4,
+             "forbidden_s": 3.0, "final_error_ft": 640.2, "dr_visited": 2, "dr_assigned": 3,
+             "stopped": False},
+            {"uav_id": "U1", "island": 1, "generation": 5, "max_generations": 10,
+             "best_fitness_ref": 0.5, "best_feasible": True, "info": 700.0,
+             "forbidden_s": 0.0, "final_error_ft": 90.0, "dr_visited": 3, "dr_assigned": 3,
+             "stopped": True}]
     p.epoch("seed", rows, 12.0, 30.0)
     text = out.getvalue()
-    assert "seed U1 island 0 generation 5/10 best 1.5" in text and "12.0 eval/s" in text
+    assert ("seed U1 island 0 generation 5/10 ref 1.5 infeasible: info 812, 3.0 s in FRs, "
+            "end 640 ft, DRs 2/3") in text and "12.0 eval/s" in text
+    assert "island 1 generation 5/10 ref 0.5 feasible" in text and "stopped" in text
     out = io.StringIO()
     p = progress.Progress(out, tty=True)
     p.epoch("seed", rows, 12.0, 30.0)
     p.close()
-    assert out.getvalue().startswith("\r\x1b[2Kseed: U1 g5/10") and out.getvalue().endswith("\n")
+    # the terminal line shows the UAV's reference best: the feasible island, not the higher
+    assert out.getvalue().startswith("\r\x1b[2Kseed: U1 g5/10 0.5 info 700 FR 0s end 90ft DR 3/3")
+    assert out.getvalue().endswith("\n")
     assert progress.format_duration(3725) == "1:02:05"
     assert progress.format_duration(float("nan")) == "--"
 
@@ -101,7 +111,7 @@ def test_numpy_only_in_planning():
     import subprocess
     import sys
 
-    code = ("import sys, planning.ga, planning.seed_path; "
+    code = ("import sys, planning.paths.ga, planning.paths.seed_path; "
             "sys.exit(1 if 'ray' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
     assert np.__name__ == "numpy"

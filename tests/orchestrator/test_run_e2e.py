@@ -1,5 +1,7 @@
 """End-to-end runs on a shrunken tiny.yaml, on the shared 2-CPU Ray."""
 
+import itertools
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -71,18 +73,26 @@ def test_elitism_never_lowers_best_under_fixed_weights(run2):
         assert (diffs[same_w] >= 0).all()
 
 
+def test_reference_best_never_gets_worse(run2):
+    g = results.load(run2, "generations")
+    for _, grp in g.groupby(["stage", "uav_id", "island"]):
+        keys = list(zip(grp.best_feasible, grp.best_fitness_ref, strict=True))
+        assert all(b >= a for a, b in itertools.pairwise(keys)), keys
+
+
 def test_best_elite_reflown_gives_recorded_components(run2, small_scenario):
-    from orchestrator.driver import RunOptions, _seed_stage_inputs, prepare
-    from planning.scenario_arrays import build_scenario_arrays
-    from workers.evaluator import build_resources
+    from orchestrator.driver import RunOptions, _seed_setups, prepare
+    from planning.paths.tasks import build_resources, refine_seed_task
+    from planning.world.arrays import build_scenario_arrays
 
     el = results.load(run2, "elites")
+    el = el[el.stage == "seed"]
     prep = prepare(RunOptions(small_scenario))
     arrays = build_scenario_arrays(prep.scenario)
     res = build_resources(arrays)
-    inputs = _seed_stage_inputs(prep.scenario, prep.table, prep.mtsp, arrays, res.terrain)
-    for layout, task, _, _ in inputs:
-        e = el[(el.uav_id == layout.uav_id) & (el["rank"] == 0)]
+    for s in _seed_setups(prep.scenario, prep.table, prep.mtsp, arrays, res.terrain):
+        task = refine_seed_task(s.task, res)
+        e = el[(el.uav_id == s.uav_id) & (el["rank"] == 0)]
         e = e[e.generation == e.generation.max()].iloc[0]
         ev = task.fly(res, np.asarray(e.genome, dtype=np.float32))
         got = ev.components.as_dict()

@@ -16,7 +16,8 @@ def _gen_rows(stage, uav, island, generations):
     for g in generations:
         row = {"stage": stage, "uav_id": uav, "island": island, "generation": g,
                "best_fitness": float(g), "mean_fitness": 0.5, "std_fitness": 0.1,
-               "worst_fitness": -1.0, "evaluations": 10 * g, "immigrants": 0, "wall_s": 0.1 * g}
+               "worst_fitness": -1.0, "best_fitness_ref": float(g), "best_feasible": g > 1,
+               "evaluations": 10 * g, "immigrants": 0, "wall_s": 0.1 * g}
         row.update({c: 1.0 for c in COMPONENTS})
         row.update({"w_" + w: 1.0 for w in WEIGHTS})
         rows.append(row)
@@ -39,6 +40,7 @@ def test_partitioned_write_and_load(tmp_path):
     assert len(df) == 5
     assert set(df.uav_id) == {"UAV1", "UAV 2"}
     assert df[df.uav_id == "UAV1"].generation.tolist() == [0, 1, 2, 3]
+    assert df[df.uav_id == "UAV1"].best_feasible.tolist() == [False, False, True, True]
     # plain pandas works too (partition columns come back as categoricals)
     raw = pd.read_parquet(tmp_path / "tables" / "generations")
     assert len(raw) == 5 and set(raw.columns) == set(df.columns)
@@ -53,10 +55,12 @@ def test_rewriting_a_part_replaces_it(tmp_path):
 
 def test_no_temp_files_left_and_hidden_temps_ignored(tmp_path):
     w = ResultsWriter(tmp_path)
-    w.write("summary", [{"uav_id": "team", "info": 1.0, "dr_visited": 1, "dr_assigned": 1,
-                         "forbidden_s": 0.0, "final_error_ft": 2.0, "energy_ft_lbf": 3.0,
-                         "path_length_ft": 4.0, "mission_time_s": 5.0}], part="0")
-    folder = tmp_path / "tables" / "summary"
+    w.write("summary", [{"stage": "final", "uav_id": "team", "info": 1.0, "dr_visited": 1,
+                         "dr_assigned": 1, "forbidden_s": 0.0, "outside_roi_s": 0.0,
+                         "final_error_ft": 2.0, "final_alt_error_ft": 1.0, "min_agl_ft": 300.0,
+                         "energy_ft_lbf": 3.0, "path_length_ft": 4.0, "mission_time_s": 5.0,
+                         "fitness_ref": 6.0}], part="0")
+    folder = tmp_path / "tables" / "summary" / "stage=final"
     assert [p.name for p in folder.iterdir()] == ["part-0.parquet"]
     (folder / ".part-1.parquet.abc.tmp").write_bytes(b"garbage")  # a crash mid-write
     assert len(results.load(tmp_path, "summary")) == 1
@@ -85,7 +89,9 @@ def test_schema_errors():
 def test_file_schema_drops_partitions():
     assert "stage" not in file_schema("generations").names
     assert "uav_id" not in file_schema("paths").names
-    assert file_schema("summary") == TABLES["summary"].schema
+    assert "stage" not in file_schema("paths").names and "stage" not in file_schema("summary").names
+    assert "stage" not in file_schema("operators").names
+    assert file_schema("distances") == TABLES["distances"].schema
     assert isinstance(TABLES["elites"].schema.field("genome").type, pa.ListType)
 
 

@@ -32,7 +32,7 @@ def test_corpus_is_large_enough():
 @pytest.mark.parametrize("path", CASES, ids=[p.stem for p in CASES])
 def test_broken_scenario_reports_expected_problems(path):
     if _needs_flight_model(path):
-        pytest.importorskip("planning.autopilot")
+        pytest.importorskip("planning.flight.autopilot")
     with pytest.raises(ScenarioError) as info:
         load_scenario(path)
     problems = info.value.problems
@@ -43,7 +43,7 @@ def test_broken_scenario_reports_expected_problems(path):
 @pytest.mark.parametrize("path", CASES, ids=[p.stem for p in CASES])
 def test_cli_exit_status_2(path, capsys):
     if _needs_flight_model(path):
-        pytest.importorskip("planning.autopilot")
+        pytest.importorskip("planning.flight.autopilot")
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err

@@ -6,7 +6,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from planning.scenario import Scenario
+from planning.world.scenario import Scenario
 from scenarios import shipped
 from scenarios.loader import ScenarioError, parse_scenario
 from scenarios.validate import check_environment

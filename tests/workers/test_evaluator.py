@@ -4,25 +4,22 @@ import numpy as np
 import pytest
 
 from planning import objective
-from workers.evaluator import (
-    COMPONENT_COLUMNS,
-    Evaluator,
-    LocalPool,
-    ObjectiveFitness,
-    _chunks,
-    build_resources,
-)
+from planning.objective import ObjectiveFitness
+from planning.objective.rows import ROW_COLUMNS, evaluation_row
+from planning.paths.tasks import build_resources
+from workers.evaluator import Evaluator, LocalPool, _chunks
 
 
 @pytest.fixture(scope="module")
 def tiny():
-    from orchestrator.driver import RunOptions, _seed_stage_inputs, prepare
-    from planning.scenario_arrays import build_scenario_arrays
+    from orchestrator.driver import RunOptions, _seed_setups, prepare
+    from planning.world.arrays import build_scenario_arrays
 
     prep = prepare(RunOptions("scenarios/tiny.yaml", budget="quick"))
     arrays = build_scenario_arrays(prep.scenario)
     res = build_resources(arrays)
-    inputs = _seed_stage_inputs(prep.scenario, prep.table, prep.mtsp, arrays, res.terrain)
+    setups = _seed_setups(prep.scenario, prep.table, prep.mtsp, arrays, res.terrain)
+    inputs = [(s.problem, s.task, s.weights0, s.model) for s in setups]
     return prep.scenario, arrays, res, inputs
 
 
@@ -35,20 +32,20 @@ def test_seed_task_components_match_objective(tiny):
     _, arrays, res, inputs = tiny
     layout, task, weights, model = inputs[1]
     rng = np.random.default_rng(0)
-    from planning.seed_path import initial_population
+    from planning.paths.seed_path import initial_population
 
     genomes = initial_population(layout, 4, rng)
     ev = Evaluator(arrays).evaluate(task, genomes)
-    assert ev.components.shape == (4, len(COMPONENT_COLUMNS) + len(task.uav_task.dr_order))
-    assert ev.busy_s > 0
+    assert ev.components.shape == (4, len(ROW_COLUMNS) + len(task.uav_task.dr_order))
+    assert ev.busy_s > 0 and 0 < ev.cpu_s <= ev.busy_s * 1.05 + 1e-3
     for g, row, f in zip(genomes, ev.components, model.score(ev.components, weights),
                          strict=True):
         full = task.fly(res, g)
         assert list(row[:6]) == list(full.components.as_dict().values())
         assert f == objective.fitness_of(full.components, weights)
         assert row[6] == full.forbidden_s
-        entered = [bool(full.dr_entered[k]) for k in task.uav_task.dr_order]
-        assert list(row[len(COMPONENT_COLUMNS):] > 0.5) == entered
+        visited = [bool(full.dr_visited[k]) for k in task.uav_task.dr_order]
+        assert list(row[len(ROW_COLUMNS):] > 0.5) == visited
     # any pool size, same numbers
     a = LocalPool([Evaluator(arrays)]).evaluate(task, genomes)
     b = LocalPool([Evaluator(arrays), Evaluator(arrays)]).evaluate(task, genomes, offset=1)
@@ -58,19 +55,19 @@ def test_seed_task_components_match_objective(tiny):
 def test_adapt_matches_planning_weights(tiny):
     from dataclasses import replace
 
-    from planning.weights import adapt_weights
+    from planning.objective.weights import adapt_weights
 
     scenario, _arrays, res, inputs = tiny
     layout, task, weights, model = inputs[1]
     full = task.fly(res, layout.plan)
-    row = task.row(full)
+    row = evaluation_row(full, task.uav_task.dr_order)
     g = scenario.planner.weights.adapt_every
     assert model.adapt(weights, row, g) == adapt_weights(weights, full,
                                                           scenario.planner.weights, task.uav_task)
     assert model.adapt(weights, row, g + 1) is weights  # not due
     # a path that misses its DRs raises the info weight
     row2 = row.copy()
-    row2[len(COMPONENT_COLUMNS):] = 0.0
+    row2[len(ROW_COLUMNS):] = 0.0
     factor = scenario.planner.weights.adapt_factor
     assert model.adapt(weights, row2, g).info == weights.info * factor
     assert model.weight_values(replace(weights, info=2.0))["info"] == 2.0

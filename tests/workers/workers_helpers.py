@@ -1,7 +1,7 @@
 import numpy as np
 
-import planning.seed_path  # noqa: F401  (registers the seed operators)
-from planning import ga
+import planning.paths.seed_path  # noqa: F401  (registers the seed operators)
+from planning.paths import ga
 
 
 class SyntheticTask:
@@ -23,6 +23,10 @@ class SyntheticModel:
 
     def adapt(self, weights, best_components, generation):
         return weights
+
+    def reference(self, components):
+        c = np.asarray(components)
+        return np.ones(len(c), dtype=bool), c[:, 0].copy()
 
     def weight_values(self, weights):
         return {"info": weights, "force": 0.0, "forbidden": 0.0, "final_point": 0.0,
@@ -54,7 +58,7 @@ def seed_layout():
     """A small real seed-path layout (the operators' problem) for Ray tests."""
     from types import SimpleNamespace
 
-    from planning.seed_path import build_layout
+    from planning.paths.seed_path import build_layout
 
     uav = SimpleNamespace(id="U", start=(0.0, 0.0, 1200.0), final=(0.0, 0.0, 1300.0),
                           mission_time_s=400, start_heading_rad=0.3, start_airspeed_fps=70.0)
@@ -64,7 +68,7 @@ def seed_layout():
 
 
 def seed_state(layout, island, seed=0):
-    from planning.seed_path import initial_population
+    from planning.paths.seed_path import initial_population
 
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed).spawn(4)[island]))
     return ga.new_state("seed", "U", island, initial_population(layout, 10, rng), 1.0, rng)

@@ -1,0 +1,238 @@
+"""One GA stage of a run on Ray: islands per UAV, epochs, migration, tables (SPEC §8, §9).
+
+The driver hands :func:`start_stage` one :class:`UavSetup` per UAV (its evaluation task, the
+operators' problem, the fitness model, the initial weights and how to draw an initial
+population); ``islands.per_uav`` island actors per UAV are started on their own random
+streams. :func:`run_stage` runs them epoch by epoch: as soon as all islands of a UAV have
+finished epoch ``e``, their ``generations``, ``elites`` and ``operators`` rows are written
+(part ``e<e>``), the islands exchange migrants (each island's best ``migrants`` replace its
+neighbours' worst, ring or fully connected) and start epoch ``e + 1`` while other UAVs'
+islands keep the evaluators busy. Within a UAV migration is epoch-synchronous, so the result
+does not depend on timing. A UAV stops when all its islands met the SameResult rule or
+``max_generations``. :func:`best_of` picks a UAV's best path across its islands by the
+reference rule (SPEC §5).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from orchestrator.streams import migration_sources
+from planning.objective.reference import reference_best
+from planning.objective.rows import ROW, ROW_COLUMNS
+from planning.paths import ga
+from results.schemas import COMPONENTS, WEIGHTS
+
+__all__ = ["UavSetup", "UavStage", "best_of", "run_stage", "start_stage"]
+
+
+@dataclass(frozen=True, eq=False)
+class UavSetup:
+    """What one UAV's islands need in one stage.
+
+    Parameters
+    ----------
+    uav_id : str
+    task : object
+        The evaluation task (:mod:`planning.paths.tasks`); put in the object store once.
+    problem : object
+        The operators' ``problem``.
+    model : planning.objective.fitness.ObjectiveFitness
+        Scores rows, adapts weights, ranks by the reference rule.
+    weights0 : planning.objective.weights.Weights
+        Initial weights of every island.
+    population : callable
+        ``population(rng) -> (P, G)`` initial genomes of one island, from its own stream.
+    n_assigned : int
+        DRs assigned to the UAV (the progress lines count visits against it).
+    """
+
+    uav_id: str
+    task: Any
+    problem: Any
+    model: Any
+    weights0: Any
+    population: Callable[[np.random.Generator], np.ndarray]
+    n_assigned: int
+
+
+@dataclass
+class UavStage:
+    """One UAV's GA stage on the driver side."""
+
+    setup: UavSetup
+    params: ga.GaParams
+    islands: list  # actor handles
+    stopped: bool = False
+    generation: int = -1
+
+    @property
+    def uav_id(self) -> str:
+        """The UAV."""
+        return self.setup.uav_id
+
+
+def start_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, cfg, pool,
+                task_refs: list, streams: list[list[np.random.Generator]], island_cls,
+                breeder: ga.Breeder = ga.classical_breeder,
+                problem_refs: list | None = None) -> list[UavStage]:
+    """Start ``cfg.islands.per_uav`` island actors per UAV for ``stage``.
+
+    ``task_refs[j]`` is the object-store ref of ``setups[j].task`` (wrapped so it travels by
+    reference); ``problem_refs[j]``, if given, replaces ``setups[j].problem`` in the actor's
+    arguments (a ref Ray resolves once, when the island starts).
+    """
+    from workers.evaluator import TaskHandle
+
+    out = []
+    for j, s in enumerate(setups):
+        problem = s.problem if problem_refs is None else problem_refs[j]
+        handles = []
+        for i in range(cfg.islands.per_uav):
+            rng = streams[j][i]
+            state = ga.new_state(stage, s.uav_id, i, s.population(rng), s.weights0, rng)
+            handles.append(island_cls.remote(state, params, s.model, problem, pool,
+                                             TaskHandle(task_refs[j]), cfg.weights.adapt_every,
+                                             params.elites, breeder))
+        out.append(UavStage(s, params, handles))
+    return out
+
+
+def _generation_rows(stage: str, uav_id: str, records: list[dict]) -> list[dict]:
+    rows = []
+    for r in records:
+        row = {"stage": stage, "uav_id": uav_id, "island": r["island"],
+               "generation": r["generation"], "best_fitness": r["best_fitness"],
+               "mean_fitness": r["mean_fitness"], "std_fitness": r["std_fitness"],
+               "worst_fitness": r["worst_fitness"], "best_fitness_ref": r["best_fitness_ref"],
+               "best_feasible": r["best_feasible"], "evaluations": r["evaluations"],
+               "immigrants": r["immigrants"], "wall_s": r["wall_s"]}
+        row.update({c: float(r["components"][k]) for k, c in enumerate(COMPONENTS)})
+        row.update({"w_" + w: float(r["weights"][w]) for w in WEIGHTS})
+        rows.append(row)
+    return rows
+
+
+def _elite_rows(stage: str, uav_id: str, elites: list[dict]) -> list[dict]:
+    rows = []
+    for e in elites:
+        row = {"stage": stage, "uav_id": uav_id, "island": e["island"],
+               "generation": e["generation"], "rank": e["rank"], "fitness": e["fitness"],
+               "genome": np.asarray(e["genome"], dtype=np.float32)}
+        row.update({c: float(e["components"][k]) for k, c in enumerate(COMPONENTS)})
+        rows.append(row)
+    return rows
+
+
+def _operator_rows(stage: str, uav_id: str, records: list[dict]) -> list[dict]:
+    return [{"stage": stage, "uav_id": uav_id, "island": r["island"],
+             "generation": r["generation"], "operator": name, "applications": int(n),
+             "improved": int(better)}
+            for r in records for name, (n, better) in sorted(r.get("operators", {}).items())]
+
+
+def _progress_row(u: UavStage, rep) -> dict:
+    """What the progress lines show of an island: its reference best (SPEC §5, §10)."""
+    last = rep.records[-1] if rep.records else None
+    row = {"uav_id": u.uav_id, "island": rep.island, "generation": rep.generation,
+           "max_generations": u.params.max_generations, "stopped": rep.stopped,
+           "best_fitness_ref": rep.best_fitness_ref, "best_feasible": rep.best_feasible}
+    if last is not None:
+        c = last["ref_components"]
+        row.update(info=float(c[ROW["info"]]),
+                   forbidden_s=float(c[ROW["forbidden_s"]] + c[ROW["outside_roi_s"]]),
+                   final_error_ft=float(c[ROW["final_horizontal_ft"]]),
+                   dr_visited=int(np.sum(c[len(ROW_COLUMNS):] > 0.5)),
+                   dr_assigned=u.setup.n_assigned)
+    return row
+
+
+def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
+              n_evaluators: int) -> dict[str, float]:
+    """Epoch loop of one GA stage over every UAV (module docstring); runtime figures."""
+    import ray
+
+    t0 = time.perf_counter()
+    busy = cpu = 0.0
+    evals = 0
+    sources = {u.uav_id: migration_sources(islands_cfg.topology, len(u.islands)) for u in uavs}
+    gens_per_epoch = islands_cfg.migration_interval
+    epoch = {u.uav_id: 0 for u in uavs}
+    latest: dict[tuple[str, int], dict] = {}
+    pending = {u.uav_id: [h.run_epoch.remote(gens_per_epoch) for h in u.islands] for u in uavs}
+    by_id = {u.uav_id: u for u in uavs}
+    ready: set = set()
+    while pending:
+        waiting = [r for refs in pending.values() for r in refs if r not in ready]
+        if waiting:  # block (no polling) until at least one more island finishes its epoch
+            done, _ = ray.wait(waiting, num_returns=1)
+            ready.update(done)
+            done, _ = ray.wait(waiting, num_returns=len(waiting), timeout=0)
+            ready.update(done)
+        for uav_id in [k for k, refs in pending.items() if all(r in ready for r in refs)]:
+            ready.difference_update(pending[uav_id])
+            u = by_id[uav_id]
+            reports = ray.get(pending.pop(uav_id))
+            rows, elite_rows, op_rows, shown = [], [], [], []
+            for rep in reports:
+                rows += _generation_rows(stage, uav_id, rep.records)
+                elite_rows += _elite_rows(stage, uav_id, rep.elites)
+                op_rows += _operator_rows(stage, uav_id, rep.records)
+                busy += rep.eval_s
+                cpu += rep.eval_cpu_s
+                evals += rep.evaluations
+                row = _progress_row(u, rep)
+                latest[(uav_id, rep.island)] = row
+                shown.append(row)
+            u.generation = min(rep.generation for rep in reports)
+            u.stopped = all(rep.stopped for rep in reports)
+            if not u.stopped:  # keep the islands busy first, write afterwards
+                if islands_cfg.migrants > 0 and len(u.islands) > 1:
+                    out = [h.emigrants.remote(islands_cfg.migrants) for h in u.islands]
+                    ray.get([h.immigrate.remote(*[out[i] for i in sources[uav_id][j]])
+                             for j, h in enumerate(u.islands)])
+                pending[uav_id] = [h.run_epoch.remote(gens_per_epoch) for h in u.islands]
+            part = f"e{epoch[uav_id]:05d}"
+            writer.write("generations", rows, part=part)
+            writer.write("elites", elite_rows, part=part)
+            writer.write("operators", op_rows, part=f"{uav_id}-{part}")
+            epoch[uav_id] += 1
+            if progress:
+                wall = time.perf_counter() - t0
+                left = sum(v.params.max_generations - max(v.generation, 0)
+                           for v in uavs if not v.stopped)
+                done = sum(max(v.generation, 0) for v in uavs)
+                eta = wall / max(done, 1) * left
+                progress.epoch(stage, list(latest.values()) if progress.tty else shown,
+                               evals / max(wall, 1e-9), eta)
+    wall = time.perf_counter() - t0
+    return {"wall_s": wall, "eval_busy_s": busy, "eval_cpu_s": cpu,
+            "contention_s": max(0.0, busy - cpu), "evaluations": evals,
+            "epochs": max(epoch.values()), "evals_per_s": evals / max(wall, 1e-9),
+            "utilization": busy / max(wall * n_evaluators, 1e-9),
+            "cpu_utilization": cpu / max(wall * n_evaluators, 1e-9)}
+
+
+def best_of(u: UavStage) -> dict:
+    """A UAV's best path across its islands, by the reference rule (SPEC §5).
+
+    Each island's reference best is kept by elitism; among them the feasible ones come first,
+    then the higher fitness under the base weights; ties go to the lower island index.
+    """
+    import ray
+
+    states = ray.get([h.get_state.remote() for h in u.islands])
+    model = u.setup.model
+    picks = [ga.reference_index(s, model) for s in states]
+    keys = [model.reference(s.components[i:i + 1]) for s, i in zip(states, picks, strict=True)]
+    k = reference_best(np.array([f[0] for f, _ in keys]), np.array([r[0] for _, r in keys]))
+    s, i = states[k], picks[k]
+    return {"island": k, "index": i, "fitness": float(s.fitness[i]),
+            "fitness_ref": float(keys[k][1][0]), "feasible": bool(keys[k][0][0]),
+            "genome": s.genomes[i].copy(), "components": s.components[i].copy(),
+            "weights": s.weights, "generation": s.generation}

@@ -1,0 +1,57 @@
+"""Random streams and migration topology of a run (SPEC §8).
+
+Every random stream is spawned from ``numpy.random.SeedSequence(planner.seed)`` in a fixed
+order: child :data:`STREAM_MTSP` feeds the mTSP, :data:`STREAM_SEED` the seed-path stage,
+:data:`STREAM_FINAL` the final stage, the last child is reserved. A stage's sequence is
+spawned into one child per UAV (scenario order) and each of those into one per island (island
+order). Migration is epoch-synchronous and evaluation results do not depend on the evaluator,
+so a run's result depends only on its seed and settings — not on the number of CPUs or on
+scheduling.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "STREAMS_NOTE",
+    "STREAM_FINAL",
+    "STREAM_MTSP",
+    "STREAM_SEED",
+    "migration_sources",
+    "mtsp_stream",
+    "stage_streams",
+]
+
+STREAM_MTSP, STREAM_SEED, STREAM_FINAL, _N_STREAMS = 0, 1, 2, 4
+STREAMS_NOTE = ("SeedSequence(seed).spawn(4): 0 mtsp, 1 seed stage, 2 final stage; "
+                "stage -> spawn(#uav) -> spawn(islands.per_uav)")
+
+
+def stage_streams(seed: int, stage: int, n_uavs: int,
+                  per_uav: int) -> list[list[np.random.Generator]]:
+    """Per-island Generators ``[uav][island]`` of stage stream ``stage``."""
+    stage_seq = np.random.SeedSequence(seed).spawn(_N_STREAMS)[stage]
+    return [[np.random.Generator(np.random.PCG64(s)) for s in uav_seq.spawn(per_uav)]
+            for uav_seq in stage_seq.spawn(n_uavs)]
+
+
+def mtsp_stream(seed: int) -> np.random.Generator:
+    """The mTSP's Generator."""
+    seq = np.random.SeedSequence(seed).spawn(_N_STREAMS)[STREAM_MTSP]
+    return np.random.Generator(np.random.PCG64(seq))
+
+
+def migration_sources(topology: str, n: int) -> list[list[int]]:
+    """``sources[j]``: the islands whose migrants island ``j`` receives, in order.
+
+    Ring: island ``i`` sends to ``(i + 1) % n``. Fully connected: every island sends to every
+    other. One island: no migration.
+    """
+    if n < 2:
+        return [[] for _ in range(n)]
+    if topology == "ring":
+        return [[(j - 1) % n] for j in range(n)]
+    if topology == "full":
+        return [[i for i in range(n) if i != j] for j in range(n)]
+    raise ValueError(f"unknown topology {topology!r} (ring or full)")

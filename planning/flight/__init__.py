@@ -1,0 +1,45 @@
+"""The aircraft and its autopilot (paper §4, §5.1, §5.2; SPEC §4).
+
+- :mod:`~planning.flight.aircraft` — aircraft parameter sets as data (Aerosonde default);
+- :mod:`~planning.flight.atmosphere` — ISA troposphere density;
+- :mod:`~planning.flight.dynamics` — the twelve-state rigid-body equations of motion;
+- :mod:`~planning.flight.trim` — level trim and the trimmed envelope;
+- :mod:`~planning.flight.autopilot` — LQR designs with integral action, gain-scheduled by
+  airspeed;
+- :mod:`~planning.flight.simulator` — the numba closed-loop simulator (20 Hz digital
+  autopilot) and its ``solve_ivp`` reference.
+"""
+
+from planning.flight.aircraft import AircraftParams, available_aircraft, load_aircraft
+from planning.flight.autopilot import ClosedLoopModel, closed_loop_model
+from planning.flight.simulator import (
+    COLUMNS,
+    DEFAULT_STEPS_PER_SECOND,
+    Trajectory,
+    initial_state,
+    manoeuvre_commands,
+    simulate,
+    simulate_into,
+    simulate_reference,
+)
+from planning.flight.trim import TrimPoint, trim_envelope, trim_grid, trim_level
+
+__all__ = [
+    "COLUMNS",
+    "DEFAULT_STEPS_PER_SECOND",
+    "AircraftParams",
+    "ClosedLoopModel",
+    "Trajectory",
+    "TrimPoint",
+    "available_aircraft",
+    "closed_loop_model",
+    "initial_state",
+    "load_aircraft",
+    "manoeuvre_commands",
+    "simulate",
+    "simulate_into",
+    "simulate_reference",
+    "trim_envelope",
+    "trim_grid",
+    "trim_level",
+]

@@ -1,0 +1,684 @@
+"""Generic generational GA engine shared by the seed-path and the final stage (§5.4, §5.5.7).
+
+The engine knows nothing about paths, Ray or files. A stage supplies
+
+- genomes as rows of a ``float32`` array (so a genome stored in the ``elites`` table as
+  ``list<float32>`` is bit-identical to the one that was flown);
+- operators, plain functions with one signature (PyVRP style)::
+
+      operator(parents: Sequence[Parent], problem, rng: numpy.random.Generator)
+          -> list[numpy.ndarray]
+
+  registered by name in :data:`OPERATORS` with :func:`register_operator`; a stage's
+  *operations* are pipelines of operator names with a selection weight (``(("seed_crossover",
+  "seed_mutation"), 1.0)``): the first operator takes ``arity`` parents chosen in proportion to
+  fitness, every later one is applied to each child in turn;
+- a :class:`FitnessModel` turning the evaluator's components into a fitness under the island's
+  current weights, adapting those weights (SPEC §5 adaptive weights), and ranking paths by the
+  reference rule (feasible first, then fitness under the scenario's base weights, SPEC §5);
+- an evaluation callback ``evaluate(genomes (K, G)) -> Evaluations``.
+
+One generation follows the paper's pseudo-code (§5.5.7, lines 11-49): the population is
+evaluated, sorted, the best ``elites`` (three) are kept — and with them the population's
+best under the reference rule, if it is not among them, so the island's reference best never
+decreases although its weights adapt — the SameResult counter is reset if the best objective
+value improved and incremented otherwise, and the rest of the next population is bred by the
+operations. The whole island is one picklable :class:`IslandState` (population,
+components, fitnesses, weights, RNG state, generation, SameResult counter), so a checkpoint is a
+pickle of it and a restarted island continues bit-for-bit.
+
+All randomness comes from the island's :class:`numpy.random.Generator`, whose
+``bit_generator.state`` lives in the state; no function here touches ``numpy.random``'s global
+state.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from planning.objective.reference import reference_best
+
+__all__ = [
+    "OPERATORS",
+    "Breeder",
+    "Brood",
+    "Evaluations",
+    "FitnessModel",
+    "GaParams",
+    "IslandState",
+    "Migrants",
+    "Operation",
+    "OperatorSpec",
+    "Parent",
+    "advance",
+    "breed",
+    "classical_breeder",
+    "elite_rows",
+    "emigrants",
+    "evaluate_initial",
+    "generation_record",
+    "get_operator",
+    "immigrate",
+    "new_state",
+    "reference_index",
+    "register_operator",
+    "roulette",
+    "run_generations",
+    "same_result",
+    "step",
+    "stopped",
+    "survivors",
+]
+
+GENOME_DTYPE = np.float32
+
+
+# --------------------------------------------------------------------------- operators
+
+
+@dataclass(frozen=True)
+class Parent:
+    """What an operator sees of an individual.
+
+    Parameters
+    ----------
+    genome : numpy.ndarray
+        ``(G,)`` float32 genome (do not modify in place; return new arrays).
+    fitness : float
+        Fitness under the island's current weights (``nan`` if not evaluated yet).
+    components : numpy.ndarray or None
+        ``(C,)`` fitness components.
+    summary : object or None
+        The evaluator's trajectory summary (what the final-stage operators need).
+    """
+
+    genome: np.ndarray
+    fitness: float = math.nan
+    components: np.ndarray | None = None
+    summary: Any = None
+
+
+Operator = Callable[[Sequence[Parent], Any, np.random.Generator], list[np.ndarray]]
+
+
+@dataclass(frozen=True)
+class OperatorSpec:
+    """A registered operator: its function and how many parents it takes."""
+
+    name: str
+    func: Operator
+    arity: int
+
+
+#: The operator table: every operator of every stage, by name.
+OPERATORS: dict[str, OperatorSpec] = {}
+
+
+def register_operator(name: str, arity: int = 1) -> Callable[[Operator], Operator]:
+    """Register the decorated function in :data:`OPERATORS` under ``name``.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is taken by another function or ``arity < 1``.
+    """
+    if arity < 1:
+        raise ValueError(f"operator {name!r}: arity must be >= 1, got {arity}")
+
+    def decorate(func: Operator) -> Operator:
+        old = OPERATORS.get(name)
+        if old is not None and old.func.__qualname__ != func.__qualname__:
+            raise ValueError(f"operator name {name!r} already registered by {old.func!r}")
+        OPERATORS[name] = OperatorSpec(name, func, arity)
+        return func
+
+    return decorate
+
+
+def get_operator(name: str) -> OperatorSpec:
+    """Return the registered operator ``name``.
+
+    Raises
+    ------
+    KeyError
+        If no operator has that name (the message lists the known ones).
+    """
+    try:
+        return OPERATORS[name]
+    except KeyError:
+        known = ", ".join(sorted(OPERATORS))
+        raise KeyError(f"unknown operator {name!r}; known: {known}") from None
+
+
+@dataclass(frozen=True)
+class Operation:
+    """A pipeline of operator names chosen with probability proportional to ``weight``."""
+
+    operators: tuple[str, ...]
+    weight: float = 1.0
+
+
+# --------------------------------------------------------------------------- parameters
+
+
+@dataclass(frozen=True)
+class GaParams:
+    """Parameters of one GA stage.
+
+    Parameters
+    ----------
+    population : int
+        Individuals per island (50 in the paper).
+    elites : int
+        Best individuals copied unchanged into the next generation (3, §5.5.7 line 17).
+    max_generations : int
+        Hard stop.
+    same_result_limit : int
+        Stop when the best has not improved for this many generations (SameResult).
+    operations : tuple of Operation
+        The stage's operation list (§5.5.7 line 10).
+
+    Raises
+    ------
+    ValueError
+        If a count is out of range, there is no operation, a weight is not positive or an
+        operation names an unregistered operator or starts with a later one of arity > 1.
+    """
+
+    population: int
+    elites: int
+    max_generations: int
+    same_result_limit: int
+    operations: tuple[Operation, ...]
+
+    def __post_init__(self):
+        problems = []
+        if self.population < 2:
+            problems.append(f"population must be >= 2, got {self.population}")
+        if not 0 <= self.elites < self.population:
+            problems.append(f"elites must be in [0, population), got {self.elites}")
+        if self.max_generations < 0 or self.same_result_limit < 1:
+            problems.append("max_generations must be >= 0 and same_result_limit >= 1")
+        if not self.operations:
+            problems.append("at least one operation is needed")
+        for op in self.operations:
+            if not op.operators or op.weight <= 0:
+                problems.append(f"operation {op}: needs operators and a positive weight")
+                continue
+            for k, name in enumerate(op.operators):
+                if name not in OPERATORS:
+                    problems.append(f"unknown operator {name!r}")
+                elif k > 0 and OPERATORS[name].arity != 1:
+                    problems.append(f"{name!r} (arity {OPERATORS[name].arity}) must come first")
+        if problems:
+            raise ValueError("; ".join(problems))
+
+
+class FitnessModel(Protocol):
+    """Turns fitness components into fitness under a set of weights, and adapts the weights."""
+
+    def score(self, components: np.ndarray, weights: Any) -> np.ndarray:
+        """Fitness ``(K,)`` of components ``(K, C)`` under ``weights``."""
+
+    def adapt(self, weights: Any, best_components: np.ndarray, generation: int) -> Any:
+        """Weights after generation ``generation`` whose best has ``best_components``."""
+
+    def weight_values(self, weights: Any) -> dict[str, float]:
+        """Weights as ``{name: value}`` for the tables."""
+
+    def reference(self, components: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(feasible, fitness_ref)`` ``(K,)`` each: the reference rule's two keys."""
+
+
+@dataclass
+class Evaluations:
+    """What the evaluator returns for a batch of ``K`` genomes.
+
+    Parameters
+    ----------
+    components : numpy.ndarray
+        ``(K, C)`` float64 fitness components.
+    summaries : list or None
+        One trajectory summary per genome, or ``None`` when the stage needs none.
+    busy_s : float
+        Wall seconds the evaluator spent on the batch (for the runtime's overhead figures).
+    cpu_s : float
+        CPU seconds of the evaluator's thread on the batch (``busy_s - cpu_s`` is the time
+        other processes took the core).
+    """
+
+    components: np.ndarray
+    summaries: list | None = None
+    busy_s: float = 0.0
+    cpu_s: float = 0.0
+
+    def __len__(self) -> int:
+        return len(self.components)
+
+    @staticmethod
+    def concat(parts: Sequence[Evaluations]) -> Evaluations:
+        """Join batches in order (``busy_s`` and ``cpu_s`` add up)."""
+        comps = np.concatenate([p.components for p in parts], axis=0)
+        busy = float(sum(p.busy_s for p in parts))
+        cpu = float(sum(p.cpu_s for p in parts))
+        summaries = (None if any(p.summaries is None for p in parts)
+                     else [s for p in parts for s in p.summaries])
+        return Evaluations(comps, summaries, busy, cpu)
+
+
+# --------------------------------------------------------------------------- island state
+
+
+@dataclass
+class IslandState:
+    """Everything an island is, as plain picklable data (the checkpoint of [7/8]).
+
+    Rows of ``genomes``, ``components`` and ``fitness`` are kept sorted best first after
+    every evaluation.
+    """
+
+    stage: str
+    uav_id: str
+    island: int
+    genomes: np.ndarray  # (P, G) float32
+    components: np.ndarray | None = None  # (P, C) float64
+    fitness: np.ndarray | None = None  # (P,) float64, under ``weights``
+    summaries: list | None = None
+    weights: Any = None
+    rng_state: dict = field(default_factory=dict)  # Generator.bit_generator.state
+    generation: int = -1  # last evaluated generation; -1 = not evaluated yet
+    best_fitness: float = -math.inf  # SameResult reference (Best_Objective_Value)
+    same_result: int = 0  # SameResult counter
+    evaluations: int = 0  # evaluations this island requested so far
+    immigrants: int = 0  # received since the last generation record
+
+    def rng(self) -> np.random.Generator:
+        """Return a Generator continuing this island's stream (store it back with :meth:`keep`)."""
+        bg = getattr(np.random, self.rng_state["bit_generator"])()
+        bg.state = self.rng_state
+        return np.random.Generator(bg)
+
+    def keep(self, rng: np.random.Generator) -> None:
+        """Store ``rng``'s state as this island's stream position."""
+        self.rng_state = rng.bit_generator.state
+
+    @property
+    def best_genome(self) -> np.ndarray:
+        """Genome of the current best individual."""
+        return self.genomes[0]
+
+    def copy(self) -> IslandState:
+        """Deep copy (arrays copied)."""
+        return dataclasses.replace(
+            self,
+            genomes=self.genomes.copy(),
+            components=None if self.components is None else self.components.copy(),
+            fitness=None if self.fitness is None else self.fitness.copy(),
+            summaries=None if self.summaries is None else list(self.summaries),
+            rng_state=dict(self.rng_state),
+        )
+
+
+def new_state(
+    stage: str,
+    uav_id: str,
+    island: int,
+    genomes: np.ndarray,
+    weights: Any,
+    rng: np.random.Generator,
+) -> IslandState:
+    """Create an island with an unevaluated initial population and its random stream."""
+    g = np.ascontiguousarray(genomes, dtype=GENOME_DTYPE)
+    if g.ndim != 2 or len(g) < 2:
+        raise ValueError(f"genomes must be (P >= 2, G), got shape {g.shape}")
+    return IslandState(stage, uav_id, island, g, weights=weights,
+                       rng_state=rng.bit_generator.state)
+
+
+# --------------------------------------------------------------------------- selection
+
+
+def roulette(fitness: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
+    """Draw ``k`` indices with probability proportional to fitness (§5.4.2).
+
+    Fitness may be negative (it is a sum of rewards and penalties), so it is shifted by its
+    minimum first, plus 1 % of its range so the worst individual keeps a small chance;
+    non-finite fitness gets probability zero, and equal fitness gives uniform draws.
+    """
+    f = np.asarray(fitness, dtype=np.float64)
+    ok = np.isfinite(f)
+    if not ok.any():
+        return rng.integers(0, len(f), size=k)
+    lo, hi = f[ok].min(), f[ok].max()
+    w = np.where(ok, f - lo + 0.01 * (hi - lo), 0.0)
+    total = w.sum()
+    if not total > 0:
+        w = ok.astype(np.float64)
+        total = w.sum()
+    return rng.choice(len(f), size=k, p=w / total)
+
+
+def same_result(best_so_far: float, new_best: float, counter: int) -> tuple[float, int]:
+    """SameResult rule (§5.5.7 lines 18-23): reset on strict improvement, else count."""
+    if new_best > best_so_far:
+        return float(new_best), 0
+    return best_so_far, counter + 1
+
+
+def stopped(state: IslandState, params: GaParams) -> bool:
+    """Whether the island met its stopping rule (SameResult limit or max generations)."""
+    return (state.generation >= params.max_generations
+            or state.same_result >= params.same_result_limit)
+
+
+# --------------------------------------------------------------------------- one generation
+
+
+def _sort(state: IslandState) -> None:
+    # stable sort best first; non-finite fitness last. Ties keep their current order.
+    key = np.where(np.isfinite(state.fitness), -state.fitness, np.inf)
+    order = np.argsort(key, kind="stable")
+    state.genomes = state.genomes[order]
+    state.components = state.components[order]
+    state.fitness = state.fitness[order]
+    if state.summaries is not None:
+        state.summaries = [state.summaries[i] for i in order]
+
+
+def _rescore(state: IslandState, model: FitnessModel) -> None:
+    state.fitness = np.asarray(model.score(state.components, state.weights), dtype=np.float64)
+    _sort(state)
+
+
+def evaluate_initial(state: IslandState, model: FitnessModel,
+                     evaluate: Callable[[np.ndarray], Evaluations]) -> dict:
+    """Evaluate the initial population (generation 0) and return its record."""
+    ev = evaluate(state.genomes)
+    state.evaluations += len(state.genomes)
+    state.components = np.asarray(ev.components, dtype=np.float64)
+    state.summaries = ev.summaries
+    state.generation = 0
+    _rescore(state, model)
+    state.best_fitness, state.same_result = float(state.fitness[0]), 0
+    return generation_record(state, model)
+
+
+def survivors(state: IslandState, params: GaParams, model: FitnessModel) -> np.ndarray:
+    """Indices of the individuals kept unchanged in the next generation (elitism).
+
+    The best ``params.elites`` under the island's current weights, and the best under the
+    reference rule (:meth:`FitnessModel.reference`) if it is not among them: the weights adapt,
+    so without it a path that is better by the reference rule could be lost.
+    """
+    keep = list(range(min(params.elites, len(state.genomes))))
+    r = reference_index(state, model)
+    if r not in keep:
+        keep.append(r)
+    return np.asarray(keep, dtype=np.int64)
+
+
+def reference_index(state: IslandState, model: FitnessModel) -> int:
+    """Index of the population's best under the reference rule (ties: the better-ranked)."""
+    return reference_best(*model.reference(state.components))
+
+
+def breed(state: IslandState, params: GaParams, problem: Any,
+          n_children: int | None = None, lineage: list | None = None) -> np.ndarray:
+    """Breed the non-surviving part of the next population: ``(n_children, G)`` float32.
+
+    Each child comes from an operation drawn by weight; its first operator gets ``arity``
+    parents drawn by :func:`roulette` from the whole current population. ``n_children``
+    defaults to ``population - elites``; :func:`step` passes
+    ``population - len(survivors(...))``. If ``lineage`` is a list, one
+    ``(operator names, best parent fitness)`` pair per child is appended to it.
+    """
+    rng = state.rng()
+    if n_children is None:
+        n_children = params.population - params.elites
+    weights = np.array([op.weight for op in params.operations], dtype=np.float64)
+    weights /= weights.sum()
+    children: list[np.ndarray] = []
+    while len(children) < n_children:
+        op = params.operations[rng.choice(len(params.operations), p=weights)]
+        first = OPERATORS[op.operators[0]]
+        idx = roulette(state.fitness, first.arity, rng)
+        parents = [_parent(state, i) for i in idx]
+        brood = list(first.func(parents, problem, rng))
+        for name in op.operators[1:]:
+            later = OPERATORS[name]
+            brood = [out for g in brood for out in later.func([Parent(g)], problem, rng)]
+        children.extend(np.asarray(g, dtype=GENOME_DTYPE) for g in brood)
+        if lineage is not None:
+            best_parent = max(p.fitness for p in parents)
+            lineage.extend((op.operators, best_parent) for _ in brood)
+    state.keep(rng)
+    if lineage is not None:
+        del lineage[n_children:]
+    return np.stack(children[:n_children])
+
+
+@dataclass
+class Brood:
+    """The evaluated children of one generation and what the operators did.
+
+    Parameters
+    ----------
+    genomes : numpy.ndarray
+        ``(K, G)`` float32 children.
+    evaluations : Evaluations
+        Their evaluation (components rows and, where the stage needs them, summaries).
+    operator_stats : dict
+        ``{operator name: [applications, improved]}``: how many children an operator made
+        or changed, and how many of those beat their parent (the better parent of a
+        crossover) under the island's weights after (re-)simulation — the ``operators``
+        table of SPEC §9.
+    """
+
+    genomes: np.ndarray
+    evaluations: Evaluations
+    operator_stats: dict[str, list[int]] = field(default_factory=dict)
+
+
+#: A stage's breeding step: ``breeder(state, params, problem, model, n_children, evaluate)``
+#: returns the evaluated children as a :class:`Brood`. :func:`classical_breeder` breeds with
+#: :func:`breed` and evaluates once; the final stage's breeder re-simulates between
+#: successive applications of its proposed operators (§5.5.7).
+Breeder = Callable[..., Brood]
+
+
+def classical_breeder(state: IslandState, params: GaParams, problem: Any, model: FitnessModel,
+                      n_children: int,
+                      evaluate: Callable[[np.ndarray], Evaluations]) -> Brood:
+    """Breed ``n_children`` with :func:`breed`, evaluate them once, count operator use."""
+    lineage: list = []
+    children = breed(state, params, problem, n_children, lineage)
+    ev = evaluate(children)
+    fitness = np.asarray(model.score(ev.components, state.weights), dtype=np.float64)
+    stats: dict[str, list[int]] = {}
+    for (names, parent_fitness), f in zip(lineage, fitness, strict=True):
+        for name in names:
+            s = stats.setdefault(name, [0, 0])
+            s[0] += 1
+            s[1] += int(f > parent_fitness)
+    return Brood(children, ev, stats)
+
+
+def step(state: IslandState, params: GaParams, model: FitnessModel, problem: Any,
+         evaluate: Callable[[np.ndarray], Evaluations], adapt_every: int | None = None,
+         breeder: Breeder = classical_breeder) -> dict:
+    """One generation: breed and evaluate the children, form the next population.
+
+    Returns the generation record (:func:`generation_record`) with the brood's
+    ``operators`` statistics and its ``eval_busy_s`` / ``eval_cpu_s``.
+    """
+    n_children = params.population - len(survivors(state, params, model))
+    brood = breeder(state, params, problem, model, n_children, evaluate)
+    rec = advance(state, params, model, brood.genomes, brood.evaluations, adapt_every)
+    rec["operators"] = brood.operator_stats
+    return rec
+
+
+def _parent(state: IslandState, i: int) -> Parent:
+    return Parent(
+        genome=state.genomes[i],
+        fitness=float(state.fitness[i]),
+        components=state.components[i],
+        summary=None if state.summaries is None else state.summaries[i],
+    )
+
+
+def advance(state: IslandState, params: GaParams, model: FitnessModel, children: np.ndarray,
+            ev: Evaluations, adapt_every: int | None = None) -> dict:
+    """Form the next generation from the survivors and the evaluated children; return its record.
+
+    Elitism (:func:`survivors`): the best ``params.elites`` of the current population and its
+    reference best survive unchanged, so under fixed weights an island's best never decreases,
+    and its reference best never does. Every ``adapt_every`` generations the weights adapt to
+    the best individual (SPEC §5) and the population is re-scored; the SameResult reference is
+    then the re-scored best.
+    """
+    keep = survivors(state, params, model)
+    state.genomes = np.concatenate([state.genomes[keep], np.asarray(children, GENOME_DTYPE)])
+    state.components = np.concatenate([state.components[keep],
+                                       np.asarray(ev.components, float)])
+    if state.summaries is not None and ev.summaries is not None:
+        state.summaries = [state.summaries[i] for i in keep] + list(ev.summaries)
+    else:
+        state.summaries = None
+    state.evaluations += len(children)
+    state.generation += 1
+    _rescore(state, model)
+    state.best_fitness, state.same_result = same_result(
+        state.best_fitness, float(state.fitness[0]), state.same_result)
+    if adapt_every and state.generation % adapt_every == 0:
+        new_weights = model.adapt(state.weights, state.components[0], state.generation)
+        if new_weights != state.weights:
+            state.weights = new_weights
+            _rescore(state, model)
+            state.best_fitness = float(state.fitness[0])
+    return generation_record(state, model)
+
+
+def run_generations(state: IslandState, params: GaParams, model: FitnessModel, problem: Any,
+                    evaluate: Callable[[np.ndarray], Evaluations], n: int,
+                    adapt_every: int | None = None,
+                    breeder: Breeder = classical_breeder) -> list[dict]:
+    """Run up to ``n`` generations serially (evaluating generation 0 first if needed).
+
+    Stops early at ``params.max_generations``; the SameResult rule is left to the caller (the
+    island driver applies it per UAV at epoch boundaries). Returns the generation records.
+    """
+    records = []
+    if state.generation < 0:
+        records.append(evaluate_initial(state, model, evaluate))
+    for _ in range(n):
+        if state.generation >= params.max_generations:
+            break
+        records.append(step(state, params, model, problem, evaluate, adapt_every, breeder))
+    return records
+
+
+# --------------------------------------------------------------------------- migration
+
+
+@dataclass
+class Migrants:
+    """Best individuals sent from one island to a neighbour (SPEC §8)."""
+
+    source: int
+    genomes: np.ndarray
+    components: np.ndarray
+    summaries: list | None = None
+
+    def __len__(self) -> int:
+        return len(self.genomes)
+
+
+def emigrants(state: IslandState, k: int) -> Migrants:
+    """Return copies of the best ``k`` individuals of ``state``."""
+    k = min(k, len(state.genomes))
+    return Migrants(
+        source=state.island,
+        genomes=state.genomes[:k].copy(),
+        components=state.components[:k].copy(),
+        summaries=None if state.summaries is None else list(state.summaries[:k]),
+    )
+
+
+def immigrate(state: IslandState, model: FitnessModel, arrivals: Sequence[Migrants]) -> int:
+    """Replace the worst individuals of ``state`` by ``arrivals``; return how many came in.
+
+    Arrivals are re-scored under the receiver's own weights. With several senders (fully
+    connected topology) they are taken in the order given and replace the worst, second worst,
+    ... individuals; never more than ``population - 1``, so the receiver keeps its best.
+    """
+    genomes = [g for m in arrivals for g in m.genomes]
+    if not genomes:
+        return 0
+    comps = [c for m in arrivals for c in m.components]
+    has_summaries = state.summaries is not None and all(m.summaries is not None for m in arrivals)
+    sums = [s for m in arrivals for s in m.summaries] if has_summaries else None
+    n = min(len(genomes), len(state.genomes) - 1)
+    p = len(state.genomes)
+    slots = np.arange(p - 1, p - 1 - n, -1)  # worst first (population is sorted best first)
+    for j, slot in enumerate(slots):
+        state.genomes[slot] = genomes[j]
+        state.components[slot] = comps[j]
+        if sums is not None:
+            state.summaries[slot] = sums[j]
+    if sums is None:
+        state.summaries = None
+    _rescore(state, model)
+    # the SameResult reference is not reset: an immigrant better than the island's best is an
+    # improvement the next generation's comparison will count.
+    state.immigrants += n
+    return n
+
+
+# --------------------------------------------------------------------------- records
+
+
+def generation_record(state: IslandState, model: FitnessModel) -> dict:
+    """Statistics of the current generation: one ``generations`` row without stage/uav/wall."""
+    f = state.fitness
+    finite = f[np.isfinite(f)]
+    feasible, fitness_ref = model.reference(state.components)
+    r = reference_best(feasible, fitness_ref)
+    rec = {
+        "island": state.island,
+        "generation": state.generation,
+        "best_fitness": float(f[0]),
+        "mean_fitness": float(finite.mean()) if len(finite) else -math.inf,
+        "std_fitness": float(finite.std()) if len(finite) else math.nan,
+        "worst_fitness": float(f[-1]),
+        "components": state.components[0].copy(),
+        "best_fitness_ref": float(fitness_ref[r]),
+        "best_feasible": bool(feasible[r]),
+        "ref_components": state.components[r].copy(),
+        "weights": dict(model.weight_values(state.weights)),
+        "evaluations": state.evaluations,
+        "immigrants": state.immigrants,
+    }
+    state.immigrants = 0
+    return rec
+
+
+def elite_rows(state: IslandState, n: int) -> list[dict]:
+    """Return the best ``n`` individuals as ``elites`` rows without stage/uav."""
+    return [
+        {
+            "island": state.island,
+            "generation": state.generation,
+            "rank": r,
+            "fitness": float(state.fitness[r]),
+            "components": state.components[r].copy(),
+            "genome": state.genomes[r].copy(),
+        }
+        for r in range(min(n, len(state.genomes)))
+    ]

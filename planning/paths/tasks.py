@@ -1,0 +1,127 @@
+"""Evaluation tasks: how a stage's genomes become components rows (what evaluators run).
+
+A *task* is a picklable object with ``evaluate(resources, genomes) -> Evaluations``: it
+decodes each genome into autopilot commands, flies them and scores the flight, returning one
+components row per genome (:mod:`planning.objective.rows`), never fitness. The evaluator
+actors of :mod:`workers.evaluator` hold one :class:`EvalResources` per process (scenario
+arrays, terrain view, flight model, objective evaluator with its reused trajectory buffer)
+and call the task with it, so this module is the whole numerical content of an evaluator and
+runs the same in-process (tests, benchmarks) as on Ray.
+
+:class:`SeedPathTask` is the task of the seed-path stage (§5.4).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from planning.objective.evaluation import Evaluation
+from planning.objective.evaluator import Evaluator as ObjectiveEvaluator
+from planning.objective.rows import evaluation_row
+from planning.objective.task import Commands, UavTask
+from planning.objective.weights import Weights
+from planning.paths.ga import Evaluations
+from planning.paths.seed_path import SeedLayout, decode, refine_plan
+from planning.world.arrays import ScenarioArrays
+from planning.world.terrain import Terrain
+
+__all__ = ["EvalResources", "SeedPathTask", "build_resources", "refine_seed_task"]
+
+
+@dataclass(frozen=True, eq=False)
+class EvalResources:
+    """What every evaluation in one process reads.
+
+    Attributes
+    ----------
+    arrays : ScenarioArrays
+        The scenario's kernel arrays.
+    terrain : Terrain
+        Terrain view over ``arrays.heights_ft`` (no copy).
+    flight_model : planning.flight.autopilot.ClosedLoopModel
+        The aircraft and its autopilot.
+    objective : planning.objective.evaluator.Evaluator
+        Fly-and-score with one reused trajectory buffer.
+    """
+
+    arrays: ScenarioArrays
+    terrain: Terrain
+    flight_model: object
+    objective: ObjectiveEvaluator
+
+
+def build_resources(arrays: ScenarioArrays) -> EvalResources:
+    """Build the per-process evaluation resources from the scenario arrays (no copy)."""
+    from planning.flight.autopilot import closed_loop_model
+
+    terrain = Terrain(arrays.heights_ft, arrays.cell_ft)
+    model = closed_loop_model(arrays.aircraft_model)
+    return EvalResources(arrays, terrain, model, ObjectiveEvaluator(arrays, model))
+
+
+@dataclass(frozen=True, eq=False)
+class SeedPathTask:
+    """Evaluation task of the seed-path stage for one UAV.
+
+    Parameters
+    ----------
+    layout : SeedLayout
+        Chromosome layout (decoding).
+    uav_task : UavTask
+        Start, final point, DR order.
+    weights : Weights
+        Any weights: the objective needs some, but only the components are returned.
+    """
+
+    layout: SeedLayout
+    uav_task: UavTask
+    weights: Weights
+
+    def commands(self, resources: EvalResources, genome: np.ndarray) -> Commands:
+        """Decode ``genome`` into autopilot commands."""
+        c = decode(genome, self.layout, resources.terrain)
+        return Commands(c.heading_cmd_rad, c.airspeed_cmd_fps, c.alt_cmd_ft)
+
+    def fly(self, resources: EvalResources, genome: np.ndarray, *,
+            keep: bool = False) -> Evaluation:
+        """Simulate and score one genome; ``keep`` keeps trajectory and coverage."""
+        return resources.objective.evaluate(self.uav_task, self.commands(resources, genome),
+                                            self.weights, keep_trajectory=keep,
+                                            keep_coverage=keep)
+
+    def evaluate(self, resources: EvalResources, genomes: np.ndarray) -> Evaluations:
+        """Components rows ``(K, len(ROW_COLUMNS) + #assigned DRs)`` of ``genomes``."""
+        order = self.uav_task.dr_order
+        rows = [evaluation_row(self.fly(resources, g), order) for g in genomes]
+        return Evaluations(np.stack(rows))
+
+    def warm_up(self, resources: EvalResources) -> None:
+        """Compile (or load) the simulator and objective kernels with one flight."""
+        self.fly(resources, self.layout.plan)
+
+
+def refine_seed_task(task: SeedPathTask, resources: EvalResources) -> SeedPathTask:
+    """Return ``task`` with its plan re-aimed by flying it, if that raises its fitness.
+
+    See :func:`planning.paths.seed_path.refine_plan`; fitness under the task's weights.
+    """
+    every = round(1.0 / resources.objective.sample_dt_s)
+
+    def positions(genome, seconds):
+        c = task.commands(resources, genome)
+        seconds = max(1, int(seconds))
+        m = -(-seconds // 5)
+        short = Commands(c.heading_cmd_rad[:seconds], c.airspeed_cmd_fps[:m], c.alt_cmd_ft[:m])
+        traj = resources.objective.fly(task.uav_task, short, copy=False)
+        pos = np.stack([traj["east_ft"][::every], traj["north_ft"][::every]], axis=1)
+        if len(pos) < seconds + 1:  # diverged: hold the last position
+            pos = np.concatenate([pos, np.repeat(pos[-1:], seconds + 1 - len(pos), axis=0)])
+        return pos[:seconds + 1]
+
+    refined = dataclasses.replace(task, layout=refine_plan(task.layout, positions))
+    old = task.fly(resources, task.layout.plan).fitness
+    new = refined.fly(resources, refined.layout.plan).fitness
+    return refined if new > old else task

@@ -1,0 +1,88 @@
+"""Compile every kernel a planning run uses, once, before the evaluators start.
+
+numba compiles a kernel on its first call and keeps the machine code in its on-disk cache
+(one folder per content fingerprint of ``planning/``, :mod:`planning._jitcache`). Left to
+themselves, the evaluator processes would all compile the same kernels at the same time on
+a cold cache — minutes on two cores. :func:`warm_kernels` calls each kernel once on a tiny
+synthetic problem with the argument types of a real run (read-only scenario arrays, a
+C-contiguous trajectory buffer, ...), so the cache holds them and every later process only
+loads them. :func:`start_warm_up` does it in a child process, so a driver can compile the
+flight and objective kernels while it solves the mTSP (which compiles its own kernels in
+the driver).
+
+Run ``python -m planning.warmup`` to warm a machine's cache by hand.
+"""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import Future, ProcessPoolExecutor
+from multiprocessing import get_context
+
+import numpy as np
+
+__all__ = ["start_warm_up", "warm_kernels"]
+
+
+def _tiny_arrays():
+    from planning.world.arrays import ScenarioArrays
+
+    n = 40
+    heights = np.linspace(0.0, 200.0, n * n).reshape(n, n)
+    dr = np.full((n, n), -1, dtype=np.int32)
+    dr[5:15, 5:15] = 0
+    fr = np.full((n, n), -1, dtype=np.int32)
+    fr[25:35, 25:35] = 0
+    return ScenarioArrays.from_grids(heights_ft=heights, cell_ft=20.0, dr_labels=dr,
+                                     fr_labels=fr, name="warm-up")
+
+
+def warm_kernels() -> dict[str, float]:
+    """Compile (or load) the flight, objective and terrain kernels; seconds per group.
+
+    Returns
+    -------
+    dict
+        ``{"flight_objective_s": ..., "terrain_s": ..., "total_s": ...}``.
+    """
+    from planning.objective.evaluator import Evaluator, default_model, evaluate
+    from planning.objective.task import Commands, UavTask
+    from planning.objective.weights import Weights
+    from planning.world.terrain import Terrain
+
+    t0 = time.perf_counter()
+    arrays = _tiny_arrays()
+    model = default_model(arrays)
+    task = UavTask(uav_id="warm", start=(100.0, 100.0, 900.0), start_heading_rad=0.8,
+                   start_airspeed_fps=70.0, final=(700.0, 700.0, 900.0), mission_time_s=12,
+                   dr_order=(0,))
+    commands = Commands(np.full(12, 0.8), np.full(3, 70.0), np.full(3, 900.0))
+    weights = Weights(final_point=arrays.mean_dr_area_ft2, final_unit=arrays.final_unit)
+    ev = Evaluator(arrays, model)
+    ev.evaluate(task, commands, weights)
+    ev.evaluate(task, commands, weights, keep_trajectory=True, keep_coverage=True)
+    evaluate(arrays, task, commands, weights, model=model)
+    t1 = time.perf_counter()
+    terrain = Terrain(arrays.heights_ft, arrays.cell_ft)
+    terrain.height_at(np.array([10.0, 500.0]), np.array([30.0, 200.0]))
+    terrain.height_at(10.0, 30.0)
+    t2 = time.perf_counter()
+    return {"flight_objective_s": t1 - t0, "terrain_s": t2 - t1, "total_s": t2 - t0}
+
+
+def start_warm_up() -> Future:
+    """Run :func:`warm_kernels` in a fresh child process; the future gives its timings.
+
+    The child is a ``spawn``-ed process (no state shared with a driver that may start Ray
+    later); its executor shuts down when the work is done.
+    """
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn"))
+    future = pool.submit(warm_kernels)
+    future.add_done_callback(lambda _f: pool.shutdown(wait=False))
+    return future
+
+
+if __name__ == "__main__":
+    import json
+
+    print(json.dumps(warm_kernels()))

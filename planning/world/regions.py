@@ -1,0 +1,147 @@
+"""Region rasters on the cell grid: DR/FR labels, centres, areas, and the FR penalty base map.
+
+A cell belongs to a polygon when its centre does (SPEC §2). Labels are the region's 0-based
+index in file order, ``-1`` outside. The FR penalty base map is the 4-connectivity (taxicab)
+distance transform of each FR mask: 1 on the FR's border cells, growing toward its centre
+(§3.1, Fig. 3a), 0 outside every FR.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from planning.world import geometry
+from planning.world.scenario import Region, Roi, Scenario
+
+__all__ = ["RegionRasters", "label_grid", "penalty_base", "rasterize", "taxicab_depth"]
+
+
+@dataclass(frozen=True, eq=False)
+class RegionRasters:
+    """Label grids and per-region figures of one scenario (all arrays read-only).
+
+    Attributes
+    ----------
+    cell_ft : float
+        Cell edge.
+    dr_labels, fr_labels : numpy.ndarray
+        ``(rows, cols)`` int32: index of the DR / FR containing the cell centre, ``-1`` if none.
+    dr_ids, fr_ids : tuple of str
+        Region ids in label order.
+    dr_centers, fr_centers : numpy.ndarray
+        ``(K, 2)`` polygon centroids ``(east, north)`` in ft.
+    dr_cell_counts, fr_cell_counts : numpy.ndarray
+        ``(K,)`` int64 number of cells of each region.
+    dr_areas_ft2, fr_areas_ft2 : numpy.ndarray
+        ``(K,)`` rasterized areas, cell count times cell area.
+    fr_penalty_base : numpy.ndarray
+        ``(rows, cols)`` float64 taxicab depth inside FRs (1 at the border), 0 outside.
+    """
+
+    cell_ft: float
+    dr_labels: np.ndarray
+    fr_labels: np.ndarray
+    dr_ids: tuple[str, ...]
+    fr_ids: tuple[str, ...]
+    dr_centers: np.ndarray
+    fr_centers: np.ndarray
+    dr_cell_counts: np.ndarray
+    fr_cell_counts: np.ndarray
+    dr_areas_ft2: np.ndarray
+    fr_areas_ft2: np.ndarray
+    fr_penalty_base: np.ndarray
+
+    def __post_init__(self):
+        for name in (
+            "dr_labels",
+            "fr_labels",
+            "dr_centers",
+            "fr_centers",
+            "dr_cell_counts",
+            "fr_cell_counts",
+            "dr_areas_ft2",
+            "fr_areas_ft2",
+            "fr_penalty_base",
+        ):
+            getattr(self, name).setflags(write=False)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """Grid shape ``(rows, cols)``."""
+        return self.dr_labels.shape
+
+
+def label_grid(roi: Roi, regions: tuple[Region, ...]) -> np.ndarray:
+    """Label each cell with the index of the region containing its centre (``-1`` if none).
+
+    Only the cells inside each polygon's bounding box are tested.
+    """
+    rows, cols = roi.shape
+    c = roi.cell_ft
+    labels = np.full((rows, cols), -1, dtype=np.int32)
+    for k, region in enumerate(regions):
+        lo, hi = region.polygon.min(axis=0), region.polygon.max(axis=0)
+        j0, j1 = max(0, int(np.floor(lo[0] / c - 0.5))), min(cols, int(np.ceil(hi[0] / c + 0.5)))
+        i0, i1 = max(0, int(np.floor(lo[1] / c - 0.5))), min(rows, int(np.ceil(hi[1] / c + 0.5)))
+        if j1 <= j0 or i1 <= i0:
+            continue
+        east, north = np.meshgrid((np.arange(j0, j1) + 0.5) * c, (np.arange(i0, i1) + 0.5) * c)
+        inside = geometry.points_in_polygon(east, north, region.polygon)
+        labels[i0:i1, j0:j1][inside] = k
+    return labels
+
+
+def taxicab_depth(mask: np.ndarray) -> np.ndarray:
+    """4-connectivity distance from each ``True`` cell to the nearest ``False`` cell.
+
+    Cells beyond the grid count as outside, so a region touching the ROI edge still has depth 1
+    there (§3.1, Fig. 3a).
+    """
+    padded = np.pad(mask, 1, constant_values=False)
+    depth = ndimage.distance_transform_cdt(padded, metric="taxicab")
+    return depth[1:-1, 1:-1].astype(np.float64)
+
+
+def rasterize(scenario: Scenario) -> RegionRasters:
+    """Rasterize the scenario's DRs and FRs on its cell grid."""
+    roi = scenario.roi
+    desired, forbidden = scenario.regions.desired, scenario.regions.forbidden
+    dr_labels = label_grid(roi, desired)
+    fr_labels = label_grid(roi, forbidden)
+    cell_area = roi.cell_ft**2
+    dr_counts = np.bincount(dr_labels[dr_labels >= 0], minlength=len(desired)).astype(np.int64)
+    fr_counts = np.bincount(fr_labels[fr_labels >= 0], minlength=len(forbidden)).astype(np.int64)
+    return RegionRasters(
+        cell_ft=roi.cell_ft,
+        dr_labels=dr_labels,
+        fr_labels=fr_labels,
+        dr_ids=tuple(r.id for r in desired),
+        fr_ids=tuple(r.id for r in forbidden),
+        dr_centers=_centers(desired),
+        fr_centers=_centers(forbidden),
+        dr_cell_counts=dr_counts,
+        fr_cell_counts=fr_counts,
+        dr_areas_ft2=dr_counts * cell_area,
+        fr_areas_ft2=fr_counts * cell_area,
+        fr_penalty_base=penalty_base(fr_labels, len(forbidden)),
+    )
+
+
+def penalty_base(labels: np.ndarray, count: int) -> np.ndarray:
+    """The FR penalty base map of labels ``0 .. count-1``: taxicab depth, 0 outside (§3.1).
+
+    Each FR on its own, so that two FRs a cell apart keep their borders.
+    """
+    base = np.zeros(labels.shape)
+    for k, box in enumerate(ndimage.find_objects(labels + 1, max_label=count)):
+        if box is not None:
+            mask = labels[box] == k
+            base[box][mask] = taxicab_depth(mask)[mask]
+    return base
+
+
+def _centers(regions: tuple[Region, ...]) -> np.ndarray:
+    return np.array([r.center for r in regions], dtype=np.float64).reshape(-1, 2)

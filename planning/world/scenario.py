@@ -1,0 +1,741 @@
+"""The scenario model: one frozen, validated dataclass per component (SPEC §3).
+
+Every component checks its own invariants in ``__post_init__`` and raises a single
+:class:`ScenarioError` listing *all* of its problems, each with its path relative to the
+component (``width_ft: must be > 0``). :class:`Scenario` adds the checks that need several
+components at once (regions inside the ROI, no overlaps, start/final outside every region...).
+Reading YAML and prefixing paths is the loader's job (:mod:`scenarios.loader`); checks that need
+the terrain or the flight model live in :mod:`scenarios.validate`.
+
+Units follow SPEC §2: feet, seconds, radians (degrees only where a YAML key says ``_deg``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from planning.world import geometry
+
+__all__ = [
+    "AircraftSpec",
+    "FinalSettings",
+    "IslandSettings",
+    "MtspSettings",
+    "PlannerSettings",
+    "Region",
+    "Regions",
+    "Roi",
+    "Scenario",
+    "ScenarioError",
+    "SeedPathSettings",
+    "SensorSpec",
+    "TerrainSpec",
+    "Uav",
+    "WeightSettings",
+]
+
+
+class ScenarioError(ValueError):
+    """A scenario (or one of its components) is invalid.
+
+    Parameters
+    ----------
+    problems : list of str
+        Every problem found, each ``"path: message"``.
+    """
+
+    def __init__(self, problems: list[str]):
+        self.problems = list(problems)
+        super().__init__("\n".join(self.problems))
+
+    def prefixed(self, prefix: str) -> list[str]:
+        """The problems with ``prefix`` joined in front of each path."""
+        return [_join(prefix, p) for p in self.problems]
+
+
+def _join(prefix: str, problem: str) -> str:
+    if not prefix:
+        return problem
+    return f"{prefix}{problem}" if problem.startswith("[") else f"{prefix}.{problem}"
+
+
+class _Problems(list):
+    """Collects problems during ``__post_init__`` and raises them together."""
+
+    def check(self, ok: bool, path: str, message: str) -> None:
+        if not ok:
+            self.append(f"{path}: {message}")
+
+    def positive(self, obj, *names: str) -> None:
+        for name in names:
+            value = getattr(obj, name)
+            self.check(math.isfinite(value) and value > 0, name, f"must be > 0, got {value}")
+
+    def raise_if_any(self) -> None:
+        if self:
+            raise ScenarioError(list(self))
+
+
+def _yaml(name: str, **extra) -> dict:
+    """Field metadata naming the YAML key when it differs from the attribute."""
+    return {"yaml": name, **extra}
+
+
+# --------------------------------------------------------------------------- world
+
+
+@dataclass(frozen=True)
+class Roi:
+    """Region of interest ``[0, width] x [0, height]`` in (east, north), in square cells.
+
+    Raises
+    ------
+    ScenarioError
+        If a size is not positive or the sides are not whole multiples of ``cell_ft``.
+    """
+
+    width_ft: float
+    height_ft: float
+    cell_ft: float = 20.0
+
+    def __post_init__(self):
+        p = _Problems()
+        p.positive(self, "width_ft", "height_ft", "cell_ft")
+        if not p:
+            for name in ("width_ft", "height_ft"):
+                cells = getattr(self, name) / self.cell_ft
+                p.check(
+                    abs(cells - round(cells)) < 1e-9,
+                    name,
+                    f"must be a whole number of cells of {self.cell_ft:g} ft",
+                )
+            p.check(self.n_cells <= 16_000_000, "cell_ft", "too fine: more than 16e6 cells")
+        p.raise_if_any()
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """Cell-grid shape ``(rows, cols)``; row ``i`` is north, column ``j`` is east."""
+        return round(self.height_ft / self.cell_ft), round(self.width_ft / self.cell_ft)
+
+    @property
+    def n_cells(self) -> int:
+        """Number of cells in the grid."""
+        rows, cols = self.shape
+        return rows * cols
+
+    def contains(self, east: float, north: float) -> bool:
+        """Whether the point is in the closed ROI rectangle."""
+        return 0.0 <= east <= self.width_ft and 0.0 <= north <= self.height_ft
+
+
+@dataclass(frozen=True)
+class TerrainSpec:
+    """How the terrain is made: diamond-square (§6) or read from a ``.npy`` file.
+
+    Raises
+    ------
+    ScenarioError
+        If the method is unknown, ``roughness`` is outside (0, 1], the height range is empty,
+        or ``file`` is missing for the file method.
+    """
+
+    method: Literal["diamond-square", "file"] = "diamond-square"
+    seed: int = 0
+    roughness: float = 0.55
+    min_ft: float = 0.0
+    max_ft: float = 1200.0
+    file: str | None = None
+
+    def __post_init__(self):
+        p = _Problems()
+        if self.file is not None and self.method == "diamond-square":
+            object.__setattr__(self, "method", "file")
+        p.check(
+            self.method in ("diamond-square", "file"),
+            "method",
+            f"unknown terrain method {self.method!r} (diamond-square or file)",
+        )
+        p.check(
+            0.0 < self.roughness <= 1.0, "roughness", f"must be in (0, 1], got {self.roughness}"
+        )
+        p.check(
+            self.max_ft > self.min_ft,
+            "max_ft",
+            f"must be greater than min_ft ({self.min_ft:g}), got {self.max_ft:g}",
+        )
+        p.check(self.method != "file" or bool(self.file), "file", "required for method 'file'")
+        p.raise_if_any()
+
+
+@dataclass(frozen=True)
+class AircraftSpec:
+    """Which aircraft flies, the airspeed range the planner may command, and the AGL floor.
+
+    Raises
+    ------
+    ScenarioError
+        If the airspeed range is empty or not positive, or ``min_agl_ft`` is negative.
+    """
+
+    model: str = "aerosonde"
+    airspeed_fps: tuple[float, float] = (55.0, 95.0)
+    min_agl_ft: float = 300.0
+
+    def __post_init__(self):
+        p = _Problems()
+        lo, hi = self.airspeed_fps
+        p.check(
+            0 < lo < hi, "airspeed_fps", f"must be [low, high] with 0 < low < high, got {[lo, hi]}"
+        )
+        p.check(self.min_agl_ft >= 0, "min_agl_ft", f"must be >= 0, got {self.min_agl_ft}")
+        p.check(bool(self.model), "model", "must name an aircraft")
+        p.raise_if_any()
+
+    @property
+    def cruise_fps(self) -> float:
+        """Mid-range airspeed, used where the plan needs one nominal speed."""
+        return 0.5 * (self.airspeed_fps[0] + self.airspeed_fps[1])
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """Fixed downward camera: three nested square footprints (§3.1, Fig. 2).
+
+    Ring ``k`` has half base edge ``agl * tan(view_angle_k / 2)`` (SPEC §5) and resolution
+    weight ``alpha_k`` (eq. 5: ``alpha_1 >= alpha_2 >= alpha_3``).
+
+    Raises
+    ------
+    ScenarioError
+        If angles are not increasing within (0, 180) deg or weights are not non-increasing
+        and positive.
+    """
+
+    view_angles_rad: tuple[float, float, float] = field(
+        default=(math.radians(10), math.radians(20), math.radians(30)),
+        metadata=_yaml("view_angles_deg", scale=math.pi / 180.0),
+    )
+    ring_weights: tuple[float, float, float] = (1.0, 0.6, 0.3)
+
+    def __post_init__(self):
+        p = _Problems()
+        a = self.view_angles_rad
+        p.check(
+            0 < a[0] < a[1] < a[2] < math.pi,
+            "view_angles_deg",
+            "must be increasing and inside (0, 180)",
+        )
+        w = self.ring_weights
+        p.check(
+            w[0] >= w[1] >= w[2] > 0,
+            "ring_weights",
+            "must be positive and non-increasing (eq. 5: alpha_1 >= alpha_2 >= alpha_3)",
+        )
+        p.raise_if_any()
+
+
+@dataclass(frozen=True, eq=False)
+class Region:
+    """A desired (DR) or forbidden (FR) region: a simple polygon in (east, north) ft.
+
+    Raises
+    ------
+    ScenarioError
+        If the polygon has fewer than 3 vertices, zero area or crosses itself.
+    """
+
+    id: str
+    polygon: np.ndarray = field(metadata={"kind": "polygon"})
+
+    def __post_init__(self):
+        p = _Problems()
+        poly = geometry.as_polygon(self.polygon)
+        poly.setflags(write=False)
+        object.__setattr__(self, "polygon", poly)
+        p.check(bool(self.id), "id", "must not be empty")
+        p.check(len(poly) >= 3, "polygon", f"needs at least 3 vertices, got {len(poly)}")
+        if len(poly) >= 3:
+            p.check(bool(np.isfinite(poly).all()), "polygon", "vertices must be finite")
+            crossings = geometry.self_intersections(poly)
+            p.check(
+                not crossings,
+                "polygon",
+                "self-intersecting (edges " + ", ".join(f"{i}-{j}" for i, j in crossings[:3]) + ")",
+            )
+            if not crossings:
+                p.check(geometry.polygon_area(poly) > 0, "polygon", "has zero area")
+        p.raise_if_any()
+
+    def __eq__(self, other):
+        if not isinstance(other, Region):
+            return NotImplemented
+        return self.id == other.id and np.array_equal(self.polygon, other.polygon)
+
+    __hash__ = None
+
+    @cached_property
+    def center(self) -> np.ndarray:
+        """Area centroid ``(east, north)`` in ft."""
+        return geometry.polygon_centroid(self.polygon)
+
+    @cached_property
+    def area_ft2(self) -> float:
+        """Polygon area in ft² (the rasterized area is in :mod:`planning.world.regions`)."""
+        return geometry.polygon_area(self.polygon)
+
+
+@dataclass(frozen=True)
+class Regions:
+    """Desired and forbidden regions, in file order (their index is their raster label)."""
+
+    desired: tuple[Region, ...] = ()
+    forbidden: tuple[Region, ...] = ()
+
+    def __post_init__(self):
+        p = _Problems()
+        p.check(len(self.desired) > 0, "desired", "at least one desired region is needed")
+        p.raise_if_any()
+
+    def all(self) -> list[tuple[str, int, Region]]:
+        """``(kind, index, region)`` for every region, DRs first."""
+        return [("desired", i, r) for i, r in enumerate(self.desired)] + [
+            ("forbidden", i, r) for i, r in enumerate(self.forbidden)
+        ]
+
+
+@dataclass(frozen=True)
+class Uav:
+    """One UAV's mission: start state, final point, time and assignment limits.
+
+    Raises
+    ------
+    ScenarioError
+        If times, speeds or limits are not positive, or ``min_drs > max_drs``.
+    """
+
+    id: str
+    start: tuple[float, float, float]
+    final: tuple[float, float, float]
+    mission_time_s: float
+    start_heading_rad: float = field(
+        default=0.0, metadata=_yaml("start_heading_deg", scale=math.pi / 180.0)
+    )
+    start_airspeed_fps: float = 70.0
+    min_drs: int = 1
+    max_drs: int = 1000
+    max_path_length_ft: float = math.inf
+
+    def __post_init__(self):
+        p = _Problems()
+        p.check(bool(self.id), "id", "must not be empty")
+        p.positive(self, "mission_time_s", "start_airspeed_fps")
+        p.check(self.max_path_length_ft > 0, "max_path_length_ft", "must be > 0")
+        p.check(self.min_drs >= 0, "min_drs", f"must be >= 0, got {self.min_drs}")
+        p.check(self.max_drs >= 1, "max_drs", f"must be >= 1, got {self.max_drs}")
+        p.check(
+            self.min_drs <= self.max_drs,
+            "min_drs",
+            f"must be <= max_drs ({self.max_drs}), got {self.min_drs}",
+        )
+        p.check(math.isfinite(self.start_heading_rad), "start_heading_deg", "must be finite")
+        for name in ("start", "final"):
+            p.check(all(math.isfinite(v) for v in getattr(self, name)), name, "must be finite")
+        p.raise_if_any()
+
+    @property
+    def mission_steps(self) -> int:
+        """Number of 1 s heading-command intervals (§5.1)."""
+        return math.ceil(self.mission_time_s)
+
+
+# --------------------------------------------------------------------------- planner
+
+
+def _check_fraction(p: _Problems, obj, *names: str) -> None:
+    for name in names:
+        v = getattr(obj, name)
+        p.check(0.0 <= v <= 1.0, name, f"must be in [0, 1], got {v}")
+
+
+def _check_ge(p: _Problems, obj, minimum: int, *names: str) -> None:
+    for name in names:
+        v = getattr(obj, name)
+        p.check(v >= minimum, name, f"must be >= {minimum}, got {v}")
+
+
+@dataclass(frozen=True)
+class MtspSettings:
+    """mTSP GA settings (§5.3.2–5.3.7); ``turn_weight`` is alpha of eq. 7.
+
+    Raises
+    ------
+    ScenarioError
+        If a count is too small or ``turn_weight`` is negative.
+    """
+
+    population: int = 100
+    max_generations: int = 2000
+    same_result_limit: int = 200
+    turn_weight: float = 0.1
+
+    def __post_init__(self):
+        p = _Problems()
+        _check_ge(p, self, 4, "population")
+        _check_ge(p, self, 1, "max_generations", "same_result_limit")
+        p.check(self.turn_weight >= 0, "turn_weight", f"must be >= 0, got {self.turn_weight}")
+        p.raise_if_any()
+
+
+@dataclass(frozen=True)
+class SeedPathSettings:
+    """Seed-path GA settings (§5.4).
+
+    Raises
+    ------
+    ScenarioError
+        If counts are too small, ``elites >= population`` or the rate is not a fraction.
+    """
+
+    population: int = 50
+    elites: int = 3
+    mutation_rate: float = 0.05
+    max_generations: int = 100
+    same_result_limit: int = 15
+
+    def __post_init__(self):
+        p = _Problems()
+        _check_ge(p, self, 2, "population")
+        _check_ge(p, self, 0, "elites")
+        _check_ge(p, self, 1, "max_generations", "same_result_limit")
+        p.check(
+            self.elites < self.population,
+            "elites",
+            f"must be < population ({self.population}), got {self.elites}",
+        )
+        _check_fraction(p, self, "mutation_rate")
+        p.raise_if_any()
+
+
+@dataclass(frozen=True)
+class FinalSettings:
+    """Final GA settings (§5.5); ``operators`` names entries of the operator table.
+
+    Raises
+    ------
+    ScenarioError
+        If counts are too small or ``elites >= population``.
+    """
+
+    population: int = 50
+    elites: int = 3
+    mutation_rate: float = 0.05
+    max_generations: int = 200
+    same_result_limit: int = 20
+    operator_repeats: int = 3
+    operators: tuple[str, ...] = (
+        "PFFR",
+        "CALT",
+        "ATES",
+        "SRDR",
+        "PTDR",
+        "PTDR2",
+        "RIDR",
+        "PTFP",
+        "crossover",
+        "mutation",
+    )
+
+    def __post_init__(self):
+        p = _Problems()
+        _check_ge(p, self, 2, "population")
+        _check_ge(p, self, 0, "elites")
+        _check_ge(p, self, 1, "max_generations", "same_result_limit", "operator_repeats")
+        p.check(
+            self.elites < self.population,
+            "elites",
+            f"must be < population ({self.population}), got {self.elites}",
+        )
+        _check_fraction(p, self, "mutation_rate")
+        p.check(len(self.operators) > 0, "operators", "at least one operator is needed")
+        p.raise_if_any()
+
+
+@dataclass(frozen=True)
+class IslandSettings:
+    """Island model (SPEC §8): islands per UAV, migration every epoch, topology.
+
+    Raises
+    ------
+    ScenarioError
+        If counts are too small or the topology is unknown.
+    """
+
+    per_uav: int = 2
+    migration_interval: int = 5
+    migrants: int = 2
+    topology: Literal["ring", "full"] = "ring"
+
+    def __post_init__(self):
+        p = _Problems()
+        _check_ge(p, self, 1, "per_uav", "migration_interval")
+        _check_ge(p, self, 0, "migrants")
+        p.check(
+            self.topology in ("ring", "full"),
+            "topology",
+            f"unknown topology {self.topology!r} (ring or full)",
+        )
+        p.raise_if_any()
+
+
+@dataclass(frozen=True)
+class WeightSettings:
+    """Initial objective weights and their adaptation (§3, SPEC §5).
+
+    ``final_point=None`` is the paper's "auto": the mean DR area (§3.3).
+
+    Raises
+    ------
+    ScenarioError
+        If a weight is negative, ``adapt_every < 1`` or ``adapt_factor < 1``.
+    """
+
+    info: float = 1.0
+    force: float = 0.1
+    forbidden: float = 1.0
+    final_point: float | None = field(default=None, metadata={"none": "auto"})
+    energy: float = 0.01
+    adapt_every: int = 10
+    adapt_factor: float = 1.5
+
+    def __post_init__(self):
+        p = _Problems()
+        for name in ("info", "force", "forbidden", "energy"):
+            v = getattr(self, name)
+            p.check(v >= 0, name, f"must be >= 0, got {v}")
+        p.check(
+            self.final_point is None or self.final_point >= 0,
+            "final_point",
+            "must be >= 0 or 'auto'",
+        )
+        _check_ge(p, self, 1, "adapt_every")
+        p.check(self.adapt_factor >= 1, "adapt_factor", f"must be >= 1, got {self.adapt_factor}")
+        p.raise_if_any()
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """Every planner setting, with defaults, beside the scenario (SPEC §3).
+
+    Raises
+    ------
+    ScenarioError
+        If the seed is negative or the distance method is unknown.
+    """
+
+    seed: int = 1
+    distance_method: Literal["visibility", "pattern-search"] = "visibility"
+    mtsp: MtspSettings = MtspSettings()
+    seed_path: SeedPathSettings = SeedPathSettings()
+    final: FinalSettings = FinalSettings()
+    islands: IslandSettings = IslandSettings()
+    weights: WeightSettings = WeightSettings()
+
+    def __post_init__(self):
+        p = _Problems()
+        p.check(self.seed >= 0, "seed", f"must be >= 0, got {self.seed}")
+        p.check(
+            self.distance_method in ("visibility", "pattern-search"),
+            "distance_method",
+            f"unknown method {self.distance_method!r} (visibility or pattern-search)",
+        )
+        p.raise_if_any()
+
+
+# --------------------------------------------------------------------------- scenario
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A whole planning problem plus planner settings (SPEC §3, version 1).
+
+    Raises
+    ------
+    ScenarioError
+        With every cross-component problem: regions outside the ROI or overlapping, ids not
+        unique, start/final points outside the ROI or inside a region, ``sum(min_drs) > #DR``,
+        UAV airspeeds outside the declared range, missions too short to fly start to final.
+    """
+
+    name: str
+    roi: Roi
+    regions: Regions
+    uavs: tuple[Uav, ...]
+    terrain: TerrainSpec = TerrainSpec()
+    aircraft: AircraftSpec = AircraftSpec()
+    sensor: SensorSpec = SensorSpec()
+    planner: PlannerSettings = PlannerSettings()
+    version: int = 1
+    source_path: Path | None = field(default=None, compare=False, metadata={"internal": True})
+    sha256: str | None = field(default=None, compare=False, metadata={"internal": True})
+
+    def __post_init__(self):
+        p = _Problems()
+        p.check(self.version == 1, "version", f"unsupported version {self.version} (only 1)")
+        p.check(len(self.uavs) > 0, "uavs", "at least one UAV is needed")
+        self._check_ids(p)
+        self._check_regions(p)
+        self._check_uavs(p)
+        p.raise_if_any()
+
+    def _check_ids(self, p: _Problems) -> None:
+        seen: dict[str, str] = {}
+        for kind, i, region in self.regions.all():
+            path = f"regions.{kind}[{i}].id"
+            p.check(
+                region.id not in seen,
+                path,
+                f"duplicate id {region.id!r} (also {seen.get(region.id)})",
+            )
+            seen.setdefault(region.id, path)
+        uav_ids: dict[str, int] = {}
+        for i, uav in enumerate(self.uavs):
+            p.check(
+                uav.id not in uav_ids,
+                f"uavs[{i}].id",
+                f"duplicate id {uav.id!r} (also uavs[{uav_ids.get(uav.id)}])",
+            )
+            uav_ids.setdefault(uav.id, i)
+
+    def _check_regions(self, p: _Problems) -> None:
+        regions = self.regions.all()
+        for kind, i, r in regions:
+            outside = [k for k, (e, n) in enumerate(r.polygon) if not self.roi.contains(e, n)]
+            p.check(
+                not outside,
+                f"regions.{kind}[{i}].polygon",
+                f"vertex {outside[0] if outside else 0} outside the ROI "
+                f"[0, {self.roi.width_ft:g}] x [0, {self.roi.height_ft:g}]",
+            )
+        boxes = [(r.polygon.min(axis=0), r.polygon.max(axis=0)) for _, _, r in regions]
+        for a in range(len(regions)):
+            for b in range(a + 1, len(regions)):
+                (lo_a, hi_a), (lo_b, hi_b) = boxes[a], boxes[b]
+                if (lo_a > hi_b).any() or (lo_b > hi_a).any():
+                    continue
+                ka, ia, ra = regions[a]
+                kb, ib, rb = regions[b]
+                p.check(
+                    not geometry.polygons_overlap(ra.polygon, rb.polygon),
+                    f"regions.{kb}[{ib}].polygon",
+                    f"overlaps {ra.id} (regions.{ka}[{ia}])",
+                )
+
+        # Distances and forces use DR centres (§5.3.1, §3.2): a concave DR's centroid may not
+        # lie inside an FR.
+        for i, dr in enumerate(self.regions.desired):
+            for fr in self.regions.forbidden:
+                p.check(
+                    not geometry.point_in_polygon(dr.center, fr.polygon),
+                    f"regions.desired[{i}].polygon",
+                    f"centre ({dr.center[0]:.0f}, {dr.center[1]:.0f}) lies inside forbidden "
+                    f"region {fr.id}",
+                )
+
+    def _check_uavs(self, p: _Problems) -> None:
+        n_dr = len(self.regions.desired)
+        total_min = sum(u.min_drs for u in self.uavs)
+        p.check(
+            total_min <= n_dr,
+            "uavs",
+            f"sum of min_drs ({total_min}) exceeds the number of desired regions ({n_dr})",
+        )
+        lo, hi = self.aircraft.airspeed_fps
+        for i, u in enumerate(self.uavs):
+            for name in ("start", "final"):
+                e, n, _ = getattr(u, name)
+                path = f"uavs[{i}].{name}"
+                if not self.roi.contains(e, n):
+                    p.append(f"{path}: ({e:g}, {n:g}) is outside the ROI")
+                    continue
+                for kind, _k, r in self.regions.all():
+                    if geometry.point_in_polygon((e, n), r.polygon):
+                        label = "desired" if kind == "desired" else "forbidden"
+                        p.append(f"{path}: inside {label} region {r.id}")
+            p.check(
+                lo <= u.start_airspeed_fps <= hi,
+                f"uavs[{i}].start_airspeed_fps",
+                f"{u.start_airspeed_fps:g} ft/s outside aircraft.airspeed_fps [{lo:g}, {hi:g}]",
+            )
+            direct = math.dist(u.start, u.final)
+            p.check(
+                direct / hi <= u.mission_time_s,
+                f"uavs[{i}].mission_time_s",
+                f"{u.mission_time_s:g} s is too short to fly {direct:.0f} ft from start to "
+                f"final at {hi:g} ft/s",
+            )
+            p.check(
+                direct <= u.max_path_length_ft,
+                f"uavs[{i}].max_path_length_ft",
+                f"{u.max_path_length_ft:g} ft is shorter than the direct start-final "
+                f"distance {direct:.0f} ft",
+            )
+
+    # ------------------------------------------------------------------ helpers
+
+    @property
+    def base_dir(self) -> Path:
+        """Folder that relative paths in the file (the terrain file) are resolved against."""
+        return self.source_path.parent if self.source_path is not None else Path.cwd()
+
+    def uav_index(self, uav_id: str) -> int:
+        """Index of the UAV with ``uav_id``.
+
+        Raises
+        ------
+        KeyError
+            If no UAV has that id.
+        """
+        for i, u in enumerate(self.uavs):
+            if u.id == uav_id:
+                return i
+        raise KeyError(uav_id)
+
+    def to_dict(self) -> dict:
+        """The resolved scenario as plain YAML/JSON-able data, in the file's own keys."""
+        return _to_plain(self)
+
+
+def _to_plain(obj):
+    if dataclasses.is_dataclass(obj):
+        out = {}
+        for f in dataclasses.fields(obj):
+            if f.metadata.get("internal"):
+                continue
+            value = getattr(obj, f.name)
+            key = f.metadata.get("yaml", f.name)
+            if "scale" in f.metadata:
+                value = _scaled(value, 1.0 / f.metadata["scale"])
+            if value is None and "none" in f.metadata:
+                value = f.metadata["none"]
+            out[key] = _to_plain(value)
+        return out
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, tuple | list):
+        return [_to_plain(v) for v in obj]
+    if isinstance(obj, float) and math.isinf(obj):
+        return None
+    return obj
+
+
+def _scaled(value, factor):
+    if isinstance(value, tuple):
+        return tuple(round(v * factor, 12) for v in value)
+    return round(value * factor, 12)

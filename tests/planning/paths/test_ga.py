@@ -1,0 +1,196 @@
+import itertools
+import pickle
+
+import numpy as np
+import pytest
+
+from planning.paths import ga
+
+TARGET = np.linspace(-1, 1, 8)
+
+
+# ---- a cheap synthetic problem (test-only): maximize -|g - target|^2 --------------------
+
+
+@ga.register_operator("test_blend", arity=2)
+def _blend(parents, problem, rng):
+    a, b = parents[0].genome, parents[1].genome
+    t = rng.random()
+    return [t * a + (1 - t) * b, (1 - t) * a + t * b]
+
+
+@ga.register_operator("test_jitter", arity=1)
+def _jitter(parents, problem, rng):
+    return [parents[0].genome + rng.normal(0, problem["sigma"], parents[0].genome.shape)]
+
+
+class Model:
+    def score(self, components, weights):
+        return components @ np.asarray(weights)
+
+    def adapt(self, weights, best_components, generation):
+        return weights
+
+    def reference(self, components):
+        c = np.asarray(components)
+        return np.ones(len(c), dtype=bool), c[:, 0].copy()
+
+    def weight_values(self, weights):
+        return {"a": float(weights[0]), "b": float(weights[1])}
+
+
+def evaluate(genomes):
+    g = np.asarray(genomes, dtype=np.float64)
+    return ga.Evaluations(np.stack([-((g - TARGET) ** 2).sum(axis=1), np.zeros(len(g))], axis=1))
+
+
+PARAMS = ga.GaParams(population=12, elites=3, max_generations=40, same_result_limit=10,
+                     operations=(ga.Operation(("test_blend", "test_jitter")),))
+
+
+def make_state(seed=0, island=0):
+    rng = np.random.default_rng(seed)
+    genomes = rng.normal(0, 2, (PARAMS.population, 8))
+    return ga.new_state("seed", "U1", island, genomes, (1.0, 0.0), rng)
+
+
+def test_elitism_never_lowers_best_and_converges():
+    s = make_state()
+    recs = ga.run_generations(s, PARAMS, Model(), {"sigma": 0.1}, evaluate, 30)
+    best = [r["best_fitness"] for r in recs]
+    assert [r["generation"] for r in recs] == list(range(31))
+    assert all(b2 >= b1 for b1, b2 in itertools.pairwise(best))
+    assert best[-1] > best[0]
+    assert np.all(np.diff(s.fitness) <= 0)  # sorted best first
+
+
+def test_same_seed_same_result_and_resume_from_copy():
+    a, b = make_state(5), make_state(5)
+    ga.run_generations(a, PARAMS, Model(), {"sigma": 0.1}, evaluate, 10)
+    ga.run_generations(b, PARAMS, Model(), {"sigma": 0.1}, evaluate, 4)
+    snap = pickle.loads(pickle.dumps(b.copy()))  # a checkpoint
+    ga.run_generations(snap, PARAMS, Model(), {"sigma": 0.1}, evaluate, 6)
+    np.testing.assert_array_equal(a.genomes, snap.genomes)
+    assert a.rng_state == snap.rng_state and a.generation == snap.generation == 10
+
+
+def test_max_generations_stops():
+    p = ga.GaParams(population=6, elites=1, max_generations=3, same_result_limit=99,
+                    operations=PARAMS.operations)
+    s = ga.new_state("seed", "U", 0, np.zeros((6, 8)), (1.0, 0.0), np.random.default_rng(0))
+    recs = ga.run_generations(s, p, Model(), {"sigma": 0.1}, evaluate, 10)
+    assert len(recs) == 4 and ga.stopped(s, p)
+
+
+def test_same_result_rule():
+    assert ga.same_result(1.0, 2.0, 7) == (2.0, 0)
+    assert ga.same_result(1.0, 1.0, 7) == (1.0, 8)
+    assert ga.same_result(1.0, 0.5, 0) == (1.0, 1)
+
+
+def test_roulette_proportional_and_robust():
+    rng = np.random.default_rng(1)
+    idx = ga.roulette(np.array([-10.0, -10.0, 0.0]), 20000, rng)
+    counts = np.bincount(idx, minlength=3) / 20000
+    # shifted weights 0.1, 0.1, 10.1
+    np.testing.assert_allclose(counts, np.array([0.1, 0.1, 10.1]) / 10.3, atol=0.01)
+    idx = ga.roulette(np.array([1.0, -np.inf, 1.0]), 1000, rng)
+    assert 1 not in idx and {0, 2} == set(idx)
+    assert set(ga.roulette(np.full(3, -np.inf), 100, rng)) <= {0, 1, 2}
+
+
+def test_migration_moves_best_and_drops_worst():
+    model = Model()
+    src, dst = make_state(1, island=0), make_state(2, island=1)
+    for s in (src, dst):
+        ga.evaluate_initial(s, model, evaluate)
+    src_best = src.genomes[:2].copy()
+    dst_keep = dst.genomes[:-2].copy()
+    dst_worst = dst.genomes[-2:].copy()
+    m = ga.emigrants(src, 2)
+    assert ga.immigrate(dst, model, [m]) == 2
+    for g in src_best:
+        assert any(np.array_equal(g, h) for h in dst.genomes)
+    for g in dst_worst:
+        if not any(np.array_equal(g, h) for h in src_best):
+            assert not any(np.array_equal(g, h) for h in dst.genomes)
+    for g in dst_keep:
+        assert any(np.array_equal(g, h) for h in dst.genomes)
+    assert np.all(np.diff(dst.fitness) <= 0)
+    rec = ga.generation_record(dst, model)
+    assert rec["immigrants"] == 2 and ga.generation_record(dst, model)["immigrants"] == 0
+
+
+def test_pickle_roundtrip_of_exchanged_types():
+    s = make_state()
+    ga.evaluate_initial(s, Model(), evaluate)
+    for obj in (s, ga.emigrants(s, 2), evaluate(s.genomes), ga.Parent(s.genomes[0], 1.0)):
+        back = pickle.loads(pickle.dumps(obj))
+        assert type(back) is type(obj)
+    back = pickle.loads(pickle.dumps(s))
+    np.testing.assert_array_equal(back.genomes, s.genomes)
+    assert back.rng_state == s.rng_state
+    assert back.rng().random() == s.rng().random()
+
+
+def test_registry_and_params_validation():
+    assert ga.get_operator("test_blend").arity == 2
+    with pytest.raises(KeyError, match="unknown operator"):
+        ga.get_operator("nope")
+    with pytest.raises(ValueError):
+        ga.register_operator("test_blend", 2)(lambda p, q, r: [])
+    with pytest.raises(ValueError, match="must come first"):
+        ga.GaParams(10, 3, 5, 5, (ga.Operation(("test_jitter", "test_blend")),))
+    with pytest.raises(ValueError, match="elites"):
+        ga.GaParams(3, 3, 5, 5, PARAMS.operations)
+
+
+def test_elite_rows_float32():
+    s = make_state()
+    ga.evaluate_initial(s, Model(), evaluate)
+    rows = ga.elite_rows(s, 3)
+    assert [r["rank"] for r in rows] == [0, 1, 2]
+    assert rows[0]["genome"].dtype == np.float32
+    assert rows[0]["fitness"] == s.fitness[0]
+
+
+class DriftingModel(Model):
+    """Weights that drift toward the second component; the reference rule only reads the first."""
+
+    def adapt(self, weights, best_components, generation):
+        return (weights[0], weights[1] * 3.0 + 1.0)
+
+    def reference(self, components):
+        c = np.asarray(components)
+        return c[:, 1] > -1.0, c[:, 0].copy()
+
+
+def evaluate_two(genomes):
+    g = np.asarray(genomes, dtype=np.float64)
+    return ga.Evaluations(np.stack([-((g - TARGET) ** 2).sum(axis=1),
+                                    -((g + TARGET) ** 2).sum(axis=1)], axis=1))
+
+
+def test_reference_best_survives_weight_adaptation_and_never_gets_worse():
+    s = make_state(3)
+    model = DriftingModel()
+    recs = ga.run_generations(s, PARAMS, model, {"sigma": 0.3}, evaluate_two, 25, adapt_every=1)
+    keys = [(r["best_feasible"], r["best_fitness_ref"]) for r in recs]
+    assert all(k2 >= k1 for k1, k2 in itertools.pairwise(keys))
+    # by the end the island's weights chase the second component, yet its reference best
+    # (first component) is still in the population
+    assert s.weights[1] > 1e6
+    ok, ref = model.reference(s.components)
+    assert (ok[ga.reference_index(s, model)], ref[ga.reference_index(s, model)]) == keys[-1]
+    assert int(np.argmax(s.fitness)) != ga.reference_index(s, model)
+
+
+def test_classical_breeder_counts_operator_use():
+    s = make_state(4)
+    recs = ga.run_generations(s, PARAMS, Model(), {"sigma": 0.1}, evaluate, 3)
+    for r in recs[1:]:
+        stats = r["operators"]
+        assert set(stats) == {"test_blend", "test_jitter"}
+        n_children = PARAMS.population - PARAMS.elites
+        assert stats["test_blend"][0] == stats["test_jitter"][0] == n_children
+        assert 0 <= stats["test_jitter"][1] <= n_children
