@@ -75,6 +75,27 @@ def cmd_run(args: argparse.Namespace) -> int:
     return run_command(args)
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    """``uavplan report RUN_DIR [--out DIR]``: PNG figures and one HTML page of a run."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        print("uavplan report needs matplotlib: pip install 'uavplan[plot]'", file=sys.stderr)
+        return EXIT_FAILURE
+    from results.report import ReportError, build_report
+
+    try:
+        page = build_report(args.run_dir, args.out)
+    except ReportError as exc:
+        print(f"uavplan report: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:  # e.g. an output folder that cannot be written
+        print(f"uavplan report: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+    print(page)
+    return EXIT_OK
+
+
 _BENCHES = {
     "sim": "orchestrator.bench.sim",
     "eval": "orchestrator.bench.eval",
@@ -121,6 +142,11 @@ def build_parser() -> argparse.ArgumentParser:
     if add_run_arguments is not None:
         add_run_arguments(p)
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("report", help="PNG figures and one HTML page of a run (plot extra)")
+    p.add_argument("run_dir", help="run directory (the one `uavplan run` printed)")
+    p.add_argument("--out", default=None, help="output folder (default RUN_DIR/report)")
+    p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("bench", help="run a benchmark and print JSON")
     p.add_argument("name", choices=sorted(_BENCHES))

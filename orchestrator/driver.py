@@ -31,6 +31,7 @@ from typing import Any
 
 from orchestrator.stage import UavSetup, UavStage, best_of, run_stage, start_stage
 from orchestrator.streams import (
+    STREAM_FINAL,
     STREAM_SEED,
     STREAMS_NOTE,
     migration_sources,
@@ -295,6 +296,56 @@ def _seed_setup(task, model, weights0, population: int) -> UavSetup:
                     len(task.uav_task.dr_order))
 
 
+def _final_setups(scenario, arrays, seed_setups: list[UavSetup], seed_best: dict,
+                  seed_flights, weights0, terrain) -> tuple[list[UavSetup], list]:
+    """Per UAV: the final stage's task, problem, model and population from its best seed path.
+
+    Returns the setups and the operators' problems (put in the object store by the caller).
+    """
+    from planning.flight.autopilot import closed_loop_model
+    from planning.paths.final import FinalLayout, build_problem, seed_genome
+    from planning.paths.final.summary import summarize
+    from planning.paths.tasks import FinalPathTask
+
+    cfg = scenario.planner.final
+    flight_model = closed_loop_model(arrays.aircraft_model)
+    forbidden = [r.polygon for r in scenario.regions.forbidden]
+    setups, problems = [], []
+    for s, flight in zip(seed_setups, seed_flights, strict=True):
+        seed_layout, task = s.problem, s.task.uav_task
+        layout = FinalLayout(
+            uav_id=s.uav_id, n_steps=seed_layout.n_steps, start=task.start,
+            start_heading_rad=task.start_heading_rad, start_airspeed_fps=task.start_airspeed_fps,
+            final=task.final, airspeed_fps=seed_layout.airspeed_fps,
+            min_alt_ft=seed_layout.min_alt_ft, min_agl_ft=seed_layout.min_agl_ft,
+            roi_ft=seed_layout.roi_ft, mutation_rate=cfg.mutation_rate)
+        commands = s.task.commands(_Terrain(terrain), seed_best[s.uav_id]["genome"])
+        g0 = seed_genome(commands, layout)
+        problem = build_problem(layout=layout, task=task, arrays=arrays, forbidden=forbidden,
+                                flight_model=flight_model,
+                                seed_summary=summarize(flight, flight.trajectory, arrays),
+                                base_weights=weights0, proposed=cfg.operators,
+                                operator_repeats=cfg.operator_repeats)
+        setups.append(UavSetup(s.uav_id, FinalPathTask(layout, task, weights0), problem,
+                               s.model, weights0, _population(g0, layout, cfg.population),
+                               s.n_assigned))
+        problems.append(problem)
+    return setups, problems
+
+
+@dataclass(frozen=True)
+class _Terrain:
+    """The one field of :class:`planning.paths.tasks.EvalResources` a decoder reads."""
+
+    terrain: Any
+
+
+def _population(g0, layout, size: int):
+    from planning.paths.final import initial_population
+
+    return lambda rng: initial_population(g0, layout, size, rng)
+
+
 # --------------------------------------------------------------------------- the run
 
 
@@ -421,9 +472,21 @@ def execute(prep: Prepared, progress=None) -> RunOutcome:
             seed_best, seed_refs = _run_one_stage(STAGE_SEED, seed_setups, seed_params, prep,
                                                   evaluators, pool, writer, progress, info,
                                                   STREAM_SEED)
-            t2 = time.perf_counter()
             seed_flights = _reflown(evaluators, seed_setups, seed_refs, seed_best)
             stages = [(STAGE_SEED, seed_setups, seed_flights, seed_best)]
+
+            t2 = time.perf_counter()
+            final_setups, problems = _final_setups(scenario, arrays, seed_setups, seed_best,
+                                                   seed_flights, weights0, terrain)
+            info["timings"]["final_setup_s"] = time.perf_counter() - t2
+            final_params = _params(scenario.planner.final, _final_operations())
+            final_best, final_refs = _run_one_stage(
+                STAGE_FINAL, final_setups, final_params, prep, evaluators, pool, writer,
+                progress, info, STREAM_FINAL, breeder=_final_breeder(),
+                problem_refs=[ray.put(p) for p in problems])
+            t2 = time.perf_counter()
+            final_flights = _reflown(evaluators, final_setups, final_refs, final_best)
+            stages.append((STAGE_FINAL, final_setups, final_flights, final_best))
             for h in evaluators:
                 ray.kill(h)
 
@@ -462,3 +525,16 @@ def _seed_operations():
     from planning.paths.seed_path import seed_operations
 
     return seed_operations()
+
+
+def _final_operations():
+    """The final stage's classical operations (its breeder adds the proposed ones)."""
+    import planning.paths.final.operators  # noqa: F401  (registers final_crossover/-mutation)
+
+    return (ga.Operation(("final_crossover",)), ga.Operation(("final_mutation",)))
+
+
+def _final_breeder():
+    from planning.paths.final import final_breeder
+
+    return final_breeder

@@ -12,14 +12,18 @@ path and content only. Two things go wrong with that for this package:
 
 :class:`PlanningCacheLocator` fixes both: every kernel of ``planning/`` is cached under
 ``<cache root>/numba/<fingerprint>/<module path>/``, where the fingerprint is the SHA-256 of
-all of the package's sources. Any copy of the same code shares one cache; any edit anywhere in
-the package moves every kernel to a new, empty folder. The cache root is ``$UAVPLAN_CACHE`` or
+the sources the compiled code can depend on: every module that defines a kernel, and every
+``planning`` module those import, transitively (constants and inlined helpers come from
+there). Any copy of the same code shares one cache; an edit to any of those files moves every
+kernel to a new, empty folder, while an edit to pure-Python modules that no kernel module
+imports (the GA stages, say) keeps the cache. The cache root is ``$UAVPLAN_CACHE`` or
 ``~/.cache/uavplan`` (the autopilot's gain tables live there too); when it is not writable,
 numba's default locators take over. Only the newest :data:`KEEP` fingerprints are kept.
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import os
 import shutil
@@ -27,7 +31,7 @@ from pathlib import Path
 
 from numba.core.caching import CacheImpl, InTreeCacheLocator
 
-__all__ = ["KEEP", "PlanningCacheLocator", "cache_root", "fingerprint", "install"]
+__all__ = ["KEEP", "PlanningCacheLocator", "cache_root", "fingerprint", "install", "kernel_sources"]
 
 #: Fingerprint folders kept under ``<cache root>/numba`` (the newest by modification time).
 KEEP = 8
@@ -43,12 +47,12 @@ def cache_root() -> Path:
 
 
 def fingerprint(package_dir: Path = _PACKAGE) -> str:
-    """SHA-256 (16 hex digits) of the names and contents of every ``.py`` file of the package."""
+    """SHA-256 (16 hex digits) of the sources the package's kernels depend on (see above)."""
     global _FINGERPRINT
     if package_dir == _PACKAGE and _FINGERPRINT is not None:
         return _FINGERPRINT
     digest = hashlib.sha256()
-    for path in sorted(package_dir.rglob("*.py")):
+    for path in kernel_sources(package_dir):
         digest.update(path.relative_to(package_dir).as_posix().encode())
         digest.update(b"\0")
         digest.update(path.read_bytes())
@@ -56,6 +60,40 @@ def fingerprint(package_dir: Path = _PACKAGE) -> str:
     if package_dir == _PACKAGE:
         _FINGERPRINT = value
     return value
+
+
+def kernel_sources(package_dir: Path = _PACKAGE) -> list[Path]:
+    """Modules that define a numba kernel and every package module they import, sorted."""
+    files = {p: p.read_text() for p in package_dir.rglob("*.py")}
+    name = package_dir.name
+    by_module = {}
+    for p in files:
+        parts = list(p.relative_to(package_dir).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts.pop()
+        by_module[".".join([name, *parts])] = p
+    todo = [p for p, text in files.items() if "njit" in text]
+    seen = set(todo)
+    while todo:
+        for target in _imported(files[todo.pop()], name, by_module):
+            if target not in seen:
+                seen.add(target)
+                todo.append(target)
+    return sorted(seen)
+
+
+def _imported(text: str, package: str, by_module: dict[str, Path]) -> set[Path]:
+    """Package modules a source imports (``from pkg import sub`` counts ``pkg.sub`` only)."""
+    out = set()
+    for node in ast.walk(ast.parse(text)):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            subs = [f"{node.module}.{a.name}" for a in node.names]
+            names = [s for s in subs if s in by_module] or [node.module]
+        out.update(by_module[n] for n in names if n.split(".")[0] == package and n in by_module)
+    return out
 
 
 class PlanningCacheLocator(InTreeCacheLocator):

@@ -12,6 +12,15 @@ from planning.world.terrain import Terrain, make_terrain
 __all__ = ["check_environment", "flight_envelope_fps"]
 
 
+def _operator_problems(scenario: Scenario) -> list[str]:
+    """Unknown names in ``planner.final.operators``, each with the known ones."""
+    from planning.paths.final.registry import KNOWN
+
+    known = ", ".join(KNOWN)
+    return [f"planner.final.operators[{i}]: unknown operator {name!r} (known: {known})"
+            for i, name in enumerate(scenario.planner.final.operators) if name not in KNOWN]
+
+
 def flight_envelope_fps(model: str) -> tuple[float, float] | None:
     """Trimmed level-flight airspeed range of an aircraft model, or ``None`` if unknown here.
 
@@ -60,6 +69,7 @@ def check_environment(scenario: Scenario, terrain: Terrain | None = None) -> lis
                 f"aircraft.airspeed_fps: [{lo:g}, {hi:g}] ft/s is outside the trimmed envelope of "
                 f"{scenario.aircraft.model} [{envelope[0]:.1f}, {envelope[1]:.1f}] ft/s"
             )
+    problems += _operator_problems(scenario)
     if terrain is None:
         try:
             terrain = make_terrain(scenario)

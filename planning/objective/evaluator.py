@@ -141,11 +141,23 @@ class Evaluator:
     def evaluate(self, task: UavTask, commands, weights: Weights, *, info_dt_s: float = 1.0,
                  keep_trajectory: bool = False, keep_coverage: bool = False) -> Evaluation:
         """Fly and evaluate, as :func:`evaluate`."""
+        return self.evaluate_flight(task, commands, weights, info_dt_s=info_dt_s,
+                                    keep_trajectory=keep_trajectory,
+                                    keep_coverage=keep_coverage)[0]
+
+    def evaluate_flight(self, task: UavTask, commands, weights: Weights, *,
+                        info_dt_s: float = 1.0, keep_trajectory: bool = False,
+                        keep_coverage: bool = False):
+        """Fly and evaluate; ``(evaluation, trajectory)``.
+
+        Without ``keep_trajectory`` the trajectory is a view of the reused buffer, valid until
+        the next call (what the final stage summarizes per second).
+        """
         traj = self.fly(task, commands, copy=keep_trajectory)
         ev = objective_from_trajectory(self.arrays, task, weights, traj, info_dt_s=info_dt_s,
                                        keep_trajectory=keep_trajectory,
                                        keep_coverage=keep_coverage)
-        return _flag_divergence(ev, traj, self.arrays, weights, task)
+        return _flag_divergence(ev, traj, self.arrays, weights, task), traj
 
 
 def _flag_divergence(ev: Evaluation, traj, arrays: ScenarioArrays, weights: Weights,

@@ -54,7 +54,8 @@ class ObjectiveFitness:
 
     def reference(self, components: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(feasible, fitness_ref)`` of rows ``(K, C)`` under the reference rule."""
-        return reference_scores(components, self.base_weights, self.uav_task.tolerances)
+        return reference_scores(components, self.base_weights, self.uav_task.tolerances,
+                                self.uav_task.min_agl_ft)
 
     def weight_values(self, weights: Weights) -> dict[str, float]:
         """The five adaptable weights by name."""

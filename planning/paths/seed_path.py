@@ -52,6 +52,7 @@ __all__ = [
     "SeedCommands",
     "SeedLayout",
     "build_layout",
+    "clear_terrain",
     "decode",
     "filter_5s",
     "initial_population",
@@ -634,11 +635,44 @@ def decode(genome: np.ndarray, layout: SeedLayout, terrain=None) -> SeedCommands
     airspeed = np.clip(filter_5s(airspeed_1s), lo, hi)
     alt = np.maximum(filter_5s(alt_1s), layout.min_alt_ft)
     if terrain is not None:
-        v = np.repeat(airspeed, COMMAND_PERIOD_S)[:n]
-        east = layout.start[0] + np.cumsum(v * np.sin(heading))
-        north = layout.start[1] + np.cumsum(v * np.cos(heading))
-        ground = np.asarray(terrain.height_at(*_clip_roi(east, north, layout.roi_ft)))
-        window = np.maximum.reduceat(ground, np.arange(0, n, COMMAND_PERIOD_S))
-        ahead = np.maximum(window, np.append(window[1:], window[-1:]))
-        alt = np.maximum(alt, ahead + layout.min_agl_ft + TERRAIN_MARGIN_FT)
+        alt = clear_terrain(heading, airspeed, alt, layout.start, layout.roi_ft, terrain,
+                            layout.min_agl_ft)
     return SeedCommands(heading, airspeed, alt)
+
+
+def clear_terrain(heading: np.ndarray, airspeed: np.ndarray, alt: np.ndarray, start,
+                  roi_ft: tuple[float, float], terrain, min_agl_ft: float,
+                  margin_ft: float = TERRAIN_MARGIN_FT) -> np.ndarray:
+    """Raise 5 s altitude commands to clear the terrain under the dead-reckoned track.
+
+    Each command becomes at least ``min_agl_ft + margin_ft`` above the highest terrain under
+    the track of its own window and the next one (the altitude loop needs time to climb);
+    the track is dead-reckoned from ``start`` with the heading per second and the airspeed per
+    5 s. Both stages' decoders end with this, so no decoded command flies into the ground.
+
+    Parameters
+    ----------
+    heading : numpy.ndarray
+        ``(N,)`` heading command per second.
+    airspeed, alt : numpy.ndarray
+        ``(ceil(N / 5),)`` airspeed and altitude commands.
+    start : sequence of float
+        ``(east, north, ...)`` start position.
+    roi_ft : tuple of float
+        ``(width, height)``: terrain look-ups are clamped to the ROI.
+    terrain : planning.world.terrain.Terrain
+    min_agl_ft, margin_ft : float
+
+    Returns
+    -------
+    numpy.ndarray
+        The raised altitude commands (a new array).
+    """
+    n = len(heading)
+    v = np.repeat(airspeed, COMMAND_PERIOD_S)[:n]
+    east = start[0] + np.cumsum(v * np.sin(heading))
+    north = start[1] + np.cumsum(v * np.cos(heading))
+    ground = np.asarray(terrain.height_at(*_clip_roi(east, north, roi_ft)))
+    window = np.maximum.reduceat(ground, np.arange(0, n, COMMAND_PERIOD_S))
+    ahead = np.maximum(window, np.append(window[1:], window[-1:]))
+    return np.maximum(alt, ahead + min_agl_ft + margin_ft)

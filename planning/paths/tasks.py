@@ -8,7 +8,9 @@ arrays, terrain view, flight model, objective evaluator with its reused trajecto
 and call the task with it, so this module is the whole numerical content of an evaluator and
 runs the same in-process (tests, benchmarks) as on Ray.
 
-:class:`SeedPathTask` is the task of the seed-path stage (§5.4).
+:class:`SeedPathTask` is the task of the seed-path stage (§5.4), :class:`FinalPathTask` the
+final stage's (§5.5): it also returns each path's per-second flight summary, which the final
+stage's operators read (:mod:`planning.paths.final.summary`).
 """
 
 from __future__ import annotations
@@ -23,12 +25,15 @@ from planning.objective.evaluator import Evaluator as ObjectiveEvaluator
 from planning.objective.rows import evaluation_row
 from planning.objective.task import Commands, UavTask
 from planning.objective.weights import Weights
+from planning.paths.final import chromosome as final_chromosome
+from planning.paths.final.summary import summarize
 from planning.paths.ga import Evaluations
 from planning.paths.seed_path import SeedLayout, decode, refine_plan
 from planning.world.arrays import ScenarioArrays
 from planning.world.terrain import Terrain
 
-__all__ = ["EvalResources", "SeedPathTask", "build_resources", "refine_seed_task"]
+__all__ = ["EvalResources", "FinalPathTask", "SeedPathTask", "build_resources",
+           "refine_seed_task"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,6 +106,54 @@ class SeedPathTask:
     def warm_up(self, resources: EvalResources) -> None:
         """Compile (or load) the simulator and objective kernels with one flight."""
         self.fly(resources, self.layout.plan)
+
+
+@dataclass(frozen=True, eq=False)
+class FinalPathTask:
+    """Evaluation task of the final stage for one UAV.
+
+    Parameters
+    ----------
+    layout : planning.paths.final.chromosome.FinalLayout
+        Genome layout (decoding).
+    uav_task : UavTask
+    weights : Weights
+        Any weights: only the components are returned.
+    """
+
+    layout: final_chromosome.FinalLayout
+    uav_task: UavTask
+    weights: Weights
+
+    def commands(self, resources: EvalResources, genome: np.ndarray) -> Commands:
+        """Decode ``genome`` into autopilot commands."""
+        return final_chromosome.decode(genome, self.layout, resources.terrain)
+
+    def fly(self, resources: EvalResources, genome: np.ndarray, *,
+            keep: bool = False) -> Evaluation:
+        """Simulate and score one genome; ``keep`` keeps trajectory and coverage."""
+        return resources.objective.evaluate(self.uav_task, self.commands(resources, genome),
+                                            self.weights, keep_trajectory=keep,
+                                            keep_coverage=keep)
+
+    def evaluate(self, resources: EvalResources, genomes: np.ndarray) -> Evaluations:
+        """Components rows and flight summaries of ``genomes``."""
+        order = self.uav_task.dr_order
+        rows, summaries = [], []
+        for g in genomes:
+            ev, traj = resources.objective.evaluate_flight(
+                self.uav_task, self.commands(resources, g), self.weights)
+            rows.append(evaluation_row(ev, order))
+            summaries.append(summarize(ev, traj, resources.arrays,
+                                       resources.objective.sample_dt_s))
+        return Evaluations(np.stack(rows), summaries)
+
+    def warm_up(self, resources: EvalResources) -> None:
+        """Compile (or load) the kernels with one flight."""
+        g = np.zeros((1, self.layout.n_genes))
+        self.layout.airspeed(g)[:] = self.uav_task.start_airspeed_fps
+        self.layout.altitude(g)[:] = self.uav_task.start[2]
+        self.evaluate(resources, g)
 
 
 def refine_seed_task(task: SeedPathTask, resources: EvalResources) -> SeedPathTask:

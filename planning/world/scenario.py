@@ -425,12 +425,18 @@ class SeedPathSettings:
 
 @dataclass(frozen=True)
 class FinalSettings:
-    """Final GA settings (§5.5); ``operators`` names entries of the operator table.
+    """Final GA settings (§5.5, SPEC §7).
+
+    ``operators`` names the proposed operators the "proposed" operation applies (PFFR, CALT,
+    ATES, SRDR, PTDR, PTDR2, RIDR, PTFP; any order, applied in the pseudo-code's). Classical
+    crossover and mutation are always in the operation list (§5.5.7 line 10); their names may
+    be listed too. An empty list means classical operators only. Names are checked against
+    the operator table when the scenario is loaded (:mod:`scenarios.validate`).
 
     Raises
     ------
     ScenarioError
-        If counts are too small or ``elites >= population``.
+        If counts are too small, ``elites >= population`` or an operator is named twice.
     """
 
     population: int = 50
@@ -463,7 +469,8 @@ class FinalSettings:
             f"must be < population ({self.population}), got {self.elites}",
         )
         _check_fraction(p, self, "mutation_rate")
-        p.check(len(self.operators) > 0, "operators", "at least one operator is needed")
+        p.check(len(set(self.operators)) == len(self.operators), "operators",
+                "names an operator twice")
         p.raise_if_any()
 
 

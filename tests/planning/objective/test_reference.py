@@ -51,6 +51,13 @@ def test_feasible_means_no_crash_no_fr_no_roi_exit_and_end_within_tolerance():
     ])
     assert feasible_rows(rows, Tolerances()).tolist() == [True, False, False, False, False,
                                                           False, True]
+    missed = row(visited=(1.0, 0.0))  # an assigned DR missed (SPEC §7)
+    assert not feasible_rows(missed, Tolerances())[0]
+    assert feasible_rows(row(visited=()), Tolerances())[0]  # no DR assigned
+    low = row()
+    low[ROW["min_agl_ft"]] = 299.0  # a clearance violation under a 300 ft floor
+    assert feasible_rows(low, Tolerances(), 250.0)[0]
+    assert not feasible_rows(low, Tolerances(), 300.0)[0]
 
 
 def test_a_higher_raw_fitness_under_weaker_adapted_weights_loses_to_the_feasible_path():

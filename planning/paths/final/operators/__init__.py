@@ -1,0 +1,22 @@
+"""The final stage's operators (§5.5.2–5.5.7, SPEC §7), one module per family.
+
+- :mod:`~planning.paths.final.operators.push` — PFFR;
+- :mod:`~planning.paths.final.operators.pull` — PTDR, PTDR2, SRDR;
+- :mod:`~planning.paths.final.operators.altitude` — ATES, CALT;
+- :mod:`~planning.paths.final.operators.sweep` — RIDR;
+- :mod:`~planning.paths.final.operators.finish` — PTFP;
+- :mod:`~planning.paths.final.operators.classical` — crossover and mutation.
+
+Importing this package registers every proposed operator in
+:data:`planning.paths.final.registry.PROPOSED`.
+"""
+
+from planning.paths.final.operators.altitude import ates, calt
+from planning.paths.final.operators.classical import crossover, mutation
+from planning.paths.final.operators.finish import ptfp
+from planning.paths.final.operators.pull import ptdr, ptdr2, srdr
+from planning.paths.final.operators.push import pffr
+from planning.paths.final.operators.sweep import ridr
+
+__all__ = ["ates", "calt", "crossover", "mutation", "pffr", "ptdr", "ptdr2", "ptfp", "ridr",
+           "srdr"]

@@ -1,0 +1,168 @@
+"""Everything the final stage's operators of one UAV read besides a parent (§5.5).
+
+:class:`FinalProblem` is the ``problem`` the operators get: the genome layout, the UAV's task
+(DR order, final point, tolerances), the scenario arrays (terrain, region rasters, centres,
+areas), the FR detour graph, the kinematic model of the aircraft's response, the *schedule*
+(when the seed path reached each assigned DR: the time budget of every leg, which SRDR's
+thrDR reads), the base weights (for the choices CALT and ATES make "as the objective
+prefers") and the proposed operators in use. It is built once per UAV by the driver
+(:func:`build_problem`) and put in the object store once; islands map its arrays without
+copying.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planning.objective.task import UavTask
+from planning.objective.weights import Weights
+from planning.paths.final.chromosome import FinalLayout
+from planning.paths.final.detours import DetourGraph, build_detour_graph
+from planning.paths.final.kinematics import KinState, TurnModel, calibrate_turn_model
+from planning.paths.final.registry import PROPOSED_ORDER
+from planning.paths.final.summary import KIND_DR, FlightSummary
+from planning.world.arrays import ScenarioArrays
+from planning.world.terrain import Terrain
+
+__all__ = ["CRITICAL_MARGIN_FT", "FinalProblem", "build_problem", "clearance_margin_ft"]
+
+#: ATES's critical level: this far above the minimum AGL (§5.5.5).
+CRITICAL_MARGIN_FT = 150.0
+
+
+def clearance_margin_ft(turn: TurnModel, cell_ft: float, speed_fps: float) -> float:
+    """How far detours keep from FRs and the ROI edge: half a tight turn, at least 4 cells.
+
+    A pursuit of a polyline cuts its corners by a fraction of the turn radius; half the
+    radius at the planning speed covers the corners of FR polygons with a margin.
+    """
+    return max(4.0 * cell_ft, 0.5 * turn.turn_radius_ft(speed_fps))
+
+
+@dataclass(frozen=True, eq=False)
+class FinalProblem:
+    """The final stage's ``problem`` for one UAV (module docstring).
+
+    Attributes
+    ----------
+    layout : FinalLayout
+    task : UavTask
+    arrays : ScenarioArrays
+    turn : TurnModel
+    detours : DetourGraph
+    schedule_s : numpy.ndarray
+        ``(len(task.dr_order),)`` second at which the seed path reached each assigned DR
+        (its closest approach if it never entered), non-decreasing.
+    base_weights : Weights
+    proposed : tuple of str
+        The proposed operators in use, in the order of the paper's pseudo-code.
+    operator_repeats : int
+        Successive applications of the proposed operators, each re-simulated (§5.5.7).
+    fr_diagonal_ft : numpy.ndarray
+        ``(F,)`` bounding-box diagonal of each FR (PFFR's b, §5.5.2).
+    """
+
+    layout: FinalLayout
+    task: UavTask
+    arrays: ScenarioArrays
+    turn: TurnModel
+    detours: DetourGraph
+    schedule_s: np.ndarray
+    base_weights: Weights
+    proposed: tuple[str, ...]
+    operator_repeats: int
+    fr_diagonal_ft: np.ndarray
+    terrain: Terrain = field(init=False, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "terrain", Terrain(self.arrays.heights_ft, self.arrays.cell_ft))
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state.pop("terrain", None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        object.__setattr__(self, "terrain", Terrain(self.arrays.heights_ft, self.arrays.cell_ft))
+
+    @property
+    def cruise_fps(self) -> float:
+        """Middle of the commandable airspeed range (the planning speed)."""
+        lo, hi = self.layout.airspeed_fps
+        return 0.5 * (lo + hi)
+
+    @property
+    def critical_agl_ft(self) -> float:
+        """ATES's critical level (§5.5.5)."""
+        return self.layout.min_agl_ft + CRITICAL_MARGIN_FT
+
+    def state_at(self, summary: FlightSummary, t: int) -> KinState:
+        """The parent's flown state at second ``t`` (turn rate from its course)."""
+        n = len(summary)
+        t = int(min(max(t, 0), n - 1))
+        rate = 0.0
+        if 0 < t < n - 1:
+            rate = 0.5 * math.remainder(float(summary.course[t + 1] - summary.course[t - 1]),
+                                        2 * math.pi)
+        return KinState(float(summary.east[t]), float(summary.north[t]),
+                        float(summary.course[t]), rate, float(summary.airspeed[t]))
+
+    def turn_radius_ft(self, speed_fps: float | None = None) -> float:
+        """Tightest turn radius (the paper's r_min) at an airspeed (default cruise)."""
+        return self.turn.turn_radius_ft(self.cruise_fps if speed_fps is None else speed_fps)
+
+
+def _schedule(summary: FlightSummary, arrays: ScenarioArrays, order) -> np.ndarray:
+    """When a flown path reached each DR of ``order``: first second inside, else closest."""
+    out = []
+    t_min = 0
+    track = np.stack([summary.east, summary.north], axis=1).astype(np.float64)
+    for k in order:
+        seg = summary.segments_of(KIND_DR, int(k))
+        seg = seg[seg[:, 2] >= t_min]
+        if len(seg):
+            t = int(seg[0, 2])
+        else:
+            d = np.hypot(*(track[t_min:] - arrays.dr_centers[k]).T)
+            t = t_min + int(np.argmin(d)) if len(d) else t_min
+        out.append(t)
+        t_min = t
+    return np.asarray(out, dtype=np.int64)
+
+
+def build_problem(*, layout: FinalLayout, task: UavTask, arrays: ScenarioArrays,
+                  forbidden, flight_model, seed_summary: FlightSummary, base_weights: Weights,
+                  proposed, operator_repeats: int) -> FinalProblem:
+    """Build one UAV's :class:`FinalProblem`.
+
+    Parameters
+    ----------
+    layout : FinalLayout
+    task : UavTask
+    arrays : ScenarioArrays
+    forbidden : sequence of array_like
+        The FR polygons (scenario order, as ``arrays.fr_ids``).
+    flight_model : planning.flight.autopilot.ClosedLoopModel
+        Calibrates the kinematic model (:func:`calibrate_turn_model`).
+    seed_summary : FlightSummary
+        The best seed path, flown: its DR arrival times are the schedule.
+    base_weights : Weights
+    proposed : sequence of str
+        Proposed operators in use (any order; kept in the pseudo-code's).
+    operator_repeats : int
+    """
+    lo, hi = layout.airspeed_fps
+    turn = calibrate_turn_model(flight_model, (lo, 0.5 * (lo + hi), hi))
+    margin = clearance_margin_ft(turn, arrays.cell_ft, 0.5 * (lo + hi))
+    polys = [np.asarray(p, dtype=np.float64) for p in forbidden]
+    detours = build_detour_graph(polys, layout.roi_ft, margin, arrays.cell_ft)
+    diag = np.array([float(np.hypot(*(p.max(axis=0) - p.min(axis=0)))) for p in polys])
+    chosen = tuple(name for name in PROPOSED_ORDER if name in set(proposed))
+    return FinalProblem(layout=layout, task=task, arrays=arrays, turn=turn, detours=detours,
+                        schedule_s=_schedule(seed_summary, arrays, task.dr_order),
+                        base_weights=base_weights, proposed=chosen,
+                        operator_repeats=int(operator_repeats), fr_diagonal_ft=diag)

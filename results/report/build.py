@@ -1,0 +1,164 @@
+"""Assembling a report: every part in page order, each drawn if the run allows it.
+
+:data:`PARTS` lists the page: tables (HTML fragments from :mod:`results.report.tables`) and
+figures (saved as ``<key>.png`` and embedded). A part whose inputs are missing raises
+:class:`~results.report.data.Unavailable`; the page then says why instead of showing it, and
+the missing pieces are listed at the top.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import time
+from pathlib import Path
+
+from results.report.data import RunData, Unavailable, load_run
+
+__all__ = ["PARTS", "Part", "build"]
+
+_log = logging.getLogger(__name__)
+
+
+class Part:
+    """One part of the page.
+
+    Parameters
+    ----------
+    key : str
+        Anchor on the page; a figure is saved as ``<key>.png``.
+    title, caption : str
+    ref : str
+        ``"module:function"`` in :mod:`results.report`; the function takes a
+        :class:`~results.report.data.RunData` and returns an HTML table (``kind == "table"``)
+        or ``(figure, note)`` (``kind == "figure"``).
+    kind : str
+        ``"table"`` or ``"figure"``.
+    """
+
+    def __init__(self, key: str, title: str, caption: str, ref: str, kind: str):
+        self.key, self.title, self.caption, self.ref, self.kind = key, title, caption, ref, kind
+
+    def function(self):
+        """The function drawing the part."""
+        module, name = self.ref.split(":")
+        return getattr(importlib.import_module(f"results.report.{module}"), name)
+
+
+PARTS: tuple[Part, ...] = (
+    Part("summary", "Summary per UAV and team",
+         "From the `summary` table. Red cells fail a tolerance of a good plan (0 s in FRs and "
+         "outside the ROI, final error ≤ 200 ft horizontally and ≤ 100 ft in altitude, every "
+         "assigned DR visited, never below the minimum AGL); hover for the reason.",
+         "tables:summary_table_html", "table"),
+    Part("changes", "What the final stage changed",
+         "Final minus seed per UAV and team; green is better, red worse.",
+         "tables:change_table_html", "table"),
+    Part("map2d", "Plan map",
+         "The plan of every UAV over the terrain (hillshade): DRs blue, FRs red, start ▲, "
+         "end of path ■, final point □, numbers = DR visiting order from the mTSP; the faint "
+         "dashed line of the same colour is the UAV's seed path, so what the final stage "
+         "changed shows (paper Figs. 19, 23, 26, 29, 31).",
+         "maps:plan_map", "figure"),
+    Part("assignment", "DR assignment (mTSP)",
+         "Each UAV's route start → DRs → final along the FR-avoiding polylines of the "
+         "`distances` table; legend: DR count and route length (paper Figs. 28, 35).",
+         "maps:assignment_map", "figure"),
+    Part("map3d", "3D view",
+         "The plan over the terrain (subsampled), region outlines on the ground datum "
+         "(paper Figs. 21, 27, 37).",
+         "maps:plan_map_3d", "figure"),
+    Part("time_profiles", "Altitude and airspeed",
+         "Altitude, its command, the terrain under the UAV and the minimum AGL; airspeed and "
+         "its command; time inside DRs shaded blue and inside FRs red (paper Fig. 22).",
+         "profiles:time_profiles", "figure"),
+    Part("east_altitude", "East–altitude profile",
+         "Altitude and the terrain under the path against east; samples inside an FR in red "
+         "(paper Fig. 21).",
+         "profiles:east_altitude_profiles", "figure"),
+    Part("coverage", "Collected resolution",
+         "Team map of the best resolution value (ring weight / AGL) of every DR cell, "
+         "rasterized from the path samples once per second with the sensor's three nested "
+         "heading-aligned footprints (no re-flight).",
+         "coverage:coverage_figure", "figure"),
+    Part("convergence", "Convergence",
+         "Best (solid) and mean (dashed) fitness per island under the island's own weights, "
+         "and the reference best (base weights, comparable across islands); stages end to "
+         "end, dotted lines at migration epochs.",
+         "convergence:convergence_figure", "figure"),
+    Part("operator_table", "Operator use",
+         "From the `operators` table: applications (children the operator changed) and "
+         "improved (of those, children that beat their parent), summed over UAVs, islands "
+         "and generations.",
+         "tables:operators_table_html", "table"),
+    Part("operators", "Operator use (chart)",
+         "The table above as bars; label: improved fraction.",
+         "tables:operator_figure", "figure"),
+)
+
+
+def _attempt(part: Part, data: RunData):
+    """``(result, why)``: the part's output, or ``None`` and why it is not there."""
+    try:
+        return part.function()(data), ""
+    except Unavailable as exc:
+        return None, str(exc)
+    except Exception as exc:  # one broken part must not cost the whole page
+        _log.exception("report part %s failed", part.key)
+        return None, f"failed ({type(exc).__name__}: {exc})"
+
+
+def _missing_note(what: str, why: str) -> str:
+    return f"{what}: {why}" if what in ("scenario", "terrain") else f"table `{what}`: {why}"
+
+
+def build(run_dir, out=None) -> Path:
+    """:func:`results.report.build_report` (see there)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from results.report import html
+    from results.report.plotting import save_png
+    from results.report.tables import run_facts_html
+    from results.writer import atomic_write_bytes
+
+    t0 = time.perf_counter()
+    data = load_run(run_dir)
+    out = Path(out) if out is not None else data.run_dir / "report"
+    out.mkdir(parents=True, exist_ok=True)
+    notes = []
+    status = data.info.get("status", "unknown")
+    if status != "done":
+        notes.append(f"run status is {status!r}: the run has not finished, or it failed.")
+    stages = data.path_stages
+    if "final" not in stages:
+        notes.append(f"no final stage yet: the maps and profiles show the {data.plan_stage} "
+                     "paths." if stages else "no final stage yet, and no paths of any stage.")
+    notes += [_missing_note(k, v) for k, v in data.missing.items()]
+    sections = []
+    for part in PARTS:
+        result, why = _attempt(part, data)
+        png = out / f"{part.key}.png"
+        if result is None:
+            if part.kind == "figure":
+                png.unlink(missing_ok=True)  # no stale figure from an earlier report
+            if part.key != "changes":  # "no final stage yet" is said above already
+                notes.append(f"{part.title}: not shown, {why}.")
+            sections.append(html.Section(part.key, part.title, part.caption, skipped=why))
+        elif part.kind == "table":
+            sections.append(html.Section(part.key, part.title, part.caption,
+                                         table_html=result))
+        else:
+            fig, note = result
+            save_png(fig, png)
+            sections.append(html.Section(part.key, part.title, part.caption, png=png,
+                                         note=note))
+    sections.append(html.Section("run", "Run", "", table_html=run_facts_html(data)))
+    meta = (f"{data.run_dir} · status {status} · seed {data.info.get('seed', '?')} · "
+            f"budget {data.info.get('budget') or 'file settings'} · stages with paths: "
+            f"{', '.join(stages) or 'none'} · built in {time.perf_counter() - t0:.1f} s")
+    page = html.render_page(f"uavplan report: {data.name}", meta, list(dict.fromkeys(notes)),
+                            sections)
+    path = out / "report.html"
+    atomic_write_bytes(path, page.encode("utf-8"))
+    return path
