@@ -388,18 +388,24 @@ def _write_plan(writer, stage: str, setups: list[UavSetup], flights, arrays, ter
 
 def _run_one_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, prep: Prepared,
                    evaluators, pool, writer, progress, info: dict, stream: int,
-                   breeder=ga.classical_breeder, problem_refs=None):
-    """Start a stage's islands, run them to the end, pick each UAV's best; ``(best, refs)``."""
+                   breeder=ga.classical_breeder, problem_refs=None, reuse=None):
+    """Start (or load) a stage's islands, run them to the end, pick each UAV's best.
+
+    Returns ``(best, task refs, island handles per UAV)``; the islands keep running, for the
+    next stage to load (``reuse``).
+    """
     import ray
 
     from workers.island import island_actor_class
 
     cfg = prep.scenario.planner
+    t0 = time.perf_counter()
     task_refs = [ray.put(s.task) for s in setups]
     streams = stage_streams(cfg.seed, stream, len(setups), cfg.islands.per_uav)
     uavs: list[UavStage] = start_stage(stage, setups, params, cfg, pool, task_refs, streams,
-                                       island_actor_class(), breeder, problem_refs)
+                                       island_actor_class(), breeder, problem_refs, reuse)
     ray.get([h.ping.remote() for u in uavs for h in u.islands])
+    info["timings"][f"{stage}_islands_s"] = time.perf_counter() - t0
     progress and progress.log(
         f"{stage}: {len(uavs)} UAVs x {cfg.islands.per_uav} islands, population "
         f"{params.population}, up to {params.max_generations} generations")
@@ -408,9 +414,7 @@ def _run_one_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, prep
     info["timings"][f"{stage}_s"] = stats["wall_s"]
     info["runtime"][stage] = stats
     best = {u.uav_id: best_of(u) for u in uavs}
-    for h in [h for u in uavs for h in u.islands]:
-        ray.kill(h)
-    return best, task_refs
+    return best, task_refs, [u.islands for u in uavs]
 
 
 def execute(prep: Prepared, progress=None) -> RunOutcome:
@@ -445,13 +449,21 @@ def execute(prep: Prepared, progress=None) -> RunOutcome:
         info["timings"]["arrays_s"] = time.perf_counter() - t0
         info["kernels"] = _wait_for_kernels(prep, progress)
 
+        t1 = time.perf_counter()
         with _RaySession(prep.options.address, prep.options.cpus) as session:
             import ray
 
+            from workers.island import island_actor_class
+
+            info["timings"]["ray_init_s"] = time.perf_counter() - t1
             t1 = time.perf_counter()
             n_eval = prep.options.cpus or session.n_cpus()
             arrays_ref = ray.put(arrays)
             evaluators = [evaluator_actor_class().remote(arrays_ref) for _ in range(n_eval)]
+            # the islands' processes start while the evaluators warm up; stages load into them
+            island_cls = island_actor_class()
+            islands = [[island_cls.remote() for _ in range(scenario.planner.islands.per_uav)]
+                       for _ in seed_setups]
             warm = ray.get([e.warm_up.remote(ray.put(seed_setups[0].task))
                             for e in evaluators])
             # re-aim each UAV's plan on the evaluators: seed_path.refine_plan
@@ -469,9 +481,9 @@ def execute(prep: Prepared, progress=None) -> RunOutcome:
                                       f"{info['timings']['ray_start_s']:.1f} s")
 
             seed_params = _params(scenario.planner.seed_path, _seed_operations())
-            seed_best, seed_refs = _run_one_stage(STAGE_SEED, seed_setups, seed_params, prep,
-                                                  evaluators, pool, writer, progress, info,
-                                                  STREAM_SEED)
+            seed_best, seed_refs, islands = _run_one_stage(
+                STAGE_SEED, seed_setups, seed_params, prep, evaluators, pool, writer, progress,
+                info, STREAM_SEED, reuse=islands)
             seed_flights = _reflown(evaluators, seed_setups, seed_refs, seed_best)
             stages = [(STAGE_SEED, seed_setups, seed_flights, seed_best)]
 
@@ -480,14 +492,14 @@ def execute(prep: Prepared, progress=None) -> RunOutcome:
                                                    seed_flights, weights0, terrain)
             info["timings"]["final_setup_s"] = time.perf_counter() - t2
             final_params = _params(scenario.planner.final, _final_operations())
-            final_best, final_refs = _run_one_stage(
+            final_best, final_refs, islands = _run_one_stage(
                 STAGE_FINAL, final_setups, final_params, prep, evaluators, pool, writer,
                 progress, info, STREAM_FINAL, breeder=_final_breeder(),
-                problem_refs=[ray.put(p) for p in problems])
+                problem_refs=[ray.put(p) for p in problems], reuse=islands)
             t2 = time.perf_counter()
             final_flights = _reflown(evaluators, final_setups, final_refs, final_best)
             stages.append((STAGE_FINAL, final_setups, final_flights, final_best))
-            for h in evaluators:
+            for h in [*evaluators, *(h for row in islands for h in row)]:
                 ray.kill(h)
 
         summaries = {}

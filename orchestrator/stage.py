@@ -80,26 +80,37 @@ class UavStage:
 def start_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, cfg, pool,
                 task_refs: list, streams: list[list[np.random.Generator]], island_cls,
                 breeder: ga.Breeder = ga.classical_breeder,
-                problem_refs: list | None = None) -> list[UavStage]:
-    """Start ``cfg.islands.per_uav`` island actors per UAV for ``stage``.
+                problem_refs: list | None = None,
+                reuse: list[list] | None = None) -> list[UavStage]:
+    """Start (or load) ``cfg.islands.per_uav`` island actors per UAV for ``stage``.
 
     ``task_refs[j]`` is the object-store ref of ``setups[j].task`` (wrapped so it travels by
     reference); ``problem_refs[j]``, if given, replaces ``setups[j].problem`` in the actor's
-    arguments (a ref Ray resolves once, when the island starts).
+    arguments (a ref Ray resolves once, when the island receives it). ``reuse[j]``, if given,
+    are running island actors of UAV ``j`` (the previous stage's) that load this stage
+    instead of new ones starting.
     """
+    import ray
+
     from workers.evaluator import TaskHandle
 
-    out = []
+    out, loading = [], []
     for j, s in enumerate(setups):
         problem = s.problem if problem_refs is None else problem_refs[j]
         handles = []
         for i in range(cfg.islands.per_uav):
             rng = streams[j][i]
             state = ga.new_state(stage, s.uav_id, i, s.population(rng), s.weights0, rng)
-            handles.append(island_cls.remote(state, params, s.model, problem, pool,
-                                             TaskHandle(task_refs[j]), cfg.weights.adapt_every,
-                                             params.elites, breeder))
+            args = (state, params, s.model, problem, pool, TaskHandle(task_refs[j]),
+                    cfg.weights.adapt_every, params.elites, breeder)
+            if reuse is not None:
+                h = reuse[j][i]
+                loading.append(h.load.remote(*args))
+            else:
+                h = island_cls.remote(*args)
+            handles.append(h)
         out.append(UavStage(s, params, handles))
+    ray.get(loading)
     return out
 
 

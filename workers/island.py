@@ -74,6 +74,9 @@ class EpochReport:
 class IslandRunner:
     """One island of the island model.
 
+    Constructed with the arguments of :meth:`load`, or empty (the driver starts the actors
+    early, while the evaluators warm up, and loads a stage into them later).
+
     Parameters
     ----------
     state : planning.paths.ga.IslandState
@@ -97,9 +100,18 @@ class IslandRunner:
         How the stage breeds and evaluates children (default: classical, one evaluation).
     """
 
-    def __init__(self, state: ga.IslandState, params: ga.GaParams, model: ga.FitnessModel,
-                 problem: Any, pool, task: Any, adapt_every: int | None = None,
-                 n_elites_rows: int = 3, breeder: ga.Breeder = ga.classical_breeder):
+    def __init__(self, *args, **kwargs):
+        if args or kwargs:
+            self.load(*args, **kwargs)
+
+    def load(self, state: ga.IslandState, params: ga.GaParams, model: ga.FitnessModel,
+             problem: Any, pool, task: Any, adapt_every: int | None = None,
+             n_elites_rows: int = 3, breeder: ga.Breeder = ga.classical_breeder) -> None:
+        """Make this island one of another stage (the arguments of the constructor).
+
+        A run's islands serve both GA stages: loading the final stage into the seed stage's
+        actors saves starting new processes.
+        """
         self.state = state
         self.params = params
         self.model = model

@@ -66,7 +66,7 @@ def test_generations_have_no_gaps(run2):
 def test_elitism_never_lowers_best_under_fixed_weights(run2):
     g = results.load(run2, "generations")
     wcols = [c for c in g.columns if c.startswith("w_")]
-    for _, grp in g.groupby(["uav_id", "island"]):
+    for _, grp in g.groupby(["stage", "uav_id", "island"]):
         grp = grp.sort_values("generation")
         same_w = (grp[wcols].diff().abs().sum(axis=1) == 0).to_numpy()[1:]
         diffs = np.diff(grp.best_fitness.to_numpy())
@@ -108,3 +108,24 @@ def test_one_cpu_and_two_cpus_give_identical_results(run1, run2):
     b = results.load(run2, "generations").drop(columns=drop)
     pd.testing.assert_frame_equal(a, b)
     pd.testing.assert_frame_equal(results.load(run1, "summary"), results.load(run2, "summary"))
+
+
+def test_the_plan_is_the_final_stage_with_the_seed_beside_it(run2):
+    paths = results.load(run2, "paths")
+    assert set(paths.stage) == {"seed", "final"}
+    summary = results.load(run2, "summary")
+    assert set(summary.stage) == {"seed", "final"}
+    assert set(summary[summary.stage == "final"].uav_id) == {"UAV1", "UAV2", "team"}
+    ops = results.load(run2, "operators")
+    final_ops = set(ops[ops.stage == "final"].operator)
+    assert {"crossover", "mutation"} & final_ops and final_ops & {"PFFR", "PTDR", "PTFP", "CALT"}
+    assert (ops.improved <= ops.applications).all()
+    info = results.read_run_json(run2)
+    assert info["result"]["stage"] == "final"
+    team = summary[(summary.stage == "final") & (summary.uav_id == "team")].iloc[0]
+    assert info["result"]["team_info"] == pytest.approx(team["info"])
+    # the final stage starts from the best seed path, so its plan is no worse by the rule
+    seed = summary[(summary.stage == "seed") & (summary.uav_id != "team")].set_index("uav_id")
+    final = summary[(summary.stage == "final") & (summary.uav_id != "team")].set_index("uav_id")
+    assert (final.forbidden_s <= seed.forbidden_s + 1e-9).all() or (
+        final.fitness_ref >= seed.fitness_ref).all()

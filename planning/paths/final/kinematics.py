@@ -70,9 +70,26 @@ class TurnModel:
     def at(self, speed_fps: float) -> tuple[float, float, float]:
         """``(gain, rate_max, tau_s)`` at an airspeed (linear, held beyond the fits)."""
         v = float(speed_fps)
-        return (float(np.interp(v, self.speeds_fps, self.gain)),
-                float(np.interp(v, self.speeds_fps, self.rate_max)),
-                float(np.interp(v, self.speeds_fps, self.tau_s)))
+        sp, table = self._table()
+        if len(sp) == 1 or v <= sp[0]:
+            return table[0]
+        if v >= sp[-1]:
+            return table[-1]
+        k = 0
+        while sp[k + 1] < v:
+            k += 1
+        u = (v - sp[k]) / (sp[k + 1] - sp[k])
+        a, b = table[k], table[k + 1]
+        return a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1]), a[2] + u * (b[2] - a[2])
+
+    def _table(self):
+        cached = self.__dict__.get("_cached")
+        if cached is None:
+            cached = (self.speeds_fps.tolist(),
+                      [tuple(float(x) for x in row) for row in
+                       np.stack([self.gain, self.rate_max, self.tau_s], axis=1)])
+            object.__setattr__(self, "_cached", cached)
+        return cached
 
     def turn_radius_ft(self, speed_fps: float) -> float:
         """Radius of the tightest steady turn at an airspeed, ``V / rate_max``."""
@@ -168,30 +185,55 @@ class Steering:
         return float(np.hypot(*np.diff(self.positions, axis=0).T).sum())
 
 
-def _cumulative(polyline: np.ndarray) -> np.ndarray:
-    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(polyline, axis=0).T))])
+class _Track:
+    """A polyline with arc lengths, for the pursuit: projection and look-ahead points.
 
+    The projection searches forward only, from the segment of the last projection over the
+    arc length the aircraft can cover in a second and more: a lawn-mower's next lane, close
+    by in space but far along the polyline, is not taken for the current one.
+    """
 
-def _project(polyline: np.ndarray, cum: np.ndarray, p: np.ndarray, s_min: float) -> float:
-    """Arc length of the point of the polyline nearest ``p``, not behind ``s_min``."""
-    a, b = polyline[:-1], polyline[1:]
-    d = b - a
-    seg = np.maximum((d * d).sum(axis=1), 1e-12)
-    u = np.clip(((p - a) * d).sum(axis=1) / seg, 0.0, 1.0)
-    foot = a + u[:, None] * d
-    dist = np.hypot(*(foot - p).T)
-    s = cum[:-1] + u * np.sqrt(seg)
-    dist = np.where(s >= s_min - 1.0, dist, np.inf)
-    k = int(np.argmin(dist))
-    return float(max(s[k], s_min)) if np.isfinite(dist[k]) else s_min
+    def __init__(self, poly: np.ndarray):
+        self.x = poly[:, 0].tolist()
+        self.y = poly[:, 1].tolist()
+        cum = [0.0]
+        for k in range(len(self.x) - 1):
+            cum.append(cum[-1] + math.hypot(self.x[k + 1] - self.x[k], self.y[k + 1] - self.y[k]))
+        self.cum = cum
+        self.total = cum[-1]
+        self.seg = 0
 
+    def project(self, px: float, py: float, s_min: float, reach: float) -> float:
+        """Arc length of the nearest point ahead of ``s_min``, within ``reach`` of it."""
+        best_d, best_s = math.inf, s_min
+        k = self.seg
+        last = len(self.x) - 1
+        while k < last and self.cum[k] <= s_min + reach:
+            ax, ay = self.x[k], self.y[k]
+            dx, dy = self.x[k + 1] - ax, self.y[k + 1] - ay
+            seg2 = dx * dx + dy * dy
+            u = 0.0 if seg2 <= 1e-12 else min(1.0, max(0.0, ((px - ax) * dx + (py - ay) * dy)
+                                                       / seg2))
+            s = self.cum[k] + u * math.sqrt(seg2)
+            if s >= s_min - 1.0:
+                d = math.hypot(ax + u * dx - px, ay + u * dy - py)
+                if d < best_d:
+                    best_d, best_s, best_k = d, max(s, s_min), k
+            k += 1
+        if best_d < math.inf:
+            self.seg = best_k
+        return best_s
 
-def _point_at(polyline: np.ndarray, cum: np.ndarray, s: float) -> np.ndarray:
-    s = min(max(s, 0.0), cum[-1])
-    k = int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(polyline) - 2))
-    seg = cum[k + 1] - cum[k]
-    u = 0.0 if seg <= 0 else (s - cum[k]) / seg
-    return polyline[k] + u * (polyline[k + 1] - polyline[k])
+    def point_at(self, s: float) -> tuple[float, float]:
+        """The point at arc length ``s`` (clamped to the polyline)."""
+        s = min(max(s, 0.0), self.total)
+        k = self.seg
+        while k < len(self.x) - 2 and self.cum[k + 1] < s:
+            k += 1
+        seg = self.cum[k + 1] - self.cum[k]
+        u = 0.0 if seg <= 0 else (s - self.cum[k]) / seg
+        return (self.x[k] + u * (self.x[k + 1] - self.x[k]),
+                self.y[k] + u * (self.y[k + 1] - self.y[k]))
 
 
 def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
@@ -223,28 +265,28 @@ def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
     poly = np.asarray(polyline, dtype=np.float64).reshape(-1, 2)
     if len(poly) == 1:
         poly = np.vstack([[state.east, state.north], poly])
-    cum = _cumulative(poly)
-    total = float(cum[-1])
-    v_of = (lambda k: float(speeds)) if np.ndim(speeds) == 0 else (lambda k: float(
-        np.asarray(speeds)[min(k, len(speeds) - 1)]))
+    track = _Track(poly)
+    end_x, end_y = track.x[-1], track.y[-1]
+    constant = np.ndim(speeds) == 0
+    speed_list = None if constant else np.asarray(speeds, dtype=np.float64).tolist()
     s = state.copy()
     heads, pts = [], [(s.east, s.north)]
     s_proj = 0.0
     arrived = False
     for k in range(int(max_s)):
-        p = np.array([s.east, s.north])
-        s_proj = _project(poly, cum, p, s_proj)
         capture = s.speed if capture_ft is None else capture_ft
-        if total - s_proj <= capture:
-            arrived = bool(np.hypot(*(poly[-1] - p)) <= 2.0 * capture)
+        s_proj = track.project(s.east, s.north, s_proj, 3.0 * max(s.speed, 1.0) + capture)
+        if track.total - s_proj <= capture:
+            arrived = math.hypot(end_x - s.east, end_y - s.north) <= 2.0 * capture
             break
-        carrot = _point_at(poly, cum, s_proj + LOOKAHEAD_S * max(s.speed, 1.0))
-        bearing = math.atan2(carrot[0] - p[0], carrot[1] - p[1])
-        cmd = s.course + math.remainder(bearing - s.course, 2 * math.pi)
+        cx, cy = track.point_at(s_proj + LOOKAHEAD_S * max(s.speed, 1.0))
+        bearing = math.atan2(cx - s.east, cy - s.north)
+        cmd = s.course + math.remainder(bearing - s.course, _TWO_PI)
         heads.append(cmd)
-        _advance(model, s, cmd, v_of(k))
+        v = float(speeds) if constant else speed_list[min(k, len(speed_list) - 1)]
+        _advance(model, s, cmd, v)
         pts.append((s.east, s.north))
-    miss = float(np.hypot(poly[-1, 0] - s.east, poly[-1, 1] - s.north))
+    miss = math.hypot(end_x - s.east, end_y - s.north)
     return Steering(np.asarray(heads, dtype=np.float64), np.asarray(pts, dtype=np.float64),
                     arrived, s, miss)
 

@@ -63,6 +63,8 @@ class FinalProblem:
         Successive applications of the proposed operators, each re-simulated (§5.5.7).
     fr_diagonal_ft : numpy.ndarray
         ``(F,)`` bounding-box diagonal of each FR (PFFR's b, §5.5.2).
+    dr_cells : tuple of numpy.ndarray
+        ``dr_cells[k]`` the ``(C_k, 2)`` cell centres (east, north) of DR ``k`` (derived).
     """
 
     layout: FinalLayout
@@ -75,10 +77,13 @@ class FinalProblem:
     proposed: tuple[str, ...]
     operator_repeats: int
     fr_diagonal_ft: np.ndarray
+    dr_cells: tuple[np.ndarray, ...] = field(default=(), repr=False)
     terrain: Terrain = field(init=False, repr=False)
 
     def __post_init__(self):
         object.__setattr__(self, "terrain", Terrain(self.arrays.heights_ft, self.arrays.cell_ft))
+        if not self.dr_cells:
+            object.__setattr__(self, "dr_cells", _dr_cells(self.arrays))
 
     def __getstate__(self):
         state = self.__dict__.copy()
@@ -114,6 +119,15 @@ class FinalProblem:
     def turn_radius_ft(self, speed_fps: float | None = None) -> float:
         """Tightest turn radius (the paper's r_min) at an airspeed (default cruise)."""
         return self.turn.turn_radius_ft(self.cruise_fps if speed_fps is None else speed_fps)
+
+
+def _dr_cells(arrays: ScenarioArrays) -> tuple[np.ndarray, ...]:
+    """Cell centres of every DR, ``(C_k, 2)`` each."""
+    cells = []
+    for k in range(arrays.n_dr):
+        ii, jj = np.nonzero(arrays.dr_labels == k)
+        cells.append(np.stack([(jj + 0.5) * arrays.cell_ft, (ii + 0.5) * arrays.cell_ft], axis=1))
+    return tuple(cells)
 
 
 def _schedule(summary: FlightSummary, arrays: ScenarioArrays, order) -> np.ndarray:

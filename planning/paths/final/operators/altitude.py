@@ -12,7 +12,8 @@ CALT (change altitude), called beside another operator (§5.5.7 lines 30, 38, 42
     lowers the FR penalty (its AGL factor) most net of the energy it costs;
     ``focus="dr"`` (with PTDR): over a DR, descend for resolution or climb for a wider
     footprint, whichever gives more collected information on the parent's own track over that
-    DR (estimated with the footprint rule of §3.1 on the DR's cells) net of the energy;
+    DR (estimated with the footprint rule of §3.1 on the DR's cells) net of the energy (of the
+    climb, or of climbing back after a descent);
     ``focus="final"`` (with PTFP): reach the final point's altitude ``A`` seconds before the
     end, ``A`` the climb or descent time plus settling.
     Registered alone, CALT picks its focus from the parent: an FR it flies through first, else
@@ -125,8 +126,9 @@ def altitude_gain(summary: FlightSummary, problem: FinalProblem, dr: int, t0: in
     """Estimated CI of DR ``dr`` from the parent's track ``[t0, t1]`` at altitude offsets.
 
     The footprint rule of §3.1 (three nested heading-aligned squares, cell value
-    ``ring_weight / agl``, best per cell) on every other cell of the DR, from the track's
-    per-second samples with their AGL shifted by each offset (never below the minimum AGL).
+    ``ring_weight / agl``, best per cell) on every other cell of the DR (hence the factor 2),
+    from the track's per-second samples with their AGL shifted by each offset (never below
+    the minimum AGL).
 
     Returns
     -------
@@ -134,14 +136,11 @@ def altitude_gain(summary: FlightSummary, problem: FinalProblem, dr: int, t0: in
         The offsets tried and the estimated CI of each, ``(O,)``.
     """
     arr = problem.arrays
-    ii, jj = np.nonzero(arr.dr_labels == dr)
-    keep = ((ii + jj) % 2) == 0
-    ii, jj = ii[keep], jj[keep]
+    cells = problem.dr_cells[dr][::2]
     offsets = np.asarray(offsets_ft, dtype=np.float64)
-    if len(ii) == 0 or t1 < t0:
+    if len(cells) == 0 or t1 < t0:
         return offsets, np.zeros(len(offsets))
-    ce = (jj + 0.5) * arr.cell_ft
-    cn = (ii + 0.5) * arr.cell_ft
+    ce, cn = cells[:, 0], cells[:, 1]
     e = summary.east[t0:t1 + 1].astype(np.float64)
     n = summary.north[t0:t1 + 1].astype(np.float64)
     agl = summary.agl[t0:t1 + 1].astype(np.float64)
@@ -168,8 +167,9 @@ def _calt_dr(genome, summary, problem, dr) -> np.ndarray:
     t0, t1 = int(seg[2]), int(seg[3])
     offsets, info = altitude_gain(summary, problem, dr, max(0, t0 - 5),
                                   min(len(summary) - 1, t1 + 5))
+    # a climb costs its energy now, a descent when the path climbs back to its level after
     gain = problem.base_weights.info * (info - info[offsets == 0.0][0]) - np.array(
-        [_energy(problem, o) for o in offsets])
+        [_energy(problem, abs(o)) for o in offsets])
     best = float(offsets[int(np.argmax(gain))])
     if best == 0.0 or gain.max() <= 0:
         return unchanged(genome)

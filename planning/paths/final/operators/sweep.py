@@ -100,8 +100,7 @@ def ridr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
     t0, t1 = int(seg[:, 2].min()), int(seg[:, 3].max())
     if t1 - t0 < _MIN_STAY_S:
         return unchanged(genome)
-    ii, jj = np.nonzero(arr.dr_labels == k)
-    cells = np.stack([(jj + 0.5) * arr.cell_ft, (ii + 0.5) * arr.cell_ft], axis=1)
+    cells = problem.dr_cells[k]
     agl = max(float(np.mean(summary.agl[t0:t1 + 1])), arr.min_agl_ft)
     speed = float(np.mean(summary.airspeed[t0:t1 + 1]))
     budget = _TURN_ALLOWANCE * speed * (t1 - t0)
@@ -114,9 +113,15 @@ def ridr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
             return unchanged(genome)
         cells = cells[missed]
     via = lanes(cells, spacing, summary.position(t0))
+    start, end = summary.position(t0), summary.position(t1)
+    hi = problem.layout.airspeed_fps[1]
+    while len(via) > 2 and _length(start, via, end) > _TURN_ALLOWANCE * hi * (t1 - t0):
+        via = via[:-2]  # the lanes must fit in the time, at the top airspeed
     det = problem.detours
-    while len(via) >= 2:
-        ok = det.free(summary.position(t0), via[:1])[0] and all(
+    for _ in range(3):
+        if len(via) < 2:
+            break
+        ok = det.free(start, via[:1])[0] and all(
             det.segment_free(a, b) for a, b in itertools.pairwise(via))
         if ok:
             cut = splice(genome, summary, problem, t0, via, rejoin=t1)
@@ -124,3 +129,8 @@ def ridr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
                 return repair(cut.genome, problem.layout, summary, problem.terrain)
         via = via[:-2]  # drop the last lane and try again
     return unchanged(genome)
+
+
+def _length(start, via, end) -> float:
+    pts = np.vstack([start, via, end])
+    return float(np.hypot(*np.diff(pts, axis=0).T).sum())

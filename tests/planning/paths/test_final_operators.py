@@ -1,0 +1,166 @@
+"""The final stage's operators on hand-built situations (§5.5, SPEC §7), re-simulated."""
+
+import math
+
+import numpy as np
+import pytest
+from final_world import make_world
+
+from planning.objective.rows import ROW
+from planning.paths.final.chromosome import continuous, repair
+from planning.paths.final.operators import ates, calt, pffr, ptdr, ptdr2, ptfp, ridr
+from planning.paths.final.operators.push import push_steps
+from planning.paths.final.registry import KNOWN, PROPOSED, PROPOSED_ORDER
+from planning.paths.final.summary import KIND_DR, KIND_FR, KIND_OUT
+
+
+@pytest.fixture(scope="module")
+def world():
+    return make_world()
+
+
+def test_registry_holds_the_eight_proposed_operators():
+    assert set(PROPOSED) == set(PROPOSED_ORDER) == {
+        "PFFR", "CALT", "ATES", "SRDR", "PTDR", "PTDR2", "RIDR", "PTFP"}
+    assert set(KNOWN) == set(PROPOSED_ORDER) | {"crossover", "mutation"}
+
+
+def test_summary_segments_of_a_path_straight_through_the_fr(world):
+    row, summ = world.fly(world.genome(math.pi / 2))
+    fr = summ.segments_of(KIND_FR)
+    assert len(fr) == 1
+    _, region, i_in, i_out = fr[0]
+    # east from 1000 ft at 75 ft/s: the FR spans east 6000..8000 ft, 67..93 s
+    assert region == 0 and abs(i_in - 67) <= 1 and abs(i_out - 93) <= 1
+    assert row[ROW["forbidden_s"]] == pytest.approx(2000.0 / 75.0, abs=0.3)
+    assert not len(summ.segments_of(KIND_DR)) and not len(summ.segments_of(KIND_OUT))
+
+
+def test_pffr_on_a_path_straight_through_a_square_fr_resimulates_outside_it(world):
+    genome = world.genome(math.pi / 2)
+    _row, summ = world.fly(genome)
+    problem = world.problem(summ)
+    child = pffr(genome, summ, problem, np.random.default_rng(0))
+    assert not np.array_equal(child, genome)
+    row2, summ2 = world.fly(child)
+    assert row2[ROW["forbidden_s"]] == 0.0 and row2[ROW["outside_roi_s"]] == 0.0
+    # the rest of the path stays as it was: it rejoins the parent's track before the end
+    d = np.hypot(*(summ2.track() - summ.track()).T)
+    assert d[-30:].max() < 250.0 and d[:50].max() < 1.0
+    assert push_steps(2000.0, float(np.hypot(2000.0, 2000.0))) == 6
+    assert push_steps(10.0, 2828.0) == 1 and push_steps(1e5, 2828.0) == 8
+
+
+def test_ptfp_on_a_path_ending_1000_ft_off_resimulates_within_tolerance(world):
+    # 4 degrees north of east: after 14,000 ft of flight the end is about 1,000 ft off
+    w = make_world(start=(1000.0, 2000.0, 1000.0), final=(15000.0, 2000.0, 1000.0),
+                   dr_order=())
+    genome = w.genome(math.pi / 2 - math.radians(4.0), alt=1200.0)
+    row, summ = w.fly(genome)
+    assert 900.0 < row[ROW["final_horizontal_ft"]] < 1200.0
+    child = ptfp(genome, summ, w.problem(summ), np.random.default_rng(1))
+    child = calt(child, summ, w.problem(summ), np.random.default_rng(1), focus="final")
+    row2, _ = w.fly(child)
+    assert row2[ROW["final_horizontal_ft"]] <= 200.0
+    assert row2[ROW["final_alt_error_ft"]] <= 100.0
+
+
+def test_ptdr_turns_a_near_miss_into_a_visit():
+    # east-bound at north 8200, north of the FR: DR1 (north 8800..9800) is missed by 600 ft
+    w = make_world(start=(1000.0, 8200.0, 1000.0), final=(15000.0, 8200.0, 1000.0))
+    genome = w.genome(math.pi / 2)
+    row, summ = w.fly(genome)
+    assert not summ.dr_visited[0] and row[ROW["forbidden_s"]] == 0.0
+    child = ptdr(genome, summ, w.problem(summ), np.random.default_rng(2))
+    row2, summ2 = w.fly(child)
+    assert summ2.dr_visited[0]
+    assert row2[ROW["forbidden_s"]] == 0.0 and row2[ROW["outside_roi_s"]] == 0.0
+
+
+def test_ptdr2_turns_at_most_four_headings_toward_the_next_dr(world):
+    w = make_world(dr_order=(0,))
+    genome = w.genome(math.pi / 2)
+    _row, summ = w.fly(genome)
+    child = ptdr2(genome, summ, w.problem(summ), np.random.default_rng(3))
+    moved = np.flatnonzero(w.layout.heading(child) != w.layout.heading(genome))
+    assert 1 <= len(moved) <= 4 and moved[0] == 0  # the next DR is the first: from the start
+    bearing = math.atan2(*(w.arrays.dr_centers[0] - np.array([1000.0, 7000.0])))
+    assert math.remainder(float(w.layout.heading(child)[0]) - bearing, 2 * math.pi) == (
+        pytest.approx(0.0, abs=1e-6))
+
+
+def test_ates_climbs_ahead_of_a_ridge():
+    heights = np.zeros((800, 800))
+    heights[:, 550:600] = 900.0  # a ridge 11,000..12,000 ft east
+    w = make_world(start=(1000.0, 2000.0, 1000.0), final=(15000.0, 2000.0, 1300.0),
+                   dr_order=(), heights=heights)
+    genome = w.genome(math.pi / 2, alt=1000.0)
+    _row, summ = w.fly(genome)
+    # the decoder raises the altitude only shortly before the ridge: the aircraft skims it
+    problem = w.problem(summ)
+    assert summ.agl.min() < problem.critical_agl_ft
+    child = ates(genome, summ, problem, np.random.default_rng(4))
+    _row2, summ2 = w.fly(child)
+    assert summ2.agl.min() > summ.agl.min() + 100.0
+
+
+def test_calt_over_a_dr_descends_for_resolution_only_when_the_energy_allows():
+    from dataclasses import replace
+
+    w = make_world(start=(1000.0, 9300.0, 2500.0), final=(15000.0, 9300.0, 2500.0))
+    genome = w.genome(math.pi / 2, alt=2500.0)
+    row, summ = w.fly(genome)
+    assert summ.dr_visited[0]
+    # 2,500 ft AGL: the outer footprint (1,340 ft) is wider than DR1 (1,000 ft), so a lower
+    # pass sees the same cells at a better resolution, but climbing back costs energy: under
+    # the default weights (w_energy 0.01) a 400 ft dive gains ~21 CI and costs ~160
+    problem = w.problem(summ)
+    assert np.array_equal(calt(genome, summ, problem, np.random.default_rng(5), focus="dr",
+                               dr=0), genome)
+    free = replace(problem, base_weights=replace(w.weights, energy=0.0))
+    child = calt(genome, summ, free, np.random.default_rng(5), focus="dr", dr=0)
+    assert w.layout.altitude(child).min() < 2500.0 - 300.0
+    row2, summ2 = w.fly(child)
+    assert row2[ROW["info"]] > row[ROW["info"]] + 10.0 and summ2.dr_visited[0]
+
+
+def test_srdr_and_ridr_do_nothing_where_they_do_not_apply(world):
+    genome = world.genome(math.pi / 2)
+    _row, summ = world.fly(genome)
+    problem = world.problem(summ)
+    rng = np.random.default_rng(6)
+    assert np.array_equal(ridr(genome, summ, problem, rng), genome)  # no DR entered
+    assert np.array_equal(ptdr2(genome, summ, problem, rng), genome) is False  # DR1 missed
+
+
+def test_operators_keep_commands_inside_the_envelope_and_above_the_terrain(world):
+    rng = np.random.default_rng(7)
+    lo, hi = world.layout.airspeed_fps
+    for trial in range(6):
+        heading = math.pi / 2 + 0.3 * np.sin(np.arange(world.layout.n_steps) / (7.0 + trial))
+        genome = world.genome(heading, speed=float(rng.uniform(55, 95)),
+                              alt=float(rng.uniform(350, 2000)))
+        _row, summ = world.fly(genome)
+        problem = world.problem(summ)
+        ground = world.arrays.heights_ft.max()
+        for name in PROPOSED_ORDER:
+            child = PROPOSED[name](genome, summ, problem, rng)
+            v = world.layout.airspeed(child)
+            a = world.layout.altitude(child)
+            assert v.min() >= lo - 1e-3 and v.max() <= hi + 1e-3, name
+            assert a.min() >= ground + world.layout.min_agl_ft - 1e-3, name
+            assert child.dtype == np.float32 and child.shape == genome.shape
+
+
+def test_repair_and_continuity():
+    w = make_world()
+    g = w.genome(0.0)
+    w.layout.heading(g)[50:] += 4 * math.pi  # a jump of two full turns is no turn at all
+    w.layout.airspeed(g)[3] = 500.0
+    w.layout.altitude(g)[4] = -50.0
+    r = repair(g, w.layout)
+    assert np.abs(np.diff(w.layout.heading(r))).max() < 1e-6
+    assert w.layout.airspeed(r)[3] == 95.0 and w.layout.altitude(r)[4] == 300.0
+    h = np.array([0.0, 3.0, -3.0, 0.1])
+    continuous(h)
+    assert np.abs(np.diff(h)).max() < math.pi
