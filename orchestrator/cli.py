@@ -100,6 +100,8 @@ _BENCHES = {
     "sim": "orchestrator.bench.sim",
     "eval": "orchestrator.bench.eval",
     "mtsp": "orchestrator.bench.mtsp",
+    "operators": "orchestrator.bench.operators",
+    "plan": "orchestrator.bench.plan",
     "runtime": "orchestrator.bench.runtime",
 }
 

@@ -15,7 +15,10 @@ re-simulation of a round is one batch for the evaluator pool.
 
 Two operators of one round never rewrite overlapping stretches of headings (each reads the
 parent's flown path, which the first one already changed there): the later one is skipped
-until the next round. Operator use is counted per name: an *application* is a child an
+until the next round. The re-routing operators rejoin the parent in place and in time, so
+their stretches are local; PTDR2 does not (its turned headings shift all that follows), so
+within a round it is applied only where nothing else is changed after it, and nothing is
+changed after it. Operator use is counted per name: an *application* is a child an
 operator changed, *improved* a child that beat what the operator started from (its parent,
 or its previous version) after re-simulation, under the island's weights.
 """
@@ -65,8 +68,9 @@ def propose(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
     child = np.array(genome, dtype=GENOME_DTYPE)
     applied: list[str] = []
     stretches: list[tuple[int, int]] = []
+    shifted = [layout.n_steps]  # first second from which a change shifted the rest
 
-    def apply(name, op, **kw) -> bool:
+    def apply(name, op, local=True, **kw) -> bool:
         nonlocal child
         if name not in use:
             return False
@@ -78,6 +82,12 @@ def propose(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
             a, b = int(moved[0]), int(moved[-1])
             if any(a <= d + _GAP_S and c <= b + _GAP_S for c, d in stretches):
                 return False
+            if b + _GAP_S >= shifted[0]:  # planned on a part of the parent that moved
+                return False
+            if not local:  # it shifts all that follows: nothing may be planned after it
+                if any(d + _GAP_S >= a for _, d in stretches):
+                    return False
+                shifted[0] = a
             stretches.append((a, b))
         child = new
         applied.append(name)
@@ -96,7 +106,7 @@ def propose(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
         apply("PTDR", ptdr, target=j)
         apply("CALT", calt, focus="dr", dr=order[j])
         if rng.random() < 0.5:
-            apply("PTDR2", ptdr2)
+            apply("PTDR2", ptdr2, local=False)  # it does not rejoin the parent: all after moves
     else:
         apply("CALT", calt, focus="dr")
     if any(len(summary.segments_of(KIND_DR, k)) for k in order):

@@ -166,6 +166,11 @@ class Steering:
         Predicted state after the last command.
     miss_ft : float
         Distance from the predicted end to the polyline's end.
+    progress : numpy.ndarray
+        ``(m,)`` arc length along the polyline of the track's projection at every second.
+    vertex_s : numpy.ndarray
+        ``(k,)`` arc length of each polyline vertex (compare with ``progress`` to know when
+        a vertex was passed).
     """
 
     headings: np.ndarray
@@ -173,6 +178,8 @@ class Steering:
     arrived: bool
     end: KinState
     miss_ft: float
+    progress: np.ndarray
+    vertex_s: np.ndarray
 
     @property
     def seconds(self) -> int:
@@ -270,12 +277,13 @@ def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
     constant = np.ndim(speeds) == 0
     speed_list = None if constant else np.asarray(speeds, dtype=np.float64).tolist()
     s = state.copy()
-    heads, pts = [], [(s.east, s.north)]
+    heads, pts, progress = [], [(s.east, s.north)], []
     s_proj = 0.0
     arrived = False
     for k in range(int(max_s)):
         capture = s.speed if capture_ft is None else capture_ft
         s_proj = track.project(s.east, s.north, s_proj, 3.0 * max(s.speed, 1.0) + capture)
+        progress.append(s_proj)
         if track.total - s_proj <= capture:
             arrived = math.hypot(end_x - s.east, end_y - s.north) <= 2.0 * capture
             break
@@ -288,7 +296,7 @@ def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
         pts.append((s.east, s.north))
     miss = math.hypot(end_x - s.east, end_y - s.north)
     return Steering(np.asarray(heads, dtype=np.float64), np.asarray(pts, dtype=np.float64),
-                    arrived, s, miss)
+                    arrived, s, miss, np.asarray(progress), np.asarray(track.cum))
 
 
 # --------------------------------------------------------------------------- calibration

@@ -44,8 +44,10 @@ class Splice:
         The predicted track of the stretch.
     speed_fps : float
         Airspeed commanded over the stretch.
-    on_time : bool
-        Whether the predicted arrival is within 2 s of the requested one.
+    arrive_s : int or None
+        The second the stretch was to arrive at (the rejoin second it ended up with).
+    late_s : float
+        Predicted arrival minus ``arrive_s`` (0 without a requested arrival).
     """
 
     genome: np.ndarray
@@ -53,7 +55,13 @@ class Splice:
     t1: int
     steering: Steering
     speed_fps: float
-    on_time: bool
+    arrive_s: int | None
+    late_s: float
+
+    @property
+    def on_time(self) -> bool:
+        """Whether the predicted arrival is within 2 s of the requested one."""
+        return abs(self.late_s) <= 2
 
 
 def write_speed(genome: np.ndarray, problem: FinalProblem, t0: int, t1: int,
@@ -93,7 +101,8 @@ def splice(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem, t0
     rejoin_limit : int, optional
         If the stretch would arrive late even at the top airspeed, it may rejoin the parent
         later, up to this second: the parent's track between the two rejoin points is cut
-        short (flown straight, around FRs), which gives the time back.
+        short (flown straight, around FRs), which gives the time back. If it would arrive
+        early even at the lowest airspeed, it rejoins where the parent is when it arrives.
 
     Returns
     -------
@@ -122,18 +131,22 @@ def splice(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem, t0
         r, bridge = found
         got = _plan(summary, problem, t0, np.vstack([via, bridge]), r, None, speed_fps)
         if got is not None:
-            best = (got, r)
             late = t0 + got[0].seconds - r
-            if late <= 2:
+            if best is None or abs(late) < abs(best[2]):
+                best = (got, r, late)
+            if abs(late) <= 2:
                 break
-            rejoin = r + max(2, int(np.ceil(1.5 * late)))
+            # late: rejoin later (cut the parent's track short); early: where the parent is
+            # when the stretch arrives
+            rejoin = r + max(2, int(np.ceil(1.5 * late))) if late > 0 else max(
+                t0 + 1, r + int(np.floor(late)))
         else:
             rejoin = r + 6  # could not follow the turns into it: rejoin later
         if rejoin > limit:
             break
     if best is None:
         return None
-    (st, speed), r = best
+    (st, speed), r, _ = best
     return _write(genome, problem, t0, st, speed, r)
 
 
@@ -231,5 +244,5 @@ def _write(genome, problem, t0, st, speed, arrive) -> Splice:
     h[t0:t1] = st.headings[:t1 - t0]
     continuous(h, t0)
     write_speed(g, problem, t0, t1, speed)
-    on_time = arrive is None or abs((t0 + st.seconds) - arrive) <= 2
-    return Splice(g, t0, t1, st, speed, on_time)
+    late = 0.0 if arrive is None else float(t0 + st.seconds - arrive)
+    return Splice(g, t0, t1, st, speed, arrive, late)

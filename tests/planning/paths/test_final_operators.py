@@ -85,8 +85,15 @@ def test_ptdr2_turns_at_most_four_headings_toward_the_next_dr(world):
     moved = np.flatnonzero(w.layout.heading(child) != w.layout.heading(genome))
     assert 1 <= len(moved) <= 4 and moved[0] == 0  # the next DR is the first: from the start
     bearing = math.atan2(*(w.arrays.dr_centers[0] - np.array([1000.0, 7000.0])))
-    assert math.remainder(float(w.layout.heading(child)[0]) - bearing, 2 * math.pi) == (
-        pytest.approx(0.0, abs=1e-6))
+    toward = math.remainder(bearing - math.pi / 2, 2 * math.pi)  # DR1 is left of the course
+    turned = math.remainder(float(w.layout.heading(child)[0]) - math.pi / 2, 2 * math.pi)
+    # toward the DR, or harder the same way (at most 1.6 rad past the bearing)
+    assert math.copysign(1, turned) == math.copysign(1, toward)
+    assert abs(turned) >= abs(toward) - 1e-6 and abs(turned - toward) <= 1.6 + 1e-6
+    _row2, summ2 = w.fly(child)
+    centre = w.arrays.dr_centers[0]
+    assert (np.hypot(*(summ2.track() - centre).T).min()
+            < np.hypot(*(summ.track() - centre).T).min())
 
 
 def test_ates_climbs_ahead_of_a_ridge():

@@ -8,8 +8,9 @@ ATES (ascend to escape)
     the clearance penalty it avoids, turn away instead: the stretch is re-routed around the
     high ground on the side where the terrain is lower.
 CALT (change altitude), called beside another operator (§5.5.7 lines 30, 38, 42):
-    ``focus="fr"`` (with PFFR): climb over an FR that cannot be avoided, by the amount that
-    lowers the FR penalty (its AGL factor) most net of the energy it costs;
+    ``focus="fr"`` (with PFFR): climb over an FR that cannot be avoided (the paper's CALT
+    always ascends there), by the amount that lowers the FR penalty (its AGL factor) most net
+    of the energy it costs;
     ``focus="dr"`` (with PTDR): over a DR, descend for resolution or climb for a wider
     footprint, whichever gives more collected information on the parent's own track over that
     DR (estimated with the footprint rule of §3.1 on the DR's cells) net of the energy (of the
@@ -159,28 +160,39 @@ def altitude_gain(summary: FlightSummary, problem: FinalProblem, dr: int, t0: in
     return offsets, np.asarray(info)
 
 
+def _profile_energy(problem: FinalProblem, alt_cmd: np.ndarray) -> float:
+    """§3.4 energy of an altitude-command profile: its climbs, under the base weights."""
+    return _energy(problem, float(np.sum(np.maximum(np.diff(alt_cmd), 0.0))))
+
+
 def _calt_dr(genome, summary, problem, dr) -> np.ndarray:
     seg = summary.segments_of(KIND_DR, dr)
     if not len(seg):
         return unchanged(genome)
-    seg = seg[int(np.argmax(seg[:, 3] - seg[:, 2]))]
-    t0, t1 = int(seg[2]), int(seg[3])
+    t0, t1 = int(seg[:, 2].min()), int(seg[:, 3].max())
     offsets, info = altitude_gain(summary, problem, dr, max(0, t0 - 5),
                                   min(len(summary) - 1, t1 + 5))
-    # a climb costs its energy now, a descent when the path climbs back to its level after
-    gain = problem.base_weights.info * (info - info[offsets == 0.0][0]) - np.array(
-        [_energy(problem, abs(o)) for o in offsets])
-    best = float(offsets[int(np.argmax(gain))])
-    if best == 0.0 or gain.max() <= 0:
+    layout = problem.layout
+    a = layout.altitude(np.asarray(genome, dtype=np.float64)).copy()
+    level = float(np.mean(summary.alt[t0:t1 + 1]))
+    candidates = []
+    for off, ci in zip(offsets, info, strict=True):
+        new = a.copy()
+        lead = _climb_s(problem, off)
+        b0 = max(0, (t0 - lead) // COMMAND_PERIOD_S)
+        b1 = min(len(a), -(-(t1 + 1) // COMMAND_PERIOD_S))
+        new[b0:b1] = max(level + off, layout.min_alt_ft)
+        # a lower level is climbed back from after the DR (the profile's own climbs count)
+        cost = _profile_energy(problem, np.concatenate([[layout.start[2]], new])) - \
+            _profile_energy(problem, np.concatenate([[layout.start[2]], a]))
+        candidates.append((problem.base_weights.info * ci - cost, off, new))
+    base = next(c for c in candidates if c[1] == 0.0)
+    gain, off, new = max(candidates, key=lambda c: c[0])
+    if off == 0.0 or gain <= base[0]:
         return unchanged(genome)
     g = np.array(genome, dtype=np.float64)
-    a = problem.layout.altitude(g)
-    lead = _climb_s(problem, best)
-    b0 = max(0, (t0 - lead) // COMMAND_PERIOD_S)
-    b1 = min(len(a), -(-(t1 + 1) // COMMAND_PERIOD_S))
-    level = float(np.mean(summary.alt[t0:t1 + 1])) + best
-    a[b0:b1] = level
-    return repair(g, problem.layout, summary, problem.terrain)
+    layout.altitude(g)[:] = new
+    return repair(g, layout, summary, problem.terrain)
 
 
 def _calt_fr(genome, summary, problem) -> np.ndarray:
@@ -188,7 +200,7 @@ def _calt_fr(genome, summary, problem) -> np.ndarray:
     if not segs:
         return unchanged(genome)
     arr = problem.arrays
-    best_total, best_g = 0.0, None
+    best_total, best_g = -np.inf, None
     for _, _m, t0, t1 in segs:
         e = summary.east[t0:t1 + 1].astype(np.float64)
         n = summary.north[t0:t1 + 1].astype(np.float64)
@@ -200,8 +212,8 @@ def _calt_fr(genome, summary, problem) -> np.ndarray:
         gains = [problem.base_weights.forbidden * (base - np.sum(
             depth * (1.0 + arr.min_agl_ft / (agl + dh)))) - _energy(problem, dh)
             for dh in _FR_CLIMBS_FT]
-        k = int(np.argmax(gains))
-        if gains[k] > best_total and _FR_CLIMBS_FT[k] > 0:
+        k = int(np.argmax(gains[1:])) + 1  # the paper's CALT ascends over an FR (§5.5.6)
+        if best_g is None or gains[k] > best_total:
             dh = _FR_CLIMBS_FT[k]
             g = np.array(genome, dtype=np.float64)
             _raise(g, problem, int(t0) - _climb_s(problem, dh), int(t1) + 1,

@@ -11,7 +11,14 @@ PTDR (pull to DR, eq. 9-10)
 PTDR2 (pull to DR 2)
     On leaving a DR, turn the next ``K`` (1..4) heading commands toward the next DR of the order
     (from the first command when the next DR is the first one). ``K`` is the number of seconds
-    the aircraft needs to turn that far at its turn rate.
+    the aircraft needs to turn that far at its turn rate, at least 2 (a single second's
+    command barely moves the aircraft), and up to 4 when the kinematic model predicts a
+    closer approach with more; the K headings point at the next DR or, if the model predicts
+    that a harder turn the same way brings the path nearer (the rest of the path follows the
+    parent's headings and only shifts), up to 1.6 rad past it. If nothing is predicted to
+    bring the path nearer, PTDR2 leaves it. Only a next DR the path still approaches
+    afterwards (its closest approach comes later) is a candidate: turning toward a DR already
+    passed cannot bring the path nearer.
 SRDR (steer to the next DR; the paper's thrDR is not defined, SPEC §7 defines it)
     While the next DR of the order is not yet visited, the path is *wandering* as soon as its
     distance to that DR exceeds thrDR, the straight-line distance it can fly (at the top
@@ -28,6 +35,7 @@ import math
 import numpy as np
 
 from planning.paths.final.chromosome import continuous, repair
+from planning.paths.final.kinematics import fly
 from planning.paths.final.operators.common import bearing, unchanged, visit_window
 from planning.paths.final.problem import FinalProblem
 from planning.paths.final.registry import register
@@ -35,6 +43,8 @@ from planning.paths.final.splice import splice
 from planning.paths.final.summary import KIND_DR, FlightSummary
 
 __all__ = ["ptdr", "ptdr2", "srdr", "wandering"]
+
+_LEADS = (0.0, 0.4, 0.8, 1.2, 1.6)  # PTDR2: extra turn past the bearing to the next DR [rad]
 
 
 def _through(problem: FinalProblem, p, centre, q) -> np.ndarray | None:
@@ -102,33 +112,70 @@ def ptdr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
 
 @register("PTDR2")
 def ptdr2(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
-          rng: np.random.Generator) -> np.ndarray:
-    """Turn the first headings after leaving a DR toward the next DR (module docstring)."""
+          rng: np.random.Generator, target: int | None = None) -> np.ndarray:
+    """Turn the first headings after leaving a DR toward the next DR (module docstring).
+
+    ``target`` picks the next DR (its position in the order); by default one of the missed
+    DRs that follow a DR the path enters (or the first DR), at random.
+    """
     order = problem.task.dr_order
     if not order or summary.crashed:
         return unchanged(genome)
-    candidates = []  # (first command to turn, next DR)
+    candidates = []  # (first command to turn, next DR, its position in the order)
     if not summary.dr_visited[order[0]]:
-        candidates.append((0, order[0]))
-    for a, b in itertools.pairwise(order):
+        candidates.append((0, order[0], 0))
+    for j, (a, b) in enumerate(itertools.pairwise(order), start=1):
         seg = summary.segments_of(KIND_DR, int(a))
         if len(seg) and not summary.dr_visited[b]:
-            candidates.append((int(seg[-1, 3]) + 1, b))
-    candidates = [(t, k) for t, k in candidates if t < problem.layout.n_steps]
+            candidates.append((int(seg[-1, 3]) + 1, b, j))
+    track = summary.track()
+    candidates = [(t, k) for t, k, j in candidates if t < problem.layout.n_steps
+                  and (target is None or j == target)
+                  and _closest_after(track, problem.arrays.dr_centers[k], t)]
     if not candidates:
         return unchanged(genome)
     t, k = candidates[int(rng.integers(len(candidates)))]
+    layout = problem.layout
     g = np.array(genome, dtype=np.float64)
-    h = problem.layout.heading(g)
-    p = summary.position(t)
-    want = bearing(p, problem.arrays.dr_centers[k])
+    h = layout.heading(g)
+    centre = problem.arrays.dr_centers[k]
+    want = bearing(summary.position(t), centre)
+    ref = float(h[t - 1]) if t > 0 else layout.start_heading_rad
     turn = abs(math.remainder(want - float(h[t]), 2 * math.pi))
     rate = problem.turn.at(float(summary.airspeed[t]))[1]
-    n_turn = int(min(4, max(1, math.ceil(turn / rate))))
-    ref = float(h[t - 1]) if t > 0 else problem.layout.start_heading_rad
-    h[t:t + n_turn] = ref + math.remainder(want - ref, 2 * math.pi)
+    least = int(min(4, max(2, math.ceil(turn / rate))))
+    # the K that brings the predicted track nearest the DR (K from the turn needed and up)
+    horizon = min(layout.n_steps, int(np.argmin(np.hypot(*(summary.track() - centre).T)))
+                  + 30)
+    start = problem.state_at(summary, t)
+    speeds = np.repeat(layout.airspeed(g), 5)[t:horizon]
+    base = _nearest(problem, start, h[t:horizon], speeds, centre)
+    toward = ref + math.remainder(want - ref, 2 * math.pi)
+    side = math.copysign(1.0, math.remainder(want - float(h[t]), 2 * math.pi))
+    best, choice = base - 1.0, None
+    for n_turn in range(least, 5):
+        for lead in _LEADS:  # toward the DR, or turning harder the same way
+            cmds = np.array(h[t:horizon], dtype=np.float64)
+            cmds[:n_turn] = toward + side * lead
+            d = _nearest(problem, start, cmds, speeds, centre)
+            if d < best:
+                best, choice = d, (n_turn, toward + side * lead)
+    if choice is None:
+        return unchanged(genome)
+    h[t:t + choice[0]] = choice[1]
     continuous(h, t, ref)
-    return repair(g, problem.layout, summary, problem.terrain)
+    return repair(g, layout, summary, problem.terrain)
+
+
+def _nearest(problem: FinalProblem, start, headings, speeds, centre) -> float:
+    """Closest approach to ``centre`` of the predicted track of ``headings``."""
+    track, _ = fly(problem.turn, start, headings, speeds[:len(headings)])
+    return float(np.hypot(*(track - centre).T).min())
+
+
+def _closest_after(track: np.ndarray, centre, t: int) -> bool:
+    """Whether the path comes closest to ``centre`` at or after second ``t``."""
+    return int(np.argmin(np.hypot(*(track - centre).T))) >= t
 
 
 def wandering(summary: FlightSummary, problem: FinalProblem) -> tuple[int, int] | None:

@@ -32,6 +32,7 @@ from planning.paths.final.summary import KIND_FR, FlightSummary
 __all__ = ["pffr", "push_steps"]
 
 _MAX_BACK_S = 40  # how far before the entry (after the exit) a clear start (rejoin) is sought
+_WIDER_S = (0, 10, 25)  # further seconds before the entry and after the exit, if late
 
 
 def push_steps(inside_ft: float, diagonal_ft: float) -> int:
@@ -82,29 +83,56 @@ def pffr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
         centre = 2 * exit_point - problem.detours.clamp(exit_point)  # outward of the edge
     b = push_steps(inside, diagonal)
     lead = math.ceil(problem.turn_radius_ft(speed) / speed) + 2  # room to turn away
-    j = _clear(summary, problem, i_in - max(b, lead), -1, _MAX_BACK_S)
-    r = _clear(summary, problem, i_out + max(b - b // 2, lead), +1, _MAX_BACK_S)
-    if j < 0 or r < 0:
+    best = None
+    for extra in _WIDER_S:  # the paper's push first, then starting earlier, rejoining later
+        cut = _push(genome, summary, problem, kind, i_in - max(b, lead) - extra,
+                    i_out + max(b - b // 2, lead) + extra)
+        if cut is not None and (best is None or abs(cut[1]) < abs(best[1])):
+            best = cut
+        if best is not None and abs(best[1]) <= 2:
+            break
+    if best is None:
         return unchanged(genome)
-    det = problem.detours
-    p_j, p_r = summary.position(j), summary.position(r)
-    if kind == KIND_FR:
-        path = det.path(p_j, p_r)
-        if path is None:
-            return unchanged(genome)
-        via = path[1:-1]
-    else:
-        via = np.array([det.clamp(p) for p in summary.track(j, r)[::3]])[1:]
-    cut = splice(genome, summary, problem, j, via, rejoin=r, rejoin_limit=r + 60)
-    if cut is None:
-        return unchanged(genome)
-    g = cut.genome
+    g, _, j = best
     # eq. 8: the first command of the push turns at least pi/2 away from the FR centre
     h = problem.layout.heading(g)
-    chi_d = bearing(p_j, centre)
+    chi_d = bearing(summary.position(j), centre)
     theta = math.remainder(float(h[j]) - chi_d, 2 * math.pi)
     if abs(theta) < math.pi / 2:
         side = math.copysign(1.0, theta) if theta != 0 else float(rng.choice((-1.0, 1.0)))
         h[j] = chi_d + side * math.pi / 2
         continuous(h, j, None if j == 0 else float(h[j - 1]))
     return repair(g, problem.layout, summary, problem.terrain)
+
+
+def _push(genome, summary: FlightSummary, problem: FinalProblem, kind: int, j0: int,
+          r0: int) -> tuple[np.ndarray, int, int] | None:
+    """One push stretch from near ``j0`` to near ``r0``: ``(genome, seconds late, start)``.
+
+    An incursion that lasts to the end of the mission has no rejoin point: the stretch then
+    ends at the mission's end, inside the ROI.
+    """
+    n = problem.layout.n_steps
+    det = problem.detours
+    j = _clear(summary, problem, j0, -1, _MAX_BACK_S)
+    if j < 0:
+        return None
+    r = _clear(summary, problem, r0, +1, _MAX_BACK_S)
+    if r < 0 and r0 < len(summary) - 1 - _MAX_BACK_S:
+        return None
+    end = r if r >= 0 else min(n, len(summary) - 1)
+    if kind == KIND_FR:
+        target = summary.position(end) if r >= 0 else det.clamp(summary.position(end))
+        path = det.path(summary.position(j), target)
+        if path is None:
+            return None
+        via = path[1:-1] if r >= 0 else path[1:]
+    else:
+        via = np.array([det.clamp(p) for p in summary.track(j, end)[::3]])[1:]
+    if r >= 0:
+        cut = splice(genome, summary, problem, j, via, rejoin=r, rejoin_limit=r + 60)
+    else:
+        cut = splice(genome, summary, problem, j, via, arrive_s=n)
+    if cut is None:
+        return None
+    return cut.genome, cut.late_s, j

@@ -6,10 +6,13 @@ that stretch by parallel lanes along the DR's long axis, flown back and forth, r
 parent where it left the DR, at the same time. The lane spacing is what the time allows: the
 DR's area over the length the aircraft can fly in that time (less a turn allowance), kept
 between the width of the footprint's inner square (the best resolution, §3.1) and its outer
-square (full coverage) at the stretch's mean AGL. When even the outer width does not fit, the
-lanes cover only the cells the parent's own footprints missed. The U-turns between lanes are
-left to the guidance: the aircraft's turn radius rounds them. Lanes that would bring the path
-into an FR are dropped.
+square (full coverage) at the stretch's mean AGL, and never below 90 % of the aircraft's turn
+diameter (a U-turn it can fly). When even the outer width does not fit, the lanes cover only
+the cells the parent's own footprints missed. Further passes between the first pass's lanes
+follow while there is time; the pattern is cut where the aircraft (the kinematic model, at
+cruise speed) must leave it to reach the rejoin point in time, and lanes that would bring the
+path into an FR are dropped. The sweep is kept when it rejoins the parent within 6 s of the
+parent's own exit second (its lanes are discrete; the airspeed absorbs most of the rest).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import itertools
 import numpy as np
 
 from planning.paths.final.chromosome import repair
+from planning.paths.final.kinematics import steer
 from planning.paths.final.operators.common import unchanged
 from planning.paths.final.problem import FinalProblem
 from planning.paths.final.registry import register
@@ -28,7 +32,10 @@ from planning.paths.final.summary import KIND_DR, FlightSummary
 __all__ = ["lanes", "ridr"]
 
 _MIN_STAY_S = 20  # a shorter stay leaves no room for a sweep
-_TURN_ALLOWANCE = 0.8  # share of the stretch's length available for lanes
+_TURN_ALLOWANCE = 0.95  # share of the stretch's time the planned lanes may take
+_MIN_SPACING_TURNS = 0.9  # lanes at least this many turn diameters apart
+_PHASES = (0.5, 0.25, 0.75)  # offsets of the later passes, in lane spacings
+_LATE_S = 6  # a sweep may rejoin the parent this many seconds early or late
 
 
 def _principal_frame(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -39,18 +46,19 @@ def _principal_frame(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return centre, vecs[:, ::-1].T  # long axis first
 
 
-def lanes(cells: np.ndarray, spacing_ft: float, start) -> np.ndarray:
+def lanes(cells: np.ndarray, spacing_ft: float, start, phase: float = 0.0) -> np.ndarray:
     """Lane end points over ``cells`` ``(C, 2)``: ``(2 L, 2)``, flown in order.
 
     Lanes run along the cells' long axis, ``spacing_ft`` apart across it; each spans the
     cells within half a spacing of its centre line; they alternate direction, beginning at the
-    end nearest ``start``.
+    end nearest ``start``. ``phase`` shifts the lanes across by that fraction of the spacing
+    (a second pass at ``phase=0.5`` flies between the first pass's lanes).
     """
     centre, rot = _principal_frame(cells)
     local = (cells - centre) @ rot.T  # (along, across)
     lo, hi = local[:, 1].min(), local[:, 1].max()
     count = max(1, int(np.ceil((hi - lo) / spacing_ft)))
-    offsets = lo + (np.arange(count) + 0.5) * (hi - lo) / count
+    offsets = np.minimum(hi, lo + (np.arange(count) + 0.5 + phase) * (hi - lo) / count)
     ends = []
     for y in offsets:
         band = local[np.abs(local[:, 1] - y) <= 0.5 * spacing_ft + 1e-9]
@@ -69,20 +77,29 @@ def lanes(cells: np.ndarray, spacing_ft: float, start) -> np.ndarray:
     return np.asarray(pts) @ rot + centre
 
 
-def _uncovered(summary: FlightSummary, problem: FinalProblem, cells: np.ndarray, t0: int,
-               t1: int) -> np.ndarray:
-    """Which ``cells`` none of the parent's footprints over ``[t0, t1]`` reached (outer ring)."""
-    e = summary.east[t0:t1 + 1].astype(np.float64)
-    n = summary.north[t0:t1 + 1].astype(np.float64)
-    s, c = np.sin(summary.course[t0:t1 + 1]), np.cos(summary.course[t0:t1 + 1])
-    reach = np.maximum(summary.agl[t0:t1 + 1], 0.0) * problem.arrays.tan_half[2]
-    out = np.ones(len(cells), dtype=bool)
+def _covered(problem: FinalProblem, cells: np.ndarray, east, north, course, agl) -> np.ndarray:
+    """Which ``cells`` the outer footprint of samples ``(east, north, course, agl)`` reaches."""
+    e = np.asarray(east, dtype=np.float64)
+    n = np.asarray(north, dtype=np.float64)
+    s, c = np.sin(course), np.cos(course)
+    reach = np.maximum(np.asarray(agl, dtype=np.float64), 0.0) * problem.arrays.tan_half[2]
+    out = np.zeros(len(cells), dtype=bool)
+    if len(e) == 0:
+        return out
     for k in range(0, len(cells), 4096):
         dx = cells[k:k + 4096, 0:1] - e
         dy = cells[k:k + 4096, 1:2] - n
         cheb = np.maximum(np.abs(dx * s + dy * c), np.abs(dx * c - dy * s))
-        out[k:k + 4096] = ~(cheb <= reach).any(axis=1)
+        out[k:k + 4096] = (cheb <= reach).any(axis=1)
     return out
+
+
+def _uncovered(summary: FlightSummary, problem: FinalProblem, cells: np.ndarray, t0: int,
+               t1: int) -> np.ndarray:
+    """Which ``cells`` none of the parent's footprints over ``[t0, t1]`` reached."""
+    sl = slice(t0, t1 + 1)
+    return ~_covered(problem, cells, summary.east[sl], summary.north[sl], summary.course[sl],
+                     summary.agl[sl])
 
 
 @register("RIDR")
@@ -105,32 +122,54 @@ def ridr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
     speed = float(np.mean(summary.airspeed[t0:t1 + 1]))
     budget = _TURN_ALLOWANCE * speed * (t1 - t0)
     inner, outer = 2 * agl * arr.tan_half[0], 2 * agl * arr.tan_half[2]
+    radius = problem.turn_radius_ft(speed)
     spacing = float(np.clip(1.1 * arr.dr_areas_ft2[k] / max(budget, 1.0), inner, outer))
+    spacing = max(spacing, _MIN_SPACING_TURNS * 2 * radius)  # U-turns the aircraft can fly
     if arr.dr_areas_ft2[k] / outer > budget:  # cannot cover it all: sweep what was missed
         missed = _uncovered(summary, problem, cells, max(0, t0 - 10),
                             min(len(summary) - 1, t1 + 10))
         if missed.sum() < 3:
             return unchanged(genome)
         cells = cells[missed]
-    via = lanes(cells, spacing, summary.position(t0))
-    start, end = summary.position(t0), summary.position(t1)
-    hi = problem.layout.airspeed_fps[1]
-    while len(via) > 2 and _length(start, via, end) > _TURN_ALLOWANCE * hi * (t1 - t0):
-        via = via[:-2]  # the lanes must fit in the time, at the top airspeed
-    det = problem.detours
-    for _ in range(3):
-        if len(via) < 2:
+    start = summary.position(t0)
+    via = lanes(cells, spacing, start)
+    for phase in _PHASES:  # more passes between the lanes, while there is time for them
+        if len(_fitting(problem, summary, t0, t1, via)) < len(via):
             break
-        ok = det.free(start, via[:1])[0] and all(
-            det.segment_free(a, b) for a, b in itertools.pairwise(via))
-        if ok:
-            cut = splice(genome, summary, problem, t0, via, rejoin=t1)
-            if cut is not None and cut.on_time:
-                return repair(cut.genome, problem.layout, summary, problem.terrain)
-        via = via[:-2]  # drop the last lane and try again
-    return unchanged(genome)
+        via = np.vstack([via, lanes(cells, spacing, via[-1], phase=phase)])
+    via = _fitting(problem, summary, t0, t1, via)
+    det = problem.detours
+    while len(via) >= 2 and not (det.free(start, via[:1])[0] and all(
+            det.segment_free(a, b) for a, b in itertools.pairwise(via))):
+        via = via[:-2]  # a lane that would bring the path into an FR
+    if len(via) < 2:
+        return unchanged(genome)
+    cut = splice(genome, summary, problem, t0, via, rejoin=t1, rejoin_limit=t1 + 60)
+    if cut is None or abs(cut.late_s) > _LATE_S:
+        return unchanged(genome)
+    return repair(cut.genome, problem.layout, summary, problem.terrain)
 
 
-def _length(start, via, end) -> float:
-    pts = np.vstack([start, via, end])
-    return float(np.hypot(*np.diff(pts, axis=0).T).sum())
+def _fitting(problem: FinalProblem, summary: FlightSummary, t0: int, t1: int,
+             via: np.ndarray) -> np.ndarray:
+    """The part of the lane pattern ``via`` that fits in ``[t0, t1]``.
+
+    One pursuit of the whole pattern at cruise speed (:func:`steer`) tells how far along it
+    the aircraft gets in time to still fly from there to the rejoin point; the pattern is cut
+    there (mid-lane if need be), so what is left to time is a few seconds that the splice's
+    airspeed absorbs.
+    """
+    cruise = problem.cruise_fps
+    end = summary.position(t1)
+    poly = np.vstack([summary.position(t0), via])
+    st = steer(problem.turn, problem.state_at(summary, t0), poly, cruise, 3 * (t1 - t0))
+    cum = st.vertex_s
+    budget = _TURN_ALLOWANCE * (t1 - t0)
+    for t in range(len(st.progress) - 1, -1, -1):
+        s = st.progress[t]
+        k = int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(poly) - 2))
+        u = (s - cum[k]) / max(cum[k + 1] - cum[k], 1e-9)
+        point = poly[k] + u * (poly[k + 1] - poly[k])
+        if t + float(np.hypot(*(end - point))) / cruise <= budget:
+            return np.vstack([via[:k], point]) if k < len(via) else via
+    return via[:0]
