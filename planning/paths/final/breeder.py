@@ -61,8 +61,15 @@ def defects(summary: FlightSummary, row: np.ndarray, problem: FinalProblem) -> b
 
 
 def propose(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
-            rng: np.random.Generator) -> tuple[np.ndarray, list[str]]:
-    """One application of the proposed operators (lines 28-43); ``(child, operators used)``."""
+            rng: np.random.Generator,
+            failed: list[str] | None = None) -> tuple[np.ndarray, list[str]]:
+    """One application of the proposed operators (lines 28-43); ``(child, operators used)``.
+
+    An operator that raises on a geometry it cannot handle is skipped (the path keeps what
+    the others did) and its name appended to ``failed``: a long run does not end on one odd
+    situation, and the ``operators`` table counts it (operator ``"<name>:error"``).
+    """
+    failed = [] if failed is None else failed
     layout = problem.layout
     use = set(problem.proposed)
     child = np.array(genome, dtype=GENOME_DTYPE)
@@ -74,7 +81,11 @@ def propose(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
         nonlocal child
         if name not in use:
             return False
-        new = op(child, summary, problem, rng, **kw)
+        try:
+            new = op(child, summary, problem, rng, **kw)
+        except (ArithmeticError, IndexError, ValueError):  # a geometry it cannot handle
+            failed.append(name)
+            return False
         if np.array_equal(new, child):
             return False
         moved = np.flatnonzero(layout.heading(new) != layout.heading(child))
@@ -138,6 +149,7 @@ def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_ch
     operations = ("proposed", "crossover", "mutation") if problem.proposed else (
         "crossover", "mutation")
     kids: list[np.ndarray] = []
+    failed: list[str] = []
     lineage: list[tuple[tuple[str, ...], float]] = []
     proposed: list[int] = []  # kids made by the proposed operators
     while len(kids) < n_children:
@@ -152,7 +164,7 @@ def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_ch
             kids.append(mutation(state.genomes[i], layout, rng))
             lineage.append((("mutation",), state.fitness[i]))
         else:
-            child, used = propose(state.genomes[i], state.summaries[i], problem, rng)
+            child, used = propose(state.genomes[i], state.summaries[i], problem, rng, failed)
             proposed.append(len(kids))
             kids.append(child)
             lineage.append((tuple(used), state.fitness[i]))
@@ -172,7 +184,7 @@ def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_ch
         again = [k for k in proposed if defects(latest[k][1], latest[k][2], problem)]
         batch, used = [], []
         for k in again:
-            child, names = propose(latest[k][0], latest[k][1], problem, rng)
+            child, names = propose(latest[k][0], latest[k][1], problem, rng, failed)
             if names:
                 batch.append((k, child))
                 used.append(names)
@@ -189,5 +201,7 @@ def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_ch
             latest[k] = (child, summ, np.asarray(row, dtype=np.float64), f)
             if f > fitness[k]:  # the child is the best of its versions
                 genomes[k], summaries[k], rows[k], fitness[k] = child, summ, row, f
+    for name in failed:
+        stats.setdefault(f"{name}:error", [0, 0])[0] += 1
     state.keep(rng)
     return Brood(genomes, Evaluations(rows, summaries, busy, cpu), stats)

@@ -217,6 +217,7 @@ def srdr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
     k = problem.task.dr_order[j]
     centre = problem.arrays.dr_centers[k]
     _, hi = visit_window(summary, problem, j)
+    hi = hi if hi > t0 else len(summary) - 1
     track = summary.track(t0, hi)
     t_c = t0 + int(np.argmin(np.hypot(*(track - centre).T)))
     dist = float(np.hypot(*(summary.position(t0) - centre)))
