@@ -38,12 +38,17 @@ def _tiny_arrays():
 
 
 def warm_kernels() -> dict[str, float]:
-    """Compile (or load) the flight, objective and terrain kernels; seconds per group.
+    """Compile (or load) the flight, objective, terrain and final-stage kernels; seconds per group.
+
+    The final stage's operators use the kinematic model's pursuit
+    (:mod:`planning.paths.final.kinematics`) and the footprint rule
+    (:func:`~planning.objective.information.collect_information`) in the island processes.
 
     Returns
     -------
     dict
-        ``{"flight_objective_s": ..., "terrain_s": ..., "total_s": ...}``.
+        ``{"flight_objective_s": ..., "terrain_s": ..., "final_operators_s": ...,
+        "total_s": ...}``.
     """
     from planning.objective.evaluator import Evaluator, default_model, evaluate
     from planning.objective.task import Commands, UavTask
@@ -67,7 +72,23 @@ def warm_kernels() -> dict[str, float]:
     terrain.height_at(np.array([10.0, 500.0]), np.array([30.0, 200.0]))
     terrain.height_at(10.0, 30.0)
     t2 = time.perf_counter()
-    return {"flight_objective_s": t1 - t0, "terrain_s": t2 - t1, "total_s": t2 - t0}
+    _warm_final_operators(arrays)
+    t3 = time.perf_counter()
+    return {"flight_objective_s": t1 - t0, "terrain_s": t2 - t1, "final_operators_s": t3 - t2,
+            "total_s": t3 - t0}
+
+
+def _warm_final_operators(arrays) -> None:
+    from planning.objective.information import collect_information
+    from planning.paths.final.kinematics import KinState, TurnModel, fly, steer
+
+    turn = TurnModel(np.array([60.0, 80.0]), np.array([0.8, 0.7]), np.array([0.2, 0.18]),
+                     np.array([0.5, 0.6]), speed_gain=0.5, accel_fps2=3.0, climb_fps=10.0)
+    start = KinState(0.0, 0.0, 0.0, 0.0, 70.0)
+    st = steer(turn, start, [[0.0, 0.0], [500.0, 500.0]], 70.0, 5)
+    fly(turn, start, st.headings, np.full(st.seconds, 70.0))
+    track = np.linspace(100.0, 300.0, 5, dtype=np.float32)
+    collect_information(arrays, track, track, np.full(5, 400.0), np.zeros(5))
 
 
 def start_warm_up() -> Future:

@@ -8,7 +8,7 @@ perturbation is a situation of an operator when that operator's trigger holds (t
 conditions, §5.5.7). The operator is applied once and the child re-simulated; the operator
 *improved its target* when, after re-simulation:
 
-``PFFR``   the seconds in FRs and outside the ROI went down (``fr_s_improved`` counts FRs only);
+``PFFR``   the seconds in FRs and outside the ROI went down;
 ``PTDR``, ``PTDR2``, ``SRDR``
            the DR aimed at was visited, or its closest approach came nearer;
 ``ATES``   the minimum AGL went up;
@@ -17,7 +17,13 @@ conditions, §5.5.7). The operator is applied once and the child re-simulated; t
            the base weights went up, with PTFP (a final altitude out of tolerance) the
            altitude error went down — situations of the three kinds in equal shares;
 ``PTFP``   the horizontal final error went down;
-``RIDR``   the collected area of the UAV's assigned DRs went up.
+``RIDR``   the collected area of the DR it swept went up.
+
+Two operators also get a second, stricter count (``also_improved``, ``also_means``): PFFR's
+seconds inside FRs alone (down, or still none where only the ROI was left), and RIDR's
+collected area over *all* the UAV's assigned DRs (a sweep rejoins the parent where the
+kinematic model predicts; the re-simulated path after it is shifted by the model's error,
+which can cost coverage of the DRs that follow).
 
 An application that leaves the genome unchanged (the operator found nothing it could do)
 counts as not improving. The JSON gives per operator the situations, the applications that
@@ -117,8 +123,10 @@ def _triggers(s: _Situation, problem) -> dict[str, object]:
     over = [int(k) for k in order if len(summ.segments_of(KIND_DR, k))]
     if over:
         out["CALT:dr"] = over[0]
-        if any(summ.dr_collected[k] < 0.97 for k in over):
-            out["RIDR"] = None
+        thin = [j for j, k in enumerate(order) if len(summ.segments_of(KIND_DR, k))
+                and summ.dr_collected[k] < 0.97]
+        if thin:
+            out["RIDR"] = thin[0]
     if row[ROW["final_horizontal_ft"]] > tol.final_horizontal_ft:
         out["PTFP"] = None
     if row[ROW["final_alt_error_ft"]] > tol.final_alt_ft:
@@ -166,11 +174,32 @@ def _measure(name: str, aim, before: _Situation, row, summary, problem) -> tuple
         d = row[ROW["final_horizontal_ft"]] - b_row[ROW["final_horizontal_ft"]]
         return d < -1e-9, d
     if name == "RIDR":
-        k = np.asarray(order, dtype=np.int64)
-        cells = problem.arrays.dr_cell_counts[k].astype(np.float64)
-        d = float(np.sum((summary.dr_collected[k] - b_sum.dr_collected[k]) * cells))
+        d = _collected_change(summary, b_sum, problem, [order[aim]])
         return d > 0.5, d
     raise KeyError(name)
+
+
+def _collected_change(summary, before, problem, drs) -> float:
+    """Change of the number of collected cells over DRs ``drs``."""
+    k = np.asarray(drs, dtype=np.int64)
+    cells = problem.arrays.dr_cell_counts[k].astype(np.float64)
+    return float(np.sum((summary.dr_collected[k] - before.dr_collected[k]) * cells))
+
+
+_ALSO = {"PFFR": "seconds inside FRs went down (or stayed at none)",
+         "RIDR": "collected area of all the UAV's assigned DRs went up"}
+
+
+def _also(name: str, before: _Situation, row, summary, problem) -> bool | None:
+    """The stricter second count of PFFR and RIDR (module docstring), else ``None``."""
+    from planning.objective.rows import ROW
+
+    if name == "PFFR":
+        was, now = before.row[ROW["forbidden_s"]], row[ROW["forbidden_s"]]
+        return bool(now < was - 1e-9 or now == was == 0.0)
+    if name == "RIDR":
+        return _collected_change(summary, before.summary, problem, problem.task.dr_order) > 0.5
+    return None
 
 
 def _apply(name: str, aim, s: _Situation, problem, rng):
@@ -190,7 +219,7 @@ def _apply(name: str, aim, s: _Situation, problem, rng):
     if name == "PTFP":
         return ptfp(g, summ, problem, rng)
     if name == "RIDR":
-        return ridr(g, summ, problem, rng)
+        return ridr(g, summ, problem, rng, target=aim)
     focus = name.split(":")[1]
     return calt(g, summ, problem, rng, focus=focus, dr=aim if focus == "dr" else None)
 
@@ -229,7 +258,7 @@ def run(scenarios=_SCENARIOS, per_operator: int = 50, seed: int = 0,
                 cases[name].append((rp, setup, problem, s, aim))
     out_cases = {}
     for name, items in cases.items():
-        improved, changed, deltas, op_ms = 0, 0, [], []
+        improved, also, changed, deltas, op_ms = 0, 0, 0, [], []
         for k, (rp, setup, problem, s, aim) in enumerate(items):
             r = np.random.default_rng([seed, k, len(name)])
             t = time.perf_counter()
@@ -241,6 +270,7 @@ def run(scenarios=_SCENARIOS, per_operator: int = 50, seed: int = 0,
             ev = setup.task.evaluate(rp.resources, child[None])
             ok, d = _measure(name, aim, s, ev.components[0], ev.summaries[0], problem)
             improved += int(ok)
+            also += int(bool(_also(name, s, ev.components[0], ev.summaries[0], problem)))
             deltas.append(d)
         n = len(items)
         out_cases[name] = {
@@ -250,6 +280,9 @@ def run(scenarios=_SCENARIOS, per_operator: int = 50, seed: int = 0,
             "mean_change": float(np.nanmean(deltas)) if deltas else None,
             "operator_ms_median": float(np.median(op_ms)) if op_ms else None,
         }
+        if name in _ALSO:
+            out_cases[name].update(also_improved=also, also_means=_ALSO[name],
+                                   also_fraction=also / n if n else None)
     calt = [out_cases[c] for c in _CASES if c.startswith("CALT")]
     n_calt = sum(c["situations"] for c in calt)
     out_cases["CALT"] = {"situations": n_calt, "improved": sum(c["improved"] for c in calt),
@@ -282,8 +315,11 @@ def main(argv=None) -> int:
     ap.add_argument("--scenarios", nargs="+", default=list(_SCENARIOS))
     ap.add_argument("--per-operator", type=int, default=50)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--max-flights", type=int, default=4000,
+                    help="stop looking for situations after this many perturbed flights")
     args = ap.parse_args(argv)
-    json.dump(run(args.scenarios, args.per_operator, args.seed), sys.stdout, indent=2)
+    json.dump(run(args.scenarios, args.per_operator, args.seed, args.max_flights), sys.stdout,
+              indent=2)
     sys.stdout.write("\n")
     return 0
 

@@ -17,6 +17,14 @@ simulator's heading within about 2° rms over 40 s responses.
 :func:`steer` closes a pursuit guidance law around that model: every second the heading
 command points from the predicted position at a carrot :data:`LOOKAHEAD_S` seconds of flight
 ahead along a polyline; the result is the per-second heading commands and the predicted track.
+
+The per-second loops run in private numba kernels (``@numba.njit(cache=True, nogil=True)``):
+:func:`_steer` (the pursuit, with its forward-only projection and carrot), :func:`_fly` (the
+open-loop prediction) and :func:`_respond` (the calibration's responses) step the same
+integrator :func:`_integrate` and read the turn model through :func:`_turn_params`, the
+interpolation of :meth:`TurnModel.at`. :func:`steer` and :func:`fly` are typed Python
+wrappers: they convert their inputs to C-contiguous float64 arrays and plain floats (one
+compiled signature per kernel) and build the result objects.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from scipy.optimize import least_squares
 
@@ -91,6 +100,23 @@ class TurnModel:
             object.__setattr__(self, "_cached", cached)
         return cached
 
+    def _kernel_args(self):
+        """``(speeds, gain, rate_max, tau, speed_gain, accel)`` as the kernels take them.
+
+        Writable C-contiguous float64 copies and plain floats, made once per model (the model
+        is frozen; like :meth:`_table`, this assumes its arrays are not changed in place).
+        """
+        cached = self.__dict__.get("_kernel_cached")
+        if cached is None:
+            arrays = [np.array(a, dtype=np.float64).reshape(-1)
+                      for a in (self.speeds_fps, self.gain, self.rate_max, self.tau_s)]
+            if len({len(a) for a in arrays}) != 1 or not len(arrays[0]):
+                raise ValueError("TurnModel: speeds_fps, gain, rate_max and tau_s must be "
+                                 "non-empty and of one length")
+            cached = (*arrays, float(self.speed_gain), float(self.accel_fps2))
+            object.__setattr__(self, "_kernel_cached", cached)
+        return cached
+
     def turn_radius_ft(self, speed_fps: float) -> float:
         """Radius of the tightest steady turn at an airspeed, ``V / rate_max``."""
         return float(speed_fps) / self.at(speed_fps)[1]
@@ -111,27 +137,266 @@ class KinState:
         return KinState(self.east, self.north, self.course, self.rate, self.speed)
 
 
-def _advance(model: TurnModel, s: KinState, heading_cmd: float, speed_cmd: float) -> None:
-    """Advance ``s`` in place by one second under constant commands."""
-    gain, rate_max, tau = model.at(s.speed)  # held over the second: speed changes slowly
-    _integrate(s, heading_cmd, speed_cmd, gain, rate_max, min(1.0, _DT / tau),
-               model.speed_gain, model.accel_fps2)
+# --------------------------------------------------------------------------- kernels
+#
+# The kernels carry the state as five floats ``(east, north, course, rate, speed)``. ``_min``
+# and ``_max`` are Python's two-argument ``min`` and ``max`` (the first argument unless the
+# second is strictly smaller / larger), so even NaNs go through the clips as they used to.
 
 
-def _integrate(s: KinState, heading_cmd: float, speed_cmd: float, gain: float,
-               rate_max: float, lag: float, speed_gain: float, accel: float) -> None:
+@numba.njit(cache=True, nogil=True)
+def _min(a, b):
+    """Python's ``min(a, b)``."""
+    return b if b < a else a
+
+
+@numba.njit(cache=True, nogil=True)
+def _max(a, b):
+    """Python's ``max(a, b)``."""
+    return b if b > a else a
+
+
+@numba.njit(cache=True, nogil=True)
+def _wrap(x):
+    """``math.remainder(x, 2π)``, exactly (CPython's algorithm; in [-π, π], ties to even).
+
+    numba has neither ``math.remainder`` nor ``math.fmod``; on non-negative operands ``%`` is
+    ``fmod``, exact, and so is every step here.
+    """
+    absx = abs(x)
+    if absx <= math.pi:  # the usual case; exact (±π, half-way, go to the even multiple 0)
+        return x
+    if math.isnan(x):
+        return x
+    if math.isinf(x):
+        return math.nan  # math.remainder raises ValueError
+    m = absx % _TWO_PI
+    c = _TWO_PI - m
+    if m < c:
+        r = m
+    elif m > c:
+        r = -c
+    else:  # half-way between two multiples: the even one
+        r = m - 2.0 * ((0.5 * (absx - m)) % _TWO_PI)
+    return math.copysign(1.0, x) * r
+
+
+@numba.njit(cache=True, nogil=True)
+def _turn_params(speeds, gain, rate_max, tau, v):
+    """``(gain, rate_max, tau)`` at airspeed ``v``: :meth:`TurnModel.at` on the arrays."""
+    n = speeds.shape[0]
+    if n == 1 or v <= speeds[0]:
+        return gain[0], rate_max[0], tau[0]
+    if v >= speeds[n - 1]:
+        return gain[n - 1], rate_max[n - 1], tau[n - 1]
+    k = 0
+    while speeds[k + 1] < v:
+        k += 1
+    u = (v - speeds[k]) / (speeds[k + 1] - speeds[k])
+    return (gain[k] + u * (gain[k + 1] - gain[k]),
+            rate_max[k] + u * (rate_max[k + 1] - rate_max[k]),
+            tau[k] + u * (tau[k + 1] - tau[k]))
+
+
+@numba.njit(cache=True, nogil=True)
+def _integrate(east, north, course, rate, speed, heading_cmd, speed_cmd, gain, rate_max, lag,
+               speed_gain, accel):
+    """One second of the model under constant commands and parameters; the new state."""
     for _ in range(_STEPS):
-        want = min(rate_max, max(-rate_max, gain * math.remainder(heading_cmd - s.course,
-                                                                   _TWO_PI)))
-        s.rate += (want - s.rate) * lag
-        s.speed += min(accel, max(-accel, speed_gain * (speed_cmd - s.speed))) * _DT
-        s.course += s.rate * _DT
-        s.east += s.speed * math.sin(s.course) * _DT
-        s.north += s.speed * math.cos(s.course) * _DT
+        want = _min(rate_max, _max(-rate_max, gain * _wrap(heading_cmd - course)))
+        rate += (want - rate) * lag
+        speed += _min(accel, _max(-accel, speed_gain * (speed_cmd - speed))) * _DT
+        course += rate * _DT
+        east += speed * math.sin(course) * _DT
+        north += speed * math.cos(course) * _DT
+    return east, north, course, rate, speed
+
+
+@numba.njit(cache=True, nogil=True)
+def _advance(east, north, course, rate, speed, heading_cmd, speed_cmd, speeds, gain, rate_max,
+             tau, speed_gain, accel):
+    """One second with the turn model at the current airspeed (held over the second)."""
+    g, r, t = _turn_params(speeds, gain, rate_max, tau, speed)
+    return _integrate(east, north, course, rate, speed, heading_cmd, speed_cmd, g, r,
+                      _min(1.0, _DT / t), speed_gain, accel)
+
+
+@numba.njit(cache=True, nogil=True)
+def _fly(east, north, course, rate, speed, headings, speed_cmds, speeds, gain, rate_max, tau,
+         speed_gain, accel):
+    """Kernel of :func:`fly`: ``(positions (m + 1, 2), east, north, course, rate, speed)``."""
+    m = headings.shape[0]
+    out = np.empty((m + 1, 2))
+    out[0, 0] = east
+    out[0, 1] = north
+    for k in range(m):
+        east, north, course, rate, speed = _advance(
+            east, north, course, rate, speed, headings[k], speed_cmds[k], speeds, gain,
+            rate_max, tau, speed_gain, accel)
+        out[k + 1, 0] = east
+        out[k + 1, 1] = north
+    return out, east, north, course, rate, speed
+
+
+@numba.njit(cache=True, nogil=True)
+def _project(x, y, cum, seg, px, py, s_min, reach):
+    """Forward-only projection: ``(arc length, segment)`` of the nearest point ahead.
+
+    Searches from segment ``seg`` while ``cum[k] <= s_min + reach``, over the points at least
+    ``s_min - 1`` along; the arc length is at least ``s_min`` (``s_min`` and ``seg`` unchanged
+    when no point qualifies).
+    """
+    best_d = math.inf
+    best_s = s_min
+    best_k = seg
+    k = seg
+    last = x.shape[0] - 1
+    while k < last and cum[k] <= s_min + reach:
+        ax = x[k]
+        ay = y[k]
+        dx = x[k + 1] - ax
+        dy = y[k + 1] - ay
+        seg2 = dx * dx + dy * dy
+        if seg2 <= 1e-12:
+            u = 0.0
+        else:
+            u = _min(1.0, _max(0.0, ((px - ax) * dx + (py - ay) * dy) / seg2))
+        s = cum[k] + u * math.sqrt(seg2)
+        if s >= s_min - 1.0:
+            d = math.hypot(ax + u * dx - px, ay + u * dy - py)
+            if d < best_d:
+                best_d = d
+                best_s = _max(s, s_min)
+                best_k = k
+        k += 1
+    return best_s, best_k
+
+
+@numba.njit(cache=True, nogil=True)
+def _point_at(x, y, cum, seg, s):
+    """The point at arc length ``s`` (clamped), searching from segment ``seg``."""
+    n = x.shape[0]
+    s = _min(_max(s, 0.0), cum[n - 1])
+    k = seg
+    while k < n - 2 and cum[k + 1] < s:
+        k += 1
+    length = cum[k + 1] - cum[k]
+    u = 0.0 if length <= 0 else (s - cum[k]) / length
+    return x[k] + u * (x[k + 1] - x[k]), y[k] + u * (y[k + 1] - y[k])
+
+
+@numba.njit(cache=True, nogil=True)
+def _steer(poly, east, north, course, rate, speed, speed_cmds, max_s, has_capture, capture_ft,
+           speeds, gain, rate_max, tau, speed_gain, accel):
+    """Kernel of :func:`steer`.
+
+    Returns
+    -------
+    tuple
+        ``(headings (max_s,), positions (max_s + 1, 2), progress (max_s,), vertex_s (k,),
+        n_headings, n_progress, arrived, status, east, north, course, rate, speed)``: the
+        first ``n_headings`` commands, ``n_headings + 1`` positions and ``n_progress``
+        projections are the result; ``status`` is 1 when a speed command was needed but
+        ``speed_cmds`` is empty, else 0.
+    """
+    k_in = poly.shape[0]
+    n = 2 if k_in == 1 else k_in
+    x = np.empty(n)
+    y = np.empty(n)
+    if k_in == 1:  # a single point: from the start position to it
+        x[0] = east
+        y[0] = north
+        x[1] = poly[0, 0]
+        y[1] = poly[0, 1]
+    else:
+        for i in range(n):
+            x[i] = poly[i, 0]
+            y[i] = poly[i, 1]
+    cum = np.empty(n)
+    cum[0] = 0.0
+    for i in range(n - 1):
+        cum[i + 1] = cum[i] + math.hypot(x[i + 1] - x[i], y[i + 1] - y[i])
+    total = cum[n - 1]
+    end_x = x[n - 1]
+    end_y = y[n - 1]
+
+    steps = max(max_s, 0)
+    heads = np.empty(steps)
+    pts = np.empty((steps + 1, 2))
+    progress = np.empty(steps)
+    pts[0, 0] = east
+    pts[0, 1] = north
+    n_speeds = speed_cmds.shape[0]
+    seg = 0
+    s_proj = 0.0
+    n_heads = 0
+    n_prog = 0
+    arrived = False
+    status = 0
+    for k in range(steps):
+        capture = capture_ft if has_capture else speed
+        s_proj, seg = _project(x, y, cum, seg, east, north, s_proj,
+                               3.0 * _max(speed, 1.0) + capture)
+        progress[n_prog] = s_proj
+        n_prog += 1
+        if total - s_proj <= capture:
+            arrived = math.hypot(end_x - east, end_y - north) <= 2.0 * capture
+            break
+        cx, cy = _point_at(x, y, cum, seg, s_proj + LOOKAHEAD_S * _max(speed, 1.0))
+        bearing = math.atan2(cx - east, cy - north)
+        cmd = course + _wrap(bearing - course)
+        heads[n_heads] = cmd
+        n_heads += 1
+        if n_speeds == 0:
+            status = 1
+            break
+        east, north, course, rate, speed = _advance(
+            east, north, course, rate, speed, cmd, speed_cmds[min(k, n_speeds - 1)], speeds,
+            gain, rate_max, tau, speed_gain, accel)
+        pts[n_heads, 0] = east
+        pts[n_heads, 1] = north
+    return (heads, pts, progress, cum, n_heads, n_prog, arrived, status,
+            east, north, course, rate, speed)
+
+
+@numba.njit(cache=True, nogil=True)
+def _respond(commands, v0, duration_s, gain, rate_max, lag):
+    """Kernel of :func:`_response`: the course at every second from rest at ``v0``."""
+    steps = max(duration_s, 0)
+    out = np.empty(steps + 1)
+    out[0] = 0.0
+    east = north = course = rate = 0.0
+    speed = v0
+    n = commands.shape[0]
+    for k in range(steps):
+        east, north, course, rate, speed = _integrate(
+            east, north, course, rate, speed, commands[min(k, n - 1)], v0, gain, rate_max,
+            lag, 0.0, 0.0)
+        out[k + 1] = course
+    return out
+
+
+# --------------------------------------------------------------------------- wrappers
+
+
+def _f64(a) -> np.ndarray:
+    """``a`` as a writable C-contiguous float64 array (so the kernels see one array type)."""
+    out = np.ascontiguousarray(a, dtype=np.float64)
+    return out if out.flags.writeable else out.copy()
 
 
 def fly(model: TurnModel, state: KinState, headings, speeds) -> tuple[np.ndarray, KinState]:
     """Predict the track of per-second ``headings`` and ``speeds`` from ``state``.
+
+    Parameters
+    ----------
+    model : TurnModel
+    state : KinState
+        Start of the prediction (not changed).
+    headings : array_like
+        ``(m,)`` heading command per second [rad].
+    speeds : array_like
+        ``(m,)`` airspeed command per second [ft/s].
 
     Returns
     -------
@@ -139,14 +404,24 @@ def fly(model: TurnModel, state: KinState, headings, speeds) -> tuple[np.ndarray
         ``(m + 1, 2)`` predicted (east, north) at every second, the start included.
     end : KinState
         The state after the last second.
+
+    Raises
+    ------
+    ValueError
+        When ``headings`` and ``speeds`` differ in length.
+    TypeError
+        When either is a scalar.
     """
-    s = state.copy()
-    out = np.empty((len(headings) + 1, 2))
-    out[0] = s.east, s.north
-    for k, (h, v) in enumerate(zip(headings, speeds, strict=True)):
-        _advance(model, s, float(h), float(v))
-        out[k + 1] = s.east, s.north
-    return out, s
+    if np.ndim(headings) == 0 or np.ndim(speeds) == 0:
+        raise TypeError("fly: headings and speeds must be sequences")
+    h = _f64(headings).reshape(-1)
+    v = _f64(speeds).reshape(-1)
+    if len(h) != len(v):
+        raise ValueError(f"fly: {len(h)} headings but {len(v)} speeds")
+    out, east, north, course, rate, speed = _fly(
+        float(state.east), float(state.north), float(state.course), float(state.rate),
+        float(state.speed), h, v, *model._kernel_args())
+    return out, KinState(east, north, course, rate, speed)
 
 
 @dataclass(frozen=True)
@@ -192,60 +467,16 @@ class Steering:
         return float(np.hypot(*np.diff(self.positions, axis=0).T).sum())
 
 
-class _Track:
-    """A polyline with arc lengths, for the pursuit: projection and look-ahead points.
-
-    The projection searches forward only, from the segment of the last projection over the
-    arc length the aircraft can cover in a second and more: a lawn-mower's next lane, close
-    by in space but far along the polyline, is not taken for the current one.
-    """
-
-    def __init__(self, poly: np.ndarray):
-        self.x = poly[:, 0].tolist()
-        self.y = poly[:, 1].tolist()
-        cum = [0.0]
-        for k in range(len(self.x) - 1):
-            cum.append(cum[-1] + math.hypot(self.x[k + 1] - self.x[k], self.y[k + 1] - self.y[k]))
-        self.cum = cum
-        self.total = cum[-1]
-        self.seg = 0
-
-    def project(self, px: float, py: float, s_min: float, reach: float) -> float:
-        """Arc length of the nearest point ahead of ``s_min``, within ``reach`` of it."""
-        best_d, best_s = math.inf, s_min
-        k = self.seg
-        last = len(self.x) - 1
-        while k < last and self.cum[k] <= s_min + reach:
-            ax, ay = self.x[k], self.y[k]
-            dx, dy = self.x[k + 1] - ax, self.y[k + 1] - ay
-            seg2 = dx * dx + dy * dy
-            u = 0.0 if seg2 <= 1e-12 else min(1.0, max(0.0, ((px - ax) * dx + (py - ay) * dy)
-                                                       / seg2))
-            s = self.cum[k] + u * math.sqrt(seg2)
-            if s >= s_min - 1.0:
-                d = math.hypot(ax + u * dx - px, ay + u * dy - py)
-                if d < best_d:
-                    best_d, best_s, best_k = d, max(s, s_min), k
-            k += 1
-        if best_d < math.inf:
-            self.seg = best_k
-        return best_s
-
-    def point_at(self, s: float) -> tuple[float, float]:
-        """The point at arc length ``s`` (clamped to the polyline)."""
-        s = min(max(s, 0.0), self.total)
-        k = self.seg
-        while k < len(self.x) - 2 and self.cum[k + 1] < s:
-            k += 1
-        seg = self.cum[k + 1] - self.cum[k]
-        u = 0.0 if seg <= 0 else (s - self.cum[k]) / seg
-        return (self.x[k] + u * (self.x[k + 1] - self.x[k]),
-                self.y[k] + u * (self.y[k + 1] - self.y[k]))
-
-
 def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
           capture_ft: float | None = None) -> Steering:
     """Pursue ``polyline`` from ``state`` for at most ``max_s`` seconds.
+
+    Every second the track is projected on the polyline, forward only: from the segment of
+    the last projection, over segments starting within three seconds of flight plus the
+    capture distance of the last projection's arc length, so a lawn-mower's next lane, close
+    by in space but far along the polyline, is not taken for the current one. The heading
+    command points at the carrot :data:`LOOKAHEAD_S` seconds of flight ahead of the
+    projection.
 
     Parameters
     ----------
@@ -253,9 +484,11 @@ def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
     state : KinState
         Start of the manoeuvre (the parent's flown state at that second).
     polyline : array_like
-        ``(k, 2)`` points to fly along, in order; the first is usually the start position.
+        ``(k, 2)`` points to fly along, in order; the first is usually the start position (a
+        single point is flown to from the start position).
     speeds : float or array_like
-        Airspeed command per second (a scalar holds for the whole manoeuvre).
+        Airspeed command per second (a scalar holds for the whole manoeuvre; the last of a
+        shorter array holds after it).
     max_s : int
         Longest manoeuvre.
     capture_ft : float, optional
@@ -268,35 +501,28 @@ def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
     -------
     Steering
         Commands until the end of the polyline was reached (or ``max_s``).
+
+    Raises
+    ------
+    IndexError
+        When the polyline has no point, or ``speeds`` is empty and a command is needed.
     """
-    poly = np.asarray(polyline, dtype=np.float64).reshape(-1, 2)
-    if len(poly) == 1:
-        poly = np.vstack([[state.east, state.north], poly])
-    track = _Track(poly)
-    end_x, end_y = track.x[-1], track.y[-1]
-    constant = np.ndim(speeds) == 0
-    speed_list = None if constant else np.asarray(speeds, dtype=np.float64).tolist()
-    s = state.copy()
-    heads, pts, progress = [], [(s.east, s.north)], []
-    s_proj = 0.0
-    arrived = False
-    for k in range(int(max_s)):
-        capture = s.speed if capture_ft is None else capture_ft
-        s_proj = track.project(s.east, s.north, s_proj, 3.0 * max(s.speed, 1.0) + capture)
-        progress.append(s_proj)
-        if track.total - s_proj <= capture:
-            arrived = math.hypot(end_x - s.east, end_y - s.north) <= 2.0 * capture
-            break
-        cx, cy = track.point_at(s_proj + LOOKAHEAD_S * max(s.speed, 1.0))
-        bearing = math.atan2(cx - s.east, cy - s.north)
-        cmd = s.course + math.remainder(bearing - s.course, _TWO_PI)
-        heads.append(cmd)
-        v = float(speeds) if constant else speed_list[min(k, len(speed_list) - 1)]
-        _advance(model, s, cmd, v)
-        pts.append((s.east, s.north))
-    miss = math.hypot(end_x - s.east, end_y - s.north)
-    return Steering(np.asarray(heads, dtype=np.float64), np.asarray(pts, dtype=np.float64),
-                    arrived, s, miss, np.asarray(progress), np.asarray(track.cum))
+    poly = _f64(polyline).reshape(-1, 2)
+    if not len(poly):
+        raise IndexError("steer: the polyline has no points")
+    speed_cmds = (np.full(1, float(speeds)) if np.ndim(speeds) == 0
+                  else _f64(speeds).reshape(-1))
+    has_capture = capture_ft is not None
+    (heads, pts, progress, cum, n_heads, n_prog, arrived, status,
+     east, north, course, rate, speed) = _steer(
+        poly, float(state.east), float(state.north), float(state.course), float(state.rate),
+        float(state.speed), speed_cmds, int(max_s), has_capture,
+        float(capture_ft) if has_capture else 0.0, *model._kernel_args())
+    if status:
+        raise IndexError("steer: no airspeed command (empty speeds)")
+    miss = math.hypot(float(poly[-1, 0]) - east, float(poly[-1, 1]) - north)
+    return Steering(heads[:n_heads], pts[:n_heads + 1], bool(arrived),
+                    KinState(east, north, course, rate, speed), miss, progress[:n_prog], cum)
 
 
 # --------------------------------------------------------------------------- calibration
@@ -304,14 +530,11 @@ def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
 
 def _response(params, commands, v0, duration_s):
     gain, rate_max, tau = params
-    s = KinState(0.0, 0.0, 0.0, 0.0, v0)
-    out = [0.0]
-    lag = min(1.0, _DT / tau)
-    for k in range(int(duration_s)):
-        _integrate(s, float(commands[min(k, len(commands) - 1)]), v0, gain, rate_max, lag,
-                   0.0, 0.0)
-        out.append(s.course)
-    return np.asarray(out)
+    commands = _f64(commands).reshape(-1)
+    if not len(commands) and int(duration_s) > 0:
+        raise IndexError("_response: no heading commands")
+    return _respond(commands, float(v0), int(duration_s), float(gain), float(rate_max),
+                    float(min(1.0, _DT / tau)))
 
 
 def _fit_heading_loop(flight_model, v: float) -> tuple[float, float, float]:

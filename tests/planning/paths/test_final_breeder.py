@@ -75,6 +75,25 @@ def test_propose_fixes_the_fr_in_the_pseudo_codes_order():
     assert row2[w.layout.n_steps * 0 + 6] == 0.0  # forbidden_s
 
 
+def test_an_operator_that_fails_is_skipped_and_counted(monkeypatch):
+    from planning.paths.final import breeder
+
+    def broken(*_args, **_kw):
+        raise ValueError("a geometry it cannot handle")
+
+    monkeypatch.setattr(breeder, "pffr", broken)
+    w, problem, model, params, state, pool = _setup(3)
+    g0 = state.genomes[0]
+    _row, summ = w.fly(g0)
+    failed = []
+    _child, used = propose(g0, summ, problem, np.random.default_rng(0), failed)
+    assert failed == ["PFFR"] and "PFFR" not in used
+    assert used[0] == "CALT"  # PFFR did nothing: the FR is climbed over instead (line 30)
+    brood = final_breeder(state, params, problem, model, 6, pool)
+    errors, better = brood.operator_stats["PFFR:error"]
+    assert errors >= 1 and better == 0
+
+
 def test_final_stage_converges_to_a_good_plan_in_process():
     _w, problem, model, params, state, pool = _setup(3)
     params = ga.GaParams(population=8, elites=2, max_generations=6, same_result_limit=9,

@@ -96,6 +96,26 @@ def test_ptdr2_turns_at_most_four_headings_toward_the_next_dr(world):
             < np.hypot(*(summ.track() - centre).T).min())
 
 
+def test_ptdr2_brings_a_path_that_points_at_the_dr_but_bends_past_it_nearer():
+    # 50 s at DR1's centre (a little left of it), then east: the path passes some 900 ft
+    # south of the centre. Turning toward the DR's bearing from the start (to the right)
+    # would move it farther south; PTDR2 turns toward the DR as seen from where the path
+    # passes it (north).
+    w = make_world(dr_order=(0,))
+    centre = w.arrays.dr_centers[0]
+    aim = math.atan2(*(centre - np.array([1000.0, 7000.0]))) - 0.03
+    heading = np.where(np.arange(w.layout.n_steps) < 50, aim, math.pi / 2)
+    genome = w.genome(heading)
+    _row, summ = w.fly(genome)
+    near = np.hypot(*(summ.track() - centre).T).min()
+    assert not summ.dr_visited[0] and 700.0 < near < 1100.0
+    child = ptdr2(genome, summ, w.problem(summ), np.random.default_rng(4))
+    moved = np.flatnonzero(w.layout.heading(child) != w.layout.heading(genome))
+    assert 2 <= len(moved) <= 4 and moved[0] == 0
+    _row2, summ2 = w.fly(child)
+    assert np.hypot(*(summ2.track() - centre).T).min() < near - 40.0  # four seconds: ~70 ft
+
+
 def test_ates_climbs_ahead_of_a_ridge():
     heights = np.zeros((800, 800))
     heights[:, 550:600] = 900.0  # a ridge 11,000..12,000 ft east
@@ -138,6 +158,27 @@ def test_srdr_and_ridr_do_nothing_where_they_do_not_apply(world):
     rng = np.random.default_rng(6)
     assert np.array_equal(ridr(genome, summ, problem, rng), genome)  # no DR entered
     assert np.array_equal(ptdr2(genome, summ, problem, rng), genome) is False  # DR1 missed
+
+
+def test_ridr_sweeps_the_dr_the_path_loiters_over():
+    # low (450 ft: a narrow footprint), east through DR1, a U-turn back west through it, and
+    # east again: two passes leave most of its cells unseen
+    w = make_world(start=(1000.0, 9300.0, 450.0), final=(15000.0, 9300.0, 450.0))
+    h = np.full(w.layout.n_steps, math.pi / 2)
+    h[80:92] = np.linspace(math.pi / 2, -math.pi / 2, 12)
+    h[92:106] = -math.pi / 2
+    h[106:118] = np.linspace(-math.pi / 2, -1.5 * math.pi, 12)
+    h[118:] = -1.5 * math.pi
+    genome = w.genome(h, alt=450.0)
+    _row, summ = w.fly(genome)
+    assert summ.dr_collected[0] < 0.35 and len(summ.segments_of(KIND_DR)) == 2
+    problem = w.problem(summ)
+    rng = np.random.default_rng(8)
+    assert np.array_equal(ridr(genome, summ, problem, rng, target=1), genome)  # no such DR
+    child = ridr(genome, summ, problem, rng, target=0)
+    row2, summ2 = w.fly(child)
+    assert summ2.dr_collected[0] > summ.dr_collected[0] + 0.1
+    assert row2[ROW["forbidden_s"]] == 0.0 and row2[ROW["outside_roi_s"]] == 0.0
 
 
 def test_operators_keep_commands_inside_the_envelope_and_above_the_terrain(world):

@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 
+from planning.objective.information import collect_information
 from planning.paths.final.chromosome import repair
 from planning.paths.final.operators.common import incursions, unchanged
 from planning.paths.final.problem import FinalProblem
@@ -126,10 +127,10 @@ def altitude_gain(summary: FlightSummary, problem: FinalProblem, dr: int, t0: in
                   offsets_ft=_DR_OFFSETS_FT) -> tuple[np.ndarray, np.ndarray]:
     """Estimated CI of DR ``dr`` from the parent's track ``[t0, t1]`` at altitude offsets.
 
-    The footprint rule of §3.1 (three nested heading-aligned squares, cell value
-    ``ring_weight / agl``, best per cell) on every other cell of the DR (hence the factor 2),
-    from the track's per-second samples with their AGL shifted by each offset (never below
-    the minimum AGL).
+    The objective's own footprint rule (:func:`~planning.objective.information.
+    collect_information`, §3.1 with SPEC §5) applied to the track's per-second samples with
+    their AGL shifted by each offset (never below the minimum AGL): the same cells, rings
+    and resolution values the evaluation will count, on the parent's ground track.
 
     Returns
     -------
@@ -137,27 +138,18 @@ def altitude_gain(summary: FlightSummary, problem: FinalProblem, dr: int, t0: in
         The offsets tried and the estimated CI of each, ``(O,)``.
     """
     arr = problem.arrays
-    cells = problem.dr_cells[dr][::2]
     offsets = np.asarray(offsets_ft, dtype=np.float64)
-    if len(cells) == 0 or t1 < t0:
+    if t1 < t0:
         return offsets, np.zeros(len(offsets))
-    ce, cn = cells[:, 0], cells[:, 1]
-    e = summary.east[t0:t1 + 1].astype(np.float64)
-    n = summary.north[t0:t1 + 1].astype(np.float64)
-    agl = summary.agl[t0:t1 + 1].astype(np.float64)
-    s, c = np.sin(summary.course[t0:t1 + 1]), np.cos(summary.course[t0:t1 + 1])
-    dx = ce[:, None] - e[None, :]
-    dy = cn[:, None] - n[None, :]
-    cheb = np.maximum(np.abs(dx * s + dy * c), np.abs(dx * c - dy * s))  # (cells, samples)
-    info = []
-    for off in offsets:
-        h = np.maximum(agl + off, arr.min_agl_ft)
-        value = np.zeros(cheb.shape)
-        for k in range(2, -1, -1):  # inner rings overwrite outer ones
-            inside = cheb <= h[None, :] * arr.tan_half[k]
-            value = np.where(inside, arr.ring_weights[k] / h[None, :], value)
-        info.append(value.max(axis=1).sum() * 2 * arr.cell_area_ft2)
-    return offsets, np.asarray(info)
+    window = slice(t0, t1 + 1)
+    e, n = summary.east[window], summary.north[window]
+    agl, course = summary.agl[window].astype(np.float64), summary.course[window]
+    mine = arr.dr_cell_region == dr
+    info = np.empty(len(offsets))
+    for i, off in enumerate(offsets):
+        cov, _ = collect_information(arr, e, n, np.maximum(agl + off, arr.min_agl_ft), course)
+        info[i] = cov[mine].sum() * arr.cell_area_ft2
+    return offsets, info
 
 
 def _profile_energy(problem: FinalProblem, alt_cmd: np.ndarray) -> float:

@@ -9,14 +9,17 @@ PTDR (pull to DR, eq. 9-10)
     command* there, §5.5.3). The new stretch flies through the centre (around FRs) and rejoins
     the parent's path as far after the closest point as it started before it.
 PTDR2 (pull to DR 2)
-    On leaving a DR, turn the next ``K`` (1..4) heading commands toward the next DR of the order
-    (from the first command when the next DR is the first one). ``K`` is the number of seconds
-    the aircraft needs to turn that far at its turn rate, at least 2 (a single second's
-    command barely moves the aircraft), and up to 4 when the kinematic model predicts a
-    closer approach with more; the K headings point at the next DR or, if the model predicts
-    that a harder turn the same way brings the path nearer (the rest of the path follows the
-    parent's headings and only shifts), up to 1.6 rad past it. If nothing is predicted to
-    bring the path nearer, PTDR2 leaves it. Only a next DR the path still approaches
+    On leaving a DR, turn the next ``K`` (2..4) heading commands toward the next DR of the
+    order (from the first command when the next DR is the first one). "Toward" has two
+    readings and the kinematic model chooses between them: the DR's bearing from where the
+    turn starts (the paper's), or its bearing from where the parent's path passes it closest —
+    the K headings shift the rest of the path (which keeps the parent's headings) along that
+    direction, so it is the one that brings a path already pointing roughly at the DR, but
+    bending past it later, nearer. ``K`` starts at the seconds the aircraft needs to turn that
+    far at its turn rate (at least 2: one second's command barely moves the aircraft) and goes
+    up to 4; the K headings point along the aim or, turning harder the same way, up to 1.6 rad
+    past it. The choice is the one with the closest predicted approach; if none is predicted
+    to bring the path nearer, PTDR2 leaves it. Only a next DR the path still approaches
     afterwards (its closest approach comes later) is a candidate: turning toward a DR already
     passed cannot bring the path nearer.
 SRDR (steer to the next DR; the paper's thrDR is not defined, SPEC §7 defines it)
@@ -141,25 +144,31 @@ def ptdr2(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
     centre = problem.arrays.dr_centers[k]
     want = bearing(summary.position(t), centre)
     ref = float(h[t - 1]) if t > 0 else layout.start_heading_rad
-    turn = abs(math.remainder(want - float(h[t]), 2 * math.pi))
     rate = problem.turn.at(float(summary.airspeed[t]))[1]
-    least = int(min(4, max(2, math.ceil(turn / rate))))
     # the K that brings the predicted track nearest the DR (K from the turn needed and up)
-    horizon = min(layout.n_steps, int(np.argmin(np.hypot(*(summary.track() - centre).T)))
-                  + 30)
+    t_near = int(np.argmin(np.hypot(*(track - centre).T)))
+    horizon = min(layout.n_steps, t_near + 30)
     start = problem.state_at(summary, t)
     speeds = np.repeat(layout.airspeed(g), 5)[t:horizon]
     base = _nearest(problem, start, h[t:horizon], speeds, centre)
-    toward = ref + math.remainder(want - ref, 2 * math.pi)
-    side = math.copysign(1.0, math.remainder(want - float(h[t]), 2 * math.pi))
+    # "toward the next DR": its bearing from here (the paper's reading), or from where the
+    # path passes it, the direction the K headings shift the rest of the path most toward it
+    aims = [want]
+    if float(np.hypot(*(track[t_near] - centre))) > 1.0:
+        aims.append(bearing(track[t_near], centre))
     best, choice = base - 1.0, None
-    for n_turn in range(least, 5):
-        for lead in _LEADS:  # toward the DR, or turning harder the same way
-            cmds = np.array(h[t:horizon], dtype=np.float64)
-            cmds[:n_turn] = toward + side * lead
-            d = _nearest(problem, start, cmds, speeds, centre)
-            if d < best:
-                best, choice = d, (n_turn, toward + side * lead)
+    for aim in aims:
+        toward = ref + math.remainder(aim - ref, 2 * math.pi)
+        turn = math.remainder(aim - float(h[t]), 2 * math.pi)
+        side = math.copysign(1.0, turn)
+        least = int(min(4, max(2, math.ceil(abs(turn) / rate))))
+        for n_turn in range(least, 5):
+            for lead in _LEADS:  # toward the DR, or turning harder the same way
+                cmds = np.array(h[t:horizon], dtype=np.float64)
+                cmds[:n_turn] = toward + side * lead
+                d = _nearest(problem, start, cmds, speeds, centre)
+                if d < best:
+                    best, choice = d, (n_turn, toward + side * lead)
     if choice is None:
         return unchanged(genome)
     h[t:t + choice[0]] = choice[1]

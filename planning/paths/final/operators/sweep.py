@@ -104,19 +104,27 @@ def _uncovered(summary: FlightSummary, problem: FinalProblem, cells: np.ndarray,
 
 @register("RIDR")
 def ridr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
-         rng: np.random.Generator) -> np.ndarray:
-    """Sweep one assigned DR the path enters with lanes (module docstring)."""
+         rng: np.random.Generator, target: int | None = None) -> np.ndarray:
+    """Sweep one assigned DR the path enters with lanes (module docstring).
+
+    ``target`` picks the DR (its position in the order); by default one of the DRs the path
+    stays over long enough for a sweep and has not collected in full, the more area left the
+    more likely.
+    """
     arr = problem.arrays
-    over = [int(k) for k in problem.task.dr_order if len(summary.segments_of(KIND_DR, k))
-            and summary.dr_collected[k] < 0.97]
+    order = problem.task.dr_order
+    over = []
+    for j, k in enumerate(order):
+        seg = summary.segments_of(KIND_DR, k)
+        if (len(seg) and summary.dr_collected[k] < 0.97 and (target is None or j == target)
+                and seg[:, 3].max() - seg[:, 2].min() >= _MIN_STAY_S):
+            over.append(int(k))
     if not over or summary.crashed:
         return unchanged(genome)
     w = (1.0 - summary.dr_collected[over].astype(np.float64)) * arr.dr_areas_ft2[over]
     k = over[int(rng.choice(len(over), p=w / w.sum()))] if w.sum() > 0 else over[0]
     seg = summary.segments_of(KIND_DR, k)
     t0, t1 = int(seg[:, 2].min()), int(seg[:, 3].max())
-    if t1 - t0 < _MIN_STAY_S:
-        return unchanged(genome)
     cells = problem.dr_cells[k]
     agl = max(float(np.mean(summary.agl[t0:t1 + 1])), arr.min_agl_ft)
     speed = float(np.mean(summary.airspeed[t0:t1 + 1]))
