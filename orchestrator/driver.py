@@ -25,7 +25,7 @@ from __future__ import annotations
 import os
 import shutil
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -327,7 +327,8 @@ def _final_setups(scenario, arrays, seed_setups: list[UavSetup], seed_best: dict
                                 base_weights=weights0, proposed=cfg.operators,
                                 operator_repeats=cfg.operator_repeats)
         setups.append(UavSetup(s.uav_id, FinalPathTask(layout, task, weights0), problem,
-                               s.model, weights0, _population(g0, layout, cfg.population),
+                               replace(s.model, feasible_first=True), weights0,
+                               _population(g0, layout, cfg.population),
                                s.n_assigned))
         problems.append(problem)
     return setups, problems

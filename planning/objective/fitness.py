@@ -34,12 +34,17 @@ class ObjectiveFitness:
         Number of DRs of the scenario.
     base_weights : Weights
         The scenario's initial weights: the reference rule scores every path under them.
+    feasible_first : bool
+        Rank an island's population feasible first (the reference rule's first key), then by
+        fitness (:func:`planning.paths.ga.rank_order`): the final stage, whose output must meet
+        the tolerances of a good plan. ``False`` (the seed stage): by fitness alone.
     """
 
     uav_task: UavTask
     settings: object
     n_dr: int
     base_weights: Weights
+    feasible_first: bool = False
 
     def score(self, components: np.ndarray, weights: Weights) -> np.ndarray:
         """Fitness ``(K,)`` of rows ``(K, C)`` under ``weights``."""

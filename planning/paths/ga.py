@@ -19,7 +19,8 @@ The engine knows nothing about paths, Ray or files. A stage supplies
 - an evaluation callback ``evaluate(genomes (K, G)) -> Evaluations``.
 
 One generation follows the paper's pseudo-code (§5.5.7, lines 11-49): the population is
-evaluated, sorted, the best ``elites`` (three) are kept — and with them the population's
+evaluated, sorted (by fitness, or feasible paths first when the model says so:
+:func:`rank_order`), the best ``elites`` (three) are kept — and with them the population's
 best under the reference rule, if it is not among them, so the island's reference best never
 decreases although its weights adapt — the SameResult counter is reset if the best objective
 value improved and incremented otherwise, and the rest of the next population is bred by the
@@ -42,7 +43,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from planning.objective.reference import reference_best
+from planning.objective.reference import reference_best, reference_order
 
 __all__ = [
     "OPERATORS",
@@ -57,6 +58,7 @@ __all__ = [
     "OperatorSpec",
     "Parent",
     "advance",
+    "better",
     "breed",
     "classical_breeder",
     "elite_rows",
@@ -66,6 +68,7 @@ __all__ = [
     "get_operator",
     "immigrate",
     "new_state",
+    "rank_order",
     "reference_index",
     "register_operator",
     "roulette",
@@ -221,7 +224,15 @@ class GaParams:
 
 
 class FitnessModel(Protocol):
-    """Turns fitness components into fitness under a set of weights, and adapts the weights."""
+    """Turns fitness components into fitness under a set of weights, and adapts the weights.
+
+    ``feasible_first`` chooses how an island ranks its population: by fitness alone, or
+    feasible paths (the first key of :meth:`reference`) before infeasible ones and by fitness
+    within each class — the reference rule with the island's weights in place of the base
+    weights (:func:`rank_order`).
+    """
+
+    feasible_first: bool
 
     def score(self, components: np.ndarray, weights: Any) -> np.ndarray:
         """Fitness ``(K,)`` of components ``(K, C)`` under ``weights``."""
@@ -294,6 +305,7 @@ class IslandState:
     rng_state: dict = field(default_factory=dict)  # Generator.bit_generator.state
     generation: int = -1  # last evaluated generation; -1 = not evaluated yet
     best_fitness: float = -math.inf  # SameResult reference (Best_Objective_Value)
+    best_feasible: bool = False  # whether it is a feasible path's (feasible-first ranking)
     same_result: int = 0  # SameResult counter
     evaluations: int = 0  # evaluations this island requested so far
     immigrants: int = 0  # received since the last generation record
@@ -371,19 +383,61 @@ def same_result(best_so_far: float, new_best: float, counter: int) -> tuple[floa
     return best_so_far, counter + 1
 
 
+def _same_result(state: IslandState, model: FitnessModel) -> None:
+    """:func:`same_result` on the island's best.
+
+    Under feasible-first ranking the first feasible best is an improvement, and the fitness
+    reference restarts from it.
+    """
+    feasible = _top_feasible(state, model)
+    if feasible and not state.best_feasible:
+        state.best_fitness, state.same_result = float(state.fitness[0]), 0
+    else:
+        state.best_fitness, state.same_result = same_result(
+            state.best_fitness, float(state.fitness[0]), state.same_result)
+    state.best_feasible = feasible
+
+
 def stopped(state: IslandState, params: GaParams) -> bool:
     """Whether the island met its stopping rule (SameResult limit or max generations)."""
     return (state.generation >= params.max_generations
             or state.same_result >= params.same_result_limit)
 
 
+def better(fitness: float, feasible: bool, than_fitness: float, than_feasible: bool,
+           feasible_first: bool) -> bool:
+    """Whether ``(fitness, feasible)`` ranks strictly above ``(than_fitness, than_feasible)``.
+
+    By fitness alone, or — ``feasible_first`` — a feasible path above an infeasible one and by
+    fitness within each class (:func:`rank_order`).
+    """
+    if feasible_first and feasible != than_feasible:
+        return bool(feasible)
+    return fitness > than_fitness
+
+
+def rank_order(model: FitnessModel, components: np.ndarray, fitness: np.ndarray) -> np.ndarray:
+    """Indices best first: by fitness, or feasible first if ``model.feasible_first``.
+
+    Non-finite fitness ranks last (within its class); ties keep their index order.
+    """
+    fitness = np.asarray(fitness, dtype=np.float64)
+    if model.feasible_first:
+        return reference_order(model.reference(components)[0], fitness)
+    key = np.where(np.isfinite(fitness), -fitness, np.inf)
+    return np.argsort(key, kind="stable")
+
+
 # --------------------------------------------------------------------------- one generation
 
 
-def _sort(state: IslandState) -> None:
-    # stable sort best first; non-finite fitness last. Ties keep their current order.
-    key = np.where(np.isfinite(state.fitness), -state.fitness, np.inf)
-    order = np.argsort(key, kind="stable")
+def _top_feasible(state: IslandState, model: FitnessModel) -> bool:
+    """Whether the island's best is feasible (always ``False`` unless feasible first)."""
+    return bool(model.feasible_first and model.reference(state.components[:1])[0][0])
+
+
+def _sort(state: IslandState, model: FitnessModel) -> None:
+    order = rank_order(model, state.components, state.fitness)
     state.genomes = state.genomes[order]
     state.components = state.components[order]
     state.fitness = state.fitness[order]
@@ -393,7 +447,7 @@ def _sort(state: IslandState) -> None:
 
 def _rescore(state: IslandState, model: FitnessModel) -> None:
     state.fitness = np.asarray(model.score(state.components, state.weights), dtype=np.float64)
-    _sort(state)
+    _sort(state, model)
 
 
 def evaluate_initial(state: IslandState, model: FitnessModel,
@@ -406,6 +460,7 @@ def evaluate_initial(state: IslandState, model: FitnessModel,
     state.generation = 0
     _rescore(state, model)
     state.best_fitness, state.same_result = float(state.fitness[0]), 0
+    state.best_feasible = _top_feasible(state, model)
     return generation_record(state, model)
 
 
@@ -554,14 +609,14 @@ def advance(state: IslandState, params: GaParams, model: FitnessModel, children:
     state.evaluations += len(children)
     state.generation += 1
     _rescore(state, model)
-    state.best_fitness, state.same_result = same_result(
-        state.best_fitness, float(state.fitness[0]), state.same_result)
+    _same_result(state, model)
     if adapt_every and state.generation % adapt_every == 0:
         new_weights = model.adapt(state.weights, state.components[0], state.generation)
         if new_weights != state.weights:
             state.weights = new_weights
             _rescore(state, model)
             state.best_fitness = float(state.fitness[0])
+            state.best_feasible = _top_feasible(state, model)
     return generation_record(state, model)
 
 

@@ -64,13 +64,17 @@ def test_generations_have_no_gaps(run2):
 
 
 def test_elitism_never_lowers_best_under_fixed_weights(run2):
+    # the final stage ranks feasible paths first: its best may lose fitness once, when it
+    # becomes feasible (then best_feasible, which is the best's own feasibility there, rises)
     g = results.load(run2, "generations")
     wcols = [c for c in g.columns if c.startswith("w_")]
-    for _, grp in g.groupby(["stage", "uav_id", "island"]):
+    for (stage, _, _), grp in g.groupby(["stage", "uav_id", "island"]):
         grp = grp.sort_values("generation")
         same_w = (grp[wcols].diff().abs().sum(axis=1) == 0).to_numpy()[1:]
-        diffs = np.diff(grp.best_fitness.to_numpy())
-        assert (diffs[same_w] >= 0).all()
+        feasible = grp.best_feasible.to_numpy() if stage == "final" else np.zeros(len(grp))
+        keys = list(zip(feasible, grp.best_fitness, strict=True))
+        assert all(b >= a for (a, b), same in zip(itertools.pairwise(keys), same_w,
+                                                  strict=True) if same), keys
 
 
 def test_reference_best_never_gets_worse(run2):

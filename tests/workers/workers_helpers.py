@@ -18,6 +18,8 @@ class SyntheticTask:
 
 
 class SyntheticModel:
+    feasible_first = False
+
     def score(self, components, weights):
         return np.asarray(components)[:, 0] * weights
 

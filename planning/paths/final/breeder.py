@@ -20,10 +20,14 @@ their stretches are local; PTDR2 does not (its turned headings shift all that fo
 within a round it is applied only where nothing else is changed after it, and nothing is
 changed after it. Operator use is counted per name: an *application* is a child an
 operator changed, *improved* a child that beat what the operator started from (its parent,
-or its previous version) after re-simulation, under the island's weights.
+or its previous version) after re-simulation, under the island's ranking (its weights, and
+feasible first when the model ranks so, :func:`planning.paths.ga.better`); "the best of its
+versions" is by the same ranking.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -37,7 +41,7 @@ from planning.paths.final.operators.push import pffr
 from planning.paths.final.operators.sweep import ridr
 from planning.paths.final.problem import FinalProblem
 from planning.paths.final.summary import KIND_DR, FlightSummary
-from planning.paths.ga import GENOME_DTYPE, Brood, Evaluations, IslandState
+from planning.paths.ga import GENOME_DTYPE, Brood, Evaluations, IslandState, better
 
 __all__ = ["defects", "final_breeder", "propose"]
 
@@ -75,7 +79,7 @@ def propose(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
     child = np.array(genome, dtype=GENOME_DTYPE)
     applied: list[str] = []
     stretches: list[tuple[int, int]] = []
-    shifted = [layout.n_steps]  # first second from which a change shifted the rest
+    shifted = [math.inf]  # first second from which a change shifted the rest (none yet)
 
     def apply(name, op, local=True, **kw) -> bool:
         nonlocal child
@@ -133,11 +137,18 @@ def propose(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
     return child, applied
 
 
-def _count(stats: dict, names, better: bool) -> None:
+def _count(stats: dict, names, improved: bool) -> None:
     for name in names:
         s = stats.setdefault(name, [0, 0])
         s[0] += 1
-        s[1] += int(better)
+        s[1] += int(improved)
+
+
+def _feasible(model, rows: np.ndarray) -> np.ndarray:
+    """Feasibility of rows under the reference rule when the model ranks feasible first."""
+    if model.feasible_first:
+        return np.asarray(model.reference(rows)[0], dtype=bool)
+    return np.zeros(len(rows), dtype=bool)
 
 
 def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_children: int,
@@ -150,24 +161,31 @@ def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_ch
         "crossover", "mutation")
     kids: list[np.ndarray] = []
     failed: list[str] = []
-    lineage: list[tuple[tuple[str, ...], float]] = []
+    lineage: list[tuple[tuple[str, ...], int]] = []  # operators and the parent they beat
     proposed: list[int] = []  # kids made by the proposed operators
+    feasible = _feasible(model, state.components)
+
+    def ranks_above(f, ok, g, g_ok) -> bool:
+        return better(f, ok, g, g_ok, model.feasible_first)
+
     while len(kids) < n_children:
         op = operations[int(rng.integers(len(operations)))]
         i = int(rng.integers(pop))
         if op == "crossover":
             j = int(rng.integers(pop))
+            first = j if ranks_above(state.fitness[j], feasible[j], state.fitness[i],
+                                     feasible[i]) else i
             for c in crossover(state.genomes[i], state.genomes[j], layout, rng):
                 kids.append(c)
-                lineage.append((("crossover",), max(state.fitness[i], state.fitness[j])))
+                lineage.append((("crossover",), first))
         elif op == "mutation":
             kids.append(mutation(state.genomes[i], layout, rng))
-            lineage.append((("mutation",), state.fitness[i]))
+            lineage.append((("mutation",), i))
         else:
             child, used = propose(state.genomes[i], state.summaries[i], problem, rng, failed)
             proposed.append(len(kids))
             kids.append(child)
-            lineage.append((tuple(used), state.fitness[i]))
+            lineage.append((tuple(used), i))
     kids, lineage = kids[:n_children], lineage[:n_children]
     proposed = [p for p in proposed if p < n_children]
     genomes = np.stack(kids).astype(GENOME_DTYPE)
@@ -175,11 +193,13 @@ def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_ch
     rows = np.array(ev.components, dtype=np.float64)
     summaries = list(ev.summaries)
     fitness = np.asarray(model.score(rows, state.weights), dtype=np.float64)
+    ok = _feasible(model, rows)
     stats: dict[str, list[int]] = {}
-    for (names, parent), f in zip(lineage, fitness, strict=True):
-        _count(stats, names, f > parent)
+    for k, (names, parent) in enumerate(lineage):
+        _count(stats, names, ranks_above(fitness[k], ok[k], state.fitness[parent],
+                                         feasible[parent]))
     busy, cpu = ev.busy_s, ev.cpu_s
-    latest = {k: (genomes[k], summaries[k], rows[k], fitness[k]) for k in proposed}
+    latest = {k: (genomes[k], summaries[k], rows[k], fitness[k], ok[k]) for k in proposed}
     for _ in range(problem.operator_repeats - 1):
         again = [k for k in proposed if defects(latest[k][1], latest[k][2], problem)]
         batch, used = [], []
@@ -194,13 +214,15 @@ def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_ch
         state.evaluations += len(batch)
         busy += ev2.busy_s
         cpu += ev2.cpu_s
-        f2 = np.asarray(model.score(ev2.components, state.weights), dtype=np.float64)
-        for (k, child), names, row, summ, f in zip(batch, used, ev2.components, ev2.summaries,
-                                                   f2, strict=True):
-            _count(stats, names, f > latest[k][3])
-            latest[k] = (child, summ, np.asarray(row, dtype=np.float64), f)
-            if f > fitness[k]:  # the child is the best of its versions
-                genomes[k], summaries[k], rows[k], fitness[k] = child, summ, row, f
+        rows2 = np.asarray(ev2.components, dtype=np.float64)
+        f2 = np.asarray(model.score(rows2, state.weights), dtype=np.float64)
+        ok2 = _feasible(model, rows2)
+        for (k, child), names, row, summ, f, f_ok in zip(batch, used, rows2, ev2.summaries, f2,
+                                                         ok2, strict=True):
+            _count(stats, names, ranks_above(f, f_ok, latest[k][3], latest[k][4]))
+            latest[k] = (child, summ, row, f, f_ok)
+            if ranks_above(f, f_ok, fitness[k], ok[k]):  # the child is the best of its versions
+                genomes[k], summaries[k], rows[k], fitness[k], ok[k] = child, summ, row, f, f_ok
     for name in failed:
         stats.setdefault(f"{name}:error", [0, 0])[0] += 1
     state.keep(rng)

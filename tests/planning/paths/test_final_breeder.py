@@ -7,6 +7,7 @@ import pytest
 from final_world import make_world
 
 from planning.objective import ObjectiveFitness
+from planning.objective.rows import ROW
 from planning.paths import ga
 from planning.paths.final import defects, final_breeder, initial_population, propose
 from planning.world.scenario import WeightSettings
@@ -73,6 +74,20 @@ def test_propose_fixes_the_fr_in_the_pseudo_codes_order():
     assert used[0] == "PFFR" and "PTFP" not in used  # the end is within tolerance already
     row2, _ = w.fly(child)
     assert row2[w.layout.n_steps * 0 + 6] == 0.0  # forbidden_s
+
+
+def test_propose_pulls_an_end_1000_ft_off_to_the_final_point():
+    # the last operator of a round rewrites the headings up to the last second: nothing
+    # planned before it may keep it out
+    w = make_world(start=(1000.0, 2000.0, 1000.0), final=(15000.0, 2000.0, 1000.0),
+                   dr_order=())
+    genome = w.genome(math.pi / 2 - math.radians(4.0), alt=1200.0)
+    row, summ = w.fly(genome)
+    assert row[ROW["final_horizontal_ft"]] > 900.0
+    child, used = propose(genome, summ, w.problem(summ), np.random.default_rng(0))
+    assert "PTFP" in used
+    row2, _ = w.fly(child)
+    assert row2[ROW["final_horizontal_ft"]] <= 200.0 and row2[ROW["final_alt_error_ft"]] <= 100.0
 
 
 def test_an_operator_that_fails_is_skipped_and_counted(monkeypatch):

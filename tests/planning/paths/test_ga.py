@@ -25,6 +25,8 @@ def _jitter(parents, problem, rng):
 
 
 class Model:
+    feasible_first = False
+
     def score(self, components, weights):
         return components @ np.asarray(weights)
 
@@ -86,6 +88,52 @@ def test_same_result_rule():
     assert ga.same_result(1.0, 2.0, 7) == (2.0, 0)
     assert ga.same_result(1.0, 1.0, 7) == (1.0, 8)
     assert ga.same_result(1.0, 0.5, 0) == (1.0, 1)
+
+
+class FeasibleFirstModel(Model):
+    """Component 0 is the fitness; component 1 > 0 marks a feasible path."""
+
+    feasible_first = True
+
+    def score(self, components, weights):
+        return np.asarray(components)[:, 0].copy()
+
+    def reference(self, components):
+        c = np.asarray(components)
+        return c[:, 1] > 0, c[:, 0].copy()
+
+
+def test_feasible_first_ranking():
+    comps = np.array([[9.0, 0.0], [2.0, 1.0], [5.0, 1.0], [np.nan, 1.0], [2.0, 1.0],
+                      [12.0, 0.0]])
+    fitness = comps[:, 0]
+    assert ga.rank_order(FeasibleFirstModel(), comps, fitness).tolist() == [2, 1, 4, 3, 5, 0]
+    assert ga.rank_order(Model(), comps, fitness).tolist() == [5, 0, 2, 1, 4, 3]
+    assert ga.better(1.0, True, 9.0, False, feasible_first=True)
+    assert not ga.better(1.0, True, 9.0, False, feasible_first=False)
+    assert ga.better(3.0, False, 2.0, False, feasible_first=True)
+    assert not ga.better(2.0, True, 2.0, True, feasible_first=True)
+
+
+def test_same_result_restarts_at_the_first_feasible_best():
+    model = FeasibleFirstModel()
+    p = ga.GaParams(population=4, elites=1, max_generations=9, same_result_limit=9,
+                    operations=PARAMS.operations)
+    s = ga.new_state("final", "U", 0, np.zeros((4, 2)), (1.0, 0.0), np.random.default_rng(0))
+    ga.evaluate_initial(s, model, lambda g: ga.Evaluations(
+        np.array([[10.0, 0.0], [8.0, 0.0], [7.0, 0.0], [6.0, 0.0]])))
+    assert not s.best_feasible and s.best_fitness == 10.0
+    # the next generation: the old best survives, a worse but feasible child arrives
+    ga.advance(s, p, model, np.zeros((3, 2)), ga.Evaluations(
+        np.array([[4.0, 1.0], [3.0, 0.0], [2.0, 0.0]])))
+    assert s.best_feasible and s.best_fitness == 4.0 and s.same_result == 0
+    assert s.components[0].tolist() == [4.0, 1.0]  # the feasible path leads the island
+    ga.advance(s, p, model, np.zeros((3, 2)), ga.Evaluations(
+        np.array([[20.0, 0.0], [3.0, 0.0], [2.0, 0.0]])))  # fitter, infeasible: no progress
+    assert s.best_fitness == 4.0 and s.same_result == 1
+    ga.advance(s, p, model, np.zeros((3, 2)), ga.Evaluations(
+        np.array([[5.0, 1.0], [3.0, 0.0], [2.0, 0.0]])))
+    assert s.best_fitness == 5.0 and s.same_result == 0
 
 
 def test_roulette_proportional_and_robust():
