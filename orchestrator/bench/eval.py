@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrator.bench.machine import load_average
+
 __all__ = ["bench_commands", "main", "run"]
 
 _SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "paper-s1.yaml"
@@ -188,7 +190,7 @@ def run(scenario_path: str | Path = _SCENARIO, *, repeats: int = 30, pin: bool =
         "eval_cpu_ms": round(eval_cpu_ms, 3),
         "objective_cpu_ms": round(obj_cpu_ms, 3),
         "evaluate_fn_ms": round(fn_ms, 3),
-        "load_average_1min": round(os.getloadavg()[0], 2) if hasattr(os, "getloadavg") else None,
+        "load_average_1min": load_average(),
         "targets": {"eval_ms": 25.0, "objective_fraction": 0.30},
         "fitness": ev.fitness,
         "components": ev.components.as_dict(),

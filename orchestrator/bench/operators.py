@@ -43,6 +43,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from orchestrator.bench.machine import load_average
+
 __all__ = ["main", "run"]
 
 _SCENARIOS = ("scenarios/paper-s1.yaml", "scenarios/paper-s2.yaml", "scenarios/paper-s3.yaml")
@@ -304,7 +306,7 @@ def run(scenarios=_SCENARIOS, per_operator: int = 50, seed: int = 0,
                                 "RIDR")),
         "wall_s": time.perf_counter() - t0,
         "cpu_count": os.cpu_count(),
-        "load_avg_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
+        "load_avg_1min": load_average(),
     }
 
 

@@ -67,6 +67,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from orchestrator.bench.machine import ROOT, load_average, snapshot
+
 __all__ = [
     "QUALITY",
     "TOLERANCES",
@@ -84,8 +86,6 @@ __all__ = [
     "uav_failures",
 ]
 
-_ROOT = Path(__file__).resolve().parents[2]
-_PACKAGES = ("orchestrator", "workers", "planning", "scenarios", "results")
 
 DEFAULT_SCENARIOS = ("scenarios/paper-s1.yaml", "scenarios/paper-s2.yaml",
                      "scenarios/paper-s3.yaml")
@@ -166,8 +166,8 @@ def run_name(scenario: str, budget: str, seed: int, variant: str = "proposed") -
 def _scenario_path(name: str) -> Path:
     """``name`` as an absolute path: relative to the working directory, else to the repo."""
     p = Path(name)
-    if not p.is_absolute() and not p.exists() and (_ROOT / p).exists():
-        p = _ROOT / p
+    if not p.is_absolute() and not p.exists() and (ROOT / p).exists():
+        p = ROOT / p
     return p.resolve()
 
 
@@ -289,19 +289,6 @@ def _write_classical_scenario(spec: RunSpec, proposed_dir: Path, dest: Path) -> 
 # --------------------------------------------------------------------------- running
 
 
-def _snapshot(dest: Path) -> Path:
-    """Copy the packages to ``dest`` so every run uses the same code even if files change."""
-    ignore = shutil.ignore_patterns("*.pyc")  # keep numba caches (copy2 keeps mtimes)
-    for name in _PACKAGES:
-        shutil.copytree(_ROOT / name, dest / name, ignore=ignore)
-    return dest
-
-
-def _load() -> float | None:
-    """The 1-minute load average (``None`` where the OS has none)."""
-    return os.getloadavg()[0] if hasattr(os, "getloadavg") else None
-
-
 def _call(cmd: Sequence[str], code: Path) -> tuple[int, str]:
     """Run ``cmd`` with the snapshot ``code`` first on the path; return (exit code, stderr)."""
     env = dict(os.environ, PYTHONPATH=str(code))
@@ -372,14 +359,14 @@ def _run_one(spec: RunSpec, out: Path, code: Path, cpus: int, resume: bool, log)
         budget = None
     cmd = _command(scenario, budget, spec.seed, run_dir, cpus)
     log(f"{spec.name}: running")
-    load = _load()
+    load = load_average()
     t0 = time.perf_counter()
     code_rc, stderr = _call(cmd, code)
     wall = time.perf_counter() - t0
     run_dir.mkdir(parents=True, exist_ok=True)  # a run refused as bad input made none
     bench = {"scenario": spec.stem, "budget": spec.budget, "seed": spec.seed,
              "variant": spec.variant, "wall_s": wall, "returncode": code_rc,
-             "load_before": load, "load_after": _load(), "command": cmd}
+             "load_before": load, "load_after": load_average(), "command": cmd}
     if code_rc != 0:
         bench["stderr_tail"] = stderr[-3000:]
     _write_json(run_dir / BENCH_JSON, bench)
@@ -808,13 +795,13 @@ def run(scenarios: Sequence[str] = DEFAULT_SCENARIOS, seeds: Sequence[int] = DEF
     specs = plan_matrix(scenarios, seeds, budgets, ablation)
     _check_out(out, specs, resume)
     out.mkdir(parents=True, exist_ok=True)
-    load_before, t0 = _load(), time.perf_counter()
+    load_before, t0 = load_average(), time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="bench-plan-") as tmp:
-        code = _snapshot(Path(tmp) / "code")
+        code = snapshot(Path(tmp) / "code")
         for spec in specs:
             _run_one(spec, out, code, cpus, resume, log)
     report = collect(out)
-    report["machine"].update(cpus=cpus, load_before=load_before, load_after=_load(),
+    report["machine"].update(cpus=cpus, load_before=load_before, load_after=load_average(),
                              total_wall_s=time.perf_counter() - t0)
     return report
 
@@ -847,7 +834,7 @@ def main(argv=None) -> int:
             if not args.out:
                 raise FileNotFoundError("--collect-only needs --out")
             report = collect(args.out)
-            report["machine"]["load_now"] = _load()
+            report["machine"]["load_now"] = load_average()
         else:
             report = run(args.scenarios, args.seeds, args.budgets, args.out,
                          resume=args.resume, ablation=args.ablation, cpus=args.cpus)

@@ -57,6 +57,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from orchestrator.bench.machine import load_average
+
 __all__ = ["main", "run"]
 
 ACCURACY_BOUND_FT = 1.0
@@ -260,7 +262,7 @@ def run(
         "energy_ft_lbf": traj.energy_ft_lbf,
         "accuracy_bound_ft": ACCURACY_BOUND_FT,
         "cpu_count": os.cpu_count(),
-        "load_avg_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
+        "load_avg_1min": load_average(),
     }
     if not race:
         return out
