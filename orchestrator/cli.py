@@ -16,20 +16,15 @@ __all__ = ["main"]
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 
 
-def _print_problems(problems: Sequence[str], source: str) -> None:
-    print(f"{source}: {len(problems)} problem{'s' if len(problems) != 1 else ''}", file=sys.stderr)
-    for problem in problems:
-        print(f"  {problem}", file=sys.stderr)
-
-
 def _load(path: str):
     """Load a scenario for a command; ``None`` after printing its problems."""
+    from orchestrator.run import problems_to_stderr
     from scenarios.loader import ScenarioError, load_scenario
 
     try:
         return load_scenario(path)
     except ScenarioError as exc:
-        _print_problems(exc.problems, path)
+        problems_to_stderr(path, exc.problems)
         return None
 
 
@@ -73,6 +68,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     from orchestrator.run import run_command
 
     return run_command(args)
+
+
+def cmd_resume(args: argparse.Namespace) -> int:
+    """``uavplan resume RUN_DIR ...``: continue a killed run from its checkpoint."""
+    from orchestrator.resume import resume_command
+
+    return resume_command(args)
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -144,6 +146,12 @@ def build_parser() -> argparse.ArgumentParser:
     if add_run_arguments is not None:
         add_run_arguments(p)
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("resume", help="continue a killed run from its checkpoint")
+    from orchestrator.resume import add_resume_arguments
+
+    add_resume_arguments(p)
+    p.set_defaults(func=cmd_resume)
 
     p = sub.add_parser("report", help="PNG figures and one HTML page of a run (plot extra)")
     p.add_argument("run_dir", help="run directory (the one `uavplan run` printed)")

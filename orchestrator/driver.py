@@ -387,60 +387,113 @@ def _write_plan(writer, stage: str, setups: list[UavSetup], flights, arrays, ter
     return rows
 
 
-def _run_one_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, prep: Prepared,
-                   evaluators, pool, writer, progress, info: dict, stream: int,
-                   breeder=ga.classical_breeder, problem_refs=None, reuse=None):
+@dataclass
+class _Session:
+    """What both stages share inside one Ray session."""
+
+    prep: Prepared
+    evaluators: Any  # orchestrator.recovery.EvaluatorSet
+    writer: Any
+    progress: Any
+    info: dict
+    checkpoint: Any  # orchestrator.checkpoint.Checkpoint
+    faults: Any  # orchestrator.recovery.FaultLog
+    island_cls: Any
+    injector: Any = None
+    resume: bool = False
+
+
+def _run_one_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, sess: _Session,
+                   stream: int, breeder=ga.classical_breeder, problem_refs=None, reuse=None):
     """Start (or load) a stage's islands, run them to the end, pick each UAV's best.
 
-    Returns ``(best, task refs, island handles per UAV)``; the islands keep running, for the
-    next stage to load (``reuse``).
+    A stage the checkpoint says finished is not run again (its best paths come from there);
+    on a resume the others continue from each UAV's newest usable epoch checkpoint. Returns
+    ``(best, task refs, island handles per UAV)``; the islands keep running, for the next
+    stage to load (``reuse``).
     """
     import ray
 
-    from workers.island import island_actor_class
+    from orchestrator.checkpoint import resume_point
 
-    cfg = prep.scenario.planner
-    t0 = time.perf_counter()
+    cfg = sess.prep.scenario.planner
     task_refs = [ray.put(s.task) for s in setups]
+    done = sess.checkpoint.load_done(stage) if sess.resume else None
+    if done is not None:
+        best, stats = done
+        sess.info["runtime"][stage] = {**stats, "resumed": "stage already done"}
+        sess.progress and sess.progress.log(f"{stage}: done before the resume")
+        return best, task_refs, reuse
+    restored = None
+    if sess.resume:
+        restored = {}
+        for s in setups:
+            point = resume_point(sess.checkpoint, stage, s.uav_id)
+            if point.checkpoint is not None:
+                restored[s.uav_id] = point.checkpoint
+            sess.faults.add("resumed", stage=stage, uav=s.uav_id,
+                            epoch=None if point.checkpoint is None else point.checkpoint.epoch,
+                            parts_removed=len(point.removed), skipped=point.skipped)
+    t0 = time.perf_counter()
     streams = stage_streams(cfg.seed, stream, len(setups), cfg.islands.per_uav)
-    uavs: list[UavStage] = start_stage(stage, setups, params, cfg, pool, task_refs, streams,
-                                       island_actor_class(), breeder, problem_refs, reuse)
+    uavs: list[UavStage] = start_stage(stage, setups, params, cfg, sess.evaluators.client(),
+                                       task_refs, streams, sess.island_cls, breeder,
+                                       problem_refs, reuse, restored)
     ray.get([h.ping.remote() for u in uavs for h in u.islands])
-    info["timings"][f"{stage}_islands_s"] = time.perf_counter() - t0
-    progress and progress.log(
+    sess.info["timings"][f"{stage}_islands_s"] = time.perf_counter() - t0
+    sess.progress and sess.progress.log(
         f"{stage}: {len(uavs)} UAVs x {cfg.islands.per_uav} islands, population "
         f"{params.population}, up to {params.max_generations} generations")
-    stats = run_stage(stage, uavs, cfg.islands, writer, progress, len(evaluators))
-    progress and progress.close()
-    info["timings"][f"{stage}_s"] = stats["wall_s"]
-    info["runtime"][stage] = stats
+    stats = run_stage(stage, uavs, cfg.islands, sess.writer, sess.progress, sess.evaluators,
+                      checkpoint=sess.checkpoint, faults=sess.faults,
+                      island_cls=sess.island_cls, injector=sess.injector)
+    sess.progress and sess.progress.close()
+    sess.info["timings"][f"{stage}_s"] = stats["wall_s"]
+    sess.info["runtime"][stage] = stats
     best = {u.uav_id: best_of(u) for u in uavs}
+    sess.checkpoint.save_done(stage, best, stats)
     return best, task_refs, [u.islands for u in uavs]
 
 
-def execute(prep: Prepared, progress=None) -> RunOutcome:
+def execute(prep: Prepared, progress=None, *, resume: bool = False,
+            run_dir: Path | None = None, injector=None) -> RunOutcome:
     """Run everything after :func:`prepare`: run directory, Ray, GA stages, tables.
 
     ``run.json`` says ``running`` while the run goes, ``done`` at the end and ``failed`` (with
-    the error) if an exception escapes; the exception is re-raised.
+    the error) if an exception escapes; the exception is re-raised. Every UAV epoch is
+    checkpointed (:mod:`orchestrator.checkpoint`). With ``resume``, ``run_dir`` is an existing
+    run directory whose checkpoint the run continues from (:mod:`orchestrator.resume`).
+    ``injector`` is a fault injector for tests (:mod:`orchestrator.faults`).
     """
+    from orchestrator.checkpoint import Checkpoint
+    from orchestrator.recovery import EvaluatorSet, FaultLog
     from planning.objective import Weights
     from planning.world.arrays import build_scenario_arrays
     from planning.world.terrain import Terrain
-    from results.runinfo import utc_now, write_run_json
+    from results.runinfo import read_run_json, utc_now, write_run_json
     from results.writer import ResultsWriter
     from workers.evaluator import PoolClient, evaluator_actor_class
 
     scenario = prep.scenario
-    run_dir = _create_run_dir(prep)
-    info = _run_info(prep, run_dir)
+    if resume:
+        info = read_run_json(run_dir)
+        info.update(status="running", finished_utc=None, error=None)
+        info.setdefault("resumed_utc", []).append(utc_now())
+        info["timings"].update(prep.timings)
+    else:
+        run_dir = _create_run_dir(prep)
+        info = _run_info(prep, run_dir)
     write_run_json(run_dir, info)
     writer = ResultsWriter(run_dir)
+    checkpoint = Checkpoint(run_dir)
+    faults = FaultLog(list(info.get("faults", [])))
     try:
-        _write_scenario_copy(run_dir, scenario)
-        writer.write("distances", prep.table.rows(), part="0")
-        writer.write("assignment", prep.mtsp.assignment_rows(), part="0")
-        writer.write("mtsp_generations", prep.mtsp.generation_rows(), part="0")
+        if not resume:
+            _write_scenario_copy(run_dir, scenario)
+            writer.write("distances", prep.table.rows(), part="0")
+            writer.write("assignment", prep.mtsp.assignment_rows(), part="0")
+            writer.write("mtsp_generations", prep.mtsp.generation_rows(), part="0")
+            checkpoint.save_prepared(prep.table, prep.mtsp)
 
         t0 = time.perf_counter()
         arrays = build_scenario_arrays(scenario)
@@ -460,32 +513,41 @@ def execute(prep: Prepared, progress=None) -> RunOutcome:
             t1 = time.perf_counter()
             n_eval = prep.options.cpus or session.n_cpus()
             arrays_ref = ray.put(arrays)
-            evaluators = [evaluator_actor_class().remote(arrays_ref) for _ in range(n_eval)]
+            evaluator_cls = evaluator_actor_class()
+            warm_task = ray.put(seed_setups[0].task)
+            handles = [evaluator_cls.remote(arrays_ref) for _ in range(n_eval)]
             # the islands' processes start while the evaluators warm up; stages load into them
             island_cls = island_actor_class()
             islands = [[island_cls.remote() for _ in range(scenario.planner.islands.per_uav)]
                        for _ in seed_setups]
-            warm = ray.get([e.warm_up.remote(ray.put(seed_setups[0].task))
-                            for e in evaluators])
-            # re-aim each UAV's plan on the evaluators: seed_path.refine_plan
-            refined = ray.get([evaluators[j % n_eval].refine.remote(s.task)
-                               for j, s in enumerate(seed_setups)])
+            warm = ray.get([e.warm_up.remote(warm_task) for e in handles])
+
+            def replacement():
+                h = evaluator_cls.remote(arrays_ref)
+                return h, h.warm_up.remote(warm_task)
+
+            evaluators = EvaluatorSet(handles, replacement, PoolClient)
+            refined = checkpoint.load_setups(STAGE_SEED) if resume else None
+            if refined is None:  # re-aim each UAV's plan on the evaluators: refine_plan
+                refined = ray.get([handles[j % n_eval].refine.remote(s.task)
+                                   for j, s in enumerate(seed_setups)])
+                checkpoint.save_setups(STAGE_SEED, refined)
             seed_setups = [_seed_setup(t, s.model, weights0, scenario.planner.seed_path
                                        .population) for t, s in zip(refined, seed_setups,
                                                                    strict=True)]
-            pool = PoolClient(evaluators)
             info["timings"]["ray_start_s"] = time.perf_counter() - t1
             info["runtime"].update({"evaluators": n_eval, "address": prep.options.address
                                     or os.environ.get("RAY_ADDRESS") or "local",
                                     "evaluator_warm_up_s": max(warm)})
             progress and progress.log(f"ray: {n_eval} evaluators ready in "
                                       f"{info['timings']['ray_start_s']:.1f} s")
+            sess = _Session(prep, evaluators, writer, progress, info, checkpoint, faults,
+                            island_cls, injector, resume)
 
             seed_params = _params(scenario.planner.seed_path, _seed_operations())
             seed_best, seed_refs, islands = _run_one_stage(
-                STAGE_SEED, seed_setups, seed_params, prep, evaluators, pool, writer, progress,
-                info, STREAM_SEED, reuse=islands)
-            seed_flights = _reflown(evaluators, seed_setups, seed_refs, seed_best)
+                STAGE_SEED, seed_setups, seed_params, sess, STREAM_SEED, reuse=islands)
+            seed_flights = _reflown(evaluators.handles, seed_setups, seed_refs, seed_best)
             stages = [(STAGE_SEED, seed_setups, seed_flights, seed_best)]
 
             t2 = time.perf_counter()
@@ -494,13 +556,13 @@ def execute(prep: Prepared, progress=None) -> RunOutcome:
             info["timings"]["final_setup_s"] = time.perf_counter() - t2
             final_params = _params(scenario.planner.final, _final_operations())
             final_best, final_refs, islands = _run_one_stage(
-                STAGE_FINAL, final_setups, final_params, prep, evaluators, pool, writer,
-                progress, info, STREAM_FINAL, breeder=_final_breeder(),
-                problem_refs=[ray.put(p) for p in problems], reuse=islands)
+                STAGE_FINAL, final_setups, final_params, sess, STREAM_FINAL,
+                breeder=_final_breeder(), problem_refs=[ray.put(p) for p in problems],
+                reuse=islands)
             t2 = time.perf_counter()
-            final_flights = _reflown(evaluators, final_setups, final_refs, final_best)
+            final_flights = _reflown(evaluators.handles, final_setups, final_refs, final_best)
             stages.append((STAGE_FINAL, final_setups, final_flights, final_best))
-            for h in [*evaluators, *(h for row in islands for h in row)]:
+            for h in [*evaluators.handles, *(h for row in islands for h in row)]:
                 ray.kill(h)
 
         summaries = {}
@@ -517,6 +579,7 @@ def execute(prep: Prepared, progress=None) -> RunOutcome:
                      for k, v in best.items()},
             "summary": {st: rows for st, rows in summaries.items()},
         }
+        info["faults"] = faults.events
         info["status"] = "done"
         info["finished_utc"] = utc_now()
         write_run_json(run_dir, info)
@@ -527,6 +590,7 @@ def execute(prep: Prepared, progress=None) -> RunOutcome:
         return RunOutcome(run_dir, best, {k: v for k, v in info["runtime"].items()
                                           if isinstance(v, dict)})
     except BaseException as exc:
+        info["faults"] = faults.events
         info["status"] = "failed"
         info["error"] = f"{type(exc).__name__}: {exc}"
         info["finished_utc"] = utc_now()

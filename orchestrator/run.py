@@ -14,7 +14,8 @@ import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILURE", "EXIT_OK", "add_run_arguments", "run_command"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILURE", "EXIT_OK", "add_run_arguments", "problems_to_stderr",
+           "run_command"]
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -45,7 +46,8 @@ def _namespace(args) -> argparse.Namespace:
     return parser.parse_args(list(args))
 
 
-def _problems(source: str, problems: Sequence[str]) -> None:
+def problems_to_stderr(source: str, problems: Sequence[str]) -> None:
+    """Print ``source: N problems`` and one indented line per problem on stderr."""
     n = len(problems)
     print(f"{source}: {n} problem{'s' if n != 1 else ''}", file=sys.stderr)
     for p in problems:
@@ -55,35 +57,36 @@ def _problems(source: str, problems: Sequence[str]) -> None:
 def run_command(args) -> int:
     """Run ``uavplan run`` with parsed arguments (or an argv-like list); return the exit code."""
     from orchestrator.driver import RunOptions, execute, prepare
+    from orchestrator.faults import Injector
     from orchestrator.progress import Progress
     from planning.assignment.problem import InfeasibleAssignmentError
     from planning.world.scenario import ScenarioError
 
     ns = _namespace(args)
     if ns.cpus is not None and ns.cpus < 1:
-        _problems(ns.scenario, [f"--cpus: must be >= 1, got {ns.cpus}"])
+        problems_to_stderr(ns.scenario, [f"--cpus: must be >= 1, got {ns.cpus}"])
         return EXIT_BAD_INPUT
     options = RunOptions(scenario=ns.scenario, out=ns.out, seed=ns.seed, budget=ns.budget,
                          address=ns.address, cpus=ns.cpus)
     progress = Progress(quiet=getattr(ns, "quiet", False))
     if ns.out and (Path(ns.out) / "run.json").exists():
-        _problems(ns.scenario, [f"--out: {ns.out} already holds a run (run.json)"])
+        problems_to_stderr(ns.scenario, [f"--out: {ns.out} already holds a run (run.json)"])
         return EXIT_BAD_INPUT
     try:
         prep = prepare(options, progress, warm=True)
     except ScenarioError as exc:
-        _problems(ns.scenario, exc.problems)
+        problems_to_stderr(ns.scenario, exc.problems)
         return EXIT_BAD_INPUT
     except InfeasibleAssignmentError as exc:
-        _problems(ns.scenario, [f"assignment: {exc}"])
+        problems_to_stderr(ns.scenario, [f"assignment: {exc}"])
         return EXIT_BAD_INPUT
     except ValueError as exc:
-        _problems(ns.scenario, [str(exc)])
+        problems_to_stderr(ns.scenario, [str(exc)])
         return EXIT_BAD_INPUT
     try:
-        outcome = execute(prep, progress)
+        outcome = execute(prep, progress, injector=Injector.from_env())
     except FileExistsError as exc:
-        _problems(ns.scenario, [str(exc)])
+        problems_to_stderr(ns.scenario, [str(exc)])
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         raise

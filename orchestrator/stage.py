@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -63,13 +63,22 @@ class UavSetup:
 
 @dataclass
 class UavStage:
-    """One UAV's GA stage on the driver side."""
+    """One UAV's GA stage on the driver side.
+
+    ``states`` are the islands' states at the start of the running epoch (the last
+    checkpoint): what a failed epoch restarts from. ``load_args`` are the arguments of
+    :meth:`workers.island.IslandRunner.load` after the state (a replacement island gets them).
+    """
 
     setup: UavSetup
     params: ga.GaParams
     islands: list  # actor handles
+    states: list = field(default_factory=list)
+    load_args: tuple = ()
+    epoch: int = 0  # the running epoch
     stopped: bool = False
     generation: int = -1
+    retries: int = 0
 
     @property
     def uav_id(self) -> str:
@@ -81,14 +90,16 @@ def start_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, cfg, po
                 task_refs: list, streams: list[list[np.random.Generator]], island_cls,
                 breeder: ga.Breeder = ga.classical_breeder,
                 problem_refs: list | None = None,
-                reuse: list[list] | None = None) -> list[UavStage]:
+                reuse: list[list] | None = None,
+                restored: dict | None = None) -> list[UavStage]:
     """Start (or load) ``cfg.islands.per_uav`` island actors per UAV for ``stage``.
 
     ``task_refs[j]`` is the object-store ref of ``setups[j].task`` (wrapped so it travels by
     reference); ``problem_refs[j]``, if given, replaces ``setups[j].problem`` in the actor's
     arguments (a ref Ray resolves once, when the island receives it). ``reuse[j]``, if given,
     are running island actors of UAV ``j`` (the previous stage's) that load this stage
-    instead of new ones starting.
+    instead of new ones starting. ``restored[uav_id]``, if given, is the UAV's
+    :class:`~orchestrator.checkpoint.EpochCheckpoint` to continue from (``uavplan resume``).
     """
     import ray
 
@@ -97,19 +108,27 @@ def start_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, cfg, po
     out, loading = [], []
     for j, s in enumerate(setups):
         problem = s.problem if problem_refs is None else problem_refs[j]
+        load_args = (params, s.model, problem, pool, TaskHandle(task_refs[j]),
+                     cfg.weights.adapt_every, params.elites, breeder)
+        ckpt = (restored or {}).get(s.uav_id)
+        if ckpt is not None:
+            states = list(ckpt.states)
+        else:
+            states = [ga.new_state(stage, s.uav_id, i, s.population(streams[j][i]), s.weights0,
+                                   streams[j][i]) for i in range(cfg.islands.per_uav)]
         handles = []
-        for i in range(cfg.islands.per_uav):
-            rng = streams[j][i]
-            state = ga.new_state(stage, s.uav_id, i, s.population(rng), s.weights0, rng)
-            args = (state, params, s.model, problem, pool, TaskHandle(task_refs[j]),
-                    cfg.weights.adapt_every, params.elites, breeder)
+        for i, state in enumerate(states):
             if reuse is not None:
                 h = reuse[j][i]
-                loading.append(h.load.remote(*args))
+                loading.append(h.load.remote(state, *load_args))
             else:
-                h = island_cls.remote(*args)
+                h = island_cls.remote(state, *load_args)
             handles.append(h)
-        out.append(UavStage(s, params, handles))
+        u = UavStage(s, params, handles, [st.copy() for st in states], load_args)
+        if ckpt is not None:
+            u.epoch, u.stopped = ckpt.epoch + 1, ckpt.stopped
+            u.generation = min(st.generation for st in states)
+        out.append(u)
     ray.get(loading)
     return out
 
@@ -163,20 +182,101 @@ def _progress_row(u: UavStage, rep) -> dict:
     return row
 
 
-def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
-              n_evaluators: int) -> dict[str, float]:
-    """Epoch loop of one GA stage over every UAV (module docstring); runtime figures."""
+def _launch(u: UavStage, generations: int) -> list:
+    """Start the UAV's next epoch on its islands; the refs of their reports."""
+    return [h.run_epoch.remote(generations) for h in u.islands]
+
+
+def _migrate_and_continue(u: UavStage, islands_cfg, sources: list, generations: int):
+    """After an epoch: migration, the next epoch (unless stopped), the states' refs.
+
+    The islands' states are asked for between the migration and the next epoch (an actor runs
+    a caller's calls in order), so they are the start of the next epoch: what the checkpoint
+    holds.
+    """
     import ray
 
+    if not u.stopped and islands_cfg.migrants > 0 and len(u.islands) > 1:
+        out = ray.get([h.emigrants.remote(islands_cfg.migrants) for h in u.islands])
+        ray.get([h.immigrate.remote(*[out[i] for i in sources[j]])
+                 for j, h in enumerate(u.islands)])
+    state_refs = [h.get_state.remote() for h in u.islands]
+    return (None if u.stopped else _launch(u, generations)), state_refs
+
+
+def _restore(u: UavStage, island_cls, exc: BaseException, faults) -> None:
+    """Put every island of ``u`` back at the start of its epoch (fresh actors where dead)."""
+    import ray
+
+    from workers.evaluator import actor_id
+
+    u.retries += 1
+    ok = []
+    for ref in [h.ping.remote() for h in u.islands]:
+        try:
+            ok.append(bool(ray.get(ref, timeout=60)))
+        except Exception:  # dead (or hung): replace it
+            ok.append(False)
+    loading = []
+    for i, h in enumerate(u.islands):
+        if not ok[i]:
+            if faults is not None:
+                faults.add("island_replaced", stage=u.states[i].stage, uav=u.uav_id,
+                           island=i, actor=actor_id(h))
+            ray.kill(h, no_restart=True)
+            h = u.islands[i] = island_cls.remote()
+        loading.append(h.load.remote(u.states[i].copy(), *u.load_args))
+    ray.get(loading)
+    if faults is not None:
+        faults.add("epoch_retried", stage=u.states[0].stage, uav=u.uav_id, epoch=u.epoch,
+                   error=f"{type(exc).__name__}: {str(exc)[:200]}")
+
+
+def _share_pool(uavs: list[UavStage], evaluators) -> None:
+    """Every island (and every future replacement) uses the evaluator set's live pool."""
+    pool = evaluators.client()
+    for v in uavs:
+        v.load_args = (*v.load_args[:3], pool, *v.load_args[4:])
+        for h in v.islands:
+            h.set_pool.remote(pool)
+
+
+def _recover(u: UavStage, uavs: list[UavStage], evaluators, island_cls, exc, faults) -> None:
+    """After a lost actor: the evaluators checked (and replaced), ``u``'s epoch restored."""
+    evaluators.check(faults)
+    _share_pool(uavs, evaluators)
+    _restore(u, island_cls, exc, faults)
+
+
+def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
+              evaluators, *, checkpoint=None, faults=None, island_cls=None,
+              injector=None) -> dict[str, float]:
+    """Epoch loop of one GA stage over every UAV (module docstring); runtime figures.
+
+    ``evaluators`` is the run's :class:`~orchestrator.recovery.EvaluatorSet`. With
+    ``checkpoint`` (:class:`~orchestrator.checkpoint.Checkpoint`) every UAV epoch is
+    checkpointed after its table parts; a UAV epoch that fails because an actor, a worker or
+    a node was lost is run again from its start (:mod:`orchestrator.recovery`), events going
+    to ``faults``. ``injector(stage, uav_stage, evaluators)``, if given, is called after every
+    epoch launch (fault-injection tests).
+    """
+    import ray
+
+    from orchestrator.recovery import MAX_RETRIES, is_fault
+
     t0 = time.perf_counter()
+    ck0 = checkpoint.seconds if checkpoint is not None else 0.0
+    n_evaluators = len(evaluators.handles)
     busy = cpu = 0.0
     evals = 0
     sources = {u.uav_id: migration_sources(islands_cfg.topology, len(u.islands)) for u in uavs}
     gens_per_epoch = islands_cfg.migration_interval
-    epoch = {u.uav_id: 0 for u in uavs}
     latest: dict[tuple[str, int], dict] = {}
-    pending = {u.uav_id: [h.run_epoch.remote(gens_per_epoch) for h in u.islands] for u in uavs}
     by_id = {u.uav_id: u for u in uavs}
+    pending = {u.uav_id: _launch(u, gens_per_epoch) for u in uavs if not u.stopped}
+    for u in uavs:
+        if injector is not None and u.uav_id in pending:
+            injector(stage, u, evaluators)
     ready: set = set()
     while pending:
         waiting = [r for refs in pending.values() for r in refs if r not in ready]
@@ -185,10 +285,24 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
             ready.update(done)
             done, _ = ray.wait(waiting, num_returns=len(waiting), timeout=0)
             ready.update(done)
+        if evaluators.ready(faults):  # replacements warmed up: every island gets them
+            _share_pool(uavs, evaluators)
         for uav_id in [k for k, refs in pending.items() if all(r in ready for r in refs)]:
-            ready.difference_update(pending[uav_id])
+            refs = pending.pop(uav_id)
+            ready.difference_update(refs)
             u = by_id[uav_id]
-            reports = ray.get(pending.pop(uav_id))
+            try:
+                reports = ray.get(refs)
+                u.generation = min(rep.generation for rep in reports)
+                u.stopped = all(rep.stopped for rep in reports)
+                following, state_refs = _migrate_and_continue(u, islands_cfg, sources[uav_id],
+                                                              gens_per_epoch)
+            except Exception as exc:
+                if not is_fault(exc) or u.retries >= MAX_RETRIES:
+                    raise
+                _recover(u, uavs, evaluators, island_cls, exc, faults)
+                pending[uav_id] = _launch(u, gens_per_epoch)
+                continue
             rows, elite_rows, op_rows, shown = [], [], [], []
             for rep in reports:
                 rows += _generation_rows(stage, uav_id, rep.records)
@@ -197,22 +311,31 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                 busy += rep.eval_s
                 cpu += rep.eval_cpu_s
                 evals += rep.evaluations
+                evaluators.replace(rep.dead_evaluators, faults)
                 row = _progress_row(u, rep)
                 latest[(uav_id, rep.island)] = row
                 shown.append(row)
-            u.generation = min(rep.generation for rep in reports)
-            u.stopped = all(rep.stopped for rep in reports)
-            if not u.stopped:  # keep the islands busy first, write afterwards
-                if islands_cfg.migrants > 0 and len(u.islands) > 1:
-                    out = [h.emigrants.remote(islands_cfg.migrants) for h in u.islands]
-                    ray.get([h.immigrate.remote(*[out[i] for i in sources[uav_id][j]])
-                             for j, h in enumerate(u.islands)])
-                pending[uav_id] = [h.run_epoch.remote(gens_per_epoch) for h in u.islands]
-            part = f"e{epoch[uav_id]:05d}"
+            part = f"e{u.epoch:05d}"
             writer.write("generations", rows, part=part)
             writer.write("elites", elite_rows, part=part)
             writer.write("operators", op_rows, part=f"{uav_id}-{part}")
-            epoch[uav_id] += 1
+            t_ck = time.perf_counter()
+            try:
+                states = ray.get(state_refs)
+            except Exception as exc:
+                if not is_fault(exc) or u.retries >= MAX_RETRIES:
+                    raise
+                _recover(u, uavs, evaluators, island_cls, exc, faults)  # parts rewritten
+                pending[uav_id] = _launch(u, gens_per_epoch)
+                continue
+            if checkpoint is not None:  # its cost: fetching the states and writing them
+                checkpoint.seconds += time.perf_counter() - t_ck
+                checkpoint.save_epoch(stage, uav_id, u.epoch, states, u.stopped)
+            u.states, u.epoch, u.retries = states, u.epoch + 1, 0
+            if following is not None:
+                pending[uav_id] = following
+                if injector is not None:
+                    injector(stage, u, evaluators)
             if progress:
                 wall = time.perf_counter() - t0
                 left = sum(v.params.max_generations - max(v.generation, 0)
@@ -224,9 +347,11 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
     wall = time.perf_counter() - t0
     return {"wall_s": wall, "eval_busy_s": busy, "eval_cpu_s": cpu,
             "contention_s": max(0.0, busy - cpu), "evaluations": evals,
-            "epochs": max(epoch.values()), "evals_per_s": evals / max(wall, 1e-9),
+            "epochs": max(u.epoch for u in uavs) if uavs else 0,
+            "evals_per_s": evals / max(wall, 1e-9),
             "utilization": busy / max(wall * n_evaluators, 1e-9),
-            "cpu_utilization": cpu / max(wall * n_evaluators, 1e-9)}
+            "cpu_utilization": cpu / max(wall * n_evaluators, 1e-9),
+            "checkpoint_s": checkpoint.seconds - ck0 if checkpoint is not None else 0.0}
 
 
 def best_of(u: UavStage) -> dict:

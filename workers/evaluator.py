@@ -26,7 +26,8 @@ import numpy as np
 from planning.paths.ga import Evaluations
 from planning.paths.tasks import EvalResources, build_resources, refine_seed_task
 
-__all__ = ["Evaluator", "LocalPool", "PoolClient", "TaskHandle", "evaluator_actor_class"]
+__all__ = ["Evaluator", "LocalPool", "PoolClient", "TaskHandle", "actor_id",
+           "evaluator_actor_class"]
 
 
 class Evaluator:
@@ -116,6 +117,12 @@ def _unwrap(task):
 class PoolClient:
     """An island's handle on the evaluator pool (picklable: it holds actor handles).
 
+    A chunk whose evaluator died (its actor or its node) is sent again to the next live
+    evaluator, so a dead evaluator never blocks or fails a batch while one is left; the dead
+    ones are remembered (:attr:`dead`) and reported to the driver, which replaces them
+    (:mod:`orchestrator.recovery`). Any evaluator gives the same result for a chunk, so a
+    retried batch is the batch an uninterrupted run would have got.
+
     Parameters
     ----------
     handles : list of ray.actor.ActorHandle
@@ -127,17 +134,48 @@ class PoolClient:
     def __init__(self, handles: list, chunks_per_evaluator: int = 1):
         self.handles = list(handles)
         self.chunks_per_evaluator = chunks_per_evaluator
+        self.dead: set[str] = set()  # actor ids found dead
+
+    def _live(self) -> list:
+        live = [h for h in self.handles if actor_id(h) not in self.dead]
+        if not live:
+            raise RuntimeError("every evaluator of the pool died")
+        return live
 
     def evaluate(self, task, genomes: np.ndarray, offset: int = 0) -> Evaluations:
         """Evaluate ``genomes`` on the pool; results in input order."""
         import ray
+        from ray.exceptions import RayActorError
 
-        n = len(self.handles)
-        refs = [
-            self.handles[(offset + i) % n].evaluate.remote(_unwrap(task), genomes[sl])
-            for i, sl in enumerate(_chunks(len(genomes), n * self.chunks_per_evaluator))
-        ]
-        return Evaluations.concat(ray.get(refs))
+        live = self._live()
+        n = len(live)
+        slices = _chunks(len(genomes), n * self.chunks_per_evaluator)
+        t = _unwrap(task)
+        jobs = [(live[(offset + i) % n], sl) for i, sl in enumerate(slices)]
+        refs = [h.evaluate.remote(t, genomes[sl]) for h, sl in jobs]
+        parts: list = [None] * len(refs)
+        todo = list(range(len(refs)))
+        while todo:
+            again = []
+            for i in todo:
+                try:
+                    parts[i] = ray.get(refs[i])
+                except RayActorError:
+                    self.dead.add(actor_id(jobs[i][0]))
+                    again.append(i)
+            if again:
+                live = self._live()
+                for k, i in enumerate(again):
+                    h = live[(offset + i + k) % len(live)]
+                    jobs[i] = (h, jobs[i][1])
+                    refs[i] = h.evaluate.remote(t, genomes[jobs[i][1]])
+            todo = again
+        return Evaluations.concat(parts)
+
+
+def actor_id(handle) -> str:
+    """The id (hex) of an actor handle: how pool clients and the driver name an evaluator."""
+    return handle._actor_id.hex()
 
 
 class LocalPool:

@@ -56,6 +56,9 @@ class EpochReport:
         Evaluator CPU seconds (thread time) spent on them.
     evaluations : int
         Evaluations requested during the epoch.
+    dead_evaluators : list of str
+        Actor ids of evaluators the island's pool client found dead (it retried their chunks
+        elsewhere); the driver replaces them.
     """
 
     island: int
@@ -69,6 +72,7 @@ class EpochReport:
     eval_s: float = 0.0
     eval_cpu_s: float = 0.0
     evaluations: int = 0
+    dead_evaluators: list = field(default_factory=list)
 
 
 class IslandRunner:
@@ -163,6 +167,7 @@ class IslandRunner:
         report.eval_s = self._eval_s
         report.eval_cpu_s = self._eval_cpu_s
         report.evaluations = self.state.evaluations - evals0
+        report.dead_evaluators = sorted(getattr(self.pool, "dead", ()))
         return report
 
     def emigrants(self, k: int) -> ga.Migrants:
@@ -184,6 +189,10 @@ class IslandRunner:
     def set_state(self, state: ga.IslandState) -> None:
         """Restore the island from a checkpointed state."""
         self.state = state
+
+    def set_pool(self, pool) -> None:
+        """Use another evaluator pool from the next batch on (dead evaluators replaced)."""
+        self.pool = pool
 
     def ping(self) -> bool:
         """Liveness check (the driver waits for every island before the GA clock starts)."""

@@ -1,0 +1,148 @@
+"""Surviving what clusters do: dead island and evaluator actors, lost nodes (SPEC §8).
+
+Two layers:
+
+- **Evaluators.** An island's :class:`~workers.evaluator.PoolClient` sends a chunk whose
+  evaluator died to a live one, so a batch never fails while one evaluator is left. The
+  islands report the dead ones with each epoch; :class:`EvaluatorSet` starts replacements
+  (warming each up in the background — on a cluster that lost a node there may be no CPU
+  for one, and the run goes on with fewer) and hands the islands the new pool once a
+  replacement is ready.
+- **Islands.** If anything of a UAV's epoch fails — an island's epoch, its migration, the
+  checkpoint read — the driver restores every island of that UAV from the states it holds
+  for the start of the epoch (the last checkpoint), in a fresh actor where the old one died,
+  and runs the epoch again. Islands are deterministic given their states, so the repeated
+  epoch is the one an uninterrupted run would have run, and its table rows are written once
+  (only a completed epoch is written). A UAV whose epoch fails :data:`MAX_RETRIES` times in a
+  row stops the run (``uavplan resume`` can continue it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from workers.evaluator import actor_id
+
+__all__ = ["MAX_RETRIES", "EvaluatorSet", "FaultLog", "is_fault"]
+
+#: Consecutive failed attempts of one UAV epoch before the run gives up.
+MAX_RETRIES = 3
+
+
+def is_fault(exc: BaseException) -> bool:
+    """Whether ``exc`` is a lost actor, worker, node or object (not a bug in a task)."""
+    from ray import exceptions as rx
+
+    lost = (rx.RayActorError, rx.WorkerCrashedError, rx.ObjectLostError, rx.NodeDiedError)
+    if isinstance(exc, lost):
+        return True
+    if isinstance(exc, rx.RayTaskError):
+        cause = getattr(exc, "cause", None)
+        if isinstance(cause, lost):
+            return True
+        return isinstance(cause, RuntimeError) and "every evaluator" in str(cause)
+    return False
+
+
+@dataclass
+class FaultLog:
+    """What went wrong and what was done about it (``run.json``'s ``faults``)."""
+
+    events: list = field(default_factory=list)
+
+    def add(self, kind: str, **details: Any) -> None:
+        """Record one event (``kind``: ``epoch_retried``, ``evaluator_replaced``...)."""
+        from results.runinfo import utc_now
+
+        self.events.append({"event": kind, "utc": utc_now(), **details})
+
+    def count(self, kind: str) -> int:
+        """How many events of ``kind``."""
+        return sum(e["event"] == kind for e in self.events)
+
+
+class EvaluatorSet:
+    """The driver's evaluator actors and their replacements.
+
+    Parameters
+    ----------
+    handles : list
+        The running evaluator actors.
+    make : callable
+        ``make() -> (handle, warm-up ref)``: start one replacement.
+    pool_client : callable
+        ``pool_client(handles) -> PoolClient``.
+    """
+
+    def __init__(self, handles: list, make, pool_client):
+        self.handles = list(handles)
+        self._make = make
+        self._pool_client = pool_client
+        self._starting: list[tuple[Any, Any]] = []  # (handle, warm-up ref)
+        self._dead: set[str] = set()
+
+    def client(self):
+        """A pool client over the live evaluators."""
+        return self._pool_client(self.handles)
+
+    def replace(self, dead_ids, log: FaultLog | None = None) -> None:
+        """Drop the evaluators with ids ``dead_ids`` and start one replacement for each."""
+        new = [i for i in dead_ids if i not in self._dead]
+        for i in new:
+            self._dead.add(i)
+            self.handles = [h for h in self.handles if actor_id(h) != i]
+            self._starting.append(self._make())
+            if log is not None:
+                log.add("evaluator_lost", actor=i)
+
+    def check(self, log: FaultLog | None = None, timeout_s: float = 60.0) -> None:
+        """Ping every evaluator; replace the dead; wait for a replacement if none is left.
+
+        A busy evaluator answers after its current batches (a timeout counts as alive).
+        """
+        import ray
+        from ray.exceptions import GetTimeoutError, RayActorError
+
+        dead = []
+        for h, ref in [(h, h.ping.remote()) for h in self.handles]:
+            try:
+                ray.get(ref, timeout=timeout_s)
+            except GetTimeoutError:
+                pass
+            except RayActorError:
+                dead.append(actor_id(h))
+        self.replace(dead, log)
+        if not self.handles:
+            self.ready(log, wait_s=max(timeout_s, 300.0))
+        if not self.handles:
+            raise RuntimeError("every evaluator died and none could be started again")
+
+    def ready(self, log: FaultLog | None = None, wait_s: float = 0.0) -> bool:
+        """Take in the replacements that finished warming up; whether the pool changed.
+
+        With ``wait_s`` > 0, wait up to that long for the first one.
+        """
+        import ray
+
+        if not self._starting:
+            return False
+        refs = [r for _, r in self._starting]
+        done, _ = ray.wait(refs, num_returns=1 if wait_s > 0 else len(refs), timeout=wait_s)
+        if wait_s > 0:
+            done, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
+        changed = False
+        for h, r in list(self._starting):
+            if r in done:
+                self._starting.remove((h, r))
+                try:
+                    ray.get(r)
+                except Exception as exc:  # a replacement that failed: drop it
+                    if log is not None:
+                        log.add("evaluator_replacement_failed", error=repr(exc))
+                    continue
+                self.handles.append(h)
+                changed = True
+                if log is not None:
+                    log.add("evaluator_replaced", actor=actor_id(h))
+        return changed

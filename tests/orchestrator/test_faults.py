@@ -1,0 +1,147 @@
+"""Faults survived (SPEC §8): dead island and evaluator actors, a killed driver, damaged files.
+
+Every faulty run must end with the tables and plan of an uninterrupted run of the same seed:
+the same generations (every one exactly once), elites, operator counts, paths and summary.
+"""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+import results
+from orchestrator.faults import ENV, parse_faults
+from orchestrator.resume import resume_command
+from orchestrator.run import EXIT_BAD_INPUT, EXIT_OK, run_command
+
+pytestmark = [pytest.mark.ray, pytest.mark.slow]
+
+ROOT = Path(__file__).resolve().parents[2]
+_KEYS = {"generations": ["stage", "uav_id", "island", "generation"],
+         "elites": ["stage", "uav_id", "island", "generation", "rank"],
+         "operators": ["stage", "uav_id", "island", "generation", "operator"],
+         "summary": ["stage", "uav_id"], "paths": ["stage", "uav_id", "t_s"]}
+
+
+@pytest.fixture(scope="module")
+def scenario(tmp_path_factory):
+    data = yaml.safe_load((ROOT / "scenarios" / "tiny.yaml").read_text())
+    data["planner"]["mtsp"].update(population=20, max_generations=40, same_result_limit=20)
+    data["planner"]["seed_path"].update(population=8, max_generations=4, same_result_limit=10)
+    data["planner"]["final"].update(population=8, max_generations=6, same_result_limit=10)
+    data["planner"]["islands"].update(per_uav=2, migration_interval=2, migrants=2)
+    path = tmp_path_factory.mktemp("scn") / "faults.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+@pytest.fixture(scope="module")
+def reference(ray_session, scenario, tmp_path_factory):
+    out = tmp_path_factory.mktemp("ref") / "run"
+    assert run_command([str(scenario), "--out", str(out), "--cpus", "2", "--quiet"]) == EXIT_OK
+    return out
+
+
+def assert_same_run(a, b):
+    """The tables of two runs agree (``wall_s`` aside) and no row is doubled or missing."""
+    for table, keys in _KEYS.items():
+        x, y = results.load(a, table), results.load(b, table)
+        assert not y.duplicated(subset=keys).any(), table
+        x = x.drop(columns=["wall_s"], errors="ignore").reset_index(drop=True)
+        y = y.drop(columns=["wall_s"], errors="ignore").reset_index(drop=True)
+        pd.testing.assert_frame_equal(x, y, obj=table)
+    ba, bb = results.read_run_json(a)["result"], results.read_run_json(b)["result"]
+    assert ba["best"] == bb["best"] and ba["team_info"] == bb["team_info"]
+
+
+def test_fault_specs():
+    got = parse_faults("island@seed:1, evaluator@final:0,driver@seed:2")
+    assert [(f.kind, f.stage, f.epoch) for f in got] == [
+        ("island", "seed", 1), ("evaluator", "final", 0), ("driver", "seed", 2)]
+    with pytest.raises(ValueError, match="kind@stage:epoch"):
+        parse_faults("node@seed:1")
+
+
+def test_dead_islands_and_evaluators_change_nothing(ray_session, scenario, reference,
+                                                    tmp_path, monkeypatch):
+    monkeypatch.setenv(ENV, "island@seed:1,evaluator@seed:1,evaluator@final:1,island@final:2")
+    out = tmp_path / "run"
+    assert run_command([str(scenario), "--out", str(out), "--cpus", "2", "--quiet"]) == EXIT_OK
+    assert_same_run(reference, out)
+    events = [e["event"] for e in results.read_run_json(out)["faults"]]
+    # two island epochs re-run; an evaluator lost before its replacement is ready can cost
+    # one more (the pool waits for the replacement)
+    assert events.count("island_replaced") == 2 and events.count("epoch_retried") >= 2
+    assert events.count("evaluator_lost") == 2 and events.count("evaluator_replaced") >= 1
+
+
+@pytest.fixture(scope="module")
+def killed(scenario, tmp_path_factory):
+    """A run whose driver was SIGKILLed in the final stage (its own local Ray)."""
+    out = tmp_path_factory.mktemp("killed") / "run"
+    env = dict(os.environ, **{ENV: "driver@final:2"})
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(scenario),
+                           "--out", str(out), "--cpus", "2", "--quiet"], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr[-2000:]
+    assert results.read_run_json(out)["status"] == "running"
+    return out
+
+
+def _copy(run, tmp_path):
+    dest = tmp_path / "run"
+    shutil.copytree(run, dest)
+    return dest
+
+
+def test_a_killed_driver_resumes_to_the_same_result(ray_session, reference, killed, tmp_path):
+    run = _copy(killed, tmp_path)
+    assert resume_command([str(run), "--quiet"]) == EXIT_OK
+    assert_same_run(reference, run)
+    info = results.read_run_json(run)
+    assert info["status"] == "done" and len(info["resumed_utc"]) == 1
+    assert info["runtime"]["seed"]["resumed"] == "stage already done"
+
+
+@pytest.mark.parametrize("damage", ["newest_part", "newest_checkpoint"])
+def test_resume_recovers_from_a_damaged_file(ray_session, reference, killed, tmp_path, damage):
+    run = _copy(killed, tmp_path)
+    if damage == "newest_part":
+        parts = sorted((run / "tables" / "generations" / "stage=final").rglob("part-*.parquet"))
+        victim = max(parts, key=lambda p: (p.name, str(p)))
+    else:
+        victim = max((run / "checkpoint" / "final").rglob("e*.ckpt"), key=lambda p: p.name)
+    victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 2])
+    assert resume_command([str(run), "--quiet"]) == EXIT_OK
+    assert_same_run(reference, run)
+    resumed = [e for e in results.read_run_json(run)["faults"] if e["event"] == "resumed"
+               and e["stage"] == "final"]
+    assert any(e["skipped"] for e in resumed)  # the damaged epoch was not trusted
+
+
+def test_resume_refuses_what_it_cannot_continue(reference, killed, tmp_path, capsys):
+    assert resume_command([str(reference)]) == EXIT_BAD_INPUT
+    assert "the run is complete" in capsys.readouterr().err
+    assert resume_command([str(tmp_path / "nothing")]) == EXIT_BAD_INPUT
+    assert "no run.json" in capsys.readouterr().err
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "run.json").write_text(json.dumps({"hello": "world"}))
+    assert resume_command([str(foreign)]) == EXIT_BAD_INPUT
+    assert "not a uavplan run" in capsys.readouterr().err
+    changed = _copy(killed, tmp_path / "changed")
+    edited = tmp_path / "edited.yaml"
+    edited.write_text((changed / "scenario.yaml").read_text() + "\n# edited\n")
+    info = results.read_run_json(changed)
+    info["scenario"]["source"] = str(edited)
+    (changed / "run.json").write_text(json.dumps(info))
+    assert resume_command([str(changed)]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "scenario file changed" in err and "Traceback" not in err
