@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from planning.world import geometry
 from planning.world.scenario import Region, Roi, Scenario
 
 __all__ = ["RegionRasters", "label_grid", "penalty_base", "rasterize", "taxicab_depth"]
@@ -77,7 +76,8 @@ class RegionRasters:
 def label_grid(roi: Roi, regions: tuple[Region, ...]) -> np.ndarray:
     """Label each cell with the index of the region containing its centre (``-1`` if none).
 
-    Only the cells inside each polygon's bounding box are tested.
+    Only the cells inside each polygon's bounding box are tested, a row at a time
+    (:func:`_inside_rows`).
     """
     rows, cols = roi.shape
     c = roi.cell_ft
@@ -88,10 +88,31 @@ def label_grid(roi: Roi, regions: tuple[Region, ...]) -> np.ndarray:
         i0, i1 = max(0, int(np.floor(lo[1] / c - 0.5))), min(rows, int(np.ceil(hi[1] / c + 0.5)))
         if j1 <= j0 or i1 <= i0:
             continue
-        east, north = np.meshgrid((np.arange(j0, j1) + 0.5) * c, (np.arange(i0, i1) + 0.5) * c)
-        inside = geometry.points_in_polygon(east, north, region.polygon)
+        east, north = (np.arange(j0, j1) + 0.5) * c, (np.arange(i0, i1) + 0.5) * c
+        inside = _inside_rows(region.polygon, east, north)
         labels[i0:i1, j0:j1][inside] = k
     return labels
+
+
+def _inside_rows(poly: np.ndarray, east: np.ndarray, north: np.ndarray) -> np.ndarray:
+    """:func:`planning.world.geometry.points_in_polygon` on the grid ``north x east``.
+
+    The same even-odd rule with the same arithmetic, so the same cells, but by scanline: for
+    each row the edges it straddles give their crossing eastings once, sorted, and a cell is
+    inside when an odd number of them lie east of it. That costs (rows x edges) instead of
+    (cells x edges): a 5,000-vertex region over 90,000 cells takes milliseconds, not seconds.
+    """
+    e0, n0 = poly[:, 0], poly[:, 1]
+    e1, n1 = np.roll(e0, -1), np.roll(n0, -1)
+    inside = np.zeros((len(north), len(east)), dtype=bool)
+    for i, y in enumerate(north):
+        s = (n0 > y) != (n1 > y)  # never true for a horizontal edge
+        if not s.any():
+            continue
+        crossings = np.sort(e0[s] + (y - n0[s]) * (e1[s] - e0[s]) / (n1[s] - n0[s]))
+        east_of = len(crossings) - np.searchsorted(crossings, east, side="right")
+        inside[i] = east_of % 2 == 1
+    return inside
 
 
 def taxicab_depth(mask: np.ndarray) -> np.ndarray:

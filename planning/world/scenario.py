@@ -7,6 +7,9 @@ components at once (regions inside the ROI, no overlaps, start/final outside eve
 Reading YAML and prefixing paths is the loader's job (:mod:`scenarios.loader`); checks that need
 the terrain or the flight model live in :mod:`scenarios.validate`.
 
+Every number must be finite (``.inf`` only where a field says so: ``max_path_length_ft``),
+and sizes are bounded by the ``MAX_*`` limits below, checked before any expensive work.
+
 Units follow SPEC §2: feet, seconds, radians (degrees only where a YAML key says ``_deg``).
 """
 
@@ -24,6 +27,13 @@ import numpy as np
 from planning.world import geometry
 
 __all__ = [
+    "EDGE_PAIRS_PER_VERTEX",
+    "MAX_MISSION_TIME_S",
+    "MAX_POLYGON_VERTICES",
+    "MAX_REGIONS",
+    "MAX_ROI_CELLS",
+    "MAX_TOTAL_VERTICES",
+    "MAX_UAVS",
     "AircraftSpec",
     "FinalSettings",
     "IslandSettings",
@@ -40,6 +50,36 @@ __all__ = [
     "Uav",
     "WeightSettings",
 ]
+
+
+# --------------------------------------------------------------------------- size limits
+# Far above any real scenario, low enough that validation stays fast and a run fits in memory.
+# The loader also enforces the counts on the YAML event stream, before anything is built.
+
+#: Vertices of one region polygon. The paper's have 5-10; an outline traced from a map at
+#: survey resolution has hundreds to a few thousand.
+MAX_POLYGON_VERTICES = 10_000
+#: Vertices of all regions together: bounds parsing (about 1 s for 100,000 here) and the
+#: overlap checks, and keeps the FR edges the distances and operators scan manageable.
+MAX_TOTAL_VERTICES = 100_000
+#: Desired plus forbidden regions. The overlap check visits every pair whose bounding boxes
+#: meet and the mTSP assigns every DR; the paper has 27.
+MAX_REGIONS = 500
+#: UAVs: each gets ``planner.islands.per_uav`` Ray actors; the paper flies 3.
+MAX_UAVS = 100
+#: ROI cells. The planner keeps 28 bytes a cell (:mod:`planning.world.arrays`: heights and FR
+#: penalty float64, DR and FR labels and the DR-cell index int32) plus about as much again
+#: while building them, and diamond-square works on the next ``(2**n + 1)``-square grid: at
+#: 16e6 cells (4000 x 4000) that is about 1.2 GB at peak. The paper's ROIs have 1e6.
+MAX_ROI_CELLS = 16_000_000
+#: Mission time: one heading gene per second (§5.1) and every evaluation simulates all of it;
+#: 24 h is 48 times the paper's 1800 s.
+MAX_MISSION_TIME_S = 86_400.0
+#: Candidate edge pairs per vertex the crossing checks may compare (a
+#: :class:`~planning.world.geometry.EdgePairBudget`): a real outline needs a few, so this only
+#: refuses contrived ones (thousands of long parallel edges), whose check would take minutes.
+#: Any polygon of up to 1,001 vertices fits whatever its shape.
+EDGE_PAIRS_PER_VERTEX = 500
 
 
 class ScenarioError(ValueError):
@@ -69,6 +109,20 @@ def _join(prefix: str, problem: str) -> str:
 class _Problems(list):
     """Collects problems during ``__post_init__`` and raises them together."""
 
+    @classmethod
+    def finite(cls, obj) -> _Problems:
+        """Start collecting for component ``obj``, first refusing NaN and infinite numbers.
+
+        Raises
+        ------
+        ScenarioError
+            At once, naming every non-finite number in ``obj``'s own fields (later checks
+            would only repeat them in other words).
+        """
+        problems = cls(_non_finite(obj))
+        problems.raise_if_any()
+        return problems
+
     def check(self, ok: bool, path: str, message: str) -> None:
         if not ok:
             self.append(f"{path}: {message}")
@@ -81,6 +135,32 @@ class _Problems(list):
     def raise_if_any(self) -> None:
         if self:
             raise ScenarioError(list(self))
+
+
+def _non_finite(obj) -> list[str]:
+    """``"key: must be a finite number, got nan"`` for each NaN or infinity in ``obj``'s fields.
+
+    Looks at float fields and tuples of floats (with the element index); ints are always
+    finite, nested components check themselves. A field with metadata ``inf=True`` may be
+    ``+inf`` (no limit).
+    """
+    problems = []
+    for f in dataclasses.fields(obj):
+        key = f.metadata.get("yaml", f.name)
+        allow_inf = f.metadata.get("inf", False)
+        for suffix, value in _floats(getattr(obj, f.name)):
+            if math.isnan(value) or (math.isinf(value) and not (allow_inf and value > 0)):
+                what = "a number (or .inf: no limit)" if allow_inf else "a finite number"
+                problems.append(f"{key}{suffix}: must be {what}, got {value}")
+    return problems
+
+
+def _floats(value) -> list[tuple[str, float]]:
+    if isinstance(value, float):
+        return [("", value)]
+    if isinstance(value, tuple):
+        return [(f"[{i}]", v) for i, v in enumerate(value) if isinstance(v, float)]
+    return []
 
 
 def _yaml(name: str, **extra) -> dict:
@@ -98,7 +178,8 @@ class Roi:
     Raises
     ------
     ScenarioError
-        If a size is not positive or the sides are not whole multiples of ``cell_ft``.
+        If a size is not finite and positive, the grid has more than :data:`MAX_ROI_CELLS`
+        cells, or the sides are not whole multiples of ``cell_ft``.
     """
 
     width_ft: float
@@ -106,17 +187,24 @@ class Roi:
     cell_ft: float = 20.0
 
     def __post_init__(self):
-        p = _Problems()
+        p = _Problems.finite(self)
         p.positive(self, "width_ft", "height_ft", "cell_ft")
-        if not p:
-            for name in ("width_ft", "height_ft"):
-                cells = getattr(self, name) / self.cell_ft
-                p.check(
-                    abs(cells - round(cells)) < 1e-9,
-                    name,
-                    f"must be a whole number of cells of {self.cell_ft:g} ft",
-                )
-            p.check(self.n_cells <= 16_000_000, "cell_ft", "too fine: more than 16e6 cells")
+        if p:
+            p.raise_if_any()
+        cells = (self.width_ft / self.cell_ft) * (self.height_ft / self.cell_ft)
+        if cells > MAX_ROI_CELLS:  # before anything rounds or allocates by the cell count
+            p.append(
+                f"cell_ft: {self.width_ft:g} x {self.height_ft:g} ft in {self.cell_ft:g} ft cells "
+                f"is {cells:.3g} cells, more than the limit of {MAX_ROI_CELLS:,} (memory)"
+            )
+            p.raise_if_any()
+        for name in ("width_ft", "height_ft"):
+            cells = getattr(self, name) / self.cell_ft
+            p.check(
+                abs(cells - round(cells)) < 1e-9,
+                name,
+                f"must be a whole number of cells of {self.cell_ft:g} ft",
+            )
         p.raise_if_any()
 
     @property
@@ -154,7 +242,7 @@ class TerrainSpec:
     file: str | None = None
 
     def __post_init__(self):
-        p = _Problems()
+        p = _Problems.finite(self)
         if self.file is not None and self.method == "diamond-square":
             object.__setattr__(self, "method", "file")
         p.check(
@@ -171,6 +259,7 @@ class TerrainSpec:
             f"must be greater than min_ft ({self.min_ft:g}), got {self.max_ft:g}",
         )
         p.check(self.method != "file" or bool(self.file), "file", "required for method 'file'")
+        p.check("\0" not in (self.file or ""), "file", "must not contain a NUL character")
         p.raise_if_any()
 
 
@@ -189,7 +278,7 @@ class AircraftSpec:
     min_agl_ft: float = 300.0
 
     def __post_init__(self):
-        p = _Problems()
+        p = _Problems.finite(self)
         lo, hi = self.airspeed_fps
         p.check(
             0 < lo < hi, "airspeed_fps", f"must be [low, high] with 0 < low < high, got {[lo, hi]}"
@@ -225,7 +314,7 @@ class SensorSpec:
     ring_weights: tuple[float, float, float] = (1.0, 0.6, 0.3)
 
     def __post_init__(self):
-        p = _Problems()
+        p = _Problems.finite(self)
         a = self.view_angles_rad
         p.check(
             0 < a[0] < a[1] < a[2] < math.pi,
@@ -248,30 +337,50 @@ class Region:
     Raises
     ------
     ScenarioError
-        If the polygon has fewer than 3 vertices, zero area or crosses itself.
+        If the polygon has more than :data:`MAX_POLYGON_VERTICES` or fewer than 3 vertices, a
+        vertex that is not finite, zero area, crosses itself, or is too intricate to check.
     """
 
     id: str
     polygon: np.ndarray = field(metadata={"kind": "polygon"})
 
     def __post_init__(self):
+        n = len(self.polygon)
+        if n > MAX_POLYGON_VERTICES:  # before any geometry
+            raise ScenarioError(
+                [f"polygon: {n:,} vertices, more than the limit of {MAX_POLYGON_VERTICES:,}"]
+            )
         p = _Problems()
         poly = geometry.as_polygon(self.polygon)
         poly.setflags(write=False)
         object.__setattr__(self, "polygon", poly)
         p.check(bool(self.id), "id", "must not be empty")
+        bad = np.flatnonzero(~np.isfinite(poly).all(axis=1))
+        if bad.size:
+            p.append(f"polygon[{bad[0]}]: must be finite numbers, got {poly[bad[0]].tolist()}")
+            p.raise_if_any()
         p.check(len(poly) >= 3, "polygon", f"needs at least 3 vertices, got {len(poly)}")
         if len(poly) >= 3:
-            p.check(bool(np.isfinite(poly).all()), "polygon", "vertices must be finite")
-            crossings = geometry.self_intersections(poly)
-            p.check(
-                not crossings,
-                "polygon",
-                "self-intersecting (edges " + ", ".join(f"{i}-{j}" for i, j in crossings[:3]) + ")",
-            )
-            if not crossings:
-                p.check(geometry.polygon_area(poly) > 0, "polygon", "has zero area")
+            self._check_simple(p, poly)
         p.raise_if_any()
+
+    @staticmethod
+    def _check_simple(p: _Problems, poly: np.ndarray) -> None:
+        budget = geometry.EdgePairBudget(EDGE_PAIRS_PER_VERTEX * len(poly))
+        try:
+            crossings = geometry.self_intersections(poly, budget=budget)
+        except geometry.TooIntricateError as exc:
+            p.append(f"polygon: too intricate to check for crossings ({exc}); simplify it")
+            return
+        p.check(
+            not crossings,
+            "polygon",
+            "self-intersecting (edges " + ", ".join(f"{i}-{j}" for i, j in crossings[:3]) + ")",
+        )
+        if not crossings:
+            with np.errstate(over="ignore", invalid="ignore"):  # absurd coordinates: NaN area
+                area = geometry.polygon_area(poly)
+            p.check(area > 0 or math.isnan(area), "polygon", "has zero area")
 
     def __eq__(self, other):
         if not isinstance(other, Region):
@@ -293,7 +402,14 @@ class Region:
 
 @dataclass(frozen=True)
 class Regions:
-    """Desired and forbidden regions, in file order (their index is their raster label)."""
+    """Desired and forbidden regions, in file order (their index is their raster label).
+
+    Raises
+    ------
+    ScenarioError
+        If there is no desired region, more than :data:`MAX_REGIONS` regions or more than
+        :data:`MAX_TOTAL_VERTICES` vertices in all.
+    """
 
     desired: tuple[Region, ...] = ()
     forbidden: tuple[Region, ...] = ()
@@ -301,6 +417,22 @@ class Regions:
     def __post_init__(self):
         p = _Problems()
         p.check(len(self.desired) > 0, "desired", "at least one desired region is needed")
+        n_dr, n_fr = len(self.desired), len(self.forbidden)
+        p.check(
+            n_dr + n_fr <= MAX_REGIONS,
+            "desired" if n_dr > MAX_REGIONS else "forbidden",
+            f"{n_dr:,} desired and {n_fr:,} forbidden regions, more than the limit of "
+            f"{MAX_REGIONS:,} in all",
+        )
+        total = 0
+        for kind, i, region in self.all():
+            total += len(region.polygon)
+            if total > MAX_TOTAL_VERTICES:
+                p.append(
+                    f"{kind}[{i}].polygon: brings the regions to {total:,} vertices, more than "
+                    f"the limit of {MAX_TOTAL_VERTICES:,} in all"
+                )
+                break
         p.raise_if_any()
 
     def all(self) -> list[tuple[str, int, Region]]:
@@ -317,7 +449,9 @@ class Uav:
     Raises
     ------
     ScenarioError
-        If times, speeds or limits are not positive, or ``min_drs > max_drs``.
+        If a number is not finite (``max_path_length_ft`` may be ``.inf``: no limit), times,
+        speeds or limits are not positive, the mission is longer than
+        :data:`MAX_MISSION_TIME_S`, or ``min_drs > max_drs``.
     """
 
     id: str
@@ -330,12 +464,17 @@ class Uav:
     start_airspeed_fps: float = 70.0
     min_drs: int = 1
     max_drs: int = 1000
-    max_path_length_ft: float = math.inf
+    max_path_length_ft: float = field(default=math.inf, metadata={"inf": True})
 
     def __post_init__(self):
-        p = _Problems()
+        p = _Problems.finite(self)
         p.check(bool(self.id), "id", "must not be empty")
         p.positive(self, "mission_time_s", "start_airspeed_fps")
+        p.check(
+            self.mission_time_s <= MAX_MISSION_TIME_S,
+            "mission_time_s",
+            f"{self.mission_time_s:g} s is more than the limit of {MAX_MISSION_TIME_S:g} s (24 h)",
+        )
         p.check(self.max_path_length_ft > 0, "max_path_length_ft", "must be > 0")
         p.check(self.min_drs >= 0, "min_drs", f"must be >= 0, got {self.min_drs}")
         p.check(self.max_drs >= 1, "max_drs", f"must be >= 1, got {self.max_drs}")
@@ -344,9 +483,6 @@ class Uav:
             "min_drs",
             f"must be <= max_drs ({self.max_drs}), got {self.min_drs}",
         )
-        p.check(math.isfinite(self.start_heading_rad), "start_heading_deg", "must be finite")
-        for name in ("start", "final"):
-            p.check(all(math.isfinite(v) for v in getattr(self, name)), name, "must be finite")
         p.raise_if_any()
 
     @property
@@ -386,7 +522,7 @@ class MtspSettings:
     turn_weight: float = 0.1
 
     def __post_init__(self):
-        p = _Problems()
+        p = _Problems.finite(self)
         _check_ge(p, self, 4, "population")
         _check_ge(p, self, 1, "max_generations", "same_result_limit")
         p.check(self.turn_weight >= 0, "turn_weight", f"must be >= 0, got {self.turn_weight}")
@@ -410,7 +546,7 @@ class SeedPathSettings:
     same_result_limit: int = 15
 
     def __post_init__(self):
-        p = _Problems()
+        p = _Problems.finite(self)
         _check_ge(p, self, 2, "population")
         _check_ge(p, self, 0, "elites")
         _check_ge(p, self, 1, "max_generations", "same_result_limit")
@@ -459,7 +595,7 @@ class FinalSettings:
     )
 
     def __post_init__(self):
-        p = _Problems()
+        p = _Problems.finite(self)
         _check_ge(p, self, 2, "population")
         _check_ge(p, self, 0, "elites")
         _check_ge(p, self, 1, "max_generations", "same_result_limit", "operator_repeats")
@@ -490,7 +626,7 @@ class IslandSettings:
     topology: Literal["ring", "full"] = "ring"
 
     def __post_init__(self):
-        p = _Problems()
+        p = _Problems.finite(self)
         _check_ge(p, self, 1, "per_uav", "migration_interval")
         _check_ge(p, self, 0, "migrants")
         p.check(
@@ -522,7 +658,7 @@ class WeightSettings:
     adapt_factor: float = 1.5
 
     def __post_init__(self):
-        p = _Problems()
+        p = _Problems.finite(self)
         for name in ("info", "force", "forbidden", "energy"):
             v = getattr(self, name)
             p.check(v >= 0, name, f"must be >= 0, got {v}")
@@ -555,7 +691,7 @@ class PlannerSettings:
     weights: WeightSettings = WeightSettings()
 
     def __post_init__(self):
-        p = _Problems()
+        p = _Problems.finite(self)
         p.check(self.seed >= 0, "seed", f"must be >= 0, got {self.seed}")
         p.check(
             self.distance_method in ("visibility", "pattern-search"),
@@ -577,7 +713,8 @@ class Scenario:
     ScenarioError
         With every cross-component problem: regions outside the ROI or overlapping, ids not
         unique, start/final points outside the ROI or inside a region, ``sum(min_drs) > #DR``,
-        UAV airspeeds outside the declared range, missions too short to fly start to final.
+        UAV airspeeds outside the declared range, missions too short to fly start to final,
+        more than :data:`MAX_UAVS` UAVs.
     """
 
     name: str
@@ -596,9 +733,13 @@ class Scenario:
         p = _Problems()
         p.check(self.version == 1, "version", f"unsupported version {self.version} (only 1)")
         p.check(len(self.uavs) > 0, "uavs", "at least one UAV is needed")
+        if len(self.uavs) > MAX_UAVS:  # before the per-UAV checks
+            p.append(f"uavs: {len(self.uavs):,} UAVs, more than the limit of {MAX_UAVS:,}")
+            p.raise_if_any()
         self._check_ids(p)
-        self._check_regions(p)
-        self._check_uavs(p)
+        boxes = _bounding_boxes([r for _, _, r in self.regions.all()])
+        self._check_regions(p, boxes)
+        self._check_uavs(p, boxes)
         p.raise_if_any()
 
     def _check_ids(self, p: _Problems) -> None:
@@ -620,42 +761,51 @@ class Scenario:
             )
             uav_ids.setdefault(uav.id, i)
 
-    def _check_regions(self, p: _Problems) -> None:
+    def _check_regions(self, p: _Problems, boxes: np.ndarray) -> None:
         regions = self.regions.all()
+        width, height = self.roi.width_ft, self.roi.height_ft
         for kind, i, r in regions:
-            outside = [k for k, (e, n) in enumerate(r.polygon) if not self.roi.contains(e, n)]
+            e, n = r.polygon[:, 0], r.polygon[:, 1]
+            outside = np.flatnonzero((e < 0) | (e > width) | (n < 0) | (n > height))
             p.check(
-                not outside,
+                not outside.size,
                 f"regions.{kind}[{i}].polygon",
-                f"vertex {outside[0] if outside else 0} outside the ROI "
-                f"[0, {self.roi.width_ft:g}] x [0, {self.roi.height_ft:g}]",
+                f"vertex {outside[0] if outside.size else 0} outside the ROI "
+                f"[0, {width:g}] x [0, {height:g}]",
             )
-        boxes = [(r.polygon.min(axis=0), r.polygon.max(axis=0)) for _, _, r in regions]
-        for a in range(len(regions)):
-            for b in range(a + 1, len(regions)):
-                (lo_a, hi_a), (lo_b, hi_b) = boxes[a], boxes[b]
-                if (lo_a > hi_b).any() or (lo_b > hi_a).any():
-                    continue
-                ka, ia, ra = regions[a]
-                kb, ib, rb = regions[b]
-                p.check(
-                    not geometry.polygons_overlap(ra.polygon, rb.polygon),
-                    f"regions.{kb}[{ib}].polygon",
-                    f"overlaps {ra.id} (regions.{ka}[{ia}])",
-                )
-
+        self._check_overlaps(p, regions, boxes)
         # Distances and forces use DR centres (§5.3.1, §3.2): a concave DR's centroid may not
         # lie inside an FR.
+        n_dr = len(self.regions.desired)
         for i, dr in enumerate(self.regions.desired):
-            for fr in self.regions.forbidden:
-                p.check(
-                    not geometry.point_in_polygon(dr.center, fr.polygon),
-                    f"regions.desired[{i}].polygon",
-                    f"centre ({dr.center[0]:.0f}, {dr.center[1]:.0f}) lies inside forbidden "
-                    f"region {fr.id}",
+            for k in _regions_holding(regions, boxes, dr.center, first=n_dr):
+                p.append(
+                    f"regions.desired[{i}].polygon: centre ({dr.center[0]:.0f}, "
+                    f"{dr.center[1]:.0f}) lies inside forbidden region {regions[k][2].id}"
                 )
 
-    def _check_uavs(self, p: _Problems) -> None:
+    @staticmethod
+    def _check_overlaps(p: _Problems, regions: list, boxes: np.ndarray) -> None:
+        """Test the pairs of regions whose bounding boxes meet, in file order, for overlap."""
+        lo, hi = boxes[:, :2], boxes[:, 2:]
+        apart = (lo[:, None] > hi[None]).any(axis=2) | (lo[None] > hi[:, None]).any(axis=2)
+        budget = geometry.EdgePairBudget(
+            EDGE_PAIRS_PER_VERTEX * sum(len(r.polygon) for _, _, r in regions)
+        )
+        for a, b in zip(*np.nonzero(np.triu(~apart, k=1)), strict=True):
+            (ka, ia, ra), (kb, ib, rb) = regions[a], regions[b]
+            try:
+                overlap = geometry.polygons_overlap(ra.polygon, rb.polygon, budget=budget)
+            except geometry.TooIntricateError as exc:
+                p.append(f"regions: too intricate to check for overlaps ({exc}); simplify them")
+                return
+            p.check(
+                not overlap,
+                f"regions.{kb}[{ib}].polygon",
+                f"overlaps {ra.id} (regions.{ka}[{ia}])",
+            )
+
+    def _check_uavs(self, p: _Problems, boxes: np.ndarray) -> None:
         n_dr = len(self.regions.desired)
         total_min = sum(u.min_drs for u in self.uavs)
         p.check(
@@ -671,10 +821,10 @@ class Scenario:
                 if not self.roi.contains(e, n):
                     p.append(f"{path}: ({e:g}, {n:g}) is outside the ROI")
                     continue
-                for kind, _k, r in self.regions.all():
-                    if geometry.point_in_polygon((e, n), r.polygon):
-                        label = "desired" if kind == "desired" else "forbidden"
-                        p.append(f"{path}: inside {label} region {r.id}")
+                regions = self.regions.all()
+                for k in _regions_holding(regions, boxes, (e, n)):
+                    kind, _, r = regions[k]
+                    p.append(f"{path}: inside {kind} region {r.id}")
             p.check(
                 lo <= u.start_airspeed_fps <= hi,
                 f"uavs[{i}].start_airspeed_fps",
@@ -717,6 +867,30 @@ class Scenario:
     def to_dict(self) -> dict:
         """The resolved scenario as plain YAML/JSON-able data, in the file's own keys."""
         return _to_plain(self)
+
+
+def _bounding_boxes(regions: list[Region]) -> np.ndarray:
+    """``(R, 4)`` bounding boxes ``(east_lo, north_lo, east_hi, north_hi)`` of the regions."""
+    boxes = [np.r_[r.polygon.min(axis=0), r.polygon.max(axis=0)] for r in regions]
+    return np.array(boxes, dtype=np.float64).reshape(-1, 4)
+
+
+def _regions_holding(regions: list, boxes: np.ndarray, point, first: int = 0) -> list[int]:
+    """Indices ``k >= first`` of the ``(kind, index, region)`` entries holding ``point``.
+
+    Only regions whose bounding box (grown by a rounding margin) holds the point are tested:
+    outside it the even-odd test is false anyway.
+    """
+    pt = np.asarray(point, dtype=np.float64)
+    margin = 1e-9 * (1.0 + float(np.abs(boxes).max(initial=0.0)))
+    near = (boxes[first:, :2] - margin <= pt).all(axis=1) & (
+        pt <= boxes[first:, 2:] + margin
+    ).all(axis=1)
+    return [
+        first + int(k)
+        for k in np.flatnonzero(near)
+        if geometry.point_in_polygon(pt, regions[first + k][2].polygon)
+    ]
 
 
 def _to_plain(obj):

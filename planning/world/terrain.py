@@ -3,6 +3,10 @@
 Heights are in feet above the datum, one value per cell centre: ``heights_ft[i, j]`` is the
 height at ``(east, north) = ((j + 0.5) c, (i + 0.5) c)`` (SPEC §2). Between centres the
 height is bilinear; beyond the outer centres it is held constant.
+
+A terrain file is untrusted input: it must lie in the scenario file's folder (or below it,
+symlinks followed), is read with ``allow_pickle=False`` after its header has been checked
+(shape, a plain real dtype), and must hold finite heights.
 """
 
 from __future__ import annotations
@@ -15,7 +19,18 @@ import numpy as np
 
 from planning.world.scenario import Scenario, ScenarioError
 
-__all__ = ["Terrain", "bilinear_height", "diamond_square", "load_terrain_file", "make_terrain"]
+__all__ = [
+    "Terrain",
+    "bilinear_height",
+    "diamond_square",
+    "load_terrain_file",
+    "make_terrain",
+    "terrain_file_path",
+]
+
+_WHERE = "terrain.file"
+# A .npy header is a short dict literal; numpy's own default cap.
+_MAX_NPY_HEADER = 10_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,34 +173,122 @@ def diamond_square(n: int, roughness: float, rng: np.random.Generator) -> np.nda
     return g
 
 
-def load_terrain_file(path: Path, shape: tuple[int, int]) -> np.ndarray:
-    """Read heights from a ``.npy`` file and check them against the cell grid.
+def terrain_file_path(base_dir: Path, name: str) -> Path:
+    """Resolve ``terrain.file`` against the scenario's folder, refusing paths that leave it.
+
+    Parameters
+    ----------
+    base_dir : pathlib.Path
+        Folder of the scenario file.
+    name : str
+        ``terrain.file`` as written: relative to ``base_dir``, or absolute inside it.
+
+    Returns
+    -------
+    pathlib.Path
+        The resolved path (symlinks followed), inside ``base_dir``.
 
     Raises
     ------
     ScenarioError
-        If the file is missing, unreadable, of the wrong shape or not finite
-        (problems under ``terrain.file``).
+        If the path cannot be resolved or ends outside ``base_dir`` (``../``, an absolute path
+        elsewhere, a symlink pointing out).
     """
-    where = "terrain.file"
+    base = base_dir.resolve()
+    try:
+        path = (base / name).resolve()
+    except (OSError, RuntimeError, ValueError) as exc:  # a symlink loop, a NUL byte...
+        raise ScenarioError([f"{_WHERE}: {name!r} cannot be resolved ({exc})"]) from None
+    if not path.is_relative_to(base):
+        raise ScenarioError(
+            [
+                f"{_WHERE}: {name!r} leads outside the scenario file's folder {base} (to "
+                f"{path}); a terrain file must be in that folder or below it"
+            ]
+        )
+    return path
+
+
+def load_terrain_file(path: Path, shape: tuple[int, int]) -> np.ndarray:
+    """Read heights from a ``.npy`` file and check them against the cell grid.
+
+    The header is read and checked first (format, shape, a plain integer or float dtype), so
+    a pickled or oversized file is refused before any data is read; the data are then read
+    with ``allow_pickle=False``.
+
+    Raises
+    ------
+    ScenarioError
+        If the file is missing, unreadable, not a ``.npy`` array of plain numbers, of the
+        wrong shape or not finite (problems under ``terrain.file``).
+    """
     if not path.is_file():
-        raise ScenarioError([f"{where}: {path} does not exist"])
+        raise ScenarioError([f"{_WHERE}: {path} does not exist"])
+    file_shape, dtype = _npy_header(path)
+    if dtype.hasobject:
+        raise ScenarioError(
+            [
+                f"{_WHERE}: {path.name} holds Python objects (dtype {dtype}), which would need "
+                "unpickling: refused; save plain float heights with numpy.save"
+            ]
+        )
+    if dtype.kind not in "fiu" or dtype.fields is not None:
+        raise ScenarioError([f"{_WHERE}: {path.name} has dtype {dtype}; heights must be "
+                             "plain real numbers (float or integer)"])
+    if file_shape != shape:
+        raise ScenarioError(
+            [
+                f"{_WHERE}: shape {file_shape} does not match the ROI cell grid {shape} "
+                "(rows=north, cols=east)"
+            ]
+        )
     try:
         heights = np.load(path, allow_pickle=False)
     except (OSError, ValueError) as exc:
         raise ScenarioError(
-            [f"{where}: {path.name} is not a readable .npy array ({exc})"]
+            [f"{_WHERE}: {path.name} is not a readable .npy array ({exc})"]
         ) from None
-    if heights.shape != shape:
+    return _finite_heights(path, heights)
+
+
+def _npy_header(path: Path) -> tuple[tuple[int, ...], np.dtype]:
+    """Shape and dtype from a ``.npy`` header, without reading the data.
+
+    Raises
+    ------
+    ScenarioError
+        If the file is not a ``.npy`` array (a pickle, an ``.npz``, anything else).
+    """
+    fmt = np.lib.format
+    try:
+        with open(path, "rb") as f:
+            version = fmt.read_magic(f)
+            if version == (1, 0):
+                file_shape, _, dtype = fmt.read_array_header_1_0(f, _MAX_NPY_HEADER)
+            elif version == (2, 0):
+                file_shape, _, dtype = fmt.read_array_header_2_0(f, _MAX_NPY_HEADER)
+            else:
+                raise ValueError(f"unsupported .npy format version {version}")
+    except (OSError, ValueError, SyntaxError) as exc:
+        raise ScenarioError(
+            [f"{_WHERE}: {path.name} is not a readable .npy array ({exc})"]
+        ) from None
+    return tuple(file_shape), dtype
+
+
+def _finite_heights(path: Path, heights: np.ndarray) -> np.ndarray:
+    """``heights`` as float64, refusing NaN and infinities (with the first bad cell)."""
+    heights = heights.astype(np.float64)
+    bad = ~np.isfinite(heights)
+    if bad.any():
+        row, col = (int(v) for v in np.argwhere(bad)[0])
         raise ScenarioError(
             [
-                f"{where}: shape {heights.shape} does not match the ROI cell grid {shape} "
-                "(rows=north, cols=east)"
+                f"{_WHERE}: {path.name} has {int(bad.sum()):,} heights that are NaN or "
+                f"infinite (first at row {row}, col {col}); heights must be finite numbers"
             ]
         )
-    if not np.issubdtype(heights.dtype, np.number) or not np.isfinite(heights).all():
-        raise ScenarioError([f"{where}: heights must be finite numbers"])
-    return heights.astype(np.float64)
+    return heights
 
 
 def make_terrain(scenario: Scenario) -> Terrain:
@@ -197,12 +300,12 @@ def make_terrain(scenario: Scenario) -> Terrain:
     Raises
     ------
     ScenarioError
-        If a terrain file is missing or does not fit the grid.
+        If a terrain file is outside the scenario's folder, missing, or does not fit the grid.
     """
     spec, roi = scenario.terrain, scenario.roi
     rows, cols = roi.shape
     if spec.method == "file":
-        heights = load_terrain_file(scenario.base_dir / spec.file, (rows, cols))
+        heights = load_terrain_file(terrain_file_path(scenario.base_dir, spec.file), (rows, cols))
     else:
         n = max(1, int(np.ceil(np.log2(max(rows, cols, 2) - 1))))
         rng = np.random.default_rng(spec.seed)
