@@ -23,7 +23,6 @@ result depends only on its seed and settings — not on the number of CPUs or on
 from __future__ import annotations
 
 import os
-import shutil
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -186,9 +185,9 @@ def _write_scenario_copy(run_dir: Path, scenario) -> None:
         src = Path(scenario.source_path)
         atomic_write_bytes(run_dir / "scenario.yaml", src.read_bytes())
         if scenario.terrain.method == "file" and scenario.terrain.file:
-            terrain = scenario.base_dir / scenario.terrain.file
-            if terrain.is_file():
-                shutil.copyfile(terrain, run_dir / Path(scenario.terrain.file).name)
+            from planning.world.terrain import copy_terrain_file
+
+            copy_terrain_file(scenario.base_dir, scenario.terrain.file, run_dir)
     resolved = yaml.safe_dump(scenario.to_dict(), sort_keys=False)
     atomic_write_bytes(run_dir / "scenario.resolved.yaml", resolved.encode())
 
@@ -538,7 +537,9 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
             info["timings"]["ray_start_s"] = time.perf_counter() - t1
             info["runtime"].update({"evaluators": n_eval, "address": prep.options.address
                                     or os.environ.get("RAY_ADDRESS") or "local",
-                                    "evaluator_warm_up_s": max(warm)})
+                                    "evaluator_warm_up_s": max(warm),
+                                    "nodes": sorted({n["NodeManagerAddress"] for n in
+                                                     ray.nodes() if n["Alive"]})})
             progress and progress.log(f"ray: {n_eval} evaluators ready in "
                                       f"{info['timings']['ray_start_s']:.1f} s")
             sess = _Session(prep, evaluators, writer, progress, info, checkpoint, faults,

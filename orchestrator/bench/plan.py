@@ -236,9 +236,8 @@ def classical_generations(evaluations: int, population: int, elites: int, island
     return max(1, math.ceil(rest / (islands * children)))
 
 
-def classical_scenario(doc: Mapping, proposed_info: Mapping, base_dir: Path | None = None
-                       ) -> dict:
-    """The scenario of the classical run of an ablation pair.
+def classical_scenario(doc: Mapping, proposed_info: Mapping) -> dict:
+    """The scenario of the classical run of an ablation pair (its ``terrain.file`` as written).
 
     Parameters
     ----------
@@ -246,9 +245,6 @@ def classical_scenario(doc: Mapping, proposed_info: Mapping, base_dir: Path | No
         The scenario file's contents (``yaml.safe_load``).
     proposed_info : mapping
         ``run.json`` of the proposed run (same scenario, seed, budget ``standard``).
-    base_dir : pathlib.Path, optional
-        Folder of the scenario file: a ``terrain.file`` is made absolute against it, so the
-        copy may live elsewhere.
 
     Returns
     -------
@@ -266,9 +262,6 @@ def classical_scenario(doc: Mapping, proposed_info: Mapping, base_dir: Path | No
                               islands)
     final.update(operators=[], max_generations=g, same_result_limit=g)
     out["planner"] = planner
-    terrain = out.get("terrain") or {}
-    if terrain.get("method") == "file" and terrain.get("file") and base_dir is not None:
-        terrain["file"] = str((Path(base_dir) / terrain["file"]).resolve())
     return out
 
 
@@ -276,10 +269,14 @@ def _write_classical_scenario(spec: RunSpec, proposed_dir: Path, dest: Path) -> 
     """Write the classical run's scenario copy (:func:`classical_scenario`) to ``dest``."""
     import yaml
 
+    from planning.world.terrain import copy_terrain_file
     from results.runinfo import read_run_json
 
     doc = yaml.safe_load(spec.scenario.read_text())
-    data = classical_scenario(doc, read_run_json(proposed_dir), spec.scenario.parent)
+    data = classical_scenario(doc, read_run_json(proposed_dir))
+    terrain = data.get("terrain") or {}
+    if terrain.get("method") == "file" and terrain.get("file"):  # the copy's own terrain
+        copy_terrain_file(spec.scenario.parent, terrain["file"], dest.parent)
     header = (f"# {spec.name}: {spec.scenario.name} with the resolved settings of "
               f"{proposed_dir.name}, classical operators only (uavplan bench plan)\n")
     dest.write_text(header + yaml.safe_dump(data, sort_keys=False))

@@ -173,6 +173,27 @@ def diamond_square(n: int, roughness: float, rng: np.random.Generator) -> np.nda
     return g
 
 
+def copy_terrain_file(base_dir: Path, name: str, dest_dir: Path) -> Path:
+    """Copy a scenario's ``terrain.file`` to the same relative place under ``dest_dir``.
+
+    So a copy of the scenario file written in ``dest_dir`` (a run directory, a benchmark's
+    variant) finds its terrain with the same ``terrain.file``. Returns the copy's path.
+
+    Raises
+    ------
+    ScenarioError
+        If ``name`` leaves ``base_dir`` (:func:`terrain_file_path`).
+    """
+    import shutil
+
+    src = terrain_file_path(Path(base_dir), name)
+    dest = Path(dest_dir) / src.relative_to(Path(base_dir).resolve())
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    if src != dest.resolve():
+        shutil.copyfile(src, dest)
+    return dest
+
+
 def terrain_file_path(base_dir: Path, name: str) -> Path:
     """Resolve ``terrain.file`` against the scenario's folder, refusing paths that leave it.
 

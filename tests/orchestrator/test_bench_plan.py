@@ -177,7 +177,7 @@ def test_classical_scenario():
     settings = {**_settings(population=30, elites=3, per_uav=2),
                 "mtsp": {"population": 40}, "weights": {"final_point": "auto"}}
     info = {"settings": settings, "runtime": {"final": {"evaluations": 2000}}}
-    out = plan.classical_scenario(doc, info, TINY.parent)
+    out = plan.classical_scenario(doc, info)
     assert out["uavs"] == doc["uavs"] and out["regions"] == doc["regions"]
     assert out["planner"]["mtsp"] == {"population": 40}
     final = out["planner"]["final"]
@@ -201,6 +201,32 @@ def test_classical_scenario_copy_loads(tmp_path):
     assert sc.planner.final.operators == ()
     assert sc.planner.final.max_generations == 24 == sc.planner.final.same_result_limit
     assert sc.planner.seed_path == load_scenario(TINY).planner.seed_path
+
+
+def test_classical_scenario_copy_takes_its_terrain_file_along(tmp_path):
+    import numpy as np
+
+    from scenarios.loader import load_scenario
+
+    src = tmp_path / "src"
+    (src / "maps").mkdir(parents=True)
+    doc = yaml.safe_load(TINY.read_text())
+    tiny = load_scenario(TINY)
+    rows = round(tiny.roi.height_ft / tiny.roi.cell_ft)
+    cols = round(tiny.roi.width_ft / tiny.roi.cell_ft)
+    np.save(src / "maps" / "flat.npy", np.full((rows, cols), 100.0))
+    doc["terrain"] = {"method": "file", "file": "maps/flat.npy"}
+    scenario = src / "flat.yaml"
+    scenario.write_text(yaml.safe_dump(doc, sort_keys=False))
+    proposed = make_run(tmp_path, "flat-standard-s1")
+    results.write_run_json(proposed, {"status": "done", "settings": tiny.to_dict()["planner"],
+                                      "runtime": {"final": {"evaluations": 1170}}})
+    spec = plan.RunSpec(scenario, "standard", 1, "classical")
+    out = tmp_path / "bench"
+    out.mkdir()
+    path = plan._write_classical_scenario(spec, proposed, out / f"{spec.name}.yaml")
+    assert (out / "maps" / "flat.npy").is_file()
+    assert load_scenario(path).terrain.file == "maps/flat.npy"
 
 
 # --------------------------------------------------------------------------- running
