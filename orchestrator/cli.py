@@ -101,6 +101,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 _BENCHES = {
     "sim": "orchestrator.bench.sim",
     "eval": "orchestrator.bench.eval",
+    "faults": "orchestrator.bench.faults",
     "mtsp": "orchestrator.bench.mtsp",
     "operators": "orchestrator.bench.operators",
     "plan": "orchestrator.bench.plan",

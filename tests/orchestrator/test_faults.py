@@ -12,9 +12,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pandas as pd
 import pytest
 import yaml
+from run_compare import assert_same_run
 
 import results
 from orchestrator.faults import ENV, parse_faults
@@ -24,10 +24,6 @@ from orchestrator.run import EXIT_BAD_INPUT, EXIT_OK, run_command
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
 
 ROOT = Path(__file__).resolve().parents[2]
-_KEYS = {"generations": ["stage", "uav_id", "island", "generation"],
-         "elites": ["stage", "uav_id", "island", "generation", "rank"],
-         "operators": ["stage", "uav_id", "island", "generation", "operator"],
-         "summary": ["stage", "uav_id"], "paths": ["stage", "uav_id", "t_s"]}
 
 
 @pytest.fixture(scope="module")
@@ -47,18 +43,6 @@ def reference(ray_session, scenario, tmp_path_factory):
     out = tmp_path_factory.mktemp("ref") / "run"
     assert run_command([str(scenario), "--out", str(out), "--cpus", "2", "--quiet"]) == EXIT_OK
     return out
-
-
-def assert_same_run(a, b):
-    """The tables of two runs agree (``wall_s`` aside) and no row is doubled or missing."""
-    for table, keys in _KEYS.items():
-        x, y = results.load(a, table), results.load(b, table)
-        assert not y.duplicated(subset=keys).any(), table
-        x = x.drop(columns=["wall_s"], errors="ignore").reset_index(drop=True)
-        y = y.drop(columns=["wall_s"], errors="ignore").reset_index(drop=True)
-        pd.testing.assert_frame_equal(x, y, obj=table)
-    ba, bb = results.read_run_json(a)["result"], results.read_run_json(b)["result"]
-    assert ba["best"] == bb["best"] and ba["team_info"] == bb["team_info"]
 
 
 def test_fault_specs():
