@@ -437,7 +437,7 @@ def _run_one_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, sess
     streams = stage_streams(cfg.seed, stream, len(setups), cfg.islands.per_uav)
     uavs: list[UavStage] = start_stage(stage, setups, params, cfg, sess.evaluators.client(),
                                        task_refs, streams, sess.island_cls, breeder,
-                                       problem_refs, reuse, restored)
+                                       problem_refs, reuse, restored, sess.faults)
     ray.get([h.ping.remote() for u in uavs for h in u.islands])
     sess.info["timings"][f"{stage}_islands_s"] = time.perf_counter() - t0
     sess.progress and sess.progress.log(

@@ -22,11 +22,13 @@ from typing import Any
 
 import numpy as np
 
+from orchestrator.recovery import MAX_RETRIES, is_fault
 from orchestrator.streams import migration_sources
 from planning.objective.reference import reference_best
 from planning.objective.rows import ROW, ROW_COLUMNS
 from planning.paths import ga
 from results.schemas import COMPONENTS, WEIGHTS
+from workers.evaluator import actor_id
 
 __all__ = ["UavSetup", "UavStage", "best_of", "run_stage", "start_stage"]
 
@@ -91,15 +93,17 @@ def start_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, cfg, po
                 breeder: ga.Breeder = ga.classical_breeder,
                 problem_refs: list | None = None,
                 reuse: list[list] | None = None,
-                restored: dict | None = None) -> list[UavStage]:
+                restored: dict | None = None, faults=None) -> list[UavStage]:
     """Start (or load) ``cfg.islands.per_uav`` island actors per UAV for ``stage``.
 
     ``task_refs[j]`` is the object-store ref of ``setups[j].task`` (wrapped so it travels by
     reference); ``problem_refs[j]``, if given, replaces ``setups[j].problem`` in the actor's
     arguments (a ref Ray resolves once, when the island receives it). ``reuse[j]``, if given,
     are running island actors of UAV ``j`` (the previous stage's) that load this stage
-    instead of new ones starting. ``restored[uav_id]``, if given, is the UAV's
-    :class:`~orchestrator.checkpoint.EpochCheckpoint` to continue from (``uavplan resume``).
+    instead of new ones starting; one that was lost since (its node left the cluster) is
+    replaced by a fresh actor and the replacement recorded in ``faults``. ``restored[uav_id]``,
+    if given, is the UAV's :class:`~orchestrator.checkpoint.EpochCheckpoint` to continue from
+    (``uavplan resume``).
     """
     import ray
 
@@ -120,7 +124,7 @@ def start_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, cfg, po
         for i, state in enumerate(states):
             if reuse is not None:
                 h = reuse[j][i]
-                loading.append(h.load.remote(state, *load_args))
+                loading.append((j, i, h.load.remote(state, *load_args)))
             else:
                 h = island_cls.remote(state, *load_args)
             handles.append(h)
@@ -129,8 +133,27 @@ def start_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, cfg, po
             u.epoch, u.stopped = ckpt.epoch + 1, ckpt.stopped
             u.generation = min(st.generation for st in states)
         out.append(u)
-    ray.get(loading)
+    for j, i, ref in loading:
+        try:
+            ray.get(ref)
+        except Exception as exc:
+            if not is_fault(exc):
+                raise
+            _replace_island(out[j], i, island_cls, faults)
+            ray.get(out[j].islands[i].load.remote(out[j].states[i].copy(), *out[j].load_args))
     return out
+
+
+def _replace_island(u: UavStage, i: int, island_cls, faults) -> None:
+    """Put a fresh, empty island actor in place of ``u``'s lost island ``i``."""
+    import ray
+
+    h = u.islands[i]
+    if faults is not None:
+        faults.add("island_replaced", stage=u.states[i].stage, uav=u.uav_id, island=i,
+                   actor=actor_id(h))
+    ray.kill(h, no_restart=True)
+    u.islands[i] = island_cls.remote()
 
 
 def _generation_rows(stage: str, uav_id: str, records: list[dict]) -> list[dict]:
@@ -208,8 +231,6 @@ def _restore(u: UavStage, island_cls, exc: BaseException, faults) -> None:
     """Put every island of ``u`` back at the start of its epoch (fresh actors where dead)."""
     import ray
 
-    from workers.evaluator import actor_id
-
     u.retries += 1
     ok = []
     for ref in [h.ping.remote() for h in u.islands]:
@@ -217,16 +238,11 @@ def _restore(u: UavStage, island_cls, exc: BaseException, faults) -> None:
             ok.append(bool(ray.get(ref, timeout=60)))
         except Exception:  # dead (or hung): replace it
             ok.append(False)
-    loading = []
-    for i, h in enumerate(u.islands):
+    for i in range(len(u.islands)):
         if not ok[i]:
-            if faults is not None:
-                faults.add("island_replaced", stage=u.states[i].stage, uav=u.uav_id,
-                           island=i, actor=actor_id(h))
-            ray.kill(h, no_restart=True)
-            h = u.islands[i] = island_cls.remote()
-        loading.append(h.load.remote(u.states[i].copy(), *u.load_args))
-    ray.get(loading)
+            _replace_island(u, i, island_cls, faults)
+    ray.get([h.load.remote(st.copy(), *u.load_args)
+             for h, st in zip(u.islands, u.states, strict=True)])
     if faults is not None:
         faults.add("epoch_retried", stage=u.states[0].stage, uav=u.uav_id, epoch=u.epoch,
                    error=f"{type(exc).__name__}: {str(exc)[:200]}")
@@ -262,7 +278,6 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
     """
     import ray
 
-    from orchestrator.recovery import MAX_RETRIES, is_fault
 
     t0 = time.perf_counter()
     ck0 = checkpoint.seconds if checkpoint is not None else 0.0

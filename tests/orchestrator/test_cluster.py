@@ -10,6 +10,7 @@ of an uninterrupted run of the same seed.
 """
 
 import os
+import re
 import secrets
 import shutil
 import signal
@@ -119,9 +120,10 @@ def _job_status(env, dash: int, job: str, timeout_s: float) -> str:
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout_s:
         got = _ray(env, "job", "status", "--address", f"http://127.0.0.1:{dash}", job)
-        for status in ("SUCCEEDED", "FAILED", "STOPPED"):
-            if status in got.stdout:
-                return status
+        ended = re.search(rf"Job '{job}' (succeeded|failed|stopped)", got.stdout + got.stderr,
+                          re.IGNORECASE)
+        if ended:
+            return ended.group(1).upper()
         time.sleep(2)
     raise AssertionError(f"job {job} still running after {timeout_s} s")
 
