@@ -55,8 +55,9 @@ def _paper():
         "mtsp": {k: getattr(m, k) for k in ("population", "max_generations", "same_result_limit")},
         "seed_path": {k: getattr(s, k) for k in ("population", "elites", "mutation_rate",
                                                   "max_generations", "same_result_limit")},
-        "final": {k: getattr(f, k) for k in ("population", "elites", "max_generations",
-                                              "same_result_limit", "operator_repeats")},
+        "final": {k: getattr(f, k) for k in ("population", "elites", "mutation_rate",
+                                              "max_generations", "same_result_limit",
+                                              "operator_repeats")},
         "islands": {"migration_interval": i.migration_interval},
     }
 

@@ -184,10 +184,9 @@ def _write_scenario_copy(run_dir: Path, scenario) -> None:
     if scenario.source_path is not None and Path(scenario.source_path).is_file():
         src = Path(scenario.source_path)
         atomic_write_bytes(run_dir / "scenario.yaml", src.read_bytes())
-        if scenario.terrain.method == "file" and scenario.terrain.file:
-            from planning.world.terrain import copy_terrain_file
+        from planning.world.files import copy_named_files
 
-            copy_terrain_file(scenario.base_dir, scenario.terrain.file, run_dir)
+        copy_named_files(scenario.base_dir, scenario.to_dict(), run_dir)
     resolved = yaml.safe_dump(scenario.to_dict(), sort_keys=False)
     atomic_write_bytes(run_dir / "scenario.resolved.yaml", resolved.encode())
 

@@ -153,7 +153,7 @@ def parse_scenario(
     version = data.get("version", _MISSING)
     if version is _MISSING:
         problems.append("version: required (this is version 1)")
-    elif version != 1:
+    elif type(version) is not int or version != 1:  # not True, not 1.0
         raise ScenarioError([f"version: unsupported version {version!r} (only 1)"])
     data = {k: v for k, v in data.items() if k != "version"}
     extra = {"source_path": source_path, "sha256": sha256}

@@ -6,6 +6,7 @@ can assume a consistent :class:`~planning.world.scenario.Scenario`.
 
 from __future__ import annotations
 
+from planning.world.files import aircraft_source
 from planning.world.scenario import Scenario, ScenarioError
 from planning.world.terrain import Terrain, make_terrain
 
@@ -58,7 +59,8 @@ def check_environment(scenario: Scenario, terrain: Terrain | None = None) -> lis
     """
     problems: list[str] = []
     try:
-        envelope = flight_envelope_fps(scenario.aircraft.model)
+        envelope = flight_envelope_fps(aircraft_source(scenario.aircraft.model,
+                                                       scenario.base_dir))
     except ScenarioError as exc:
         problems.extend(exc.problems)
         envelope = None

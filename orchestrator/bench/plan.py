@@ -269,14 +269,12 @@ def _write_classical_scenario(spec: RunSpec, proposed_dir: Path, dest: Path) -> 
     """Write the classical run's scenario copy (:func:`classical_scenario`) to ``dest``."""
     import yaml
 
-    from planning.world.terrain import copy_terrain_file
+    from planning.world.files import copy_named_files
     from results.runinfo import read_run_json
 
     doc = yaml.safe_load(spec.scenario.read_text())
     data = classical_scenario(doc, read_run_json(proposed_dir))
-    terrain = data.get("terrain") or {}
-    if terrain.get("method") == "file" and terrain.get("file"):  # the copy's own terrain
-        copy_terrain_file(spec.scenario.parent, terrain["file"], dest.parent)
+    copy_named_files(spec.scenario.parent, data, dest.parent)  # the copy's own files
     header = (f"# {spec.name}: {spec.scenario.name} with the resolved settings of "
               f"{proposed_dir.name}, classical operators only (uavplan bench plan)\n")
     dest.write_text(header + yaml.safe_dump(data, sort_keys=False))

@@ -1,14 +1,16 @@
 """Aircraft parameter sets as data.
 
-An aircraft is a YAML or JSON file (see ``planning/data/aircraft/aerosonde.yaml``) with the
+An aircraft is a YAML or JSON file (see ``planning/flight/data/aircraft/aerosonde.yaml``) with the
 mass properties, geometry, stability and control derivatives, stall blending, propeller/motor
 fit, actuator limits and autopilot settings, all in SI units (angles in the file are radians
 unless the key ends in ``_deg``). :func:`load_aircraft` reads such a file into a validated,
 frozen :class:`AircraftParams`; :meth:`AircraftParams.to_array` packs the physical parameters
 into the flat float64 vector the numba kernels index with the ``P_*`` constants below.
 
-Adding an aircraft needs no code: drop ``<name>.yaml`` into ``planning/data/aircraft/`` or pass
-a file path.
+Adding an aircraft needs no code: drop ``<name>.yaml`` into ``planning/flight/data/aircraft/``
+(it then travels with the package, to every node of a cluster) or name a parameter file in the
+scenario's ``aircraft.model``, relative to the scenario's folder
+(:func:`planning.world.files.aircraft_source`).
 """
 
 from __future__ import annotations
@@ -485,7 +487,7 @@ class AircraftParams:
 
 
 def available_aircraft() -> list[str]:
-    """Names of the aircraft sets shipped in ``planning/data/aircraft``."""
+    """Names of the aircraft sets shipped in ``planning/flight/data/aircraft``."""
     return sorted(p.stem for p in AIRCRAFT_DIR.glob("*.y*ml")) + sorted(
         p.stem for p in AIRCRAFT_DIR.glob("*.json")
     )

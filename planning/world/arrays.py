@@ -38,6 +38,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from planning.flight.aircraft import load_aircraft
+from planning.world.files import aircraft_source
 from planning.world.regions import penalty_base, rasterize
 from planning.world.terrain import make_terrain
 
@@ -410,7 +411,8 @@ def build_scenario_arrays(scenario) -> ScenarioArrays:
     """
     terrain = make_terrain(scenario)
     rasters = rasterize(scenario)
-    params = load_aircraft(scenario.aircraft.model)
+    model = aircraft_source(scenario.aircraft.model, scenario.base_dir)
+    params = load_aircraft(model)
     return ScenarioArrays.from_grids(
         heights_ft=terrain.heights_ft,
         cell_ft=scenario.roi.cell_ft,
@@ -425,7 +427,7 @@ def build_scenario_arrays(scenario) -> ScenarioArrays:
         ring_weights=scenario.sensor.ring_weights,
         min_agl_ft=scenario.aircraft.min_agl_ft,
         airspeed_range_fps=tuple(scenario.aircraft.airspeed_fps),
-        aircraft_model=scenario.aircraft.model,
+        aircraft_model=model,
         weight_lbf=params.mass * 9.80665 * LBF_PER_N,
         propulsive_efficiency=params.propulsive_efficiency,
         name=scenario.name,

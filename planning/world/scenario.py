@@ -205,6 +205,11 @@ class Roi:
                 name,
                 f"must be a whole number of cells of {self.cell_ft:g} ft",
             )
+            p.check(  # the terrain interpolates between cells: two a side at least
+                cells >= 2 - 1e-9,
+                name,
+                f"must be at least two cells of {self.cell_ft:g} ft, got {getattr(self, name):g}",
+            )
         p.raise_if_any()
 
     @property
@@ -253,6 +258,7 @@ class TerrainSpec:
         p.check(
             0.0 < self.roughness <= 1.0, "roughness", f"must be in (0, 1], got {self.roughness}"
         )
+        p.check(0 <= self.seed < 2**63, "seed", f"must be in [0, 2**63), got {self.seed}")
         p.check(
             self.max_ft > self.min_ft,
             "max_ft",
@@ -732,6 +738,7 @@ class Scenario:
     def __post_init__(self):
         p = _Problems()
         p.check(self.version == 1, "version", f"unsupported version {self.version} (only 1)")
+        p.check(bool(str(self.name).strip()), "name", "must not be empty")
         p.check(len(self.uavs) > 0, "uavs", "at least one UAV is needed")
         if len(self.uavs) > MAX_UAVS:  # before the per-UAV checks
             p.append(f"uavs: {len(self.uavs):,} UAVs, more than the limit of {MAX_UAVS:,}")
@@ -760,6 +767,12 @@ class Scenario:
                 f"duplicate id {uav.id!r} (also uavs[{uav_ids.get(uav.id)}])",
             )
             uav_ids.setdefault(uav.id, i)
+        # the distance table names the UAVs' points "<uav>.start" and "<uav>.final"
+        points = {f"{u.id}.{end}": f"uavs[{i}].{end}" for i, u in enumerate(self.uavs)
+                  for end in ("start", "final")}
+        for region_id, path in seen.items():
+            p.check(region_id not in points, path,
+                    f"id {region_id!r} is also the name of {points.get(region_id)}")
 
     def _check_regions(self, p: _Problems, boxes: np.ndarray) -> None:
         regions = self.regions.all()

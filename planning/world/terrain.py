@@ -17,6 +17,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from planning.world.files import scenario_file
 from planning.world.scenario import Scenario, ScenarioError
 
 __all__ = [
@@ -173,61 +174,17 @@ def diamond_square(n: int, roughness: float, rng: np.random.Generator) -> np.nda
     return g
 
 
-def copy_terrain_file(base_dir: Path, name: str, dest_dir: Path) -> Path:
-    """Copy a scenario's ``terrain.file`` to the same relative place under ``dest_dir``.
-
-    So a copy of the scenario file written in ``dest_dir`` (a run directory, a benchmark's
-    variant) finds its terrain with the same ``terrain.file``. Returns the copy's path.
-
-    Raises
-    ------
-    ScenarioError
-        If ``name`` leaves ``base_dir`` (:func:`terrain_file_path`).
-    """
-    import shutil
-
-    src = terrain_file_path(Path(base_dir), name)
-    dest = Path(dest_dir) / src.relative_to(Path(base_dir).resolve())
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    if src != dest.resolve():
-        shutil.copyfile(src, dest)
-    return dest
-
-
 def terrain_file_path(base_dir: Path, name: str) -> Path:
     """Resolve ``terrain.file`` against the scenario's folder, refusing paths that leave it.
 
-    Parameters
-    ----------
-    base_dir : pathlib.Path
-        Folder of the scenario file.
-    name : str
-        ``terrain.file`` as written: relative to ``base_dir``, or absolute inside it.
-
-    Returns
-    -------
-    pathlib.Path
-        The resolved path (symlinks followed), inside ``base_dir``.
+    :func:`planning.world.files.scenario_file` for ``terrain.file``.
 
     Raises
     ------
     ScenarioError
-        If the path cannot be resolved or ends outside ``base_dir`` (``../``, an absolute path
-        elsewhere, a symlink pointing out).
+        If the path cannot be resolved or ends outside ``base_dir``.
     """
-    base = base_dir.resolve()
-    try:
-        path = (base / name).resolve()
-    except (OSError, RuntimeError, ValueError) as exc:  # a symlink loop, a NUL byte...
-        raise ScenarioError([f"{_WHERE}: {name!r} cannot be resolved ({exc})"]) from None
-    if not path.is_relative_to(base):
-        raise ScenarioError(
-            [
-                f"{_WHERE}: {name!r} leads outside the scenario file's folder {base} (to "
-                f"{path}); a terrain file must be in that folder or below it"
-            ]
-        )
-    return path
+    return scenario_file(base_dir, name, _WHERE)
 
 
 def load_terrain_file(path: Path, shape: tuple[int, int]) -> np.ndarray:
