@@ -64,7 +64,7 @@ class RunOptions:
     scenario : str or pathlib.Path
         Scenario YAML file.
     out : str or pathlib.Path, optional
-        Run directory (default ``runs/<name>-<UTC time>``); must not hold a run already.
+        Run directory (default ``runs/<name>-<UTC time>-<8 hex>``); must not hold a run already.
     seed : int, optional
         Overrides ``planner.seed``.
     budget : {"quick", "standard", "paper"}, optional
@@ -162,16 +162,29 @@ def prepare(options: RunOptions, progress=None, *, warm: bool = False) -> Prepar
 
 
 def _default_run_dir(scenario) -> Path:
+    """``runs/<name>-<UTC time>-<8 hex>``: two runs started in the same second differ."""
+    import secrets
+
     stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
-    return Path("runs") / f"{scenario.name}-{stamp}"
+    return Path("runs") / f"{scenario.name}-{stamp}-{secrets.token_hex(4)}"
 
 
 def _create_run_dir(prep: Prepared) -> Path:
+    """Claim a run directory: its ``tables/`` folder is made by this run or the run is refused.
+
+    ``mkdir`` is atomic, so of two runs started on the same ``--out`` at once (two jobs on one
+    cluster, two terminals) exactly one gets it; the other stops before writing anything.
+    """
     out = Path(prep.options.out) if prep.options.out else _default_run_dir(prep.scenario)
     if (out / "run.json").exists():
         raise FileExistsError(f"{out} already holds a run (run.json); choose another --out")
     out.mkdir(parents=True, exist_ok=True)
-    (out / "tables").mkdir(exist_ok=True)
+    try:
+        (out / "tables").mkdir()
+    except FileExistsError:
+        raise FileExistsError(
+            f"{out} is in use: another run is writing there, or one stopped before it wrote "
+            "run.json; choose another --out (or delete the folder)") from None
     (out / "checkpoint").mkdir(exist_ok=True)
     return out
 

@@ -26,7 +26,7 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
 
     parser.add_argument("scenario", help="scenario YAML file")
     parser.add_argument("--out", metavar="DIR",
-                        help="run directory (default: runs/<scenario>-<UTC time>)")
+                        help="run directory (default: runs/<scenario>-<UTC time>-<8 hex>)")
     parser.add_argument("--seed", type=int, metavar="N", help="override planner.seed")
     parser.add_argument("--budget", choices=BUDGETS,
                         help="preset of GA sizes (default: the scenario file's settings)")

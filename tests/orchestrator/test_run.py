@@ -115,3 +115,17 @@ def test_numpy_only_in_planning():
             "sys.exit(1 if 'ray' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
     assert np.__name__ == "numpy"
+
+
+def test_a_run_directory_is_claimed_by_one_run_only(tmp_path):
+    from types import SimpleNamespace
+
+    from orchestrator.driver import _create_run_dir, _default_run_dir
+
+    prep = SimpleNamespace(options=SimpleNamespace(out=str(tmp_path / "r")),
+                           scenario=SimpleNamespace(name="tiny"))
+    assert _create_run_dir(prep) == tmp_path / "r"
+    with pytest.raises(FileExistsError, match="is in use: another run is writing there"):
+        _create_run_dir(prep)  # a second run on the same --out, before run.json exists
+    names = {_default_run_dir(prep.scenario).name for _ in range(20)}
+    assert len(names) == 20  # same second, different folders
