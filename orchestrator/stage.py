@@ -164,7 +164,8 @@ def _generation_rows(stage: str, uav_id: str, records: list[dict]) -> list[dict]
                "mean_fitness": r["mean_fitness"], "std_fitness": r["std_fitness"],
                "worst_fitness": r["worst_fitness"], "best_fitness_ref": r["best_fitness_ref"],
                "best_feasible": r["best_feasible"], "evaluations": r["evaluations"],
-               "immigrants": r["immigrants"], "wall_s": r["wall_s"]}
+               "immigrants": r["immigrants"], "crashed_terrain": r["crashed_terrain"],
+               "diverged": r["diverged"], "wall_s": r["wall_s"]}
         row.update({c: float(r["components"][k]) for k, c in enumerate(COMPONENTS)})
         row.update({"w_" + w: float(r["weights"][w]) for w in WEIGHTS})
         rows.append(row)

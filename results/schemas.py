@@ -122,7 +122,10 @@ TABLES: dict[str, TableSpec] = {
                 *_weights(),
                 ("evaluations", pa.int64()),  # cumulative evaluations of this island
                 ("immigrants", _I32),  # individuals received by migration before this generation
-                ("wall_s", _F64),  # seconds since the stage started
+                # paths of this generation's population that crashed, by reason (infeasible):
+                ("crashed_terrain", _I32),  # below the ground
+                ("diverged", _I32),  # the simulation failed numerically (envelope, NaN)
+                ("wall_s", _F64),  # seconds since the island was loaded with this stage
             ]),
             partition_by=("stage", "uav_id"),
             key=("stage", "uav_id", "island", "generation"),

@@ -81,6 +81,9 @@ class Evaluation:
         ``(K,)`` seconds of ground track inside each DR, all passes together.
     crashed : bool
         AGL went below 0 or the simulation diverged: the path is infeasible.
+    diverged : bool
+        The crash was the simulation's: the closed loop left the flight envelope or a state
+        went non-finite (``Trajectory.diverged``), not the terrain.
     crash_t_s : float
         Time of the crash, NaN if none.
     min_agl_ft : float
@@ -117,6 +120,7 @@ class Evaluation:
     coverage: np.ndarray | None = None
     sample_dr: np.ndarray | None = None
     sample_fr: np.ndarray | None = None
+    diverged: bool = False
 
     def lean(self) -> Evaluation:
         """The same evaluation without trajectory, coverage and per-sample regions."""

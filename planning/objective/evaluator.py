@@ -167,6 +167,6 @@ def _flag_divergence(ev: Evaluation, traj, arrays: ScenarioArrays, weights: Weig
         t_end = float(traj["t_s"][-1]) if len(traj) else 0.0
         penalty = arrays.crash_penalty + arrays.crash_rate * max(0.0, task.mission_time_s - t_end)
         comps = replace(ev.components, clearance=ev.components.clearance + penalty)
-        ev = replace(ev, components=comps, crashed=True, crash_t_s=t_end,
+        ev = replace(ev, components=comps, crashed=True, diverged=True, crash_t_s=t_end,
                      fitness=weights.fitness(comps))
     return ev

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planning.objective.reference import reference_scores
-from planning.objective.rows import row_outcome, score_rows
+from planning.objective.rows import crash_counts, row_outcome, score_rows
 from planning.objective.task import UavTask
 from planning.objective.weights import WEIGHT_NAMES, Weights, adapt_weights, adaptation_due
 
@@ -61,6 +61,10 @@ class ObjectiveFitness:
         """``(feasible, fitness_ref)`` of rows ``(K, C)`` under the reference rule."""
         return reference_scores(components, self.base_weights, self.uav_task.tolerances,
                                 self.uav_task.min_agl_ft)
+
+    def counts(self, components: np.ndarray) -> dict[str, int]:
+        """Crashes by reason among rows ``(K, C)`` (:func:`.rows.crash_counts`)."""
+        return crash_counts(components)
 
     def weight_values(self, weights: Weights) -> dict[str, float]:
         """The five adaptable weights by name."""

@@ -246,6 +246,9 @@ class FitnessModel(Protocol):
     def reference(self, components: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(feasible, fitness_ref)`` ``(K,)`` each: the reference rule's two keys."""
 
+    def counts(self, components: np.ndarray) -> dict[str, int]:
+        """Counts of a population's rows for the ``generations`` table (crashes by reason)."""
+
 
 @dataclass
 class Evaluations:
@@ -719,6 +722,7 @@ def generation_record(state: IslandState, model: FitnessModel) -> dict:
         "weights": dict(model.weight_values(state.weights)),
         "evaluations": state.evaluations,
         "immigrants": state.immigrants,
+        **model.counts(state.components),
     }
     state.immigrants = 0
     return rec

@@ -26,6 +26,9 @@ class SyntheticModel:
     def adapt(self, weights, best_components, generation):
         return weights
 
+    def counts(self, components):
+        return {"crashed_terrain": 0, "diverged": 0}
+
     def reference(self, components):
         c = np.asarray(components)
         return np.ones(len(c), dtype=bool), c[:, 0].copy()

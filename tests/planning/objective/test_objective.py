@@ -466,3 +466,29 @@ def test_components_dataclass_is_frozen():
     c = Components(1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
     with pytest.raises(AttributeError):
         c.info = 0.0
+
+
+def test_a_diverged_simulation_is_an_infeasible_crash_with_its_reason(tiny):
+    import dataclasses
+
+    from planning.flight.autopilot import S_KLAT, S_KLON, closed_loop_model
+    from planning.objective.reference import reference_scores
+    from planning.objective.rows import CRASH_DIVERGED, ROW, crash_counts, evaluation_row
+
+    scenario, arrays = tiny
+    tk = task_from_scenario(scenario, 0, [0], arrays=arrays)
+    w = Weights.from_settings(scenario.planner.weights, arrays)
+    cmds = Commands(np.full(300, 1.0), np.full(60, 80.0), np.full(60, 1200.0))
+    good = closed_loop_model(arrays.aircraft_model)
+    sched = good.schedule.copy()  # gains of the wrong sign: the closed loop blows up
+    sched[:, S_KLON:S_KLON + 14] *= -3.0
+    sched[:, S_KLAT:S_KLAT + 12] *= -3.0
+    ev = Evaluator(arrays, dataclasses.replace(good, schedule=sched)).evaluate(tk, cmds, w)
+    assert ev.crashed and ev.diverged and 0 < ev.crash_t_s < 300.0
+    assert ev.components.clearance >= arrays.crash_penalty
+    ok = Evaluator(arrays, good).evaluate(tk, cmds, w)
+    rows = np.stack([evaluation_row(ev, tk.dr_order), evaluation_row(ok, tk.dr_order)])
+    assert rows[0, ROW["crashed"]] == CRASH_DIVERGED and rows[1, ROW["crashed"]] == 0.0
+    assert crash_counts(rows) == {"crashed_terrain": 0, "diverged": 1}
+    feasible, _ = reference_scores(rows, w, tk.tolerances, tk.min_agl_ft)
+    assert not feasible[0]

@@ -33,6 +33,9 @@ class Model:
     def adapt(self, weights, best_components, generation):
         return weights
 
+    def counts(self, components):
+        return {"crashed_terrain": 0, "diverged": 0}
+
     def reference(self, components):
         c = np.asarray(components)
         return np.ones(len(c), dtype=bool), c[:, 0].copy()
@@ -97,6 +100,9 @@ class FeasibleFirstModel(Model):
 
     def score(self, components, weights):
         return np.asarray(components)[:, 0].copy()
+
+    def counts(self, components):
+        return {"crashed_terrain": 0, "diverged": 0}
 
     def reference(self, components):
         c = np.asarray(components)
@@ -207,6 +213,9 @@ class DriftingModel(Model):
 
     def adapt(self, weights, best_components, generation):
         return (weights[0], weights[1] * 3.0 + 1.0)
+
+    def counts(self, components):
+        return {"crashed_terrain": 0, "diverged": 0}
 
     def reference(self, components):
         c = np.asarray(components)
