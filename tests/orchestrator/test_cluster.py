@@ -136,7 +136,9 @@ def test_job_survives_the_loss_of_a_node(ray_session, tmp_path):
 
     gcs, dash = _free_port(), _free_port()
     env = dict(os.environ, RAY_AUTH_MODE="token", RAY_AUTH_TOKEN=secrets.token_hex(16),
-               RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0", RAY_USAGE_STATS_ENABLED="0")
+               RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0", RAY_USAGE_STATS_ENABLED="0",
+               # Ray gives its dashboard 60 s to start: not enough on a loaded 2-core machine
+               RAY_DASHBOARD_STARTUP_TIMEOUT_S="300")
     env.pop("RAY_ADDRESS", None)
     temp = Path(tempfile.mkdtemp(prefix="uavray-", dir="/tmp"))  # short: AF_UNIX paths
     # every port of its own: other Ray instances on this machine hold Ray's defaults
@@ -150,7 +152,7 @@ def test_job_survives_the_loss_of_a_node(ray_session, tmp_path):
                  env, tmp_path / "head.log")
     worker = None
     try:
-        _wait_for(lambda: _listening(dash), 120, "the head's dashboard", head.proc)
+        _wait_for(lambda: _listening(dash), 360, "the head's dashboard", head.proc)
         worker = _Node([sys.executable, str(Path(__file__).with_name("loopback_node.py")),
                         f"127.0.0.1:{gcs}", "1", str(temp), *map(str, ports[4:])], env,
                        tmp_path / "node2.log")
