@@ -156,7 +156,8 @@ def test_job_survives_the_loss_of_a_node(ray_session, tmp_path):
         worker = _Node([sys.executable, str(Path(__file__).with_name("loopback_node.py")),
                         f"127.0.0.1:{gcs}", "1", str(temp), *map(str, ports[4:])], env,
                        tmp_path / "node2.log")
-        _wait_for(lambda: "node started" in (tmp_path / "node2.log").read_text(), 120,
+        # generous: on a loaded 2-core machine the node waits minutes for the head's GCS
+        _wait_for(lambda: "node started" in (tmp_path / "node2.log").read_text(), 360,
                   "the second node", worker.proc)
         out = tmp_path / "job-run"
         job = _submit(env, dash, wd, [sys.executable, "-m", "orchestrator", "run",
