@@ -1,4 +1,4 @@
-"""Build the figures of ``docs/results.md`` from run directories: ``uavplan report``, then small PNGs.
+"""The figures of ``docs/results.md``: ``uavplan report`` of run directories, as small PNGs.
 
 Usage (from the repository root, with the ``plot`` extra)::
 
@@ -32,6 +32,7 @@ def small_png(src: Path, dest: Path, width: int) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Build the reports of the given runs and copy the chosen figures, small; exit status."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--figures", nargs="+", default=["map2d"])
