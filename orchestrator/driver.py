@@ -376,13 +376,36 @@ def _wait_for_kernels(prep: Prepared, progress) -> dict:
     return {**timings, "waited_s": waited}
 
 
-def _reflown(evaluators, setups: list[UavSetup], task_refs, best: dict) -> list:
-    """Re-fly each UAV's best genome on the evaluators, trajectory and coverage kept."""
+def _reflown(evaluators, setups: list[UavSetup], task_refs, best: dict, faults=None) -> list:
+    """Re-fly each UAV's best genome on the evaluators, trajectory and coverage kept.
+
+    ``evaluators`` is the run's :class:`~orchestrator.recovery.EvaluatorSet`: a flight whose
+    evaluator was lost is flown again on a live one (the dead replaced first).
+    """
     import ray
 
-    n = len(evaluators)
-    return ray.get([evaluators[j % n].fly.remote(task_refs[j], best[s.uav_id]["genome"])
-                    for j, s in enumerate(setups)])
+    from orchestrator.recovery import MAX_RETRIES, is_fault
+
+    flights: list = [None] * len(setups)
+    todo = list(range(len(setups)))
+    for attempt in range(MAX_RETRIES + 1):
+        handles = evaluators.handles
+        refs = {j: handles[j % len(handles)].fly.remote(task_refs[j],
+                                                       best[setups[j].uav_id]["genome"])
+                for j in todo}
+        failed = []
+        for j, ref in refs.items():
+            try:
+                flights[j] = ray.get(ref)
+            except Exception as exc:
+                if not is_fault(exc) or attempt == MAX_RETRIES:
+                    raise
+                failed.append(j)
+        if not failed:
+            break
+        evaluators.check(faults)
+        todo = failed
+    return flights
 
 
 def _write_plan(writer, stage: str, setups: list[UavSetup], flights, arrays, terrain,
@@ -560,7 +583,7 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
             seed_params = _params(scenario.planner.seed_path, _seed_operations())
             seed_best, seed_refs, islands = _run_one_stage(
                 STAGE_SEED, seed_setups, seed_params, sess, STREAM_SEED, reuse=islands)
-            seed_flights = _reflown(evaluators.handles, seed_setups, seed_refs, seed_best)
+            seed_flights = _reflown(evaluators, seed_setups, seed_refs, seed_best, faults)
             stages = [(STAGE_SEED, seed_setups, seed_flights, seed_best)]
 
             t2 = time.perf_counter()
@@ -573,7 +596,7 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
                 breeder=_final_breeder(), problem_refs=[ray.put(p) for p in problems],
                 reuse=islands)
             t2 = time.perf_counter()
-            final_flights = _reflown(evaluators.handles, final_setups, final_refs, final_best)
+            final_flights = _reflown(evaluators, final_setups, final_refs, final_best, faults)
             stages.append((STAGE_FINAL, final_setups, final_flights, final_best))
             for h in [*evaluators.handles, *(h for row in islands for h in row)]:
                 ray.kill(h)

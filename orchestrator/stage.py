@@ -105,11 +105,9 @@ def start_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, cfg, po
     if given, is the UAV's :class:`~orchestrator.checkpoint.EpochCheckpoint` to continue from
     (``uavplan resume``).
     """
-    import ray
-
     from workers.evaluator import TaskHandle
 
-    out, loading = [], []
+    out = []
     for j, s in enumerate(setups):
         problem = s.problem if problem_refs is None else problem_refs[j]
         load_args = (params, s.model, problem, pool, TaskHandle(task_refs[j]),
@@ -120,28 +118,47 @@ def start_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, cfg, po
         else:
             states = [ga.new_state(stage, s.uav_id, i, s.population(streams[j][i]), s.weights0,
                                    streams[j][i]) for i in range(cfg.islands.per_uav)]
-        handles = []
-        for i, state in enumerate(states):
-            if reuse is not None:
-                h = reuse[j][i]
-                loading.append((j, i, h.load.remote(state, *load_args)))
-            else:
-                h = island_cls.remote(state, *load_args)
-            handles.append(h)
+        if reuse is not None:
+            handles = list(reuse[j])
+        else:
+            handles = [island_cls.remote(state, *load_args) for state in states]
         u = UavStage(s, params, handles, [st.copy() for st in states], load_args)
         if ckpt is not None:
             u.epoch, u.stopped = ckpt.epoch + 1, ckpt.stopped
             u.generation = min(st.generation for st in states)
         out.append(u)
-    for j, i, ref in loading:
-        try:
-            ray.get(ref)
-        except Exception as exc:
-            if not is_fault(exc):
-                raise
-            _replace_island(out[j], i, island_cls, faults)
-            ray.get(out[j].islands[i].load.remote(out[j].states[i].copy(), *out[j].load_args))
+    if reuse is not None:
+        for u in out:
+            _load_islands(u, island_cls, faults)
     return out
+
+
+def _load_islands(u: UavStage, island_cls, faults, which=None) -> None:
+    """Load ``u.states`` into ``u``'s islands (``which`` of them; all by default).
+
+    An island that turns out lost (its node left the cluster) is replaced by a fresh actor and
+    loaded again; a replacement Ray placed on a node it did not yet know was dead is replaced
+    in turn, a little later, up to ``MAX_RETRIES`` times.
+    """
+    import ray
+
+    which = range(len(u.islands)) if which is None else which
+    for attempt in range(MAX_RETRIES + 1):
+        refs = [(i, u.islands[i].load.remote(u.states[i].copy(), *u.load_args)) for i in which]
+        failed = []
+        for i, ref in refs:
+            try:
+                ray.get(ref)
+            except Exception as exc:
+                if not is_fault(exc) or attempt == MAX_RETRIES:
+                    raise
+                failed.append(i)
+        if not failed:
+            return
+        time.sleep(2.0 * (attempt + 1))  # let the cluster notice the lost node
+        for i in failed:
+            _replace_island(u, i, island_cls, faults)
+        which = failed
 
 
 def _replace_island(u: UavStage, i: int, island_cls, faults) -> None:
@@ -242,8 +259,7 @@ def _restore(u: UavStage, island_cls, exc: BaseException, faults) -> None:
     for i in range(len(u.islands)):
         if not ok[i]:
             _replace_island(u, i, island_cls, faults)
-    ray.get([h.load.remote(st.copy(), *u.load_args)
-             for h, st in zip(u.islands, u.states, strict=True)])
+    _load_islands(u, island_cls, faults)
     if faults is not None:
         faults.add("epoch_retried", stage=u.states[0].stage, uav=u.uav_id, epoch=u.epoch,
                    error=f"{type(exc).__name__}: {str(exc)[:200]}")
@@ -374,11 +390,11 @@ def best_of(u: UavStage) -> dict:
     """A UAV's best path across its islands, by the reference rule (SPEC §5).
 
     Each island's reference best is kept by elitism; among them the feasible ones come first,
-    then the higher fitness under the base weights; ties go to the lower island index.
+    then the higher fitness under the base weights; ties go to the lower island index. Read
+    from the states the driver fetched after the UAV's last epoch (``u.states``, what its
+    checkpoint holds), so an island lost after it finished costs nothing.
     """
-    import ray
-
-    states = ray.get([h.get_state.remote() for h in u.islands])
+    states = u.states
     model = u.setup.model
     picks = [ga.reference_index(s, model) for s in states]
     keys = [model.reference(s.components[i:i + 1]) for s, i in zip(states, picks, strict=True)]

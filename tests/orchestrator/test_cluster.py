@@ -128,33 +128,50 @@ def _job_status(env, dash: int, job: str, timeout_s: float) -> str:
     raise AssertionError(f"job {job} still running after {timeout_s} s")
 
 
+def _start_head(env, temp: Path, tmp_path: Path, attempts: int = 3):
+    """Start the head node; ``(node, gcs port, dashboard port, 4 spare ports)``.
+
+    Ray gives a starting raylet a fixed 30 s to register with its GCS; on a loaded machine it
+    can miss that and ``ray start`` exits. Such a start is tried again, with fresh ports.
+    """
+    for attempt in range(attempts):
+        gcs, dash = _free_port(), _free_port()
+        # every port of its own: other Ray instances on this machine hold Ray's defaults
+        ports = [_free_port() for _ in range(8)]
+        log = tmp_path / f"head-{attempt}.log"
+        head = _Node([RAY, "start", "--block", "--head", "--node-ip-address", "127.0.0.1",
+                      "--port", str(gcs), "--dashboard-host", "127.0.0.1", "--dashboard-port",
+                      str(dash), "--temp-dir", str(temp), "--include-dashboard", "true",
+                      "--num-cpus", "1", "--dashboard-agent-listen-port", str(ports[0]),
+                      "--metrics-export-port", str(ports[1]), "--dashboard-agent-grpc-port",
+                      str(ports[2]), "--runtime-env-agent-port", str(ports[3])], env, log)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 360 and head.proc.poll() is None:
+            if "Ray runtime started" in log.read_text() and _listening(dash):
+                return head, gcs, dash, ports[4:]
+            time.sleep(0.5)
+        head.stop()
+    raise AssertionError(f"the head did not start in {attempts} attempts:\n"
+                         + log.read_text()[-3000:])
+
+
 def test_job_survives_the_loss_of_a_node(ray_session, tmp_path):
     wd = _working_dir(tmp_path)
     reference = tmp_path / "reference"
     assert run_command([str(wd / "scenarios" / "cluster.yaml"), "--out", str(reference),
                         "--cpus", "2", "--quiet"]) == EXIT_OK
 
-    gcs, dash = _free_port(), _free_port()
     env = dict(os.environ, RAY_AUTH_MODE="token", RAY_AUTH_TOKEN=secrets.token_hex(16),
                RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0", RAY_USAGE_STATS_ENABLED="0",
                # Ray gives its dashboard 60 s to start: not enough on a loaded 2-core machine
                RAY_DASHBOARD_STARTUP_TIMEOUT_S="300")
     env.pop("RAY_ADDRESS", None)
     temp = Path(tempfile.mkdtemp(prefix="uavray-", dir="/tmp"))  # short: AF_UNIX paths
-    # every port of its own: other Ray instances on this machine hold Ray's defaults
-    ports = [_free_port() for _ in range(8)]
-    head = _Node([RAY, "start", "--block", "--head", "--node-ip-address", "127.0.0.1",
-                  "--port", str(gcs), "--dashboard-host", "127.0.0.1", "--dashboard-port",
-                  str(dash), "--temp-dir", str(temp), "--include-dashboard", "true",
-                  "--num-cpus", "1", "--dashboard-agent-listen-port", str(ports[0]),
-                  "--metrics-export-port", str(ports[1]), "--dashboard-agent-grpc-port",
-                  str(ports[2]), "--runtime-env-agent-port", str(ports[3])],
-                 env, tmp_path / "head.log")
-    worker = None
+    head = worker = None
     try:
-        _wait_for(lambda: _listening(dash), 360, "the head's dashboard", head.proc)
+        head, gcs, dash, ports = _start_head(env, temp, tmp_path)
         worker = _Node([sys.executable, str(Path(__file__).with_name("loopback_node.py")),
-                        f"127.0.0.1:{gcs}", "1", str(temp), *map(str, ports[4:])], env,
+                        f"127.0.0.1:{gcs}", "1", str(temp), *map(str, ports)], env,
                        tmp_path / "node2.log")
         # generous: on a loaded 2-core machine the node waits minutes for the head's GCS
         _wait_for(lambda: "node started" in (tmp_path / "node2.log").read_text(), 360,
@@ -181,5 +198,6 @@ def test_job_survives_the_loss_of_a_node(ray_session, tmp_path):
     finally:
         if worker is not None:
             worker.stop()
-        head.stop()
+        if head is not None:
+            head.stop()
         shutil.rmtree(temp, ignore_errors=True)
