@@ -382,30 +382,14 @@ def _reflown(evaluators, setups: list[UavSetup], task_refs, best: dict, faults=N
     ``evaluators`` is the run's :class:`~orchestrator.recovery.EvaluatorSet`: a flight whose
     evaluator was lost is flown again on a live one (the dead replaced first).
     """
-    import ray
+    from orchestrator.recovery import retry_lost
 
-    from orchestrator.recovery import MAX_RETRIES, is_fault
-
-    flights: list = [None] * len(setups)
-    todo = list(range(len(setups)))
-    for attempt in range(MAX_RETRIES + 1):
+    def launch(j):
         handles = evaluators.handles
-        refs = {j: handles[j % len(handles)].fly.remote(task_refs[j],
-                                                       best[setups[j].uav_id]["genome"])
-                for j in todo}
-        failed = []
-        for j, ref in refs.items():
-            try:
-                flights[j] = ray.get(ref)
-            except Exception as exc:
-                if not is_fault(exc) or attempt == MAX_RETRIES:
-                    raise
-                failed.append(j)
-        if not failed:
-            break
-        evaluators.check(faults)
-        todo = failed
-    return flights
+        return handles[j % len(handles)].fly.remote(task_refs[j], best[setups[j].uav_id]["genome"])
+
+    flights = retry_lost(range(len(setups)), launch, lambda failed: evaluators.check(faults))
+    return [flights[j] for j in range(len(setups))]
 
 
 def _write_plan(writer, stage: str, setups: list[UavSetup], flights, arrays, terrain,

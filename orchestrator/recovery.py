@@ -30,6 +30,34 @@ __all__ = ["MAX_RETRIES", "EvaluatorSet", "FaultLog", "is_fault"]
 MAX_RETRIES = 3
 
 
+def retry_lost(todo, launch, recover) -> dict:
+    """Run remote calls, again for those whose actor was lost; ``{key: result}``.
+
+    ``launch(key)`` starts the call for ``key`` and returns its ref; after an attempt in
+    which some calls failed with a fault (:func:`is_fault`), ``recover(failed_keys)`` repairs
+    what they ran on and only those are launched again, up to :data:`MAX_RETRIES` times.
+    Any other error, or a fault on the last attempt, is raised.
+    """
+    import ray
+
+    done, todo = {}, list(todo)
+    for attempt in range(MAX_RETRIES + 1):
+        refs = {k: launch(k) for k in todo}
+        failed = []
+        for k, ref in refs.items():
+            try:
+                done[k] = ray.get(ref)
+            except Exception as exc:
+                if not is_fault(exc) or attempt == MAX_RETRIES:
+                    raise
+                failed.append(k)
+        if not failed:
+            break
+        recover(failed)
+        todo = failed
+    return done
+
+
 def is_fault(exc: BaseException) -> bool:
     """Whether ``exc`` is a lost actor, worker, node or object (not a bug in a task)."""
     from ray import exceptions as rx

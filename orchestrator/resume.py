@@ -17,10 +17,9 @@ from __future__ import annotations
 import argparse
 import hashlib
 import sys
-import traceback
 from pathlib import Path
 
-from orchestrator.run import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
+from orchestrator.run import EXIT_BAD_INPUT, execute_and_report
 
 __all__ = ["NotResumable", "add_resume_arguments", "check_resumable", "resume_command"]
 
@@ -89,8 +88,7 @@ def check_resumable(run_dir) -> tuple[dict, Path]:
 def resume_command(args) -> int:
     """Run ``uavplan resume`` with parsed arguments; return the exit code."""
     from orchestrator.checkpoint import Checkpoint
-    from orchestrator.driver import RunOptions, execute
-    from orchestrator.faults import Injector
+    from orchestrator.driver import RunOptions
     from orchestrator.progress import Progress
     from orchestrator.run import problems_to_stderr
     from planning.world.scenario import ScenarioError
@@ -113,16 +111,8 @@ def resume_command(args) -> int:
         problems_to_stderr(str(scenario_file), exc.problems)
         return EXIT_BAD_INPUT
     progress.log(f"resuming {args.run_dir}")
-    try:
-        outcome = execute(prep, progress, resume=True, run_dir=Path(args.run_dir),
-                          injector=Injector.from_env())
-    except KeyboardInterrupt:
-        raise
-    except Exception:  # reported, recorded in run.json: exit 1
-        traceback.print_exc()
-        return EXIT_FAILURE
-    print(outcome.run_dir)
-    return EXIT_OK
+    return execute_and_report(prep, progress, args.run_dir, resume=True,
+                              run_dir=Path(args.run_dir))
 
 
 def _prepare(options, checkpoint):

@@ -14,8 +14,8 @@ import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILURE", "EXIT_OK", "add_run_arguments", "problems_to_stderr",
-           "run_command"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILURE", "EXIT_OK", "add_run_arguments", "execute_and_report",
+           "problems_to_stderr", "run_command"]
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -56,8 +56,7 @@ def problems_to_stderr(source: str, problems: Sequence[str]) -> None:
 
 def run_command(args) -> int:
     """Run ``uavplan run`` with parsed arguments (or an argv-like list); return the exit code."""
-    from orchestrator.driver import RunOptions, execute, prepare
-    from orchestrator.faults import Injector
+    from orchestrator.driver import RunOptions, prepare
     from orchestrator.progress import Progress
     from planning.assignment.problem import InfeasibleAssignmentError
     from planning.world.scenario import ScenarioError
@@ -83,10 +82,23 @@ def run_command(args) -> int:
     except ValueError as exc:
         problems_to_stderr(ns.scenario, [str(exc)])
         return EXIT_BAD_INPUT
+    return execute_and_report(prep, progress, ns.scenario)
+
+
+def execute_and_report(prep, progress, where: str, **kwargs) -> int:
+    """:func:`orchestrator.driver.execute`, its outcome as an exit status (run and resume).
+
+    Prints the run directory when done. A run directory taken by another run is bad input
+    (named after ``where``); any other error is printed with its traceback (``run.json``
+    records it too) and is a failure.
+    """
+    from orchestrator.driver import execute
+    from orchestrator.faults import Injector
+
     try:
-        outcome = execute(prep, progress, injector=Injector.from_env())
+        outcome = execute(prep, progress, injector=Injector.from_env(), **kwargs)
     except FileExistsError as exc:
-        problems_to_stderr(ns.scenario, [str(exc)])
+        problems_to_stderr(where, [str(exc)])
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         raise

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestrator.recovery import MAX_RETRIES, is_fault
+from orchestrator.recovery import MAX_RETRIES, is_fault, retry_lost
 from orchestrator.streams import migration_sources
 from planning.objective.reference import reference_best
 from planning.objective.rows import ROW, ROW_COLUMNS
@@ -140,25 +140,16 @@ def _load_islands(u: UavStage, island_cls, faults, which=None) -> None:
     loaded again; a replacement Ray placed on a node it did not yet know was dead is replaced
     in turn, a little later, up to ``MAX_RETRIES`` times.
     """
-    import ray
+    attempts = []
 
-    which = range(len(u.islands)) if which is None else which
-    for attempt in range(MAX_RETRIES + 1):
-        refs = [(i, u.islands[i].load.remote(u.states[i].copy(), *u.load_args)) for i in which]
-        failed = []
-        for i, ref in refs:
-            try:
-                ray.get(ref)
-            except Exception as exc:
-                if not is_fault(exc) or attempt == MAX_RETRIES:
-                    raise
-                failed.append(i)
-        if not failed:
-            return
-        time.sleep(2.0 * (attempt + 1))  # let the cluster notice the lost node
+    def recover(failed):
+        attempts.append(failed)
+        time.sleep(2.0 * len(attempts))  # let the cluster notice the lost node
         for i in failed:
             _replace_island(u, i, island_cls, faults)
-        which = failed
+
+    retry_lost(range(len(u.islands)) if which is None else which,
+               lambda i: u.islands[i].load.remote(u.states[i].copy(), *u.load_args), recover)
 
 
 def _replace_island(u: UavStage, i: int, island_cls, faults) -> None:
