@@ -10,7 +10,7 @@ from pathlib import Path
 
 from scenarios.loader import ScenarioError, load_scenario
 
-__all__ = ["ScenarioError", "load_scenario", "shipped", "shipped_names"]
+__all__ = ["ScenarioError", "load_scenario", "shipped", "shipped_names", "small_tiny"]
 
 _HERE = Path(__file__).resolve().parent
 
@@ -34,3 +34,27 @@ def shipped(name: str) -> Path:
 def shipped_names() -> list[str]:
     """Names of the shipped scenarios."""
     return sorted(p.stem for p in _HERE.glob("*.yaml"))
+
+
+def small_tiny(dest: Path, *, seed_generations: int = 4, final_generations: int | None = None,
+               same_result_limit: int = 10) -> Path:
+    """Write ``tiny.yaml`` with a small GA to ``dest``: a whole run in seconds, many epochs.
+
+    For the tests and benchmarks that run the planner end to end again and again: mTSP of
+    20 x 40 generations, populations of 8, two islands per UAV migrating every 2 generations.
+    ``final_generations`` ``None`` keeps tiny.yaml's final stage as it is.
+    """
+    import yaml
+
+    data = yaml.safe_load(shipped("tiny").read_text())
+    planner = data["planner"]
+    planner["mtsp"].update(population=20, max_generations=40, same_result_limit=20)
+    planner["seed_path"].update(population=8, max_generations=seed_generations,
+                                same_result_limit=same_result_limit)
+    if final_generations is not None:
+        planner["final"].update(population=8, max_generations=final_generations,
+                                same_result_limit=same_result_limit)
+    planner["islands"].update(per_uav=2, migration_interval=2, migrants=2)
+    dest = Path(dest)
+    dest.write_text(yaml.safe_dump(data, sort_keys=False))
+    return dest

@@ -34,9 +34,8 @@ import tempfile
 import time
 from pathlib import Path
 
-import yaml
-
 from orchestrator.bench.machine import ROOT, load_average, snapshot
+from scenarios import small_tiny
 
 __all__ = ["main", "run"]
 
@@ -44,13 +43,7 @@ _TABLES = ("generations", "elites", "operators", "summary")
 
 
 def _small_tiny(dest: Path) -> Path:
-    data = yaml.safe_load((ROOT / "scenarios" / "tiny.yaml").read_text())
-    data["planner"]["mtsp"].update(population=20, max_generations=40, same_result_limit=20)
-    data["planner"]["seed_path"].update(population=8, max_generations=8, same_result_limit=20)
-    data["planner"]["final"].update(population=8, max_generations=8, same_result_limit=20)
-    data["planner"]["islands"].update(per_uav=2, migration_interval=2, migrants=2)
-    dest.write_text(yaml.safe_dump(data, sort_keys=False))
-    return dest
+    return small_tiny(dest, seed_generations=8, final_generations=8, same_result_limit=20)
 
 
 def _orchestrator(code: Path, args: list[str], faults: str = "") -> int:

@@ -22,11 +22,11 @@ import time
 from pathlib import Path
 
 import pytest
-import yaml
 from run_compare import assert_same_run
 
 import results
 from orchestrator.run import EXIT_OK, run_command
+from scenarios import small_tiny
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
 
@@ -47,12 +47,7 @@ def _working_dir(tmp: Path) -> Path:
     for name in ("orchestrator", "workers", "planning", "scenarios", "results"):
         shutil.copytree(ROOT / name, wd / name, ignore=ignore)
     shutil.copy(ROOT / "pyproject.toml", wd)
-    data = yaml.safe_load((ROOT / "scenarios" / "tiny.yaml").read_text())
-    data["planner"]["mtsp"].update(population=20, max_generations=40, same_result_limit=20)
-    data["planner"]["seed_path"].update(population=8, max_generations=6, same_result_limit=10)
-    data["planner"]["final"].update(population=8, max_generations=4, same_result_limit=10)
-    data["planner"]["islands"].update(per_uav=2, migration_interval=2, migrants=2)
-    (wd / "scenarios" / "cluster.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
+    small_tiny(wd / "scenarios" / "cluster.yaml", seed_generations=6, final_generations=4)
     return wd
 
 

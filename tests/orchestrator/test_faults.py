@@ -13,13 +13,13 @@ import sys
 from pathlib import Path
 
 import pytest
-import yaml
 from run_compare import assert_same_run
 
 import results
 from orchestrator.faults import ENV, parse_faults
 from orchestrator.resume import resume_command
 from orchestrator.run import EXIT_BAD_INPUT, EXIT_OK, run_command
+from scenarios import small_tiny
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
 
@@ -28,14 +28,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 @pytest.fixture(scope="module")
 def scenario(tmp_path_factory):
-    data = yaml.safe_load((ROOT / "scenarios" / "tiny.yaml").read_text())
-    data["planner"]["mtsp"].update(population=20, max_generations=40, same_result_limit=20)
-    data["planner"]["seed_path"].update(population=8, max_generations=4, same_result_limit=10)
-    data["planner"]["final"].update(population=8, max_generations=6, same_result_limit=10)
-    data["planner"]["islands"].update(per_uav=2, migration_interval=2, migrants=2)
-    path = tmp_path_factory.mktemp("scn") / "faults.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
-    return path
+    return small_tiny(tmp_path_factory.mktemp("scn") / "faults.yaml", final_generations=6)
 
 
 @pytest.fixture(scope="module")

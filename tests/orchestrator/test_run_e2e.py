@@ -5,24 +5,18 @@ import itertools
 import numpy as np
 import pandas as pd
 import pytest
-import yaml
 
 import results
 from orchestrator.run import EXIT_OK, run_command
 from results.schemas import COMPONENTS, TABLES
+from scenarios import small_tiny
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")
 def small_scenario(tmp_path_factory):
-    data = yaml.safe_load(open("scenarios/tiny.yaml"))
-    data["planner"]["mtsp"].update(population=20, max_generations=40, same_result_limit=20)
-    data["planner"]["seed_path"].update(population=8, max_generations=4, same_result_limit=10)
-    data["planner"]["islands"].update(per_uav=2, migration_interval=2, migrants=2)
-    path = tmp_path_factory.mktemp("scn") / "small.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
-    return path
+    return small_tiny(tmp_path_factory.mktemp("scn") / "small.yaml")
 
 
 def _run(scenario, out, cpus):

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 import results
 from results.schemas import COMPONENTS, PATH_COLUMNS, WEIGHTS
@@ -24,6 +23,7 @@ pytest.importorskip("matplotlib")
 from results.report import ReportError, build_report, load_run
 from results.report.build import PARTS
 from results.report.coverage import coverage_grid, once_per_second
+from scenarios import small_tiny
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = ROOT / "scenarios" / "tiny.yaml"
@@ -38,15 +38,8 @@ def real_run(ray_session, tmp_path_factory):
     """A real run of a shrunken tiny.yaml (as tests/orchestrator/test_run_e2e.py shrinks it)."""
     from orchestrator.run import EXIT_OK, run_command
 
-    data = yaml.safe_load(TINY.read_text())
-    planner = data["planner"]
-    planner["mtsp"].update(population=20, max_generations=40, same_result_limit=20)
-    planner["seed_path"].update(population=8, max_generations=4, same_result_limit=10)
-    planner["final"].update(population=8, max_generations=4, same_result_limit=10)
-    planner["islands"].update(per_uav=2, migration_interval=2, migrants=2)
     folder = tmp_path_factory.mktemp("report-real")
-    scenario = folder / "small.yaml"
-    scenario.write_text(yaml.safe_dump(data, sort_keys=False))
+    scenario = small_tiny(folder / "small.yaml", final_generations=4)
     run = folder / "run"
     assert run_command([str(scenario), "--out", str(run), "--cpus", "2", "--quiet"]) == EXIT_OK
     return run
