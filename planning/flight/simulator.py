@@ -240,6 +240,91 @@ def _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, fm):
                     x[i] += dt * acc[i]
 
 
+@njit(inline="always")
+def _fly_second(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, method, out, clock, work):
+    """One second of the sampled-data closed loop under held commands, in place.
+
+    The loop body of :func:`_run`, shared with the route follower of
+    :mod:`planning.flight.guidance` so that a guided flight and the replay of its commands
+    take the same steps. ``clock`` is ``[row, step, countdown, energy, e_prev]`` (float64,
+    updated in place); ``work`` the scratch arrays ``(xt, kk, acc, dy, delta, zdot, hold,
+    fm)``. Returns True when the flight left the envelope (the sample before is written).
+    """
+    xt, kk, acc, dy, delta, zdot, hold, fm = work
+    dt = 1.0 / n_sub
+    mass = P[P_MASS]
+    g = P[P_G]
+    v_lo = 0.5 * A[A_ENV_LO]
+    v_hi = 1.5 * A[A_ENV_HI]
+    row = int(clock[0])
+    step = int(clock[1])
+    countdown = int(clock[2])
+    energy = clock[3]
+    e_prev = clock[4]
+    diverged = False
+    for _s in range(n_sub):
+        # The digital autopilot: once per step, outputs held until the next step.
+        _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
+        _step_expansion(x, P, hold)
+        va, alpha, beta = _held_rhs(x, delta, zdot, hold, P, fm, kk)
+        # Step start: energy bookkeeping, sample, divergence check.
+        e_now = mass * (g * (-x[X_PD]) + 0.5 * va * va)
+        if step > 0 and e_now > e_prev:
+            energy += e_now - e_prev
+        e_prev = e_now
+        if countdown == 0:
+            _write_sample(out[row], step * dt, x, kk, delta, va, alpha, beta,
+                          chi_c, v_c, h_c, energy, P)
+            row += 1
+            countdown = sample_every
+        countdown -= 1
+        if ((not (va > v_lo and va < v_hi)) or abs(x[X_PHI]) > 1.5
+                or abs(x[X_THETA]) > 1.4):
+            diverged = True
+            break
+        _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, fm)
+        step += 1
+    clock[0] = row
+    clock[1] = step
+    clock[2] = countdown
+    clock[3] = energy
+    clock[4] = e_prev
+    return diverged
+
+
+@njit(inline="always")
+def _finish(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, out, clock, work):
+    """The last sample after the final step; ``(rows_written, status)`` of the flight."""
+    _xt, kk, _acc, _dy, delta, zdot, hold, fm = work
+    dt = 1.0 / n_sub
+    row = int(clock[0])
+    step = int(clock[1])
+    energy = clock[3]
+    e_prev = clock[4]
+    _control_step_call(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
+    _step_expansion(x, P, hold)
+    va, alpha, beta = _held_rhs_call(x, delta, zdot, hold, P, fm, kk)
+    e_now = P[P_MASS] * (P[P_G] * (-x[X_PD]) + 0.5 * va * va)
+    if step > 0 and e_now > e_prev:
+        energy += e_now - e_prev
+    status = 0
+    if not (va > 0.5 * A[A_ENV_LO] and va < 1.5 * A[A_ENV_HI]):
+        status = 1
+    if step % sample_every == 0 and row < out.shape[0]:
+        _write_sample(out[row], step * dt, x, kk, delta, va, alpha, beta,
+                      chi_c, v_c, h_c, energy, P)
+        row += 1
+    return row, status
+
+
+@njit(inline="always")
+def _workspace(nx):
+    """Scratch arrays of :func:`_fly_second` and a fresh clock."""
+    work = (np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.empty(N_INPUT),
+            np.empty(5), np.empty(N_HOLD), np.empty(6))
+    return work, np.zeros(5)
+
+
 @njit(cache=True, error_model="numpy")
 def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, n_sub, sample_every, method, out):
     """Fly the sampled-data closed loop at a fixed step; fill ``out``; return (rows, status).
@@ -255,69 +340,19 @@ def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, n_sub, sample_every, method, out):
     diverges first). Energy (SPEC 3.4) is the sum of positive increments of
     m g h + m Va^2 / 2 between steps.
     """
-    nx = x0.shape[0]
     x = x0.copy()
-    xt = np.empty(nx)
-    kk = np.empty(nx)
-    acc = np.empty(nx)
-    dy = np.empty(nx)
-    delta = np.empty(N_INPUT)
-    zdot = np.empty(5)
-    hold = np.empty(N_HOLD)
-    fm = np.empty(6)
-    n_sec = chi_cmd.shape[0]
-    dt = 1.0 / n_sub
-    mass = P[P_MASS]
-    g = P[P_G]
-    v_lo = 0.5 * A[A_ENV_LO]
-    v_hi = 1.5 * A[A_ENV_HI]
-    e_prev = 0.0
-    energy = 0.0
-    row = 0
-    step = 0
+    work, clock = _workspace(x0.shape[0])
     chi_c = chi_cmd[0]
     v_c = v_cmd[0]
     h_c = h_cmd[0]
-    countdown = 0  # steps to the next sample (no integer division in the loop)
-    for k in range(n_sec):
+    for k in range(chi_cmd.shape[0]):
         chi_c = chi_cmd[k]
         v_c = v_cmd[k // 5]
         h_c = h_cmd[k // 5]
-        for _s in range(n_sub):
-            # The digital autopilot: once per step, outputs held until the next step.
-            _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
-            _step_expansion(x, P, hold)
-            va, alpha, beta = _held_rhs(x, delta, zdot, hold, P, fm, kk)
-            # Step start: energy bookkeeping, sample, divergence check.
-            e_now = mass * (g * (-x[X_PD]) + 0.5 * va * va)
-            if step > 0 and e_now > e_prev:
-                energy += e_now - e_prev
-            e_prev = e_now
-            if countdown == 0:
-                _write_sample(out[row], step * dt, x, kk, delta, va, alpha, beta,
-                              chi_c, v_c, h_c, energy, P)
-                row += 1
-                countdown = sample_every
-            countdown -= 1
-            if ((not (va > v_lo and va < v_hi)) or abs(x[X_PHI]) > 1.5
-                    or abs(x[X_THETA]) > 1.4):
-                return row, 1
-            _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, fm)
-            step += 1
-    _control_step_call(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
-    _step_expansion(x, P, hold)
-    va, alpha, beta = _held_rhs_call(x, delta, zdot, hold, P, fm, kk)
-    e_now = mass * (g * (-x[X_PD]) + 0.5 * va * va)
-    if step > 0 and e_now > e_prev:
-        energy += e_now - e_prev
-    status = 0
-    if not (va > v_lo and va < v_hi):
-        status = 1
-    if step % sample_every == 0 and row < out.shape[0]:
-        _write_sample(out[row], step * dt, x, kk, delta, va, alpha, beta,
-                      chi_c, v_c, h_c, energy, P)
-        row += 1
-    return row, status
+        if _fly_second(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, method, out, clock,
+                       work):
+            return int(clock[0]), 1
+    return _finish(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, out, clock, work)
 
 
 @njit(cache=True, error_model="numpy")

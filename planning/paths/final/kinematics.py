@@ -36,6 +36,8 @@ import numba
 import numpy as np
 from scipy.optimize import least_squares
 
+from planning.flight.pursuit import _max, _min, _point_at, _project, _wrap
+
 __all__ = ["LOOKAHEAD_S", "KinState", "Steering", "TurnModel", "calibrate_turn_model", "fly",
            "steer"]
 
@@ -43,7 +45,6 @@ __all__ = ["LOOKAHEAD_S", "KinState", "Steering", "TurnModel", "calibrate_turn_m
 LOOKAHEAD_S = 2.5
 _DT = 0.25  # integration step of the kinematic model [s]
 _STEPS = round(1.0 / _DT)
-_TWO_PI = 2.0 * math.pi
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,46 +140,9 @@ class KinState:
 
 # --------------------------------------------------------------------------- kernels
 #
-# The kernels carry the state as five floats ``(east, north, course, rate, speed)``. ``_min``
-# and ``_max`` are Python's two-argument ``min`` and ``max`` (the first argument unless the
-# second is strictly smaller / larger), so even NaNs go through the clips as they used to.
-
-
-@numba.njit(cache=True, nogil=True)
-def _min(a, b):
-    """Python's ``min(a, b)``."""
-    return b if b < a else a
-
-
-@numba.njit(cache=True, nogil=True)
-def _max(a, b):
-    """Python's ``max(a, b)``."""
-    return b if b > a else a
-
-
-@numba.njit(cache=True, nogil=True)
-def _wrap(x):
-    """``math.remainder(x, 2π)``, exactly (CPython's algorithm; in [-π, π], ties to even).
-
-    numba has neither ``math.remainder`` nor ``math.fmod``; on non-negative operands ``%`` is
-    ``fmod``, exact, and so is every step here.
-    """
-    absx = abs(x)
-    if absx <= math.pi:  # the usual case; exact (±π, half-way, go to the even multiple 0)
-        return x
-    if math.isnan(x):
-        return x
-    if math.isinf(x):
-        return math.nan  # math.remainder raises ValueError
-    m = absx % _TWO_PI
-    c = _TWO_PI - m
-    if m < c:
-        r = m
-    elif m > c:
-        r = -c
-    else:  # half-way between two multiples: the even one
-        r = m - 2.0 * ((0.5 * (absx - m)) % _TWO_PI)
-    return math.copysign(1.0, x) * r
+# The kernels carry the state as five floats ``(east, north, course, rate, speed)``. The
+# pursuit geometry (``_project``, ``_point_at``, ``_wrap``, ``_min``, ``_max``) is shared
+# with the 6-DOF route follower (:mod:`planning.flight.pursuit`).
 
 
 @numba.njit(cache=True, nogil=True)
@@ -236,53 +200,6 @@ def _fly(east, north, course, rate, speed, headings, speed_cmds, speeds, gain, r
         out[k + 1, 0] = east
         out[k + 1, 1] = north
     return out, east, north, course, rate, speed
-
-
-@numba.njit(cache=True, nogil=True)
-def _project(x, y, cum, seg, px, py, s_min, reach):
-    """Forward-only projection: ``(arc length, segment)`` of the nearest point ahead.
-
-    Searches from segment ``seg`` while ``cum[k] <= s_min + reach``, over the points at least
-    ``s_min - 1`` along; the arc length is at least ``s_min`` (``s_min`` and ``seg`` unchanged
-    when no point qualifies).
-    """
-    best_d = math.inf
-    best_s = s_min
-    best_k = seg
-    k = seg
-    last = x.shape[0] - 1
-    while k < last and cum[k] <= s_min + reach:
-        ax = x[k]
-        ay = y[k]
-        dx = x[k + 1] - ax
-        dy = y[k + 1] - ay
-        seg2 = dx * dx + dy * dy
-        if seg2 <= 1e-12:
-            u = 0.0
-        else:
-            u = _min(1.0, _max(0.0, ((px - ax) * dx + (py - ay) * dy) / seg2))
-        s = cum[k] + u * math.sqrt(seg2)
-        if s >= s_min - 1.0:
-            d = math.hypot(ax + u * dx - px, ay + u * dy - py)
-            if d < best_d:
-                best_d = d
-                best_s = _max(s, s_min)
-                best_k = k
-        k += 1
-    return best_s, best_k
-
-
-@numba.njit(cache=True, nogil=True)
-def _point_at(x, y, cum, seg, s):
-    """The point at arc length ``s`` (clamped), searching from segment ``seg``."""
-    n = x.shape[0]
-    s = _min(_max(s, 0.0), cum[n - 1])
-    k = seg
-    while k < n - 2 and cum[k + 1] < s:
-        k += 1
-    length = cum[k + 1] - cum[k]
-    u = 0.0 if length <= 0 else (s - cum[k]) / length
-    return x[k] + u * (x[k + 1] - x[k]), y[k] + u * (y[k + 1] - y[k])
 
 
 @numba.njit(cache=True, nogil=True)

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from planning.flight import pursuit
 from planning.paths.final import kinematics
 from planning.paths.final.kinematics import (
     LOOKAHEAD_S,
@@ -247,12 +248,12 @@ def test_wrap_is_math_remainder_exactly():
     rng = np.random.default_rng(1)
     xs = np.concatenate([rng.uniform(-50.0, 50.0, 2000), rng.normal(0.0, 1e4, 200),
                          [0.0, -0.0, math.pi, -math.pi, 3 * math.pi, -3 * math.pi,
-                          kinematics._TWO_PI, 2 * kinematics._TWO_PI, 1e-300, 1e15]])
+                          pursuit._TWO_PI, 2 * pursuit._TWO_PI, 1e-300, 1e15]])
     for x in xs:
-        want = math.remainder(float(x), kinematics._TWO_PI)
-        got = kinematics._wrap(float(x))
+        want = math.remainder(float(x), pursuit._TWO_PI)
+        got = pursuit._wrap(float(x))
         assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), x
-    assert math.isnan(kinematics._wrap(math.nan))
+    assert math.isnan(pursuit._wrap(math.nan))
 
 
 @pytest.mark.parametrize("model", [MODEL, SINGLE])

@@ -1,0 +1,367 @@
+"""Fly the 6-DOF along a route of waypoints: a pursuit guidance law on the autopilot.
+
+An autopilot in the field (ArduPilot, PX4) is given waypoints, not a heading per second; it
+tracks the line between them with a lateral guidance law (L1 / pure pursuit) and holds the
+altitude and airspeed each waypoint asks for. :func:`fly_route` does the same on this
+project's aircraft and autopilot: every second it projects the simulated aircraft on the
+route (forward only, :mod:`planning.flight.pursuit`) and commands the course toward a carrot
+:data:`LOOKAHEAD_S` seconds of flight ahead; every 5 s it sets the airspeed and altitude
+commands of the segment it is on. The commands are exactly those of a path of the GA stages
+(one heading per 1 s, airspeed and altitude per 5 s, §5.1-5.2), rounded to the genome's
+``float32``, and the flight is the one :func:`planning.flight.simulator.simulate` gives for
+them (the per-second step is the simulator's own), so a route becomes a path that is flown
+and scored like any other.
+
+A segment's altitude is ``max(alt_ft, terrain floor + agl_ft)`` (either may be NaN): terrain
+following, or an absolute altitude (the final point's), or both. The terrain floor looks
+:data:`TERRAIN_AHEAD_S` seconds of flight ahead along the route and counts on
+:data:`CLIMB_SHARE` of the altitude loop's climb rate: a hill ahead is met at the AGL
+because the climb starts early enough (``_terrain_floor``). A segment's airspeed is its own,
+or, where it is NaN, *time to go*: the length left to the end of the route over the time left to
+``arrive_s`` (clipped to the commandable range), so the route ends on time. After the last
+waypoint the aircraft circles it (radius :data:`LOITER_TURNS` of its tightest turn) until
+the flight ends.
+
+Used by the survey-grid planner (:mod:`planning.paths.survey`) and by the exported mission's
+check, which re-flies a ground station's waypoint list.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from planning.flight.autopilot import ClosedLoopModel
+from planning.flight.dynamics import X_PE, X_PN, X_PSI
+from planning.flight.pursuit import _point_at, _project, _wrap
+from planning.flight.simulator import (
+    COLUMNS,
+    DEFAULT_METHOD,
+    DEFAULT_STEPS_PER_SECOND,
+    FT_PER_M,
+    M_PER_FT,
+    N_COL,
+    Trajectory,
+    _finish,
+    _fly_second,
+    _method_id,
+    _steps,
+    _workspace,
+    initial_state,
+)
+from planning.world.terrain import bilinear_height
+
+__all__ = ["CLIMB_SHARE", "LEAD_S", "LOITER_TURNS", "LOOKAHEAD_S", "TERRAIN_AHEAD_S", "Route",
+           "RouteFlight", "fly_route"]
+
+#: The carrot runs this many seconds of flight ahead of the aircraft's projection.
+LOOKAHEAD_S = 3.0
+#: Guidance plans from the position this many seconds ahead (the command's hold and lag).
+LEAD_S = 1.0
+#: Terrain following looks this far ahead along the route (the altitude loop climbs slowly).
+TERRAIN_AHEAD_S = 60.0
+#: Share of the altitude loop's climb rate the terrain following counts on.
+CLIMB_SHARE = 0.8
+#: After the last waypoint the aircraft circles it at this many tightest-turn radii.
+LOITER_TURNS = 1.2
+_COMMAND_PERIOD_S = 5
+
+
+@dataclass(frozen=True, eq=False)
+class Route:
+    """Waypoints and what to hold between them.
+
+    Parameters
+    ----------
+    points_ft : array_like
+        ``(k, 2)`` waypoints ``(east, north)``, ``k >= 2``, flown in order.
+    airspeed_fps : array_like
+        ``(k - 1,)`` airspeed on each segment; NaN = time to go (module docstring).
+    alt_ft : array_like
+        ``(k - 1,)`` altitude (above the datum) to hold on each segment, or a floor under the
+        terrain following; NaN = none.
+    agl_ft : array_like
+        ``(k - 1,)`` height above the terrain ahead to hold on each segment; NaN = none.
+    arrive_s : float
+        When the route should end (the time-to-go segments aim at it); NaN = no time.
+
+    Raises
+    ------
+    ValueError
+        On a wrong shape, non-finite waypoints, a segment with neither altitude nor AGL, or
+        a time-to-go segment without ``arrive_s``.
+    """
+
+    points_ft: np.ndarray
+    airspeed_fps: np.ndarray
+    alt_ft: np.ndarray
+    agl_ft: np.ndarray
+    arrive_s: float = math.nan
+
+    def __post_init__(self):
+        p = np.ascontiguousarray(self.points_ft, dtype=np.float64)
+        if p.ndim != 2 or p.shape[1] != 2 or len(p) < 2 or not np.isfinite(p).all():
+            raise ValueError("route: points_ft must be (k >= 2, 2) finite (east, north)")
+        segs = []
+        for name in ("airspeed_fps", "alt_ft", "agl_ft"):
+            a = np.ascontiguousarray(np.broadcast_to(getattr(self, name), (len(p) - 1,)),
+                                     dtype=np.float64).copy()
+            if np.isinf(a).any():
+                raise ValueError(f"route: {name} must be finite or NaN")
+            segs.append(a)
+        v, alt, agl = segs
+        if (np.isnan(alt) & np.isnan(agl)).any():
+            k = int(np.flatnonzero(np.isnan(alt) & np.isnan(agl))[0])
+            raise ValueError(f"route: segment {k} has neither an altitude nor an AGL")
+        if np.isnan(v).any() and not math.isfinite(self.arrive_s):
+            raise ValueError("route: a time-to-go segment (NaN airspeed) needs arrive_s")
+        object.__setattr__(self, "points_ft", p)
+        object.__setattr__(self, "airspeed_fps", v)
+        object.__setattr__(self, "alt_ft", alt)
+        object.__setattr__(self, "agl_ft", agl)
+        object.__setattr__(self, "arrive_s", float(self.arrive_s))
+
+    @property
+    def length_ft(self) -> float:
+        """Length of the polyline."""
+        return float(np.hypot(*np.diff(self.points_ft, axis=0).T).sum())
+
+
+@dataclass(frozen=True, eq=False)
+class RouteFlight:
+    """A route flown by the 6-DOF.
+
+    Attributes
+    ----------
+    heading_cmd_rad : numpy.ndarray
+        ``(N,)`` heading command per second (continuous; float32 values).
+    airspeed_cmd_fps, alt_cmd_ft : numpy.ndarray
+        ``(ceil(N / 5),)`` commands per 5 s (float32 values).
+    trajectory : Trajectory
+        The flight (same samples as :func:`~planning.flight.simulator.simulate` of the
+        commands).
+    vertex_s : numpy.ndarray
+        ``(k,)`` second at which each waypoint was passed (NaN if never).
+    arrived : bool
+        Whether the last waypoint was reached.
+    """
+
+    heading_cmd_rad: np.ndarray
+    airspeed_cmd_fps: np.ndarray
+    alt_cmd_ft: np.ndarray
+    trajectory: Trajectory
+    vertex_s: np.ndarray
+    arrived: bool
+
+
+@njit(cache=True, error_model="numpy")
+def _terrain_floor(heights, cell_ft, x, y, cum, seg, s, reach, east, north, climb_per_ft):
+    """Lowest altitude from which the terrain ahead can still be cleared, less the AGL.
+
+    Over the aircraft and the route from arc length ``s`` to ``s + reach``: the highest
+    ``terrain(p) - climb_per_ft * d(p)``, with ``d`` the distance along the route to ``p``
+    and ``climb_per_ft`` the climb the altitude loop makes per foot flown. Holding this
+    (plus the AGL) reaches every point ahead at the AGL or above.
+    """
+    top = bilinear_height(heights, cell_ft, east, north)
+    n = int(reach / max(cell_ft, reach / 400.0)) + 1
+    for i in range(n + 1):
+        d = reach * i / n
+        px, py = _point_at(x, y, cum, seg, s + d)
+        h = bilinear_height(heights, cell_ft, px, py) - climb_per_ft * d
+        if h > top:
+            top = h
+    return top
+
+
+@njit(cache=True, error_model="numpy")
+def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights, cell_ft,
+               v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft, loiter_ft, P, A,
+               S, n_sub, sample_every, method, out, chi_out, v_out, h_out, vertex_s):
+    """Kernel of :func:`fly_route`; returns ``(rows, status, arrived)``.
+
+    Every second: position and course of the aircraft, forward-only projection, carrot,
+    heading command (continuous, rounded to float32); every 5 s the segment's airspeed (or
+    time to go) and altitude (terrain ahead + AGL, or the segment's altitude, whichever is
+    higher), rounded to float32 in feet as the genome holds them; then one second of the
+    simulator's closed loop.
+    """
+    state = x0.copy()
+    work, clock = _workspace(x0.shape[0])
+    kk = work[1]
+    nv = x.shape[0]
+    total = cum[nv - 1]
+    seg = 0
+    s_proj = 0.0
+    arrived = False
+    for i in range(nv):
+        vertex_s[i] = math.nan
+    vertex_s[0] = 0.0
+    passed = 0
+    cmd = state[X_PSI]
+    chi_c = cmd
+    v_c = 0.0
+    h_c = 0.0
+    v_ft = 0.5 * (v_lo + v_hi)
+    for k in range(n_sec):
+        east = state[X_PE] * FT_PER_M
+        north = state[X_PN] * FT_PER_M
+        if k == 0:
+            course = state[X_PSI]
+        else:
+            course = math.atan2(kk[X_PE], kk[X_PN])
+        speed = max(v_ft, 1.0)
+        # lead: plan from where the aircraft will be when the command takes hold
+        east += lead_s * speed * math.sin(course)
+        north += lead_s * speed * math.cos(course)
+        if not arrived:
+            s_proj, seg = _project(x, y, cum, seg, east, north, s_proj, 3.0 * speed + capture_ft)
+            while passed + 1 < nv and cum[passed + 1] <= s_proj:
+                passed += 1
+                vertex_s[passed] = k
+            if total - s_proj <= capture_ft:
+                arrived = True
+                vertex_s[nv - 1] = k
+        if arrived:  # circle the last waypoint: carrot ahead on the circle, clockwise
+            cx0 = x[nv - 1]
+            cy0 = y[nv - 1]
+            theta = math.atan2(east - cx0, north - cy0)
+            theta += lookahead_s * speed / loiter_ft
+            tx = cx0 + loiter_ft * math.sin(theta)
+            ty = cy0 + loiter_ft * math.cos(theta)
+        else:
+            tx, ty = _point_at(x, y, cum, seg, s_proj + lookahead_s * speed)
+        bearing = math.atan2(tx - east, ty - north)
+        cmd = np.float32(cmd + _wrap(bearing - cmd))
+        chi_out[k] = cmd
+        chi_c = cmd
+        if k % 5 == 0:
+            j = min(seg, nv - 2)
+            v = seg_v[j]
+            if math.isnan(v):  # time to go: the rest of the route in the time left
+                left = arrive_s - k
+                v = v_hi if left <= 1.0 else (total - s_proj) / left
+            v = min(max(v, v_lo), v_hi)
+            alt = seg_alt[j]
+            agl = seg_agl[j]
+            h = -math.inf
+            if not math.isnan(agl):
+                h = agl + _terrain_floor(heights, cell_ft, x, y, cum, seg, s_proj,
+                                         terrain_s * speed, east, north, climb / speed)
+            if not math.isnan(alt) and alt > h:
+                h = alt
+            v_ft = np.float32(v)
+            h_ft = np.float32(h)
+            v_out[k // 5] = v_ft
+            h_out[k // 5] = h_ft
+            v_c = v_ft * M_PER_FT
+            h_c = h_ft * M_PER_FT
+        if _fly_second(state, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, method, out,
+                       clock, work):
+            for q in range(k + 1, n_sec):
+                chi_out[q] = cmd
+            for q in range(k // 5 + 1, v_out.shape[0]):
+                v_out[q] = v_out[k // 5]
+                h_out[q] = h_out[k // 5]
+            return int(clock[0]), 1, arrived
+    rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, out, clock,
+                           work)
+    return rows, status, arrived
+
+
+def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft: float,
+              alt_ft: float, heading_rad: float, airspeed_fps: float, duration_s: int,
+              heights_ft: np.ndarray, cell_ft: float,
+              airspeed_range_fps: tuple[float, float] | None = None,
+              lookahead_s: float = LOOKAHEAD_S, lead_s: float = LEAD_S,
+              terrain_ahead_s: float = TERRAIN_AHEAD_S,
+              loiter_radius_ft: float, capture_ft: float | None = None,
+              sample_dt_s: float = 0.1,
+              steps_per_second: int = DEFAULT_STEPS_PER_SECOND,
+              method: str = DEFAULT_METHOD) -> RouteFlight:
+    """Fly ``route`` from trimmed level flight for ``duration_s`` seconds (module docstring).
+
+    Parameters
+    ----------
+    model : ClosedLoopModel
+    route : Route
+    east_ft, north_ft, alt_ft, heading_rad, airspeed_fps : float
+        Start state (trimmed level flight, as :func:`~planning.flight.simulator.simulate`).
+    duration_s : int
+        Length of the flight (heading commands).
+    heights_ft : numpy.ndarray
+        ``(rows, cols)`` terrain at cell centres, for the terrain following.
+    cell_ft : float
+    airspeed_range_fps : tuple of float, optional
+        Commandable airspeeds (default: the model's trimmed envelope).
+    lookahead_s : float
+        Carrot distance in seconds of flight.
+    terrain_ahead_s : float
+        Terrain-following look-ahead in seconds of flight.
+    capture_ft : float, optional
+        The last waypoint counts as reached this far before it along the route (default one
+        second of flight at the top speed).
+    loiter_radius_ft : float
+        Radius of the circle flown after the last waypoint (e.g. :data:`LOITER_TURNS` times
+        the tightest turn at the top speed, as the calibrated turn model gives it).
+    sample_dt_s, steps_per_second, method
+        As :func:`~planning.flight.simulator.simulate`.
+
+    Returns
+    -------
+    RouteFlight
+
+    Raises
+    ------
+    ValueError
+        On a start outside the envelope, a non-positive duration or a bad airspeed range.
+
+    Notes
+    -----
+    The guidance and the flight run in one numba kernel (``_fly_route``).
+    """
+    n_sec = int(duration_s)
+    if n_sec < 1:
+        raise ValueError(f"duration_s: must be >= 1, got {duration_s}")
+    lo, hi = model.envelope_fps if airspeed_range_fps is None else airspeed_range_fps
+    env_lo, env_hi = model.envelope_fps
+    if not (env_lo - 1e-6 <= lo <= hi <= env_hi + 1e-6):
+        raise ValueError(f"airspeed_range_fps {lo, hi} is outside the envelope "
+                         f"[{env_lo:.2f}, {env_hi:.2f}] ft/s")
+    every = _steps(model, steps_per_second, sample_dt_s)
+    x0 = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
+                       heading_rad=heading_rad, airspeed_fps=airspeed_fps)
+    pts = route.points_ft
+    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+    capture = float(hi) if capture_ft is None else float(capture_ft)
+    loiter = float(loiter_radius_ft)
+    if not loiter > 0:
+        raise ValueError(f"loiter_radius_ft: must be > 0, got {loiter_radius_ft}")
+    n_rows = n_sec * steps_per_second // every + 1
+    out = np.empty((n_rows, N_COL))
+    chi = np.empty(n_sec)
+    n5 = -(-n_sec // _COMMAND_PERIOD_S)
+    v_out = np.empty(n5)
+    h_out = np.empty(n5)
+    vertex_s = np.empty(len(pts))
+    heights = np.ascontiguousarray(heights_ft, dtype=np.float64)
+    rows, status, arrived = _fly_route(
+        x0, np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), cum,
+        route.airspeed_fps, route.alt_ft, route.agl_ft, float(route.arrive_s), n_sec, heights,
+        float(cell_ft), float(lo), float(hi), float(lookahead_s), float(lead_s),
+        float(terrain_ahead_s), _climb_fps(model), capture, float(loiter), model.p, model.ap,
+        model.schedule_flat, int(steps_per_second), int(every), _method_id(method), out, chi,
+        v_out, h_out, vertex_s)
+    traj = Trajectory(out[:rows], COLUMNS, int(status), 1.0 / steps_per_second)
+    return RouteFlight(chi, v_out, h_out, traj, vertex_s, bool(arrived))
+
+
+
+def _climb_fps(model: ClosedLoopModel) -> float:
+    """The climb rate the terrain following counts on (a share of the altitude loop's limit)."""
+    from planning.flight.autopilot import A_CLIMB
+
+    return CLIMB_SHARE * float(model.ap[A_CLIMB]) * FT_PER_M

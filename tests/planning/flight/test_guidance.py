@@ -1,0 +1,99 @@
+"""The 6-DOF route follower: tracks lanes, holds altitude over terrain, ends on time, replays."""
+
+import math
+
+import numpy as np
+import pytest
+
+from planning.flight import closed_loop_model, load_aircraft, simulate
+from planning.flight.guidance import Route, fly_route
+
+
+@pytest.fixture(scope="module")
+def model():
+    return closed_loop_model(load_aircraft("aerosonde"))
+
+
+def _lanes(n_lanes=4, spacing=1000.0, length=3000.0, x0=2000.0, y0=2000.0):
+    pts = [(x0 - 1000.0, y0 - 1000.0)]
+    for i in range(n_lanes):
+        x = x0 + spacing * i
+        ys = (y0, y0 + length) if i % 2 == 0 else (y0 + length, y0)
+        pts += [(x, ys[0]), (x, ys[1])]
+    return np.array(pts)
+
+
+def _fly(model, route, duration, heights=None, **kw):
+    heights = np.full((400, 400), 100.0) if heights is None else heights
+    return fly_route(model, route, east_ft=0.0, north_ft=0.0, alt_ft=600.0, heading_rad=0.8,
+                     airspeed_fps=70.0, duration_s=duration, heights_ft=heights, cell_ft=20.0,
+                     airspeed_range_fps=(55.0, 95.0), loiter_radius_ft=600.0, **kw)
+
+
+@pytest.mark.parametrize("speed", [60.0, 95.0])
+def test_lanes_are_tracked_within_a_few_feet(model, speed):
+    pts = _lanes()
+    n = len(pts) - 1
+    flight = _fly(model, Route(pts, np.full(n, speed), np.nan, 400.0), 400)
+    east, north = flight.trajectory["east_ft"], flight.trajectory["north_ft"]
+    for i in range(4):
+        x = 2000.0 + 1000.0 * i
+        mid = (north > 3000) & (north < 4000) & (np.abs(east - x) < 300)
+        assert mid.sum() > 50
+        assert np.abs(east[mid] - x).max() < 8.0  # settled on the lane 1000 ft in
+    assert np.isfinite(flight.vertex_s).all()  # every waypoint passed, in order
+    assert (np.diff(flight.vertex_s) >= 0).all()
+    assert flight.arrived
+
+
+def test_replay_of_the_commands_is_the_same_flight(model):
+    pts = _lanes(3)
+    n = len(pts) - 1
+    flight = _fly(model, Route(pts, np.full(n, 90.0), np.nan, 400.0), 300)
+    again = simulate(model, east_ft=0.0, north_ft=0.0, alt_ft=600.0, heading_rad=0.8,
+                     airspeed_fps=70.0, heading_cmd_rad=flight.heading_cmd_rad,
+                     airspeed_cmd_fps=flight.airspeed_cmd_fps, alt_cmd_ft=flight.alt_cmd_ft)
+    np.testing.assert_array_equal(again.data, flight.trajectory.data)
+    # the commands are what a float32 genome holds
+    for c in (flight.heading_cmd_rad, flight.airspeed_cmd_fps, flight.alt_cmd_ft):
+        np.testing.assert_array_equal(c, c.astype(np.float32))
+
+
+def test_terrain_following_holds_the_agl_and_climbs_ahead_of_a_ridge(model):
+    heights = np.full((400, 800), 100.0)
+    east = (np.arange(800) + 0.5) * 20.0
+    heights += 400.0 * np.exp(-((east - 10000.0) / 800.0) ** 2)[None, :]  # a ridge, 10 km east
+    pts = np.array([[500.0, 3000.0], [15500.0, 3000.0]])
+    flight = _fly(model, Route(pts, 80.0, np.nan, 400.0), 190, heights=heights)
+    tr = flight.trajectory
+    ground = heights[150, np.clip((tr["east_ft"] / 20.0).astype(int), 0, 799)]
+    agl = tr["alt_ft"] - ground
+    settled = tr["t_s"] > 40.0  # after the descent from 600 ft
+    assert agl[settled].min() > 330.0  # it climbs early enough: the ridge is met at the AGL
+    flat = settled & (tr["east_ft"] < 4000)  # the ridge is still beyond the look-ahead
+    assert agl[flat].mean() == pytest.approx(400.0, abs=15.0)
+
+
+def test_time_to_go_segments_arrive_on_time_and_then_circle(model):
+    pts = np.array([[0.0, 0.0], [3000.0, 3000.0], [6000.0, 0.0]])
+    length = 2 * math.hypot(3000.0, 3000.0)
+    arrive = length / 70.0  # 70 ft/s on average: inside the range
+    route = Route(pts, np.array([np.nan, np.nan]), np.array([600.0, 600.0]), np.nan,
+                  arrive_s=arrive)
+    flight = _fly(model, route, int(arrive) + 60)
+    assert flight.arrived
+    assert flight.vertex_s[-1] == pytest.approx(arrive, abs=4.0)
+    tr = flight.trajectory
+    after = tr["t_s"] > arrive + 20
+    d = np.hypot(tr["east_ft"][after] - 6000.0, tr["north_ft"][after])
+    assert d.max() < 900.0  # circling the last waypoint
+
+
+def test_route_refuses_bad_input():
+    pts = np.array([[0.0, 0.0], [1.0, 1.0]])
+    with pytest.raises(ValueError, match="neither an altitude nor an AGL"):
+        Route(pts, 70.0, np.nan, np.nan)
+    with pytest.raises(ValueError, match="needs arrive_s"):
+        Route(pts, np.nan, 500.0, np.nan)
+    with pytest.raises(ValueError, match="k >= 2"):
+        Route(pts[:1], 70.0, 500.0, np.nan)
