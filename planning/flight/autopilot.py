@@ -86,7 +86,8 @@ from planning.flight.dynamics import (
     X_W,
     _eom,
     _eom_call,
-    _eom_held,
+    _eom_held_wind,
+    _relative_velocity,
 )
 from planning.flight.trim import TrimPoint, trim_envelope, trim_grid
 
@@ -200,7 +201,18 @@ def _control(x, chi_c, P, A, S, delta, zdot):
     """Autopilot outputs ``delta[0:4]`` (saturated) and integrator rates ``zdot[0:3]``.
 
     ``x`` is the closed-loop state (aircraft, integrators, references), ``chi_c`` the heading
-    command [rad]; ``S`` is the schedule table flattened row-major (any indexable).
+    command [rad]; ``S`` is the schedule table flattened row-major (any indexable). Still air:
+    the body velocities of ``x`` are the air-relative ones.
+    """
+    _control_rel(x, x[X_U], x[X_V], x[X_W], chi_c, P, A, S, delta, zdot)
+
+
+@njit(inline="always")
+def _control_rel(x, u, v, w, chi_c, P, A, S, delta, zdot):
+    """:func:`_control` given the body velocity relative to the air ``(u, v, w)``.
+
+    The trims and gains are air-relative (designed in still air), so in wind the autopilot
+    is fed the relative velocity (what its air-data sensors measure).
     """
     # Gain schedule on the airspeed reference: linear interpolation between grid rows.
     ng = int(A[A_NG])
@@ -211,9 +223,6 @@ def _control(x, chi_c, P, A, S, delta, zdot):
     o0 = i * N_SCHED
     o1 = o0 + N_SCHED
 
-    u = x[X_U]
-    v = x[X_V]
-    w = x[X_W]
     va = math.sqrt(u * u + v * v + w * w)
 
     # Longitudinal errors: du, dw, q, dtheta, dh (clamped), int dh, int dVa.
@@ -316,21 +325,23 @@ def _control(x, chi_c, P, A, S, delta, zdot):
 
 
 @njit(inline="always")
-def _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot):
+def _control_step(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot):
     """The digital autopilot's update at the start of a step.
 
-    :func:`_control` plus the rates of the two reference filters into ``zdot[3:5]``
-    (``zdot`` has five elements). Commands: heading ``chi_c`` [rad], airspeed ``v_c``
-    [m/s], altitude ``h_c`` [m].
+    :func:`_control` (on the velocity relative to the air, :mod:`planning.flight.wind`) plus
+    the rates of the two reference filters into ``zdot[3:5]`` (``zdot`` has five elements).
+    Commands: heading ``chi_c`` [rad] (the simulator turns a course command into it),
+    airspeed ``v_c`` [m/s], altitude ``h_c`` [m].
     """
-    _control(x, chi_c, P, A, S, delta, zdot)
+    u, v, w = _relative_velocity(x, wind)
+    _control_rel(x, u, v, w, chi_c, P, A, S, delta, zdot)
     # Rate-limited first-order reference filters for altitude and airspeed.
     zdot[3] = _soft_clip(A[A_KH] * (h_c - x[R_H]), A[A_CLIMB])
     zdot[4] = _soft_clip(A[A_KV] * (v_c - x[R_V]), A[A_ACC])
 
 
 @njit(inline="always")
-def _held_rhs(x, delta, zdot, hold, P, fm, out):
+def _held_rhs(x, delta, zdot, hold, P, wind, fm, out):
     """Closed-loop derivative with the autopilot outputs held (one sampled-data step).
 
     ``delta`` (saturated inputs) and ``zdot`` (rates of the three integrators and the two
@@ -339,9 +350,10 @@ def _held_rhs(x, delta, zdot, hold, P, fm, out):
     the aircraft evolves continuously. ``hold`` holds the expansions of the density and the
     attitude trigonometry about the step-start state
     (:func:`planning.flight.dynamics._step_expansion`, exact to machine precision over a step).
-    Writes all 17 rates into ``out``; returns ``(va, alpha, beta)``.
+    ``wind`` is the wind vector of :mod:`planning.flight.wind` (mean wind and the step's gust).
+    Writes all 17 rates into ``out``; returns ``(va, alpha, beta)`` of the relative wind.
     """
-    va, alpha, beta = _eom_held(x, delta, P, hold, fm, out)
+    va, alpha, beta = _eom_held_wind(x, delta, P, hold, wind, fm, out)
     out[Z_PSI] = zdot[0]
     out[Z_H] = zdot[1]
     out[Z_V] = zdot[2]
@@ -376,15 +388,15 @@ def _control_call(x, chi_c, P, A, S, delta, zdot):
 
 
 @njit(error_model="numpy")
-def _held_rhs_call(x, delta, zdot, hold, P, fm, out):
+def _held_rhs_call(x, delta, zdot, hold, P, wind, fm, out):
     """:func:`_held_rhs` behind a real call (not inlined), for code off the hot path."""
-    return _held_rhs(x, delta, zdot, hold, P, fm, out)
+    return _held_rhs(x, delta, zdot, hold, P, wind, fm, out)
 
 
 @njit(error_model="numpy")
-def _control_step_call(x, chi_c, v_c, h_c, P, A, S, delta, zdot):
+def _control_step_call(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot):
     """:func:`_control_step` behind a real call (not inlined), for code off the hot path."""
-    _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
+    _control_step(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot)
 
 
 @njit(error_model="numpy")

@@ -5,7 +5,10 @@ u, v, w [m/s]; Euler angles phi, theta, psi [rad]; body rates p, q, r [rad/s].
 Inputs ``delta``: throttle [0..1], elevator, aileron, rudder [rad] (layout ``I_*``).
 
 Assumptions (paper §4): rigid body, flat non-rotating earth as inertial frame, constant mass,
-plane of symmetry (only Jxz couples), no wind. Forces and moments:
+plane of symmetry (only Jxz couples). In wind (:mod:`planning.flight.wind`, SPEC §13) ``u, v,
+w`` are the velocity over the ground and the forces come from the velocity relative to the air
+(:func:`_eom_held_wind`); the functions without ``wind`` are the still-air model. Forces and
+moments:
 
 - aerodynamics from the stability and control derivatives, lift and drag rotated from the
   stability to the body frame by alpha, with the stall-blended lift
@@ -100,6 +103,7 @@ from planning.flight.aircraft import (
     AircraftParams,
 )
 from planning.flight.atmosphere import _EXPONENT, _H_TROPOPAUSE, _K_H, _density_ratio
+from planning.flight.wind import W_ON, _body_wind
 
 __all__ = [
     "INPUT_NAMES",
@@ -213,10 +217,16 @@ def _fm_core(x, delta, P, fm, sphi, cphi, sth, cth):
 
 @njit(inline="always")
 def _fm_core_rho(x, delta, P, rho, fm, sphi, cphi, sth, cth):
-    """:func:`_fm_core` with the air density ``rho`` [kg/m^3] given."""
-    u = x[X_U]
-    v = x[X_V]
-    w = x[X_W]
+    """:func:`_fm_core` with the air density ``rho`` [kg/m^3] given (still air)."""
+    return _fm_air(x[X_U], x[X_V], x[X_W], x, delta, P, rho, fm, sphi, cphi, sth, cth)
+
+
+@njit(inline="always")
+def _fm_air(u, v, w, x, delta, P, rho, fm, sphi, cphi, sth, cth):
+    """Forces and moments for the velocity relative to the air ``(u, v, w)`` (body axes).
+
+    The body rates come from ``x``; returns ``(va, alpha, beta)`` of the relative wind.
+    """
     p = x[X_P]
     q = x[X_Q]
     r = x[X_R]
@@ -369,6 +379,54 @@ def _eom_rho(x, delta, P, rho, fm, out):
 def _eom_trig(x, delta, P, rho, sphi, cphi, sth, cth, spsi, cpsi, fm, out):
     """:func:`_eom` given the density and the sines/cosines of the Euler angles."""
     va, alpha, beta = _fm_core_rho(x, delta, P, rho, fm, sphi, cphi, sth, cth)
+    _rigid_body(x, P, sphi, cphi, sth, cth, spsi, cpsi, fm, out)
+    return va, alpha, beta
+
+
+@njit(inline="always")
+def _eom_held_wind(x, delta, P, hold, wind, fm, out):
+    """:func:`_eom_held` in wind (:mod:`planning.flight.wind`): forces from the relative wind.
+
+    ``u, v, w`` of ``x`` are the velocity over the ground in body axes; the forces and
+    ``(va, alpha, beta)`` use ``(u, v, w)`` minus the body-frame wind. Without wind
+    (``wind[W_ON] == 0``) this is :func:`_eom_held` operation for operation.
+    """
+    phi = x[X_PHI]
+    theta = x[X_THETA]
+    psi = x[X_PSI]
+    sphi = math.sin(phi)
+    cphi = math.cos(phi)
+    sth = math.sin(theta)
+    cth = math.cos(theta)
+    spsi = math.sin(psi)
+    cpsi = math.cos(psi)
+    rho = _density_at(-x[X_PD], hold)
+    if wind[W_ON] != 0.0:
+        uw, vw, ww = _body_wind(wind, sphi, cphi, sth, cth, spsi, cpsi)
+        va, alpha, beta = _fm_air(x[X_U] - uw, x[X_V] - vw, x[X_W] - ww, x, delta, P, rho,
+                                  fm, sphi, cphi, sth, cth)
+    else:
+        va, alpha, beta = _fm_core_rho(x, delta, P, rho, fm, sphi, cphi, sth, cth)
+    _rigid_body(x, P, sphi, cphi, sth, cth, spsi, cpsi, fm, out)
+    return va, alpha, beta
+
+
+@njit(inline="always")
+def _relative_velocity(x, wind):
+    """Body-frame velocity relative to the air, ``(u_r, v_r, w_r)`` (``x``'s own in still air)."""
+    if wind[W_ON] == 0.0:
+        return x[X_U], x[X_V], x[X_W]
+    phi = x[X_PHI]
+    theta = x[X_THETA]
+    psi = x[X_PSI]
+    uw, vw, ww = _body_wind(wind, math.sin(phi), math.cos(phi), math.sin(theta),
+                            math.cos(theta), math.sin(psi), math.cos(psi))
+    return x[X_U] - uw, x[X_V] - vw, x[X_W] - ww
+
+
+@njit(inline="always")
+def _rigid_body(x, P, sphi, cphi, sth, cth, spsi, cpsi, fm, out):
+    """Navigation, force, kinematic and moment equations given the forces ``fm``."""
     u = x[X_U]
     v = x[X_V]
     w = x[X_W]
@@ -399,7 +457,6 @@ def _eom_trig(x, delta, P, rho, sphi, cphi, sth, cth, spsi, cpsi, fm, out):
     out[X_P] = P[P_GAM1] * p * q - P[P_GAM2] * q * r + P[P_GAM3] * ml + P[P_GAM4] * mn
     out[X_Q] = P[P_GAM5] * p * r - P[P_GAM6] * (p * p - r * r) + fm[4] / P[P_JY]
     out[X_R] = P[P_GAM7] * p * q - P[P_GAM1] * q * r + P[P_GAM4] * ml + P[P_GAM8] * mn
-    return va, alpha, beta
 
 
 @njit(error_model="numpy")

@@ -50,8 +50,10 @@ from planning.flight.simulator import (
     _method_id,
     _steps,
     _workspace,
+    flight_wind,
     initial_state,
 )
+from planning.flight.wind import Wind
 from planning.world.terrain import bilinear_height
 
 __all__ = ["CLIMB_SHARE", "LEAD_S", "LOITER_TURNS", "LOOKAHEAD_S", "TERRAIN_AHEAD_S", "Route",
@@ -180,16 +182,19 @@ def _terrain_floor(heights, cell_ft, x, y, cum, seg, s, reach, east, north, clim
 @njit(cache=True, error_model="numpy")
 def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights, cell_ft,
                v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft, loiter_ft, P, A,
-               S, n_sub, sample_every, method, out, chi_out, v_out, h_out, vertex_s):
+               S, wind0, noise, n_sub, sample_every, method, out, chi_out, v_out, h_out,
+               vertex_s):
     """Kernel of :func:`fly_route`; returns ``(rows, status, arrived)``.
 
     Every second: position and course of the aircraft, forward-only projection, carrot,
     heading command (continuous, rounded to float32); every 5 s the segment's airspeed (or
     time to go) and altitude (terrain ahead + AGL, or the segment's altitude, whichever is
     higher), rounded to float32 in feet as the genome holds them; then one second of the
-    simulator's closed loop.
+    simulator's closed loop (in the wind ``wind0``, gusts from ``noise``; the course commands
+    are made good in the mean wind by the simulator's course loop).
     """
     state = x0.copy()
+    wind = wind0.copy()
     work, clock = _workspace(x0.shape[0])
     kk = work[1]
     nv = x.shape[0]
@@ -259,16 +264,16 @@ def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
             h_out[k // 5] = h_ft
             v_c = v_ft * M_PER_FT
             h_c = h_ft * M_PER_FT
-        if _fly_second(state, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, method, out,
-                       clock, work):
+        if _fly_second(state, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
+                       sample_every, method, out, clock, work):
             for q in range(k + 1, n_sec):
                 chi_out[q] = cmd
             for q in range(k // 5 + 1, v_out.shape[0]):
                 v_out[q] = v_out[k // 5]
                 h_out[q] = h_out[k // 5]
             return int(clock[0]), 1, arrived
-    rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, out, clock,
-                           work)
+    rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every,
+                           out, clock, work)
     return rows, status, arrived
 
 
@@ -281,7 +286,8 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
               loiter_radius_ft: float, capture_ft: float | None = None,
               sample_dt_s: float = 0.1,
               steps_per_second: int = DEFAULT_STEPS_PER_SECOND,
-              method: str = DEFAULT_METHOD) -> RouteFlight:
+              method: str = DEFAULT_METHOD, wind: Wind | None = None,
+              gust_noise: np.ndarray | None = None) -> RouteFlight:
     """Fly ``route`` from trimmed level flight for ``duration_s`` seconds (module docstring).
 
     Parameters
@@ -309,6 +315,9 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
         the tightest turn at the top speed, as the calibrated turn model gives it).
     sample_dt_s, steps_per_second, method
         As :func:`~planning.flight.simulator.simulate`.
+    wind, gust_noise : optional
+        As :func:`~planning.flight.simulator.simulate` (the gusts' height above ground over
+        ``heights_ft``).
 
     Returns
     -------
@@ -333,7 +342,7 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
                          f"[{env_lo:.2f}, {env_hi:.2f}] ft/s")
     every = _steps(model, steps_per_second, sample_dt_s)
     x0 = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
-                       heading_rad=heading_rad, airspeed_fps=airspeed_fps)
+                       heading_rad=heading_rad, airspeed_fps=airspeed_fps, wind=wind)
     pts = route.points_ft
     cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
     capture = float(hi) if capture_ft is None else float(capture_ft)
@@ -347,17 +356,26 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
     v_out = np.empty(n5)
     h_out = np.empty(n5)
     vertex_s = np.empty(len(pts))
-    heights = np.ascontiguousarray(heights_ft, dtype=np.float64)
+    w, noise, heights, cell = flight_wind(wind, gust_noise, _Grid(heights_ft, float(cell_ft)),
+                                          n_sec, steps_per_second)
     rows, status, arrived = _fly_route(
         x0, np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), cum,
         route.airspeed_fps, route.alt_ft, route.agl_ft, float(route.arrive_s), n_sec, heights,
-        float(cell_ft), float(lo), float(hi), float(lookahead_s), float(lead_s),
+        cell, float(lo), float(hi), float(lookahead_s), float(lead_s),
         float(terrain_ahead_s), _climb_fps(model), capture, float(loiter), model.p, model.ap,
-        model.schedule_flat, int(steps_per_second), int(every), _method_id(method), out, chi,
-        v_out, h_out, vertex_s)
+        model.schedule_flat, w, noise, int(steps_per_second), int(every), _method_id(method),
+        out, chi, v_out, h_out, vertex_s)
     traj = Trajectory(out[:rows], COLUMNS, int(status), 1.0 / steps_per_second)
     return RouteFlight(chi, v_out, h_out, traj, vertex_s, bool(arrived))
 
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """Terrain heights and cell size in the shape :func:`flight_wind` reads."""
+
+    heights_ft: np.ndarray
+    cell_ft: float
 
 
 def _climb_fps(model: ClosedLoopModel) -> float:

@@ -63,6 +63,7 @@ from planning.flight.autopilot import (
     _held_rhs,
     _held_rhs_call,
 )
+from planning.flight.dryden import _dryden_coefficients, _dryden_step, _stationary_start
 from planning.flight.dynamics import (
     I_DA,
     I_DE,
@@ -82,10 +83,21 @@ from planning.flight.dynamics import (
     X_U,
     X_V,
     X_W,
+    _relative_velocity,
     _step_expansion,
     python_twin,
 )
 from planning.flight.trim import N_TRIM, _trim_newton, _trim_state
+from planning.flight.wind import (
+    N_NOISE,
+    W_LEVEL,
+    W_ON,
+    Wind,
+    _body_wind,
+    _ground_wind,
+    _heading_for_course,
+)
+from planning.world.terrain import bilinear_height
 
 __all__ = [
     "COLUMNS",
@@ -118,6 +130,7 @@ COLUMNS = (
     "throttle", "elevator", "aileron", "rudder",
     "heading_cmd_rad", "airspeed_cmd_fps", "alt_cmd_ft", "energy_ft_lbf",
     "alt_ref_ft", "airspeed_ref_fps",
+    "wind_east_fps", "wind_north_fps", "ground_speed_fps", "air_course_rad",
 )
 N_COL = len(COLUMNS)
 _COL = {c: i for i, c in enumerate(COLUMNS)}
@@ -129,8 +142,13 @@ _TWO_PI = 2.0 * math.pi
 # Kernels (private; the public wrappers below validate and convert units).
 # ---------------------------------------------------------------------------------------------
 @njit(error_model="numpy")
-def _write_sample(row, t, x, dx, delta, va, alpha, beta, chi_c, v_c, h_c, energy_j, P):
-    """Fill one output row (feet, radians) from the state, its derivative and the inputs."""
+def _write_sample(row, t, x, dx, delta, va, alpha, beta, chi_c, v_c, h_c, energy_j, P, wind):
+    """Fill one output row (feet, radians) from the state, its derivative and the inputs.
+
+    ``heading_rad`` is the course over the ground; ``air_course_rad`` the direction of the
+    velocity through the air (yaw plus sideslip; the camera's footprint follows it), which is
+    the course in still air; ``wind_*`` the wind at the aircraft (mean plus gust).
+    """
     row[0] = t
     row[1] = x[X_PE] * FT_PER_M
     row[2] = x[X_PN] * FT_PER_M
@@ -161,6 +179,19 @@ def _write_sample(row, t, x, dx, delta, va, alpha, beta, chi_c, v_c, h_c, energy
     row[24] = energy_j * J_TO_FTLBF / P[P_ETA]
     row[25] = x[R_H] * FT_PER_M
     row[26] = x[R_V] * FT_PER_M
+    row[29] = math.sqrt(dx[X_PN] * dx[X_PN] + dx[X_PE] * dx[X_PE]) * FT_PER_M
+    if wind[W_ON] != 0.0:
+        wn, we = _ground_wind(wind, x[X_PHI], x[X_THETA], x[X_PSI])
+        row[27] = we * FT_PER_M
+        row[28] = wn * FT_PER_M
+        air = math.atan2(dx[X_PE] - we, dx[X_PN] - wn)
+        if air < 0.0:
+            air += _TWO_PI
+        row[30] = air
+    else:
+        row[27] = 0.0
+        row[28] = 0.0
+        row[30] = chi
 
 
 # Carpenter & Kennedy (1994), "Fourth-order 2N-storage Runge-Kutta schemes", NASA TM-109112,
@@ -192,12 +223,14 @@ METHODS = ("lsrk45", "rk4", "rk3")
 
 
 @njit(inline="always")
-def _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, fm):
+def _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, wind, fm):
     """Advance ``x`` by one step of ``dt`` with the autopilot outputs held.
 
     On entry ``kk`` holds the derivative at ``x`` (stage 0, already evaluated by the caller for
-    the bookkeeping); the remaining stages evaluate :func:`_held_rhs` with the same ``delta``
-    and ``zdot``. ``method`` 0 = Carpenter-Kennedy 5-stage low-storage RK4, 1 = classical RK4.
+    the bookkeeping); the remaining stages evaluate :func:`_held_rhs` with the same ``delta``,
+    ``zdot`` and gust (the mean wind is rotated into the body frame at every stage).
+    ``method`` 0 = Carpenter-Kennedy 5-stage low-storage RK4, 1 = classical RK4, 2 = Ralston's
+    RK3.
     """
     nx = x.shape[0]
     n_stage = 5 if method == 0 else (4 if method == 1 else 3)
@@ -209,7 +242,7 @@ def _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, fm):
             if method == 0:
                 for i in range(nx):
                     xt[i] = x[i]
-            _held_rhs(xt, delta, zdot, hold, P, fm, kk)
+            _held_rhs(xt, delta, zdot, hold, P, wind, fm, kk)
         if method == 0:
             # 2N-storage update: dy = A_s dy + dt f; x += B_s dy.
             a_s = _LSRK_A[st]
@@ -241,14 +274,35 @@ def _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, fm):
 
 
 @njit(inline="always")
-def _fly_second(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, method, out, clock, work):
+def _gust_second(x, wind, heights, cell_ft, dt):
+    """Start of a second in gusts: Dryden coefficients for the current airspeed and height.
+
+    Returns ``(va, agl_ft)``: the airspeed [m/s] through the air and the height above the
+    terrain (``heights`` on cells of ``cell_ft``; a flat datum where the caller has none).
+    """
+    ur, vr, wr = _relative_velocity(x, wind)
+    va = math.sqrt(ur * ur + vr * vr + wr * wr)
+    agl = (-x[X_PD] - bilinear_height(heights, cell_ft, x[X_PE] * FT_PER_M,
+                                      x[X_PN] * FT_PER_M) * M_PER_FT) * FT_PER_M
+    _dryden_coefficients(va, agl, dt, wind)
+    return va, agl
+
+
+@njit(inline="always")
+def _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
+                sample_every, method, out, clock, work):
     """One second of the sampled-data closed loop under held commands, in place.
 
     The loop body of :func:`_run`, shared with the route follower of
     :mod:`planning.flight.guidance` so that a guided flight and the replay of its commands
-    take the same steps. ``clock`` is ``[row, step, countdown, energy, e_prev]`` (float64,
-    updated in place); ``work`` the scratch arrays ``(xt, kk, acc, dy, delta, zdot, hold,
-    fm)``. Returns True when the flight left the envelope (the sample before is written).
+    take the same steps. ``chi_c`` is the course command: the lateral loop holds the heading
+    that makes it good in the mean wind (:func:`planning.flight.wind._heading_for_course`,
+    ``chi_c`` itself in still air). ``wind`` is the wind vector (updated in place: the Dryden
+    filters advance one step per step on ``noise[step]``, :mod:`planning.flight.dryden`);
+    ``heights``/``cell_ft`` the terrain the turbulence's height above ground is taken over.
+    ``clock`` is ``[row, step, countdown, energy, e_prev]`` (float64, updated in place);
+    ``work`` the scratch arrays ``(xt, kk, acc, dy, delta, zdot, hold, fm)``. Returns True
+    when the flight left the envelope (the sample before is written).
     """
     xt, kk, acc, dy, delta, zdot, hold, fm = work
     dt = 1.0 / n_sub
@@ -262,11 +316,24 @@ def _fly_second(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, method, out, c
     energy = clock[3]
     e_prev = clock[4]
     diverged = False
+    psi_c = chi_c
+    if wind[W_ON] != 0.0:
+        psi_c = _heading_for_course(chi_c, x[R_V], wind)
+    gusty = wind[W_LEVEL] > 0.0
+    va_g = 0.0
+    agl_g = 0.0
+    if gusty:
+        va_g, agl_g = _gust_second(x, wind, heights, cell_ft, dt)
     for _s in range(n_sub):
+        if gusty:  # the gust of this step, held over it
+            if step == 0:
+                _stationary_start(wind, noise, va_g, agl_g)
+            else:
+                _dryden_step(wind, noise, step)
         # The digital autopilot: once per step, outputs held until the next step.
-        _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
+        _control_step(x, psi_c, v_c, h_c, P, A, S, wind, delta, zdot)
         _step_expansion(x, P, hold)
-        va, alpha, beta = _held_rhs(x, delta, zdot, hold, P, fm, kk)
+        va, alpha, beta = _held_rhs(x, delta, zdot, hold, P, wind, fm, kk)
         # Step start: energy bookkeeping, sample, divergence check.
         e_now = mass * (g * (-x[X_PD]) + 0.5 * va * va)
         if step > 0 and e_now > e_prev:
@@ -274,7 +341,7 @@ def _fly_second(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, method, out, c
         e_prev = e_now
         if countdown == 0:
             _write_sample(out[row], step * dt, x, kk, delta, va, alpha, beta,
-                          chi_c, v_c, h_c, energy, P)
+                          chi_c, v_c, h_c, energy, P, wind)
             row += 1
             countdown = sample_every
         countdown -= 1
@@ -282,7 +349,7 @@ def _fly_second(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, method, out, c
                 or abs(x[X_THETA]) > 1.4):
             diverged = True
             break
-        _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, fm)
+        _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, wind, fm)
         step += 1
     clock[0] = row
     clock[1] = step
@@ -293,7 +360,7 @@ def _fly_second(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, method, out, c
 
 
 @njit(inline="always")
-def _finish(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, out, clock, work):
+def _finish(x, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every, out, clock, work):
     """The last sample after the final step; ``(rows_written, status)`` of the flight."""
     _xt, kk, _acc, _dy, delta, zdot, hold, fm = work
     dt = 1.0 / n_sub
@@ -301,9 +368,14 @@ def _finish(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, out, clock, work):
     step = int(clock[1])
     energy = clock[3]
     e_prev = clock[4]
-    _control_step_call(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
+    psi_c = chi_c
+    if wind[W_ON] != 0.0:
+        psi_c = _heading_for_course(chi_c, x[R_V], wind)
+    if wind[W_LEVEL] > 0.0 and step > 0:
+        _dryden_step(wind, noise, step)
+    _control_step_call(x, psi_c, v_c, h_c, P, A, S, wind, delta, zdot)
     _step_expansion(x, P, hold)
-    va, alpha, beta = _held_rhs_call(x, delta, zdot, hold, P, fm, kk)
+    va, alpha, beta = _held_rhs_call(x, delta, zdot, hold, P, wind, fm, kk)
     e_now = P[P_MASS] * (P[P_G] * (-x[X_PD]) + 0.5 * va * va)
     if step > 0 and e_now > e_prev:
         energy += e_now - e_prev
@@ -312,7 +384,7 @@ def _finish(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, out, clock, work):
         status = 1
     if step % sample_every == 0 and row < out.shape[0]:
         _write_sample(out[row], step * dt, x, kk, delta, va, alpha, beta,
-                      chi_c, v_c, h_c, energy, P)
+                      chi_c, v_c, h_c, energy, P, wind)
         row += 1
     return row, status
 
@@ -326,7 +398,8 @@ def _workspace(nx):
 
 
 @njit(cache=True, error_model="numpy")
-def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, n_sub, sample_every, method, out):
+def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, wind0, noise, heights, cell_ft, n_sub,
+         sample_every, method, out):
     """Fly the sampled-data closed loop at a fixed step; fill ``out``; return (rows, status).
 
     ``chi_cmd`` has one heading per second [rad], ``v_cmd``/``h_cmd`` one value per 5 s
@@ -338,9 +411,13 @@ def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, n_sub, sample_every, method, out):
     1 = classical RK4, 2 = Ralston's 3-stage third-order RK (the default). A sample every
     ``sample_every`` steps, the first at t = 0 and the last at the end (unless the flight
     diverges first). Energy (SPEC 3.4) is the sum of positive increments of
-    m g h + m Va^2 / 2 between steps.
+    m g h + m Va^2 / 2 between steps (``Va`` through the air). ``wind0`` is the wind vector
+    (:mod:`planning.flight.wind`, copied), ``noise`` the gusts' white noise (``N * n_sub + 1``
+    rows of :data:`~planning.flight.wind.N_NOISE`; any shape without gusts), ``heights`` and
+    ``cell_ft`` the terrain for the gusts' height above ground.
     """
     x = x0.copy()
+    wind = wind0.copy()
     work, clock = _workspace(x0.shape[0])
     chi_c = chi_cmd[0]
     v_c = v_cmd[0]
@@ -349,14 +426,15 @@ def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, n_sub, sample_every, method, out):
         chi_c = chi_cmd[k]
         v_c = v_cmd[k // 5]
         h_c = h_cmd[k // 5]
-        if _fly_second(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, method, out, clock,
-                       work):
+        if _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
+                       sample_every, method, out, clock, work):
             return int(clock[0]), 1
-    return _finish(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, out, clock, work)
+    return _finish(x, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every, out, clock,
+                   work)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_nb(x0, chi_c, v_c, h_c, P, A, S, dt, method):
+def _step_nb(x0, chi_c, v_c, h_c, P, A, S, wind, dt, method):
     """One sampled-data step from ``x0`` (allocating), for tests (discrete closed loop)."""
     nx = x0.shape[0]
     x = x0.copy()
@@ -368,10 +446,10 @@ def _step_nb(x0, chi_c, v_c, h_c, P, A, S, dt, method):
     zdot = np.empty(5)
     hold = np.empty(N_HOLD)
     fm = np.empty(6)
-    _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
+    _control_step(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot)
     _step_expansion(x, P, hold)
-    _held_rhs(x, delta, zdot, hold, P, fm, kk)
-    _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, fm)
+    _held_rhs(x, delta, zdot, hold, P, wind, fm, kk)
+    _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, wind, fm)
     return x
 
 
@@ -462,11 +540,11 @@ def _rhs_nb(x, chi_c, v_c, h_c, P, A, S):
 
 
 @njit(cache=True, error_model="numpy")
-def _held_nb(x, delta, zdot, hold, P):
+def _held_nb(x, delta, zdot, hold, P, wind):
     """Compiled held-input derivative (allocating), for solve_ivp with a compiled rhs."""
     out = np.empty(x.shape[0])
     fm = np.empty(6)
-    _held_rhs_call(x, delta, zdot, hold, P, fm, out)
+    _held_rhs_call(x, delta, zdot, hold, P, wind, fm, out)
     return out
 
 
@@ -555,7 +633,7 @@ def _check_commands(model: ClosedLoopModel, heading, airspeed, alt, airspeed0, a
 
 def initial_state(
     model: ClosedLoopModel, *, east_ft: float, north_ft: float, alt_ft: float,
-    heading_rad: float, airspeed_fps: float,
+    heading_rad: float, airspeed_fps: float, wind: Wind | None = None,
 ) -> np.ndarray:
     """Closed-loop initial state: trimmed level flight, integrators set for a bumpless start.
 
@@ -566,9 +644,13 @@ def initial_state(
     east_ft, north_ft, alt_ft : float
         Position (ENU, ft).
     heading_rad : float
-        Heading, clockwise from North.
+        Course, clockwise from North (the heading in still air).
     airspeed_fps : float
         Airspeed (inside ``model.envelope_fps``).
+    wind : Wind, optional
+        Mean wind (default still air): the aircraft is trimmed relative to the air, heads
+        into the wind by the crab angle that makes good ``heading_rad``, and moves with the
+        air mass.
 
     Returns
     -------
@@ -583,9 +665,71 @@ def initial_state(
         )
     x0 = np.zeros(N_CL)
     va = min(max(airspeed_fps, lo), hi) * M_PER_FT
+    psi = float(heading_rad)
+    w = wind.mean().state() if wind is not None and not wind.still else None
+    if w is not None:
+        psi = python_twin(_heading_for_course)(psi, va, w)
     _initial_state(north_ft * M_PER_FT, east_ft * M_PER_FT, alt_ft * M_PER_FT,
-                   float(heading_rad), va, model.p, model.ap, model.schedule_flat, x0)
+                   psi, va, model.p, model.ap, model.schedule_flat, x0)
+    if w is not None:  # trimmed through the air, carried by it
+        phi, theta = x0[X_PHI], x0[X_THETA]
+        uw, vw, ww = python_twin(_body_wind)(w, math.sin(phi), math.cos(phi), math.sin(theta),
+                                             math.cos(theta), math.sin(psi), math.cos(psi))
+        x0[X_U] += uw
+        x0[X_V] += vw
+        x0[X_W] += ww
     return x0
+
+
+_FLAT = np.zeros((2, 2))
+_FLAT.setflags(write=False)
+
+
+def flight_wind(wind: Wind | None, gust_noise: np.ndarray | None, terrain, n_seconds: int,
+                steps_per_second: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """The kernels' wind arguments ``(wind vector, noise, heights, cell_ft)``, validated.
+
+    Parameters
+    ----------
+    wind : Wind or None
+        None: still air.
+    gust_noise : numpy.ndarray or None
+        Standard normals ``(n_seconds * steps_per_second + 1, N_NOISE)`` (or more rows), e.g.
+        :meth:`Wind.noise`; required with gusts, ignored without.
+    terrain : object with ``heights_ft`` and ``cell_ft``, or None
+        What the gusts' height above ground is measured from (None: a flat datum at 0 ft).
+    n_seconds, steps_per_second : int
+        Length of the flight.
+
+    Raises
+    ------
+    ValueError
+        If gusts come without (enough, finite) noise.
+    """
+    w = Wind() if wind is None else wind
+    if not isinstance(w, Wind):
+        raise TypeError(f"wind: expected a planning.flight.wind.Wind, got {type(w).__name__}")
+    need = int(n_seconds) * int(steps_per_second) + 1
+    if w.gusty:
+        if gust_noise is None:
+            raise ValueError(f"wind.gusts = {w.gusts!r} needs gust_noise (Wind.noise(rng, ...))")
+        noise = np.ascontiguousarray(gust_noise, dtype=np.float64)
+        if noise.ndim != 2 or noise.shape[1] != N_NOISE or noise.shape[0] < need:
+            raise ValueError(f"gust_noise: need ({need}, {N_NOISE}) standard normals, got shape "
+                             f"{noise.shape}")
+        if not np.isfinite(noise[:need]).all():
+            raise ValueError("gust_noise: not finite")
+    else:
+        noise = np.empty((0, N_NOISE))
+    if terrain is None:
+        heights, cell = _FLAT, 1.0
+    else:
+        heights = np.ascontiguousarray(terrain.heights_ft, dtype=np.float64)
+        if heights.flags.writeable:  # one compiled signature: read-only terrain everywhere
+            heights = heights.view()
+            heights.setflags(write=False)
+        cell = float(terrain.cell_ft)
+    return w.state(), noise, heights, cell
 
 
 def _method_id(method: str) -> int:
@@ -610,7 +754,8 @@ def simulate_into(
     model: ClosedLoopModel, x0: np.ndarray, heading_cmd_rad: np.ndarray,
     airspeed_cmd_mps: np.ndarray, alt_cmd_m: np.ndarray, out: np.ndarray, *,
     steps_per_second: int = DEFAULT_STEPS_PER_SECOND, sample_every: int = 1,
-    method: str = DEFAULT_METHOD,
+    method: str = DEFAULT_METHOD, wind: Wind | None = None,
+    gust_noise: np.ndarray | None = None, terrain=None,
 ) -> tuple[int, int]:
     """Low-level entry for hot loops: no validation, SI commands, preallocated output.
 
@@ -634,15 +779,19 @@ def simulate_into(
         Integrator of the aircraft over each step (the autopilot's outputs held): Ralston's
         third-order three-stage scheme (default, :data:`DEFAULT_METHOD`), classical RK4, or
         the five-stage fourth-order low-storage scheme of Carpenter & Kennedy.
+    wind, gust_noise, terrain : optional
+        As :func:`simulate` (``x0`` must come from :func:`initial_state` in the same wind).
 
     Returns
     -------
     tuple of int
         ``(rows_written, status)``.
     """
+    w, noise, heights, cell = flight_wind(wind, gust_noise, terrain, len(heading_cmd_rad),
+                                          steps_per_second)
     n, status = _run(x0, heading_cmd_rad, airspeed_cmd_mps, alt_cmd_m, model.p, model.ap,
-                     model.schedule_flat, int(steps_per_second), int(sample_every),
-                     _method_id(method), out)
+                     model.schedule_flat, w, noise, heights, cell, int(steps_per_second),
+                     int(sample_every), _method_id(method), out)
     return int(n), int(status)
 
 
@@ -651,7 +800,8 @@ def simulate(
     heading_rad: float, airspeed_fps: float, heading_cmd_rad: np.ndarray,
     airspeed_cmd_fps: np.ndarray, alt_cmd_ft: np.ndarray, sample_dt_s: float = 0.1,
     steps_per_second: int = DEFAULT_STEPS_PER_SECOND, method: str = DEFAULT_METHOD,
-    out: np.ndarray | None = None,
+    out: np.ndarray | None = None, wind: Wind | None = None,
+    gust_noise: np.ndarray | None = None, terrain=None,
 ) -> Trajectory:
     """Fly one closed-loop mission from trimmed level flight.
 
@@ -680,6 +830,16 @@ def simulate(
         ``N / sample_dt_s + 1`` rows (C-contiguous); the returned trajectory's ``data`` is
         then a *view* of its first rows, overwritten by the next call with the same buffer
         (copy it to keep it). Default (or too small): a fresh array.
+    wind : Wind, optional
+        Mean wind and gust level (:mod:`planning.flight.wind`); default still air, which
+        flies exactly as before wind existed. ``heading_cmd_rad`` and ``heading_rad`` are
+        courses.
+    gust_noise : ndarray, optional
+        The gusts' white noise, ``(N * steps_per_second + 1, N_NOISE)`` standard normals
+        (:meth:`Wind.noise` from the flight's own Generator); required with gusts.
+    terrain : planning.world.terrain.Terrain or ScenarioArrays, optional
+        Anything with ``heights_ft`` and ``cell_ft``: the gusts' height above ground is taken
+        over it (default: a flat datum at 0 ft).
 
     Returns
     -------
@@ -690,21 +850,23 @@ def simulate(
     Raises
     ------
     ValueError
-        If a command or the initial condition is non-finite or outside the trimmed envelope;
-        the message names the offending array, index and value.
+        If a command or the initial condition is non-finite or outside the trimmed envelope
+        (the message names the offending array, index and value), or gusts come without
+        noise.
     """
     chi, vc, hc = _check_commands(model, heading_cmd_rad, airspeed_cmd_fps, alt_cmd_ft,
                                   float(airspeed_fps), float(alt_ft))
     every = _steps(model, steps_per_second, sample_dt_s)
     x0 = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
-                       heading_rad=heading_rad, airspeed_fps=airspeed_fps)
+                       heading_rad=heading_rad, airspeed_fps=airspeed_fps, wind=wind)
     n_rows = chi.size * steps_per_second // every + 1
     if not (out is not None and out.ndim == 2 and out.shape[0] >= n_rows
             and out.shape[1] == N_COL and out.dtype == np.float64
             and out.flags.c_contiguous and out.flags.writeable):
         out = np.empty((n_rows, N_COL))
     n, status = simulate_into(model, x0, chi, vc, hc, out, steps_per_second=steps_per_second,
-                              sample_every=every, method=method)
+                              sample_every=every, method=method, wind=wind,
+                              gust_noise=gust_noise, terrain=terrain)
     return Trajectory(out[:n], COLUMNS, status, 1.0 / steps_per_second)
 
 
@@ -714,6 +876,7 @@ def simulate_reference(
     airspeed_cmd_fps: np.ndarray, alt_cmd_ft: np.ndarray, sample_dt_s: float = 1.0,
     method: str = "DOP853", rtol: float = 1e-9, atol: float | None = None,
     python: bool = True, steps_per_second: int = DEFAULT_STEPS_PER_SECOND,
+    wind: Wind | None = None, gust_noise: np.ndarray | None = None, terrain=None,
 ) -> Trajectory:
     """The same sampled-data closed loop integrated by ``scipy.integrate.solve_ivp``.
 
@@ -723,7 +886,10 @@ def simulate_reference(
     filters over that step, one ``solve_ivp`` call per control step. The command and
     control discontinuities are thus honoured exactly as in the kernel, and only the
     integration of the plant differs. The energy column is accumulated from the samples only
-    (coarser than the kernel's per-step sum).
+    (coarser than the kernel's per-step sum). In wind the loop is the kernel's too: the same
+    course-to-heading conversion once per second, the mean wind rotated into the body frame
+    inside the derivative, and the gusts advanced once per control step from the same noise
+    (their coefficients from this integration's own airspeed and height).
 
     Parameters
     ----------
@@ -748,6 +914,8 @@ def simulate_reference(
     steps_per_second : int, optional
         Autopilot rate (control steps per second), default :data:`DEFAULT_STEPS_PER_SECOND`;
         compare with a kernel flown at the same rate.
+    wind, gust_noise, terrain : optional
+        As :func:`simulate`.
 
     Returns
     -------
@@ -762,7 +930,8 @@ def simulate_reference(
     if sps % every:
         raise ValueError("sample_dt_s must divide 1 s")
     x = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
-                      heading_rad=heading_rad, airspeed_fps=airspeed_fps)
+                      heading_rad=heading_rad, airspeed_fps=airspeed_fps, wind=wind)
+    wv, noise, heights, cell = flight_wind(wind, gust_noise, terrain, chi.size, sps)
     atol = rtol * 1e-2 if atol is None else atol
     held_py = python_twin(_held_rhs)
     control_py = python_twin(_control_step)
@@ -774,25 +943,31 @@ def simulate_reference(
         def control(y, chi_c, v_c, h_c):
             delta, zdot, hold = [0.0] * N_INPUT, [0.0] * 5, [0.0] * N_HOLD
             yl = y.tolist()
-            control_py(yl, chi_c, v_c, h_c, P, A, S, delta, zdot)
+            control_py(yl, chi_c, v_c, h_c, P, A, S, wv.tolist(), delta, zdot)
             expand_py(yl, P, hold)
             return delta, zdot, hold
 
-        def rhs(_t, y, delta, zdot, hold):
+        def rhs(_t, y, delta, zdot, hold, wl):
             out = [0.0] * N_CL
-            held_py(y.tolist(), delta, zdot, hold, P, fm, out)
+            held_py(y.tolist(), delta, zdot, hold, P, wl, fm, out)
             return out
     else:
         P, A, S = model.p, model.ap, model.schedule_flat
 
         def control(y, chi_c, v_c, h_c):
             delta, zdot, hold = np.empty(N_INPUT), np.empty(5), np.empty(N_HOLD)
-            _control_step_call(y, chi_c, v_c, h_c, P, A, S, delta, zdot)
+            _control_step_call(y, chi_c, v_c, h_c, P, A, S, wv, delta, zdot)
             expand_py(y, P, hold)
             return delta, zdot, hold
 
-        def rhs(_t, y, delta, zdot, hold):
-            return _held_nb(y, delta, zdot, hold, P)
+        def rhs(_t, y, delta, zdot, hold, wl):
+            return _held_nb(y, delta, zdot, hold, P, wl)
+
+    heading_py = python_twin(_heading_for_course)
+    gust_second_py = python_twin(_gust_second)
+    start_py = python_twin(_stationary_start)
+    gust_step_py = python_twin(_dryden_step)
+    still, gusty = wv[W_ON] == 0.0, wv[W_LEVEL] > 0.0
 
     write_py = python_twin(_write_sample)
     rows = []
@@ -806,34 +981,50 @@ def simulate_reference(
 
     def sample(t, y, delta, zdot, hold, chi_c, v_c, h_c):
         nonlocal energy, e_prev
-        va, al, be = held_py(y, delta, zdot, hold, model.p, fm2, dx)
+        va, al, be = held_py(y, delta, zdot, hold, model.p, wv, fm2, dx)
         e_now = mass * (g * (-y[X_PD]) + 0.5 * va * va)
         if e_prev is not None and e_now > e_prev:
             energy += e_now - e_prev
         e_prev = e_now
         row = np.empty(N_COL)
-        write_py(row, t, y, dx, delta, va, al, be, chi_c, v_c, h_c, energy, model.p)
+        write_py(row, t, y, dx, delta, va, al, be, chi_c, v_c, h_c, energy, model.p, wv)
         rows.append(row)
 
     x = np.asarray(x, dtype=np.float64)
+    step = 0
+    psi_c = 0.0
     for k in range(chi.size):
         chi_c, v_c, h_c = float(chi[k]), float(vc[k // 5]), float(hc[k // 5])
+        psi_c = chi_c if still else heading_py(chi_c, x[R_V], wv)
+        if gusty:
+            va_g, agl_g = gust_second_py(x, wv, heights, cell, dt)
         for j in range(sps):
-            delta, zdot, hold = control(x, chi_c, v_c, h_c)
+            if gusty:
+                if step == 0:
+                    start_py(wv, noise, va_g, agl_g)
+                else:
+                    gust_step_py(wv, noise, step)
+            wl = wv.tolist() if python else wv.copy()
+            delta, zdot, hold = control(x, psi_c, v_c, h_c)
             if j % every == 0:
                 sample(k + j * dt, x, delta, zdot, hold, chi_c, v_c, h_c)
             t0 = k + j * dt
             t1 = k + 1.0 if j == sps - 1 else k + (j + 1) * dt
             sol = solve_ivp(rhs, (t0, t1), x, method=method, rtol=rtol, atol=atol,
-                            args=(delta, zdot, hold))
+                            args=(delta, zdot, hold, wl))
             if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
                 status = STATUS_DIVERGED
                 break
             x = sol.y[:, -1].copy()
+            step += 1
         if status != STATUS_OK:
             break
     if status == STATUS_OK:
-        delta, zdot, hold = control(x, chi_c, v_c, h_c)
+        if not still:
+            psi_c = heading_py(chi_c, x[R_V], wv)
+        if gusty:
+            gust_step_py(wv, noise, step)
+        delta, zdot, hold = control(x, psi_c, v_c, h_c)
         sample(float(chi.size), x, delta, zdot, hold, chi_c, v_c, h_c)
     return Trajectory(np.array(rows), COLUMNS, status, float("nan"))
 
@@ -886,6 +1077,7 @@ def _continuous_rows(model: ClosedLoopModel, t, y, chi, vc, hc) -> np.ndarray:
     loop_py = python_twin(_closed_loop_rhs)
     write_py = python_twin(_write_sample)
     P, A, S = model.p, model.ap, model.schedule_flat
+    still = Wind().state()  # the continuous loop is the still-air design loop
     mass, g = P[P_MASS], P[P_G]
     rows = np.empty((len(t), N_COL))
     delta, zdot, fm, dx = np.empty(N_INPUT), np.empty(3), np.empty(6), np.empty(N_CL)
@@ -901,7 +1093,7 @@ def _continuous_rows(model: ClosedLoopModel, t, y, chi, vc, hc) -> np.ndarray:
         if e_prev is not None and e_now > e_prev:
             energy += e_now - e_prev
         e_prev = e_now
-        write_py(rows[i], ti, yi, dx, delta, va, alpha, beta, chi_c, v_c, h_c, energy, P)
+        write_py(rows[i], ti, yi, dx, delta, va, alpha, beta, chi_c, v_c, h_c, energy, P, still)
     return rows
 
 

@@ -17,6 +17,7 @@ from planning.flight.simulator import (
     _step_nb,
     initial_state,
 )
+from planning.flight.wind import Wind
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +65,8 @@ def test_full_coupled_closed_loop_is_stable_and_integrable(model):
 def _step_jacobian(model, va, sps, method):
     x0 = initial_state(model, east_ft=0.0, north_ft=0.0, alt_ft=0.0, heading_rad=0.0,
                        airspeed_fps=va / 0.3048)
-    args = (0.0, va, 0.0, model.p, model.ap, model.schedule_flat, 1.0 / sps, method)
+    args = (0.0, va, 0.0, model.p, model.ap, model.schedule_flat, Wind().state(), 1.0 / sps,
+            method)
     return ap.central_jacobian(lambda x: _step_nb(x, *args), x0)
 
 

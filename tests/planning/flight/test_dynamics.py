@@ -40,9 +40,10 @@ def test_python_path_really_is_python(p):
 
     twin = dyn.python_twin(dyn._eom)
     assert isinstance(twin, types.FunctionType)
-    # follow the actual call chain _eom -> _eom_rho -> _eom_trig -> _fm_core_rho -> _propeller
+    # follow the actual call chain _eom -> _eom_rho -> _eom_trig -> _fm_core_rho -> _fm_air
+    # -> _propeller
     f = twin
-    for name in ("_eom_rho", "_eom_trig", "_fm_core_rho", "_propeller"):
+    for name in ("_eom_rho", "_eom_trig", "_fm_core_rho", "_fm_air", "_propeller"):
         f = f.__globals__[name]
         assert isinstance(f, types.FunctionType), name
     # and the held-input variant the simulator's stages use
