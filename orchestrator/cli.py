@@ -98,6 +98,13 @@ def cmd_report(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_robustness(args: argparse.Namespace) -> int:
+    """``uavplan robustness RUN_DIR --draws N [--gusts ...]``: the final plan in gusts."""
+    from orchestrator.robustness import robustness_command
+
+    return robustness_command(args)
+
+
 _BENCHES = {
     "sim": "orchestrator.bench.sim",
     "eval": "orchestrator.bench.eval",
@@ -106,6 +113,7 @@ _BENCHES = {
     "operators": "orchestrator.bench.operators",
     "plan": "orchestrator.bench.plan",
     "runtime": "orchestrator.bench.runtime",
+    "wind": "orchestrator.bench.wind",
 }
 
 
@@ -158,6 +166,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("run_dir", help="run directory (the one `uavplan run` printed)")
     p.add_argument("--out", default=None, help="output folder (default RUN_DIR/report)")
     p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("robustness",
+                       help="re-fly a run's final plan under gust realisations (SPEC §13)")
+    from orchestrator.robustness import add_robustness_arguments
+
+    add_robustness_arguments(p)
+    p.set_defaults(func=cmd_robustness)
 
     p = sub.add_parser("bench", help="run a benchmark and print JSON")
     p.add_argument("name", choices=sorted(_BENCHES))

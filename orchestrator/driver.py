@@ -314,7 +314,7 @@ def _final_setups(scenario, arrays, seed_setups: list[UavSetup], seed_best: dict
     Returns the setups and the operators' problems (put in the object store by the caller).
     """
     from planning.flight.autopilot import closed_loop_model
-    from planning.paths.final import FinalLayout, build_problem, seed_genome
+    from planning.paths.final import build_problem, seed_genome
     from planning.paths.final.summary import summarize
     from planning.paths.tasks import FinalPathTask
 
@@ -324,12 +324,7 @@ def _final_setups(scenario, arrays, seed_setups: list[UavSetup], seed_best: dict
     setups, problems = [], []
     for s, flight in zip(seed_setups, seed_flights, strict=True):
         seed_layout, task = s.problem, s.task.uav_task
-        layout = FinalLayout(
-            uav_id=s.uav_id, n_steps=seed_layout.n_steps, start=task.start,
-            start_heading_rad=task.start_heading_rad, start_airspeed_fps=task.start_airspeed_fps,
-            final=task.final, airspeed_fps=seed_layout.airspeed_fps,
-            min_alt_ft=seed_layout.min_alt_ft, min_agl_ft=seed_layout.min_agl_ft,
-            roi_ft=seed_layout.roi_ft, mutation_rate=cfg.mutation_rate)
+        layout = final_layout(seed_layout, task, cfg.mutation_rate)
         commands = s.task.commands(_Terrain(terrain), seed_best[s.uav_id]["genome"])
         g0 = seed_genome(commands, layout)
         problem = build_problem(layout=layout, task=task, arrays=arrays, forbidden=forbidden,
@@ -343,6 +338,18 @@ def _final_setups(scenario, arrays, seed_setups: list[UavSetup], seed_best: dict
                                s.n_assigned))
         problems.append(problem)
     return setups, problems
+
+
+def final_layout(seed_layout, task, mutation_rate: float):
+    """The final stage's genome layout of a UAV, from its seed-path layout and task."""
+    from planning.paths.final import FinalLayout
+
+    return FinalLayout(
+        uav_id=seed_layout.uav_id, n_steps=seed_layout.n_steps, start=task.start,
+        start_heading_rad=task.start_heading_rad, start_airspeed_fps=task.start_airspeed_fps,
+        final=task.final, airspeed_fps=seed_layout.airspeed_fps,
+        min_alt_ft=seed_layout.min_alt_ft, min_agl_ft=seed_layout.min_agl_ft,
+        roi_ft=seed_layout.roi_ft, mutation_rate=mutation_rate)
 
 
 @dataclass(frozen=True)

@@ -2,11 +2,12 @@
 
 Every random stream is spawned from ``numpy.random.SeedSequence(planner.seed)`` in a fixed
 order: child :data:`STREAM_MTSP` feeds the mTSP, :data:`STREAM_SEED` the seed-path stage,
-:data:`STREAM_FINAL` the final stage, the last child is reserved. A stage's sequence is
-spawned into one child per UAV (scenario order) and each of those into one per island (island
-order). Migration is epoch-synchronous and evaluation results do not depend on the evaluator,
-so a run's result depends only on its seed and settings — not on the number of CPUs or on
-scheduling.
+:data:`STREAM_FINAL` the final stage, :data:`STREAM_WIND` the gusts of ``uavplan robustness``
+(its child ``wind.seed``, then one per draw, then one per UAV: :func:`gust_spawn_key`). A
+stage's sequence is spawned into one child per UAV (scenario order) and each of those into one
+per island (island order). Migration is epoch-synchronous and evaluation results do not
+depend on the evaluator, so a run's result depends only on its seed and settings — not on the
+number of CPUs or on scheduling.
 """
 
 from __future__ import annotations
@@ -18,14 +19,17 @@ __all__ = [
     "STREAM_FINAL",
     "STREAM_MTSP",
     "STREAM_SEED",
+    "STREAM_WIND",
+    "gust_spawn_key",
     "migration_sources",
     "mtsp_stream",
     "stage_streams",
 ]
 
-STREAM_MTSP, STREAM_SEED, STREAM_FINAL, _N_STREAMS = 0, 1, 2, 4
-STREAMS_NOTE = ("SeedSequence(seed).spawn(4): 0 mtsp, 1 seed stage, 2 final stage; "
-                "stage -> spawn(#uav) -> spawn(islands.per_uav)")
+STREAM_MTSP, STREAM_SEED, STREAM_FINAL, STREAM_WIND, _N_STREAMS = 0, 1, 2, 3, 4
+STREAMS_NOTE = ("SeedSequence(seed).spawn(4): 0 mtsp, 1 seed stage, 2 final stage, 3 gusts; "
+                "stage -> spawn(#uav) -> spawn(islands.per_uav); "
+                "gusts -> child wind.seed -> child draw -> child uav")
 
 
 def stage_streams(seed: int, stage: int, n_uavs: int,
@@ -40,6 +44,17 @@ def mtsp_stream(seed: int) -> np.random.Generator:
     """The mTSP's Generator."""
     seq = np.random.SeedSequence(seed).spawn(_N_STREAMS)[STREAM_MTSP]
     return np.random.Generator(np.random.PCG64(seq))
+
+
+def gust_spawn_key(seed: int, wind_seed: int) -> tuple[int, tuple[int, ...]]:
+    """``(entropy, spawn_key)`` of the gust streams for ``wind.seed`` under run seed ``seed``.
+
+    Draw ``d`` of UAV ``j`` uses ``SeedSequence(entropy, spawn_key=(*spawn_key, d, j))``: the
+    child ``j`` of the child ``d`` of the child ``wind_seed`` of :data:`STREAM_WIND` (what
+    ``spawn`` would give, without spawning every sibling before it).
+    """
+    root = np.random.SeedSequence(seed)
+    return root.entropy, (*root.spawn_key, STREAM_WIND, int(wind_seed))
 
 
 def migration_sources(topology: str, n: int) -> list[list[int]]:

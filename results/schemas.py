@@ -44,6 +44,9 @@ PATH_COLUMNS: tuple[str, ...] = (
     "roll_rad", "pitch_rad", "yaw_rad", "u_fps", "v_fps", "w_fps", "p_rad_s", "q_rad_s",
     "r_rad_s", "alpha_rad", "beta_rad", "throttle", "elevator", "aileron", "rudder",
     "heading_cmd_rad", "airspeed_cmd_fps", "alt_cmd_ft",
+    # wind (SPEC §13): at the aircraft (mean plus gust), the speed over the ground, and the
+    # direction through the air the camera's footprint follows (the course in still air)
+    "wind_east_fps", "wind_north_fps", "ground_speed_fps", "air_course_rad",
 )
 
 
@@ -175,6 +178,27 @@ TABLES: dict[str, TableSpec] = {
             ]),
             partition_by=("stage",),
             key=("stage", "uav_id"),
+        ),
+        TableSpec(
+            "robustness",  # `uavplan robustness`: the final plan re-flown in gusts (SPEC §13)
+            pa.schema([
+                # the study: gust level, number of draws, the mean wind flown in
+                ("gusts", _STR), ("draws", _I32), ("wind_east_fps", _F64),
+                ("wind_north_fps", _F64),
+                ("plan_wind_east_fps", _F64), ("plan_wind_north_fps", _F64),  # planned for
+                ("seed", pa.int64()), ("wind_seed", pa.int64()),  # the noise's streams
+                ("uav_id", _STR),  # a UAV, or "team" (all UAVs in the same draw)
+                # shares of the draws that keep every tolerance, and each one on its own
+                ("share_ok", _F64), ("share_fr_free", _F64), ("share_final_ok", _F64),
+                ("share_dr_visited", _F64), ("share_agl_ok", _F64),
+                ("info_p05", _F64), ("info_median", _F64),  # collected information
+                # signed distance of the track to the nearest FR boundary (< 0 inside)
+                ("fr_clearance_min_ft", _F64), ("fr_clearance_p05_ft", _F64),
+                ("final_error_p95_ft", _F64), ("final_alt_error_p95_ft", _F64),
+                ("min_agl_ft", _F64),  # the lowest of all draws
+                ("wall_s", _F64),  # the study's flight time on the pool
+            ]),
+            key=("gusts", "draws", "wind_east_fps", "wind_north_fps", "uav_id"),
         ),
     )
 }

@@ -4,7 +4,10 @@
 hot loop the evaluator actors hold (one reused trajectory buffer). Both fly the commands with
 the [2/8] closed-loop simulator (:mod:`planning.flight.simulator`) and score the trajectory with
 the one-pass kernel of :mod:`planning.objective.kernel`; a diverged simulation counts as a
-crash at its last sample.
+crash at its last sample. Every flight is flown in the scenario's mean wind
+(``arrays.wind_east_fps``/``wind_north_fps``, SPEC §13), so the planner plans for it; a flight
+in gusts (``uavplan robustness``) passes its :class:`~planning.flight.wind.Wind` and white
+noise.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from planning.objective.task import Commands, UavTask
 from planning.objective.weights import Weights
 from planning.world.arrays import ScenarioArrays
 
-__all__ = ["Evaluator", "default_model", "default_weights", "evaluate", "fly"]
+__all__ = ["Evaluator", "default_model", "default_weights", "evaluate", "fly", "mean_wind"]
 
 
 def default_weights(arrays: ScenarioArrays) -> Weights:
@@ -35,8 +38,20 @@ def default_model(arrays: ScenarioArrays):
     return closed_loop_model(load_aircraft(arrays.aircraft_model))
 
 
-def fly(model, task: UavTask, commands, *, sample_dt_s: float = 0.1):
-    """Fly ``commands`` from the task's start state with the [2/8] simulator."""
+def mean_wind(arrays: ScenarioArrays):
+    """The scenario's mean wind as a :class:`~planning.flight.wind.Wind` (no gusts)."""
+    from planning.flight.wind import Wind
+
+    return Wind(arrays.wind_east_fps, arrays.wind_north_fps)
+
+
+def fly(model, task: UavTask, commands, *, sample_dt_s: float = 0.1, wind=None,
+        gust_noise=None, terrain=None):
+    """Fly ``commands`` from the task's start state with the [2/8] simulator.
+
+    ``wind``, ``gust_noise`` and ``terrain`` as :func:`planning.flight.simulator.simulate`
+    (default still air).
+    """
     from planning.flight.simulator import simulate
 
     c = Commands.of(commands)
@@ -44,7 +59,8 @@ def fly(model, task: UavTask, commands, *, sample_dt_s: float = 0.1):
     return simulate(model, east_ft=e, north_ft=n, alt_ft=a, heading_rad=task.start_heading_rad,
                     airspeed_fps=task.start_airspeed_fps, heading_cmd_rad=c.heading_cmd_rad,
                     airspeed_cmd_fps=c.airspeed_cmd_fps, alt_cmd_ft=c.alt_cmd_ft,
-                    sample_dt_s=sample_dt_s)
+                    sample_dt_s=sample_dt_s, wind=wind, gust_noise=gust_noise,
+                    terrain=terrain)
 
 
 def evaluate(arrays: ScenarioArrays, uav: UavTask, commands, weights: Weights | None = None,
@@ -68,7 +84,8 @@ def evaluate(arrays: ScenarioArrays, uav: UavTask, commands, weights: Weights | 
     Returns
     -------
     Evaluation
-        A diverged simulation is evaluated up to its last sample and flagged ``crashed``.
+        Of the flight in the scenario's mean wind. A diverged simulation is evaluated up to
+        its last sample and flagged ``crashed``.
 
     Raises
     ------
@@ -78,7 +95,7 @@ def evaluate(arrays: ScenarioArrays, uav: UavTask, commands, weights: Weights | 
     """
     model = default_model(arrays) if model is None else model
     weights = default_weights(arrays) if weights is None else weights
-    traj = fly(model, uav, commands)
+    traj = fly(model, uav, commands, wind=mean_wind(arrays), terrain=arrays)
     ev = objective_from_trajectory(arrays, uav, weights, traj, info_dt_s=info_dt_s,
                                    keep_trajectory=keep_trajectory, keep_coverage=keep_coverage)
     return _flag_divergence(ev, traj, arrays, weights, uav)
@@ -111,8 +128,13 @@ class Evaluator:
         state["_buffer"] = None
         return state
 
-    def fly(self, task: UavTask, commands, *, copy: bool = True):
-        """Fly the commands; ``copy=False`` returns a view of the reused buffer."""
+    def fly(self, task: UavTask, commands, *, copy: bool = True, wind=None, gust_noise=None):
+        """Fly the commands; ``copy=False`` returns a view of the reused buffer.
+
+        ``wind`` defaults to the scenario's mean wind (:func:`mean_wind`); a gusty
+        :class:`~planning.flight.wind.Wind` needs ``gust_noise``. The gusts' height above
+        ground is taken over the scenario's terrain.
+        """
         from planning.flight.simulator import (
             COLUMNS,
             DEFAULT_STEPS_PER_SECOND,
@@ -133,7 +155,9 @@ class Evaluator:
                         airspeed_fps=task.start_airspeed_fps,
                         heading_cmd_rad=c.heading_cmd_rad, airspeed_cmd_fps=c.airspeed_cmd_fps,
                         alt_cmd_ft=c.alt_cmd_ft, sample_dt_s=self.sample_dt_s,
-                        steps_per_second=sps, out=self._buffer)
+                        steps_per_second=sps, out=self._buffer,
+                        wind=mean_wind(self.arrays) if wind is None else wind,
+                        gust_noise=gust_noise, terrain=self.arrays)
         if not copy:
             return traj
         return Trajectory(traj.data.copy(), COLUMNS, traj.status, traj.dt_s)
@@ -147,13 +171,14 @@ class Evaluator:
 
     def evaluate_flight(self, task: UavTask, commands, weights: Weights, *,
                         info_dt_s: float = 1.0, keep_trajectory: bool = False,
-                        keep_coverage: bool = False):
+                        keep_coverage: bool = False, wind=None, gust_noise=None):
         """Fly and evaluate; ``(evaluation, trajectory)``.
 
         Without ``keep_trajectory`` the trajectory is a view of the reused buffer, valid until
-        the next call (what the final stage summarizes per second).
+        the next call (what the final stage summarizes per second). ``wind`` and
+        ``gust_noise`` as :meth:`fly`.
         """
-        traj = self.fly(task, commands, copy=keep_trajectory)
+        traj = self.fly(task, commands, copy=keep_trajectory, wind=wind, gust_noise=gust_noise)
         ev = objective_from_trajectory(self.arrays, task, weights, traj, info_dt_s=info_dt_s,
                                        keep_trajectory=keep_trajectory,
                                        keep_coverage=keep_coverage)

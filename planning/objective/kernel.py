@@ -251,6 +251,16 @@ def _objective_kernel(data, col, energy_mode, heights, cell_ft, dr_labels, fr_la
 
 
 _KERNEL_COLUMNS = ("t_s", "east_ft", "north_ft", "alt_ft", "heading_rad")
+#: The footprint's orientation: the body's direction through the air when the trajectory has
+#: it (the camera is fixed to the airframe, which crabs into a cross wind; SPEC §13), else the
+#: course. In still air the two columns are equal.
+_FOOTPRINT_COLUMN = "air_course_rad"
+
+
+def _kernel_columns(names) -> tuple[str, ...]:
+    if _FOOTPRINT_COLUMN in names:
+        return (*_KERNEL_COLUMNS[:4], _FOOTPRINT_COLUMN)
+    return _KERNEL_COLUMNS
 
 
 def _trajectory_matrix(trajectory) -> tuple[np.ndarray, np.ndarray, int]:
@@ -274,10 +284,13 @@ def _trajectory_matrix(trajectory) -> tuple[np.ndarray, np.ndarray, int]:
             raise ValueError("trajectory needs an 'energy_ft_lbf' or an 'airspeed_fps' column")
         if data.dtype != np.float64 or not data.flags.c_contiguous:
             data = np.ascontiguousarray(data, dtype=np.float64)
-        col = np.array([names.index(c) for c in (*_KERNEL_COLUMNS, extra)], dtype=np.int64)
+        col = np.array([names.index(c) for c in (*_kernel_columns(names), extra)],
+                       dtype=np.int64)
         return data, col, mode
     stacked = []
-    for name in _KERNEL_COLUMNS:
+    keys = getattr(trajectory, "keys", None)
+    wanted = _kernel_columns(set(keys())) if callable(keys) else _KERNEL_COLUMNS
+    for name in wanted:
         try:
             stacked.append(np.asarray(trajectory[name], dtype=np.float64))
         except (KeyError, IndexError, ValueError):
@@ -314,7 +327,9 @@ def objective_from_trajectory(arrays: ScenarioArrays, task: UavTask, weights: We
         Anything indexable by column name (``planning.flight.simulator.Trajectory``, a dict of
         arrays, a DataFrame) with ``t_s, east_ft, north_ft, alt_ft, heading_rad`` (course) and
         either ``energy_ft_lbf`` (cumulative, §3.4) or ``airspeed_fps``; ``(n,)`` each,
-        sampled at least once per second.
+        sampled at least once per second. The footprints are aligned with
+        ``air_course_rad`` (the direction through the air) where the trajectory has it,
+        else with the course.
     info_dt_s : float
         Longest time between footprints, in (0, 1].
     keep_trajectory : bool

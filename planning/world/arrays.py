@@ -106,6 +106,8 @@ class ScenarioArrays:
         Scale constants, see the module docstring.
     clearance_rate, crash_penalty, crash_rate : float
         Scale constants, see the module docstring.
+    wind_east_fps, wind_north_fps : float
+        Mean wind (scenario key ``wind``, SPEC §13): every path is flown in it.
 
     Raises
     ------
@@ -148,6 +150,8 @@ class ScenarioArrays:
     clearance_rate: float
     crash_penalty: float
     crash_rate: float
+    wind_east_fps: float = 0.0
+    wind_north_fps: float = 0.0
 
     def __post_init__(self):
         shape = self.heights_ft.shape
@@ -160,6 +164,8 @@ class ScenarioArrays:
             raise ValueError("cell_ft must be > 0 and min_agl_ft >= 0")
         if not 0 < self.propulsive_efficiency <= 1 or not self.weight_lbf > 0:
             raise ValueError("weight_lbf must be > 0 and propulsive_efficiency in (0, 1]")
+        if not (math.isfinite(self.wind_east_fps) and math.isfinite(self.wind_north_fps)):
+            raise ValueError("wind_east_fps and wind_north_fps must be finite")
         self._freeze()
 
     def _freeze(self) -> None:
@@ -237,6 +243,7 @@ class ScenarioArrays:
         weight_lbf: float = 11.0 * 9.80665 * LBF_PER_N,
         propulsive_efficiency: float = 0.6,
         name: str = "grids",
+        wind_fps: tuple[float, float] = (0.0, 0.0),
     ) -> ScenarioArrays:
         """Build from raw grids; region figures not given are derived from the labels.
 
@@ -262,6 +269,8 @@ class ScenarioArrays:
         weight_lbf, propulsive_efficiency : float
             Aircraft weight and the §3.4 efficiency (default Aerosonde, 11 kg, 0.6).
         name : str
+        wind_fps : (float, float)
+            Mean wind ``(east, north)`` the paths are flown in (default still air).
 
         Returns
         -------
@@ -370,6 +379,8 @@ class ScenarioArrays:
             clearance_rate=100.0 * ci_rate / agl_floor,
             crash_penalty=10.0 * max(max_info, ci_rate),
             crash_rate=100.0 * ci_rate,
+            wind_east_fps=float(wind_fps[0]),
+            wind_north_fps=float(wind_fps[1]),
         )
 
     def describe(self) -> dict:
@@ -431,4 +442,5 @@ def build_scenario_arrays(scenario) -> ScenarioArrays:
         weight_lbf=params.mass * 9.80665 * LBF_PER_N,
         propulsive_efficiency=params.propulsive_efficiency,
         name=scenario.name,
+        wind_fps=(scenario.wind.east_fps, scenario.wind.north_fps),
     )

@@ -49,6 +49,7 @@ __all__ = [
     "TerrainSpec",
     "Uav",
     "WeightSettings",
+    "WindSpec",
 ]
 
 
@@ -334,6 +335,54 @@ class SensorSpec:
             "must be positive and non-increasing (eq. 5: alpha_1 >= alpha_2 >= alpha_3)",
         )
         p.raise_if_any()
+
+
+@dataclass(frozen=True)
+class WindSpec:
+    """Mean wind and turbulence the UAVs fly in (SPEC §13).
+
+    ``east_fps``/``north_fps`` is the mean wind, the direction the air moves *toward* (a wind
+    from the west is ``east_fps > 0``); the planner plans every path for it. ``gusts`` is the
+    Dryden turbulence level (MIL-F-8785C) that ``uavplan robustness`` re-flies the plan in
+    by default, its white noise spawned from the run seed and ``seed``.
+
+    Raises
+    ------
+    ScenarioError
+        If a number is not finite, the level is unknown or the seed is out of range.
+    """
+
+    east_fps: float = 0.0
+    north_fps: float = 0.0
+    gusts: Literal["none", "light", "moderate"] = "none"
+    seed: int = 0
+
+    def __post_init__(self):
+        p = _Problems.finite(self)
+        p.check(self.gusts in ("none", "light", "moderate"), "gusts",
+                f"must be one of none, light, moderate, got {self.gusts!r}")
+        p.check(0 <= self.seed < 2**63, "seed", f"must be in [0, 2**63), got {self.seed}")
+        p.raise_if_any()
+
+    @property
+    def speed_fps(self) -> float:
+        """Mean wind speed."""
+        return math.hypot(self.east_fps, self.north_fps)
+
+    def ground_speed_fps(self, airspeed_fps: float, east: float, north: float) -> float:
+        """Ground speed along the direction ``(east, north)`` at ``airspeed_fps`` (wind triangle).
+
+        ``airspeed_fps`` itself in still air or for a zero direction; 0 if the cross wind is
+        as fast as the aircraft.
+        """
+        norm = math.hypot(east, north)
+        if norm == 0.0 or (self.east_fps == 0.0 and self.north_fps == 0.0):
+            return airspeed_fps
+        along = (self.east_fps * east + self.north_fps * north) / norm
+        across = (self.east_fps * north - self.north_fps * east) / norm
+        if abs(across) >= airspeed_fps:
+            return 0.0
+        return max(0.0, along + math.sqrt(airspeed_fps**2 - across**2))
 
 
 @dataclass(frozen=True, eq=False)
@@ -719,8 +768,9 @@ class Scenario:
     ScenarioError
         With every cross-component problem: regions outside the ROI or overlapping, ids not
         unique, start/final points outside the ROI or inside a region, ``sum(min_drs) > #DR``,
-        UAV airspeeds outside the declared range, missions too short to fly start to final,
-        more than :data:`MAX_UAVS` UAVs.
+        UAV airspeeds outside the declared range, missions too short to fly start to final
+        (over the ground, in the mean wind), more than :data:`MAX_UAVS` UAVs, a mean wind not
+        slower than the lowest commandable airspeed.
     """
 
     name: str
@@ -730,6 +780,7 @@ class Scenario:
     terrain: TerrainSpec = TerrainSpec()
     aircraft: AircraftSpec = AircraftSpec()
     sensor: SensorSpec = SensorSpec()
+    wind: WindSpec = WindSpec()
     planner: PlannerSettings = PlannerSettings()
     version: int = 1
     source_path: Path | None = field(default=None, compare=False, metadata={"internal": True})
@@ -827,6 +878,11 @@ class Scenario:
             f"sum of min_drs ({total_min}) exceeds the number of desired regions ({n_dr})",
         )
         lo, hi = self.aircraft.airspeed_fps
+        wind = self.wind
+        p.check(  # else some courses cannot be held at the low end of the airspeed range
+            wind.speed_fps < lo, "wind",
+            f"mean wind {wind.speed_fps:.4g} ft/s must be slower than the lowest commandable "
+            f"airspeed aircraft.airspeed_fps[0] = {lo:g} ft/s")
         for i, u in enumerate(self.uavs):
             for name in ("start", "final"):
                 e, n, _ = getattr(u, name)
@@ -844,11 +900,14 @@ class Scenario:
                 f"{u.start_airspeed_fps:g} ft/s outside aircraft.airspeed_fps [{lo:g}, {hi:g}]",
             )
             direct = math.dist(u.start, u.final)
+            speed = wind.ground_speed_fps(hi, u.final[0] - u.start[0], u.final[1] - u.start[1])
+            at = (f"{hi:g} ft/s" if speed == hi else
+                  f"{speed:.4g} ft/s over the ground ({hi:g} ft/s in the mean wind)")
             p.check(
-                direct / hi <= u.mission_time_s,
+                speed > 0 and direct / speed <= u.mission_time_s,
                 f"uavs[{i}].mission_time_s",
                 f"{u.mission_time_s:g} s is too short to fly {direct:.0f} ft from start to "
-                f"final at {hi:g} ft/s",
+                f"final at {at}",
             )
             p.check(
                 direct <= u.max_path_length_ft,

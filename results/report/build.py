@@ -18,6 +18,8 @@ from results.report.data import RunData, Unavailable, load_run
 __all__ = ["PARTS", "Part", "build"]
 
 _log = logging.getLogger(__name__)
+#: Tables a finished run need not have (written by later commands): no note when missing.
+_OPTIONAL = ("robustness",)
 
 
 class Part:
@@ -81,6 +83,13 @@ PARTS: tuple[Part, ...] = (
          "rasterized from the path samples once per second with the sensor's three nested "
          "heading-aligned footprints (no re-flight).",
          "coverage:coverage_figure", "figure"),
+    Part("robustness", "Robustness in gusts",
+         "From the `robustness` table (`uavplan robustness`): the final plan re-flown under "
+         "Dryden gust realisations (MIL-F-8785C) in a mean wind; per UAV and team, the share "
+         "of draws keeping every tolerance (red below 95 %) and each on its own, the 5th "
+         "percentile and median of the information, the worst signed FR clearance (< 0: "
+         "inside an FR) and the 95th percentiles of the final errors.",
+         "robustness:robustness_table_html", "table"),
     Part("convergence", "Convergence",
          "Best (solid) and mean (dashed) fitness per island under the island's own weights, "
          "and the reference best (base weights, comparable across islands); stages end to "
@@ -134,7 +143,7 @@ def build(run_dir, out=None) -> Path:
     if "final" not in stages:
         notes.append(f"no final stage yet: the maps and profiles show the {data.plan_stage} "
                      "paths." if stages else "no final stage yet, and no paths of any stage.")
-    notes += [_missing_note(k, v) for k, v in data.missing.items()]
+    notes += [_missing_note(k, v) for k, v in data.missing.items() if k not in _OPTIONAL]
     sections = []
     for part in PARTS:
         result, why = _attempt(part, data)
@@ -142,7 +151,7 @@ def build(run_dir, out=None) -> Path:
         if result is None:
             if part.kind == "figure":
                 png.unlink(missing_ok=True)  # no stale figure from an earlier report
-            if part.key != "changes":  # "no final stage yet" is said above already
+            if part.key not in ("changes", *_OPTIONAL):  # said above, or optional
                 notes.append(f"{part.title}: not shown, {why}.")
             sections.append(html.Section(part.key, part.title, part.caption, skipped=why))
         elif part.kind == "table":

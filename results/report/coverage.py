@@ -2,8 +2,9 @@
 
 The report never re-flies a path (no Ray, and it must stay fast). It rebuilds the coverage
 from the recorded samples instead: once per second of each plan path, the camera footprint of
-SPEC §5, three nested squares aligned with the ``heading_rad`` column (the course, as the
-objective uses), half base edge ``r_k = agl * tan(angle_k / 2)`` with
+SPEC §5, three nested squares aligned with the ``air_course_rad`` column (the direction
+through the air, as the objective uses; it is the course ``heading_rad`` in still air and in
+runs written before the column existed), half base edge ``r_k = agl * tan(angle_k / 2)`` with
 ``agl = alt_ft - terrain_ft``. A DR cell whose centre lies in ring ``k`` gets
 ``ring_weight_k / max(agl, min_agl_ft)``; every cell keeps its best value over all samples
 and all UAVs (the team map). The objective takes a footprint at least once per second *or*
@@ -98,6 +99,12 @@ def coverage_grid(east_ft, north_ft, agl_ft, heading_rad, dr_mask: np.ndarray, c
     return best
 
 
+def _footprint_column(paths) -> str:
+    """``air_course_rad`` where the table has it (with values), else the course."""
+    col = paths.get("air_course_rad")
+    return "air_course_rad" if col is not None and col.notna().all() else "heading_rad"
+
+
 def plan_coverage(data: RunData) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Team coverage of the plan stage and each UAV's own map, ``(rows, cols)`` each."""
     paths = data.plan_paths()
@@ -112,7 +119,7 @@ def plan_coverage(data: RunData) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         agl = p["alt_ft"].to_numpy()[k] - p["terrain_ft"].to_numpy()[k]
         own[uav_id] = coverage_grid(
             p["east_ft"].to_numpy()[k], p["north_ft"].to_numpy()[k], agl,
-            p["heading_rad"].to_numpy()[k], mask, sc.roi.cell_ft, sc.sensor.view_angles_rad,
+            p[_footprint_column(p)].to_numpy()[k], mask, sc.roi.cell_ft, sc.sensor.view_angles_rad,
             sc.sensor.ring_weights, sc.aircraft.min_agl_ft)
         np.maximum(team, own[uav_id], out=team)
     return team, own

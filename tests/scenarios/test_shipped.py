@@ -12,10 +12,10 @@ PAPER_COUNTS = {  # §6: (UAVs, DRs, FRs, min DRs per UAV)
 
 
 def test_shipped_names():
-    assert set(shipped_names()) >= {"paper-s1", "paper-s2", "paper-s3", "tiny"}
+    assert set(shipped_names()) >= {"paper-s1", "paper-s2", "paper-s3", "tiny", "paper-s1-wind"}
 
 
-@pytest.mark.parametrize("name", ["paper-s1", "paper-s2", "paper-s3", "tiny"])
+@pytest.mark.parametrize("name", ["paper-s1", "paper-s2", "paper-s3", "tiny", "paper-s1-wind"])
 def test_shipped_scenario_validates(name):
     scenario = load_scenario(shipped(name))
     assert scenario.name == name
@@ -40,6 +40,14 @@ def test_paper_s1_finals_and_headings():
     assert math.isclose(s.uavs[0].start_heading_rad, math.pi / 4)
 
 
+def test_paper_s1_wind_is_paper_s1_in_a_west_wind():
+    s, w = load_scenario(shipped("paper-s1")), load_scenario(shipped("paper-s1-wind"))
+    assert (w.wind.east_fps, w.wind.north_fps, w.wind.gusts) == (20.0, 0.0, "light")
+    assert s.wind.speed_fps == 0.0 and s.wind.gusts == "none"
+    assert w.regions == s.regions and w.uavs == s.uavs and w.terrain == s.terrain
+    assert w.planner == s.planner
+
+
 def test_tiny_is_small():
     s = load_scenario(shipped("tiny"))
     assert 1 <= len(s.uavs) <= 2 and 3 <= len(s.regions.desired) <= 4
@@ -51,7 +59,7 @@ def test_generator_reproduces_shipped_files(tmp_path):
     from scenarios.generate_paper import main
 
     main(["--out", str(tmp_path)])
-    for name in PAPER_COUNTS:
+    for name in (*PAPER_COUNTS, "paper-s1-wind"):
         assert (tmp_path / f"{name}.yaml").read_text() == shipped(name).read_text()
 
 
