@@ -17,6 +17,7 @@ import pyarrow as pa
 
 __all__ = [
     "COMPONENTS",
+    "LATER_TABLES",
     "PATH_COLUMNS",
     "TABLES",
     "WEIGHTS",
@@ -202,6 +203,10 @@ TABLES: dict[str, TableSpec] = {
         ),
     )
 }
+
+
+#: Tables a run does not write: later commands add them to its directory (robustness).
+LATER_TABLES: tuple[str, ...] = ("robustness",)
 
 
 def table_spec(name: str) -> TableSpec:

@@ -14,12 +14,13 @@ import time
 from pathlib import Path
 
 from results.report.data import RunData, Unavailable, load_run
+from results.schemas import LATER_TABLES
 
 __all__ = ["PARTS", "Part", "build"]
 
 _log = logging.getLogger(__name__)
 #: Tables a finished run need not have (written by later commands): no note when missing.
-_OPTIONAL = ("robustness",)
+_OPTIONAL = LATER_TABLES
 
 
 class Part:

@@ -8,7 +8,7 @@ import pytest
 
 import results
 from orchestrator.run import EXIT_OK, run_command
-from results.schemas import COMPONENTS, TABLES
+from results.schemas import COMPONENTS, LATER_TABLES, TABLES
 from scenarios import small_tiny
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
@@ -37,6 +37,8 @@ def run1(ray_session, small_scenario, tmp_path_factory):
 
 def test_every_table_with_documented_columns(run2):
     for name, spec in TABLES.items():
+        if name in LATER_TABLES:  # written by later commands (tests/orchestrator/test_robustness)
+            continue
         df = results.load(run2, name)
         assert list(df.columns) == spec.schema.names, name
         assert len(df) > 0, name
