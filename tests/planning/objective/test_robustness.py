@@ -85,7 +85,7 @@ def world():
 
 
 def _task(world, wind, uavs=1):
-    arrays, res, task, cmd, weights, fr = world
+    _arrays, _res, task, cmd, weights, fr = world
     entropy, key = 12345, (3, 0)
     return RobustnessTask((task,) * uavs, (cmd,) * uavs, wind, entropy, key, fr, weights)
 
