@@ -7,7 +7,11 @@
 - :mod:`~planning.flight.autopilot` — LQR designs with integral action, gain-scheduled by
   airspeed;
 - :mod:`~planning.flight.simulator` — the numba closed-loop simulator (20 Hz digital
-  autopilot) and its ``solve_ivp`` reference.
+  autopilot) and its ``solve_ivp`` reference;
+- :mod:`~planning.flight.wind` — mean wind (the aircraft moves with the air mass) and the
+  course loop's crab angle (SPEC §13);
+- :mod:`~planning.flight.dryden` — Dryden turbulence of MIL-F-8785C, sampled exactly at the
+  simulator's step.
 """
 
 from planning.flight.aircraft import AircraftParams, available_aircraft, load_aircraft
@@ -23,6 +27,7 @@ from planning.flight.simulator import (
     simulate_reference,
 )
 from planning.flight.trim import TrimPoint, trim_envelope, trim_grid, trim_level
+from planning.flight.wind import Wind
 
 __all__ = [
     "COLUMNS",
@@ -31,6 +36,7 @@ __all__ = [
     "ClosedLoopModel",
     "Trajectory",
     "TrimPoint",
+    "Wind",
     "available_aircraft",
     "closed_loop_model",
     "initial_state",

@@ -38,6 +38,12 @@ limit, and as an actuator it pushes further into saturation goes past that limit
 ``-K[k, j] * e_j``). All limiters and gates are smooth (``sat(e, L) = e / sqrt(1 + (e/L)^2)``,
 C1 fades) rather than hard switches.
 
+In wind the lateral loop is a course loop: the simulator turns each course command into the
+heading that makes it good in the mean wind (the wind-triangle crab angle,
+:func:`planning.flight.wind._heading_for_course`, zero in still air), and the control law is
+fed the velocity relative to the air (:func:`_control_step_wind`). A still-air flight runs the
+functions without ``_wind``, today's.
+
 The simulator runs it as a sampled-data (digital) autopilot at the integration rate
 (``planning.flight.simulator.DEFAULT_STEPS_PER_SECOND``): :func:`_control_step` once at the start of
 every step, its outputs and the controller-state rates held over the step
@@ -86,6 +92,7 @@ from planning.flight.dynamics import (
     X_W,
     _eom,
     _eom_call,
+    _eom_held,
     _eom_held_wind,
     _relative_velocity,
 )
@@ -325,23 +332,38 @@ def _control_rel(x, u, v, w, chi_c, P, A, S, delta, zdot):
 
 
 @njit(inline="always")
-def _control_step(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot):
+def _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot):
     """The digital autopilot's update at the start of a step.
 
-    :func:`_control` (on the velocity relative to the air, :mod:`planning.flight.wind`) plus
-    the rates of the two reference filters into ``zdot[3:5]`` (``zdot`` has five elements).
-    Commands: heading ``chi_c`` [rad] (the simulator turns a course command into it),
-    airspeed ``v_c`` [m/s], altitude ``h_c`` [m].
+    :func:`_control` plus the rates of the two reference filters into ``zdot[3:5]``
+    (``zdot`` has five elements). Commands: heading ``chi_c`` [rad], airspeed ``v_c``
+    [m/s], altitude ``h_c`` [m].
+    """
+    _control(x, chi_c, P, A, S, delta, zdot)
+    _reference_rates(x, v_c, h_c, A, zdot)
+
+
+@njit(inline="always")
+def _control_step_wind(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot):
+    """:func:`_control_step` in wind: the control law on the velocity relative to the air.
+
+    ``wind`` is the wind vector of :mod:`planning.flight.wind`; ``chi_c`` the heading the
+    simulator made of the course command (the crab angle).
     """
     u, v, w = _relative_velocity(x, wind)
     _control_rel(x, u, v, w, chi_c, P, A, S, delta, zdot)
-    # Rate-limited first-order reference filters for altitude and airspeed.
+    _reference_rates(x, v_c, h_c, A, zdot)
+
+
+@njit(inline="always")
+def _reference_rates(x, v_c, h_c, A, zdot):
+    """Rate-limited first-order reference filters for altitude and airspeed, ``zdot[3:5]``."""
     zdot[3] = _soft_clip(A[A_KH] * (h_c - x[R_H]), A[A_CLIMB])
     zdot[4] = _soft_clip(A[A_KV] * (v_c - x[R_V]), A[A_ACC])
 
 
 @njit(inline="always")
-def _held_rhs(x, delta, zdot, hold, P, wind, fm, out):
+def _held_rhs(x, delta, zdot, hold, P, fm, out):
     """Closed-loop derivative with the autopilot outputs held (one sampled-data step).
 
     ``delta`` (saturated inputs) and ``zdot`` (rates of the three integrators and the two
@@ -350,16 +372,32 @@ def _held_rhs(x, delta, zdot, hold, P, wind, fm, out):
     the aircraft evolves continuously. ``hold`` holds the expansions of the density and the
     attitude trigonometry about the step-start state
     (:func:`planning.flight.dynamics._step_expansion`, exact to machine precision over a step).
-    ``wind`` is the wind vector of :mod:`planning.flight.wind` (mean wind and the step's gust).
-    Writes all 17 rates into ``out``; returns ``(va, alpha, beta)`` of the relative wind.
+    Writes all 17 rates into ``out``; returns ``(va, alpha, beta)``.
+    """
+    va, alpha, beta = _eom_held(x, delta, P, hold, fm, out)
+    _controller_rates(zdot, out)
+    return va, alpha, beta
+
+
+@njit(inline="always")
+def _held_rhs_wind(x, delta, zdot, hold, P, wind, fm, out):
+    """:func:`_held_rhs` in wind: ``wind`` is the wind vector (mean wind, the step's gust).
+
+    Returns ``(va, alpha, beta)`` of the relative wind.
     """
     va, alpha, beta = _eom_held_wind(x, delta, P, hold, wind, fm, out)
+    _controller_rates(zdot, out)
+    return va, alpha, beta
+
+
+@njit(inline="always")
+def _controller_rates(zdot, out):
+    """The held rates of the integrators and reference filters into ``out``."""
     out[Z_PSI] = zdot[0]
     out[Z_H] = zdot[1]
     out[Z_V] = zdot[2]
     out[R_H] = zdot[3]
     out[R_V] = zdot[4]
-    return va, alpha, beta
 
 
 @njit(inline="always")
@@ -388,15 +426,27 @@ def _control_call(x, chi_c, P, A, S, delta, zdot):
 
 
 @njit(error_model="numpy")
-def _held_rhs_call(x, delta, zdot, hold, P, wind, fm, out):
+def _held_rhs_call(x, delta, zdot, hold, P, fm, out):
     """:func:`_held_rhs` behind a real call (not inlined), for code off the hot path."""
-    return _held_rhs(x, delta, zdot, hold, P, wind, fm, out)
+    return _held_rhs(x, delta, zdot, hold, P, fm, out)
 
 
 @njit(error_model="numpy")
-def _control_step_call(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot):
+def _control_step_call(x, chi_c, v_c, h_c, P, A, S, delta, zdot):
     """:func:`_control_step` behind a real call (not inlined), for code off the hot path."""
-    _control_step(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot)
+    _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
+
+
+@njit(error_model="numpy")
+def _held_rhs_wind_call(x, delta, zdot, hold, P, wind, fm, out):
+    """:func:`_held_rhs_wind` behind a real call (not inlined), for code off the hot path."""
+    return _held_rhs_wind(x, delta, zdot, hold, P, wind, fm, out)
+
+
+@njit(error_model="numpy")
+def _control_step_wind_call(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot):
+    """:func:`_control_step_wind` behind a real call (not inlined), for code off the hot path."""
+    _control_step_wind(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot)
 
 
 @njit(error_model="numpy")

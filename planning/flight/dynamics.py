@@ -7,7 +7,8 @@ Inputs ``delta``: throttle [0..1], elevator, aileron, rudder [rad] (layout ``I_*
 Assumptions (paper §4): rigid body, flat non-rotating earth as inertial frame, constant mass,
 plane of symmetry (only Jxz couples). In wind (:mod:`planning.flight.wind`, SPEC §13) ``u, v,
 w`` are the velocity over the ground and the forces come from the velocity relative to the air
-(:func:`_eom_held_wind`); the functions without ``wind`` are the still-air model. Forces and
+(:func:`_eom_held_wind`); the functions without ``wind`` are the still-air model, the one a
+still-air flight runs. Forces and
 moments:
 
 - aerodynamics from the stability and control derivatives, lift and drag rotated from the
@@ -103,7 +104,7 @@ from planning.flight.aircraft import (
     AircraftParams,
 )
 from planning.flight.atmosphere import _EXPONENT, _H_TROPOPAUSE, _K_H, _density_ratio
-from planning.flight.wind import W_ON, _body_wind
+from planning.flight.wind import _body_wind
 
 __all__ = [
     "INPUT_NAMES",
@@ -388,8 +389,9 @@ def _eom_held_wind(x, delta, P, hold, wind, fm, out):
     """:func:`_eom_held` in wind (:mod:`planning.flight.wind`): forces from the relative wind.
 
     ``u, v, w`` of ``x`` are the velocity over the ground in body axes; the forces and
-    ``(va, alpha, beta)`` use ``(u, v, w)`` minus the body-frame wind. Without wind
-    (``wind[W_ON] == 0``) this is :func:`_eom_held` operation for operation.
+    ``(va, alpha, beta)`` use ``(u, v, w)`` minus the body-frame wind (mean wind rotated by
+    this stage's attitude, plus the step's gust). The simulator calls it only in wind; still
+    air runs :func:`_eom_held`, today's model (``docs/decisions.md``, Wind).
     """
     phi = x[X_PHI]
     theta = x[X_THETA]
@@ -401,21 +403,16 @@ def _eom_held_wind(x, delta, P, hold, wind, fm, out):
     spsi = math.sin(psi)
     cpsi = math.cos(psi)
     rho = _density_at(-x[X_PD], hold)
-    if wind[W_ON] != 0.0:
-        uw, vw, ww = _body_wind(wind, sphi, cphi, sth, cth, spsi, cpsi)
-        va, alpha, beta = _fm_air(x[X_U] - uw, x[X_V] - vw, x[X_W] - ww, x, delta, P, rho,
-                                  fm, sphi, cphi, sth, cth)
-    else:
-        va, alpha, beta = _fm_core_rho(x, delta, P, rho, fm, sphi, cphi, sth, cth)
+    uw, vw, ww = _body_wind(wind, sphi, cphi, sth, cth, spsi, cpsi)
+    va, alpha, beta = _fm_air(x[X_U] - uw, x[X_V] - vw, x[X_W] - ww, x, delta, P, rho, fm,
+                              sphi, cphi, sth, cth)
     _rigid_body(x, P, sphi, cphi, sth, cth, spsi, cpsi, fm, out)
     return va, alpha, beta
 
 
 @njit(inline="always")
 def _relative_velocity(x, wind):
-    """Body-frame velocity relative to the air, ``(u_r, v_r, w_r)`` (``x``'s own in still air)."""
-    if wind[W_ON] == 0.0:
-        return x[X_U], x[X_V], x[X_W]
+    """Body-frame velocity relative to the air in the wind vector ``wind``, ``(u_r, v_r, w_r)``."""
     phi = x[X_PHI]
     theta = x[X_THETA]
     psi = x[X_PSI]

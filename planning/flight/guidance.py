@@ -53,7 +53,7 @@ from planning.flight.simulator import (
     flight_wind,
     initial_state,
 )
-from planning.flight.wind import Wind
+from planning.flight.wind import W_ON, Wind
 from planning.world.terrain import bilinear_height
 
 __all__ = ["CLIMB_SHARE", "LEAD_S", "LOITER_TURNS", "LOOKAHEAD_S", "TERRAIN_AHEAD_S", "Route",
@@ -179,12 +179,14 @@ def _terrain_floor(heights, cell_ft, x, y, cum, seg, s, reach, east, north, clim
     return top
 
 
-@njit(cache=True, error_model="numpy")
-def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights, cell_ft,
-               v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft, loiter_ft, P, A,
-               S, wind0, noise, n_sub, sample_every, method, out, chi_out, v_out, h_out,
-               vertex_s):
-    """Kernel of :func:`fly_route`; returns ``(rows, status, arrived)``.
+@njit(inline="always")
+def _route(x0, path, n_sec, heights, limits, P, A, S, wind0, windy, noise, n_sub,
+           sample_every, method, outs):
+    """Kernel body of :func:`fly_route`; returns ``(rows, status, arrived)``.
+
+    ``path`` is ``(x, y, cum, seg_v, seg_alt, seg_agl)``, ``limits`` ``(arrive_s, cell_ft,
+    v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft, loiter_ft)``, ``outs``
+    ``(out, chi_out, v_out, h_out, vertex_s)`` (grouped: an inlined call takes few arguments).
 
     Every second: position and course of the aircraft, forward-only projection, carrot,
     heading command (continuous, rounded to float32); every 5 s the segment's airspeed (or
@@ -193,6 +195,10 @@ def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
     simulator's closed loop (in the wind ``wind0``, gusts from ``noise``; the course commands
     are made good in the mean wind by the simulator's course loop).
     """
+    x, y, cum, seg_v, seg_alt, seg_agl = path
+    (arrive_s, cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft,
+     loiter_ft) = limits
+    out, chi_out, v_out, h_out, vertex_s = outs
     state = x0.copy()
     wind = wind0.copy()
     work, clock = _workspace(x0.shape[0])
@@ -264,17 +270,41 @@ def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
             h_out[k // 5] = h_ft
             v_c = v_ft * M_PER_FT
             h_c = h_ft * M_PER_FT
-        if _fly_second(state, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
-                       sample_every, method, out, clock, work):
+        if _fly_second(state, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft,
+                       n_sub, sample_every, method, out, clock, work):
             for q in range(k + 1, n_sec):
                 chi_out[q] = cmd
             for q in range(k // 5 + 1, v_out.shape[0]):
                 v_out[q] = v_out[k // 5]
                 h_out[q] = h_out[k // 5]
             return int(clock[0]), 1, arrived
-    rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every,
-                           out, clock, work)
+    rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub,
+                           sample_every, out, clock, work)
     return rows, status, arrived
+
+
+@njit(cache=True, error_model="numpy")
+def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights, cell_ft,
+               v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft, loiter_ft, P, A,
+               S, wind0, noise, n_sub, sample_every, method, out, chi_out, v_out, h_out,
+               vertex_s):
+    """:func:`_route` in still air (the simulator's still-air step)."""
+    return _route(x0, (x, y, cum, seg_v, seg_alt, seg_agl), n_sec, heights,
+                  (arrive_s, cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb,
+                   capture_ft, loiter_ft), P, A, S, wind0, False, noise, n_sub, sample_every,
+                  method, (out, chi_out, v_out, h_out, vertex_s))
+
+
+@njit(cache=True, error_model="numpy")
+def _fly_route_wind(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
+                    cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft,
+                    loiter_ft, P, A, S, wind0, noise, n_sub, sample_every, method, out,
+                    chi_out, v_out, h_out, vertex_s):
+    """:func:`_route` in wind (compiled on first use)."""
+    return _route(x0, (x, y, cum, seg_v, seg_alt, seg_agl), n_sec, heights,
+                  (arrive_s, cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb,
+                   capture_ft, loiter_ft), P, A, S, wind0, True, noise, n_sub, sample_every,
+                  method, (out, chi_out, v_out, h_out, vertex_s))
 
 
 def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft: float,
@@ -358,7 +388,8 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
     vertex_s = np.empty(len(pts))
     w, noise, heights, cell = flight_wind(wind, gust_noise, _Grid(heights_ft, float(cell_ft)),
                                           n_sec, steps_per_second)
-    rows, status, arrived = _fly_route(
+    kernel = _fly_route if w[W_ON] == 0.0 else _fly_route_wind
+    rows, status, arrived = kernel(
         x0, np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), cum,
         route.airspeed_fps, route.alt_ft, route.agl_ft, float(route.arrive_s), n_sec, heights,
         cell, float(lo), float(hi), float(lookahead_s), float(lead_s),

@@ -60,8 +60,12 @@ from planning.flight.autopilot import (
     _control_call,
     _control_step,
     _control_step_call,
+    _control_step_wind,
+    _control_step_wind_call,
     _held_rhs,
     _held_rhs_call,
+    _held_rhs_wind,
+    _held_rhs_wind_call,
 )
 from planning.flight.dryden import _dryden_coefficients, _dryden_step, _stationary_start
 from planning.flight.dynamics import (
@@ -142,12 +146,14 @@ _TWO_PI = 2.0 * math.pi
 # Kernels (private; the public wrappers below validate and convert units).
 # ---------------------------------------------------------------------------------------------
 @njit(error_model="numpy")
-def _write_sample(row, t, x, dx, delta, va, alpha, beta, chi_c, v_c, h_c, energy_j, P, wind):
+def _write_sample(row, t, x, dx, delta, va, alpha, beta, chi_c, v_c, h_c, energy_j, P, wind,
+                  windy):
     """Fill one output row (feet, radians) from the state, its derivative and the inputs.
 
     ``heading_rad`` is the course over the ground; ``air_course_rad`` the direction of the
     velocity through the air (yaw plus sideslip; the camera's footprint follows it), which is
-    the course in still air; ``wind_*`` the wind at the aircraft (mean plus gust).
+    the course in still air; ``wind_*`` the wind at the aircraft (mean plus gust; ``wind`` is
+    read only when ``windy``).
     """
     row[0] = t
     row[1] = x[X_PE] * FT_PER_M
@@ -180,7 +186,7 @@ def _write_sample(row, t, x, dx, delta, va, alpha, beta, chi_c, v_c, h_c, energy
     row[25] = x[R_H] * FT_PER_M
     row[26] = x[R_V] * FT_PER_M
     row[29] = math.sqrt(dx[X_PN] * dx[X_PN] + dx[X_PE] * dx[X_PE]) * FT_PER_M
-    if wind[W_ON] != 0.0:
+    if windy:
         wn, we = _ground_wind(wind, x[X_PHI], x[X_THETA], x[X_PSI])
         row[27] = we * FT_PER_M
         row[28] = wn * FT_PER_M
@@ -223,12 +229,13 @@ METHODS = ("lsrk45", "rk4", "rk3")
 
 
 @njit(inline="always")
-def _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, wind, fm):
+def _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, wind, windy, fm):
     """Advance ``x`` by one step of ``dt`` with the autopilot outputs held.
 
     On entry ``kk`` holds the derivative at ``x`` (stage 0, already evaluated by the caller for
     the bookkeeping); the remaining stages evaluate :func:`_held_rhs` with the same ``delta``,
-    ``zdot`` and gust (the mean wind is rotated into the body frame at every stage).
+    ``zdot`` and gust (the mean wind is rotated into the body frame at every stage; ``windy``
+    False: still air, :func:`_held_rhs` as before wind existed).
     ``method`` 0 = Carpenter-Kennedy 5-stage low-storage RK4, 1 = classical RK4, 2 = Ralston's
     RK3.
     """
@@ -242,7 +249,10 @@ def _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, wind, fm):
             if method == 0:
                 for i in range(nx):
                     xt[i] = x[i]
-            _held_rhs(xt, delta, zdot, hold, P, wind, fm, kk)
+            if windy:  # a constant where the simulator inlines this: one branch compiled
+                _held_rhs_wind(xt, delta, zdot, hold, P, wind, fm, kk)
+            else:
+                _held_rhs(xt, delta, zdot, hold, P, fm, kk)
         if method == 0:
             # 2N-storage update: dy = A_s dy + dt f; x += B_s dy.
             a_s = _LSRK_A[st]
@@ -289,7 +299,7 @@ def _gust_second(x, wind, heights, cell_ft, dt):
 
 
 @njit(inline="always")
-def _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
+def _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft, n_sub,
                 sample_every, method, out, clock, work):
     """One second of the sampled-data closed loop under held commands, in place.
 
@@ -300,6 +310,9 @@ def _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_su
     ``chi_c`` itself in still air). ``wind`` is the wind vector (updated in place: the Dryden
     filters advance one step per step on ``noise[step]``, :mod:`planning.flight.dryden`);
     ``heights``/``cell_ft`` the terrain the turbulence's height above ground is taken over.
+    ``windy`` must be a constant at the call site (:func:`_run`, :func:`_run_wind`, and the
+    route follower's two kernels): False compiles to the still-air step of before wind existed
+    (the wind code is folded away), True to the step in wind.
     ``clock`` is ``[row, step, countdown, energy, e_prev]`` (float64, updated in place);
     ``work`` the scratch arrays ``(xt, kk, acc, dy, delta, zdot, hold, fm)``. Returns True
     when the flight left the envelope (the sample before is written).
@@ -317,23 +330,29 @@ def _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_su
     e_prev = clock[4]
     diverged = False
     psi_c = chi_c
-    if wind[W_ON] != 0.0:
-        psi_c = _heading_for_course(chi_c, x[R_V], wind)
-    gusty = wind[W_LEVEL] > 0.0
+    gusty = False
     va_g = 0.0
     agl_g = 0.0
-    if gusty:
-        va_g, agl_g = _gust_second(x, wind, heights, cell_ft, dt)
+    if windy:
+        psi_c = _heading_for_course(chi_c, x[R_V], wind)
+        gusty = wind[W_LEVEL] > 0.0
+        if gusty:
+            va_g, agl_g = _gust_second(x, wind, heights, cell_ft, dt)
     for _s in range(n_sub):
-        if gusty:  # the gust of this step, held over it
-            if step == 0:
-                _stationary_start(wind, noise, va_g, agl_g)
-            else:
-                _dryden_step(wind, noise, step)
         # The digital autopilot: once per step, outputs held until the next step.
-        _control_step(x, psi_c, v_c, h_c, P, A, S, wind, delta, zdot)
-        _step_expansion(x, P, hold)
-        va, alpha, beta = _held_rhs(x, delta, zdot, hold, P, wind, fm, kk)
+        if windy:
+            if gusty:  # the gust of this step, held over it
+                if step == 0:
+                    _stationary_start(wind, noise, va_g, agl_g)
+                else:
+                    _dryden_step(wind, noise, step)
+            _control_step_wind(x, psi_c, v_c, h_c, P, A, S, wind, delta, zdot)
+            _step_expansion(x, P, hold)
+            va, alpha, beta = _held_rhs_wind(x, delta, zdot, hold, P, wind, fm, kk)
+        else:
+            _control_step(x, psi_c, v_c, h_c, P, A, S, delta, zdot)
+            _step_expansion(x, P, hold)
+            va, alpha, beta = _held_rhs(x, delta, zdot, hold, P, fm, kk)
         # Step start: energy bookkeeping, sample, divergence check.
         e_now = mass * (g * (-x[X_PD]) + 0.5 * va * va)
         if step > 0 and e_now > e_prev:
@@ -341,7 +360,7 @@ def _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_su
         e_prev = e_now
         if countdown == 0:
             _write_sample(out[row], step * dt, x, kk, delta, va, alpha, beta,
-                          chi_c, v_c, h_c, energy, P, wind)
+                          chi_c, v_c, h_c, energy, P, wind, windy)
             row += 1
             countdown = sample_every
         countdown -= 1
@@ -349,7 +368,7 @@ def _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_su
                 or abs(x[X_THETA]) > 1.4):
             diverged = True
             break
-        _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, wind, fm)
+        _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, wind, windy, fm)
         step += 1
     clock[0] = row
     clock[1] = step
@@ -360,22 +379,29 @@ def _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_su
 
 
 @njit(inline="always")
-def _finish(x, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every, out, clock, work):
-    """The last sample after the final step; ``(rows_written, status)`` of the flight."""
+def _finish(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub, sample_every, out, clock,
+            work):
+    """The last sample after the final step; ``(rows_written, status)`` of the flight.
+
+    ``windy`` a constant at the call site, as for :func:`_fly_second`.
+    """
     _xt, kk, _acc, _dy, delta, zdot, hold, fm = work
     dt = 1.0 / n_sub
     row = int(clock[0])
     step = int(clock[1])
     energy = clock[3]
     e_prev = clock[4]
-    psi_c = chi_c
-    if wind[W_ON] != 0.0:
+    if windy:
         psi_c = _heading_for_course(chi_c, x[R_V], wind)
-    if wind[W_LEVEL] > 0.0 and step > 0:
-        _dryden_step(wind, noise, step)
-    _control_step_call(x, psi_c, v_c, h_c, P, A, S, wind, delta, zdot)
-    _step_expansion(x, P, hold)
-    va, alpha, beta = _held_rhs_call(x, delta, zdot, hold, P, wind, fm, kk)
+        if wind[W_LEVEL] > 0.0 and step > 0:
+            _dryden_step(wind, noise, step)
+        _control_step_wind(x, psi_c, v_c, h_c, P, A, S, wind, delta, zdot)
+        _step_expansion(x, P, hold)
+        va, alpha, beta = _held_rhs_wind(x, delta, zdot, hold, P, wind, fm, kk)
+    else:
+        _control_step_call(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
+        _step_expansion(x, P, hold)
+        va, alpha, beta = _held_rhs_call(x, delta, zdot, hold, P, fm, kk)
     e_now = P[P_MASS] * (P[P_G] * (-x[X_PD]) + 0.5 * va * va)
     if step > 0 and e_now > e_prev:
         energy += e_now - e_prev
@@ -384,7 +410,7 @@ def _finish(x, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every, out, 
         status = 1
     if step % sample_every == 0 and row < out.shape[0]:
         _write_sample(out[row], step * dt, x, kk, delta, va, alpha, beta,
-                      chi_c, v_c, h_c, energy, P, wind)
+                      chi_c, v_c, h_c, energy, P, wind, windy)
         row += 1
     return row, status
 
@@ -397,25 +423,10 @@ def _workspace(nx):
     return work, np.zeros(5)
 
 
-@njit(cache=True, error_model="numpy")
-def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, wind0, noise, heights, cell_ft, n_sub,
+@njit(inline="always")
+def _fly(x0, chi_cmd, v_cmd, h_cmd, P, A, S, wind0, windy, noise, heights, cell_ft, n_sub,
          sample_every, method, out):
-    """Fly the sampled-data closed loop at a fixed step; fill ``out``; return (rows, status).
-
-    ``chi_cmd`` has one heading per second [rad], ``v_cmd``/``h_cmd`` one value per 5 s
-    [m/s, m]; ``n_sub`` steps per second, which is also the autopilot's rate: at the start of
-    every step the control law is evaluated once (gain interpolation, saturation,
-    anti-windup) and its four outputs and three integrator rates are held over the step while
-    the Runge-Kutta stages integrate the aircraft and the reference filters. ``method``
-    indexes :data:`METHODS`: 0 = 5-stage fourth-order low-storage RK (Carpenter-Kennedy),
-    1 = classical RK4, 2 = Ralston's 3-stage third-order RK (the default). A sample every
-    ``sample_every`` steps, the first at t = 0 and the last at the end (unless the flight
-    diverges first). Energy (SPEC 3.4) is the sum of positive increments of
-    m g h + m Va^2 / 2 between steps (``Va`` through the air). ``wind0`` is the wind vector
-    (:mod:`planning.flight.wind`, copied), ``noise`` the gusts' white noise (``N * n_sub + 1``
-    rows of :data:`~planning.flight.wind.N_NOISE`; any shape without gusts), ``heights`` and
-    ``cell_ft`` the terrain for the gusts' height above ground.
-    """
+    """The body of :func:`_run` and :func:`_run_wind` (``windy`` the constant of each)."""
     x = x0.copy()
     wind = wind0.copy()
     work, clock = _workspace(x0.shape[0])
@@ -426,11 +437,54 @@ def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, wind0, noise, heights, cell_ft, n_s
         chi_c = chi_cmd[k]
         v_c = v_cmd[k // 5]
         h_c = h_cmd[k // 5]
-        if _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
-                       sample_every, method, out, clock, work):
+        if _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft,
+                       n_sub, sample_every, method, out, clock, work):
             return int(clock[0]), 1
-    return _finish(x, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every, out, clock,
-                   work)
+    return _finish(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub, sample_every, out,
+                   clock, work)
+
+
+@njit(cache=True, error_model="numpy")
+def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, wind0, noise, heights, cell_ft, n_sub,
+         sample_every, method, out):
+    """Fly the sampled-data closed loop at a fixed step in still air; fill ``out``.
+
+    Returns ``(rows, status)``. ``chi_cmd`` has one heading per second [rad],
+    ``v_cmd``/``h_cmd`` one value per 5 s [m/s, m]; ``n_sub`` steps per second, which is
+    also the autopilot's rate: at the start of every step the control law is evaluated once
+    (gain interpolation, saturation, anti-windup) and its four outputs and three integrator
+    rates are held over the step while the Runge-Kutta stages integrate the aircraft and the
+    reference filters. ``method`` indexes :data:`METHODS`: 0 = 5-stage fourth-order
+    low-storage RK (Carpenter-Kennedy), 1 = classical RK4, 2 = Ralston's 3-stage third-order
+    RK (the default). A sample every ``sample_every`` steps, the first at t = 0 and the last
+    at the end (unless the flight diverges first). Energy (SPEC 3.4) is the sum of positive
+    increments of m g h + m Va^2 / 2 between steps (``Va`` through the air).
+
+    This kernel is the still-air flight of before wind existed: ``wind0`` (the wind vector,
+    all zero), ``noise``, ``heights`` and ``cell_ft`` are not read. :func:`_run_wind` is the
+    same flight in wind.
+    """
+    return _fly(x0, chi_cmd, v_cmd, h_cmd, P, A, S, wind0, False, noise, heights, cell_ft,
+                n_sub, sample_every, method, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _run_wind(x0, chi_cmd, v_cmd, h_cmd, P, A, S, wind0, noise, heights, cell_ft, n_sub,
+              sample_every, method, out):
+    """:func:`_run` in wind; compiled on first use only.
+
+    ``wind0`` is the wind vector (:mod:`planning.flight.wind`, copied), ``noise`` the gusts'
+    white noise (``N * n_sub + 1`` rows of :data:`~planning.flight.wind.N_NOISE`; any shape
+    without gusts), ``heights`` and ``cell_ft`` the terrain for the gusts' height above
+    ground.
+    """
+    return _fly(x0, chi_cmd, v_cmd, h_cmd, P, A, S, wind0, True, noise, heights, cell_ft,
+                n_sub, sample_every, method, out)
+
+
+def _kernel(wind: np.ndarray):
+    """The flight kernel for a wind vector: :func:`_run` in still air, else :func:`_run_wind`."""
+    return _run_wind if wind[W_ON] != 0.0 else _run
 
 
 @njit(cache=True, error_model="numpy")
@@ -446,10 +500,16 @@ def _step_nb(x0, chi_c, v_c, h_c, P, A, S, wind, dt, method):
     zdot = np.empty(5)
     hold = np.empty(N_HOLD)
     fm = np.empty(6)
-    _control_step(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot)
-    _step_expansion(x, P, hold)
-    _held_rhs(x, delta, zdot, hold, P, wind, fm, kk)
-    _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, wind, fm)
+    if wind[W_ON] != 0.0:
+        _control_step_wind(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot)
+        _step_expansion(x, P, hold)
+        _held_rhs_wind(x, delta, zdot, hold, P, wind, fm, kk)
+        _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, wind, True, fm)
+    else:
+        _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
+        _step_expansion(x, P, hold)
+        _held_rhs(x, delta, zdot, hold, P, fm, kk)
+        _rk_stages(x, xt, kk, dy, acc, dt, method, P, delta, zdot, hold, wind, False, fm)
     return x
 
 
@@ -544,7 +604,10 @@ def _held_nb(x, delta, zdot, hold, P, wind):
     """Compiled held-input derivative (allocating), for solve_ivp with a compiled rhs."""
     out = np.empty(x.shape[0])
     fm = np.empty(6)
-    _held_rhs_call(x, delta, zdot, hold, P, wind, fm, out)
+    if wind[W_ON] != 0.0:
+        _held_rhs_wind_call(x, delta, zdot, hold, P, wind, fm, out)
+    else:
+        _held_rhs_call(x, delta, zdot, hold, P, fm, out)
     return out
 
 
@@ -789,9 +852,9 @@ def simulate_into(
     """
     w, noise, heights, cell = flight_wind(wind, gust_noise, terrain, len(heading_cmd_rad),
                                           steps_per_second)
-    n, status = _run(x0, heading_cmd_rad, airspeed_cmd_mps, alt_cmd_m, model.p, model.ap,
-                     model.schedule_flat, w, noise, heights, cell, int(steps_per_second),
-                     int(sample_every), _method_id(method), out)
+    n, status = _kernel(w)(x0, heading_cmd_rad, airspeed_cmd_mps, alt_cmd_m, model.p, model.ap,
+                           model.schedule_flat, w, noise, heights, cell, int(steps_per_second),
+                           int(sample_every), _method_id(method), out)
     return int(n), int(status)
 
 
@@ -932,9 +995,23 @@ def simulate_reference(
     x = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
                       heading_rad=heading_rad, airspeed_fps=airspeed_fps, wind=wind)
     wv, noise, heights, cell = flight_wind(wind, gust_noise, terrain, chi.size, sps)
+    still, gusty = wv[W_ON] == 0.0, wv[W_LEVEL] > 0.0
     atol = rtol * 1e-2 if atol is None else atol
-    held_py = python_twin(_held_rhs)
-    control_py = python_twin(_control_step)
+    if still:  # the still-air loop, as the kernel compiles it; the wind vector is not read
+        held_twin, control_twin = python_twin(_held_rhs), python_twin(_control_step)
+
+        def held_py(y, delta, zdot, hold, P, _w, fm, out):
+            return held_twin(y, delta, zdot, hold, P, fm, out)
+
+        def control_py(y, chi_c, v_c, h_c, P, A, S, _w, delta, zdot):
+            control_twin(y, chi_c, v_c, h_c, P, A, S, delta, zdot)
+
+        def control_nb(y, chi_c, v_c, h_c, P, A, S, _w, delta, zdot):
+            _control_step_call(y, chi_c, v_c, h_c, P, A, S, delta, zdot)
+    else:
+        held_py = python_twin(_held_rhs_wind)
+        control_py = python_twin(_control_step_wind)
+        control_nb = _control_step_wind_call
     expand_py = python_twin(_step_expansion)
     if python:
         P, A, S = model.p.tolist(), model.ap.tolist(), model.schedule_flat.tolist()
@@ -956,7 +1033,7 @@ def simulate_reference(
 
         def control(y, chi_c, v_c, h_c):
             delta, zdot, hold = np.empty(N_INPUT), np.empty(5), np.empty(N_HOLD)
-            _control_step_call(y, chi_c, v_c, h_c, P, A, S, wv, delta, zdot)
+            control_nb(y, chi_c, v_c, h_c, P, A, S, wv, delta, zdot)
             expand_py(y, P, hold)
             return delta, zdot, hold
 
@@ -967,7 +1044,6 @@ def simulate_reference(
     gust_second_py = python_twin(_gust_second)
     start_py = python_twin(_stationary_start)
     gust_step_py = python_twin(_dryden_step)
-    still, gusty = wv[W_ON] == 0.0, wv[W_LEVEL] > 0.0
 
     write_py = python_twin(_write_sample)
     rows = []
@@ -987,7 +1063,8 @@ def simulate_reference(
             energy += e_now - e_prev
         e_prev = e_now
         row = np.empty(N_COL)
-        write_py(row, t, y, dx, delta, va, al, be, chi_c, v_c, h_c, energy, model.p, wv)
+        write_py(row, t, y, dx, delta, va, al, be, chi_c, v_c, h_c, energy, model.p, wv,
+                 not still)
         rows.append(row)
 
     x = np.asarray(x, dtype=np.float64)
@@ -1093,7 +1170,8 @@ def _continuous_rows(model: ClosedLoopModel, t, y, chi, vc, hc) -> np.ndarray:
         if e_prev is not None and e_now > e_prev:
             energy += e_now - e_prev
         e_prev = e_now
-        write_py(rows[i], ti, yi, dx, delta, va, alpha, beta, chi_c, v_c, h_c, energy, P, still)
+        write_py(rows[i], ti, yi, dx, delta, va, alpha, beta, chi_c, v_c, h_c, energy, P, still,
+                 False)
     return rows
 
 

@@ -57,6 +57,7 @@ def _path_columns(stage, uav_id, east, north, alt, heading, region=None):
     cols.update(t_s=np.round(np.arange(n) * 0.1, 1), east_ft=east, north_ft=north, alt_ft=alt,
                 terrain_ft=np.full(n, 100.0), airspeed_fps=np.full(n, 70.0),
                 heading_rad=np.full(n, heading), heading_cmd_rad=np.full(n, heading),
+                air_course_rad=np.full(n, heading),
                 airspeed_cmd_fps=np.full(n, 70.0), alt_cmd_ft=alt)
     cols.update(stage=[stage] * n, uav_id=[uav_id] * n,
                 region_id=list(region) if region is not None else [None] * n)

@@ -7,7 +7,7 @@ import pytest
 
 from planning.flight import dryden
 from planning.flight import simulator as sim
-from planning.flight.autopilot import _held_rhs, closed_loop_model
+from planning.flight.autopilot import _held_rhs, _held_rhs_wind, closed_loop_model
 from planning.flight.dynamics import (
     N_HOLD,
     X_PD,
@@ -85,7 +85,8 @@ def test_heading_for_course_is_the_wind_triangle():
 def _glide(x0, wind, p, delta, seconds=60, sps=20):
     """Open loop: fixed inputs, held-input RK3 steps."""
     rk = python_twin(sim._rk_stages)
-    rhs = python_twin(_held_rhs)
+    windy = bool(wind[W_ON] != 0.0)
+    held = python_twin(_held_rhs_wind if windy else _held_rhs)
     expand = python_twin(_step_expansion)
     x = x0.copy()
     nx = x.size
@@ -94,8 +95,11 @@ def _glide(x0, wind, p, delta, seconds=60, sps=20):
     track = [x[[X_PN, X_PE, X_PD]].copy()]
     for _ in range(seconds * sps):
         expand(x, p, hold)
-        rhs(x, delta, zdot, hold, p, wind, fm, kk)
-        rk(x, xt, kk, dy, acc, 1.0 / sps, 2, p, delta, zdot, hold, wind, fm)
+        if windy:
+            held(x, delta, zdot, hold, p, wind, fm, kk)
+        else:
+            held(x, delta, zdot, hold, p, fm, kk)
+        rk(x, xt, kk, dy, acc, 1.0 / sps, 2, p, delta, zdot, hold, wind, windy, fm)
         track.append(x[[X_PN, X_PE, X_PD]].copy())
     return np.array(track)
 
@@ -190,8 +194,8 @@ def test_kernel_and_python_twin_agree_in_gusts(model):
     out_nb, out_py = np.zeros((n, sim.N_COL)), np.zeros((n, sim.N_COL))
     args = (model.p, model.ap, model.schedule_flat, w.state(), noise, heights, 500.0, sps, 1,
             2)
-    assert sim._run(x0, chi, v, h, *args, out_nb) == (n, 0)
-    assert python_twin(sim._run)(x0, chi, v, h, *args, out_py) == (n, 0)
+    assert sim._run_wind(x0, chi, v, h, *args, out_nb) == (n, 0)
+    assert python_twin(sim._run_wind)(x0, chi, v, h, *args, out_py) == (n, 0)
     np.testing.assert_allclose(out_nb, out_py, rtol=1e-11, atol=1e-11)
 
 
