@@ -139,7 +139,7 @@ def prepare(options: RunOptions, progress=None, *, warm: bool = False) -> Prepar
     if warm:
         from planning.warmup import start_warm_up
 
-        future = start_warm_up()
+        future = start_warm_up(wind=scenario.wind.speed_fps > 0.0)
     t1 = time.perf_counter()
     pts, ids = scenario_points(scenario)
     forbidden = [r.polygon for r in scenario.regions.forbidden]
@@ -376,7 +376,7 @@ def _wait_for_kernels(prep: Prepared, progress) -> dict:
     else:
         from planning.warmup import warm_kernels
 
-        timings = warm_kernels()
+        timings = warm_kernels(wind=prep.scenario.wind.speed_fps > 0.0)
     waited = time.perf_counter() - t0
     progress and progress.log(f"kernels: compiled or loaded in {timings['total_s']:.1f} s "
                               f"(waited {waited:.1f} s)")

@@ -124,7 +124,8 @@ def _prepare(options, checkpoint):
 
     scenario = apply_budget(load_scenario(options.scenario), options.budget, options.seed)
     table, mtsp = checkpoint.load_prepared()
-    return Prepared(options, scenario, table, mtsp, {}, start_warm_up())
+    return Prepared(options, scenario, table, mtsp, {},
+                    start_warm_up(wind=scenario.wind.speed_fps > 0.0))
 
 
 if __name__ == "__main__":  # pragma: no cover

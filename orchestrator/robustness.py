@@ -251,6 +251,10 @@ def robustness_command(args) -> int:
         return EXIT_BAD_INPUT
     progress = Progress(quiet=args.quiet)
     try:
+        from planning.warmup import warm_kernels
+
+        # compile (or load) the kernels in wind here once, so the evaluators only load them
+        progress.log(f"robustness: kernels ready in {warm_kernels(wind=True)['total_s']:.1f} s")
         with _RaySession(args.address, args.cpus) as session:
             import ray
 

@@ -37,18 +37,24 @@ def _tiny_arrays():
                                      fr_labels=fr, name="warm-up")
 
 
-def warm_kernels() -> dict[str, float]:
+def warm_kernels(wind: bool = False) -> dict[str, float]:
     """Compile (or load) the flight, objective, terrain and final-stage kernels; seconds per group.
 
     The final stage's operators use the kinematic model's pursuit
     (:mod:`planning.paths.final.kinematics`) and the footprint rule
     (:func:`~planning.objective.information.collect_information`) in the island processes.
 
+    Parameters
+    ----------
+    wind : bool
+        Also the flight kernel in wind and gusts (SPEC §13; compiled only for scenarios that
+        need it: still air has a kernel of its own).
+
     Returns
     -------
     dict
         ``{"flight_objective_s": ..., "terrain_s": ..., "final_operators_s": ...,
-        "total_s": ...}``.
+        "total_s": ...}`` (and ``"wind_s"`` with ``wind``).
     """
     from planning.objective.evaluator import Evaluator, default_model, evaluate
     from planning.objective.task import Commands, UavTask
@@ -67,6 +73,15 @@ def warm_kernels() -> dict[str, float]:
     ev.evaluate(task, commands, weights)
     ev.evaluate(task, commands, weights, keep_trajectory=True, keep_coverage=True)
     evaluate(arrays, task, commands, weights, model=model)
+    t_wind = time.perf_counter()
+    if wind:
+        from planning.flight.wind import Wind
+
+        gusty = Wind(5.0, -3.0, "light")
+        noise = gusty.noise(np.random.default_rng(0), 12, 20)
+        ev.evaluate_flight(task, commands, weights, wind=gusty, gust_noise=noise)
+        ev.evaluate_flight(task, commands, weights, keep_trajectory=True, keep_coverage=True,
+                           wind=gusty.mean())
     t1 = time.perf_counter()
     terrain = Terrain(arrays.heights_ft, arrays.cell_ft)
     terrain.height_at(np.array([10.0, 500.0]), np.array([30.0, 200.0]))
@@ -74,8 +89,11 @@ def warm_kernels() -> dict[str, float]:
     t2 = time.perf_counter()
     _warm_final_operators(arrays)
     t3 = time.perf_counter()
-    return {"flight_objective_s": t1 - t0, "terrain_s": t2 - t1, "final_operators_s": t3 - t2,
-            "total_s": t3 - t0}
+    out = {"flight_objective_s": t1 - t0, "terrain_s": t2 - t1, "final_operators_s": t3 - t2,
+           "total_s": t3 - t0}
+    if wind:
+        out["wind_s"] = t1 - t_wind
+    return out
 
 
 def _warm_final_operators(arrays) -> None:
@@ -91,14 +109,14 @@ def _warm_final_operators(arrays) -> None:
     collect_information(arrays, track, track, np.full(5, 400.0), np.zeros(5))
 
 
-def start_warm_up() -> Future:
-    """Run :func:`warm_kernels` in a fresh child process; the future gives its timings.
+def start_warm_up(wind: bool = False) -> Future:
+    """Run :func:`warm_kernels` (``wind`` as there) in a fresh child process; its future.
 
     The child is a ``spawn``-ed process (no state shared with a driver that may start Ray
     later); its executor shuts down when the work is done.
     """
     pool = ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn"))
-    future = pool.submit(warm_kernels)
+    future = pool.submit(warm_kernels, wind)
     future.add_done_callback(lambda _f: pool.shutdown(wait=False))
     return future
 
