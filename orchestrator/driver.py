@@ -37,9 +37,11 @@ from orchestrator.streams import (
     mtsp_stream,
     stage_streams,
 )
+from orchestrator.survey_stage import STAGE_SURVEY, plan_surveys, survey_ga_rows, survey_picks
 from planning.paths import ga
 
 __all__ = [
+    "PLANNERS",
     "STAGE_FINAL",
     "STAGE_SEED",
     "Prepared",
@@ -53,6 +55,8 @@ __all__ = [
 
 STAGE_SEED = "seed"
 STAGE_FINAL = "final"
+#: What ``uavplan run --planner`` may run.
+PLANNERS = ("ga", "survey")
 
 
 @dataclass(frozen=True)
@@ -74,6 +78,9 @@ class RunOptions:
         local instance on 127.0.0.1.
     cpus : int, optional
         Evaluators (and, locally, Ray's CPUs); default: every CPU of the cluster.
+    planner : {"ga", "survey"}
+        ``ga`` (default): the paper's GA stages, the survey grid in the final stage's initial
+        population; ``survey``: the survey grid alone (SPEC §11).
     """
 
     scenario: str | Path
@@ -82,6 +89,12 @@ class RunOptions:
     budget: str | None = None
     address: str | None = None
     cpus: int | None = None
+    planner: str = "ga"
+
+    def __post_init__(self):
+        if self.planner not in PLANNERS:
+            raise ValueError(f"--planner: must be one of {', '.join(PLANNERS)}, "
+                             f"got {self.planner!r}")
 
 
 @dataclass
@@ -213,6 +226,7 @@ def _run_info(prep: Prepared, run_dir: Path) -> dict:
                      "source": str(sc.source_path) if sc.source_path else None},
         "seed": sc.planner.seed,
         "budget": prep.options.budget,
+        "planner": prep.options.planner,
         "settings": sc.to_dict()["planner"],
         "versions": versions(),
         "status": "running",
@@ -307,39 +321,71 @@ def _seed_setup(task, model, weights0, population: int) -> UavSetup:
                     len(task.uav_task.dr_order))
 
 
+def _final_layout(seed_setup: UavSetup, cfg):
+    """The final stage's genome layout of a UAV (the seed stage's bounds, §5.5)."""
+    from planning.paths.final import FinalLayout
+
+    seed_layout, task = seed_setup.problem, seed_setup.task.uav_task
+    return FinalLayout(
+        uav_id=seed_setup.uav_id, n_steps=seed_layout.n_steps, start=task.start,
+        start_heading_rad=task.start_heading_rad, start_airspeed_fps=task.start_airspeed_fps,
+        final=task.final, airspeed_fps=seed_layout.airspeed_fps,
+        min_alt_ft=seed_layout.min_alt_ft, min_agl_ft=seed_layout.min_agl_ft,
+        roi_ft=seed_layout.roi_ft, mutation_rate=cfg.mutation_rate)
+
+
+def _final_tasks(scenario, seed_setups: list[UavSetup], weights0) -> list:
+    """Per UAV: the final stage's evaluation task (its layout, the UAV's task)."""
+    from planning.paths.tasks import FinalPathTask
+
+    cfg = scenario.planner.final
+    return [FinalPathTask(_final_layout(s, cfg), s.task.uav_task, weights0) for s in seed_setups]
+
+
 def _final_setups(scenario, arrays, seed_setups: list[UavSetup], seed_best: dict,
-                  seed_flights, weights0, terrain) -> tuple[list[UavSetup], list]:
+                  seed_flights, weights0, terrain, *, turn=None, surveys=None,
+                  survey_flights=None) -> tuple[list[UavSetup], list]:
     """Per UAV: the final stage's task, problem, model and population from its best seed path.
+
+    With ``surveys`` (one :class:`~planning.paths.survey.SurveyPlan` per UAV, flown in
+    ``survey_flights``) the survey grid joins the initial population unperturbed (SPEC §11);
+    the perturbed copies are made of whichever of the two starting paths ranks first under the
+    reference rule, and the operators' schedule comes from that one's flight.
 
     Returns the setups and the operators' problems (put in the object store by the caller).
     """
+    import numpy as np
+
     from planning.flight.autopilot import closed_loop_model
-    from planning.paths.final import FinalLayout, build_problem, seed_genome
+    from planning.paths.final import build_problem, seed_genome
     from planning.paths.final.summary import summarize
-    from planning.paths.tasks import FinalPathTask
 
     cfg = scenario.planner.final
     flight_model = closed_loop_model(arrays.aircraft_model)
     forbidden = [r.polygon for r in scenario.regions.forbidden]
+    final_tasks = _final_tasks(scenario, seed_setups, weights0)
     setups, problems = [], []
-    for s, flight in zip(seed_setups, seed_flights, strict=True):
-        seed_layout, task = s.problem, s.task.uav_task
-        layout = FinalLayout(
-            uav_id=s.uav_id, n_steps=seed_layout.n_steps, start=task.start,
-            start_heading_rad=task.start_heading_rad, start_airspeed_fps=task.start_airspeed_fps,
-            final=task.final, airspeed_fps=seed_layout.airspeed_fps,
-            min_alt_ft=seed_layout.min_alt_ft, min_agl_ft=seed_layout.min_agl_ft,
-            roi_ft=seed_layout.roi_ft, mutation_rate=cfg.mutation_rate)
+    for j, (s, flight) in enumerate(zip(seed_setups, seed_flights, strict=True)):
+        ftask = final_tasks[j]
+        layout, task = ftask.layout, ftask.uav_task
         commands = s.task.commands(_Terrain(terrain), seed_best[s.uav_id]["genome"])
-        g0 = seed_genome(commands, layout)
+        starts = [(seed_genome(commands, layout), flight)]
+        model = replace(s.model, feasible_first=True)
+        if surveys is not None:
+            starts.append((np.asarray(surveys[j].genome), survey_flights[j]))
+            rows = np.stack([seed_best[s.uav_id]["components"], surveys[j].row])
+            ok, ref = model.reference(rows)
+            if int(np.lexsort((np.arange(2), -ref, ~np.asarray(ok, dtype=bool)))[0]) == 1:
+                starts.reverse()
+        (g0, first_flight), others = starts[0], [g for g, _ in starts[1:]]
         problem = build_problem(layout=layout, task=task, arrays=arrays, forbidden=forbidden,
                                 flight_model=flight_model,
-                                seed_summary=summarize(flight, flight.trajectory, arrays),
+                                seed_summary=summarize(first_flight, first_flight.trajectory,
+                                                       arrays),
                                 base_weights=weights0, proposed=cfg.operators,
-                                operator_repeats=cfg.operator_repeats)
-        setups.append(UavSetup(s.uav_id, FinalPathTask(layout, task, weights0), problem,
-                               replace(s.model, feasible_first=True), weights0,
-                               _population(g0, layout, cfg.population),
+                                operator_repeats=cfg.operator_repeats, turn=turn)
+        setups.append(UavSetup(s.uav_id, ftask, problem, model, weights0,
+                               _population(g0, layout, cfg.population, others),
                                s.n_assigned))
         problems.append(problem)
     return setups, problems
@@ -352,10 +398,10 @@ class _Terrain:
     terrain: Any
 
 
-def _population(g0, layout, size: int):
+def _population(g0, layout, size: int, others=()):
     from planning.paths.final import initial_population
 
-    return lambda rng: initial_population(g0, layout, size, rng)
+    return lambda rng: initial_population(g0, layout, size, rng, others)
 
 
 # --------------------------------------------------------------------------- the run
@@ -376,8 +422,8 @@ def _wait_for_kernels(prep: Prepared, progress) -> dict:
     return {**timings, "waited_s": waited}
 
 
-def _reflown(evaluators, setups: list[UavSetup], task_refs, best: dict, faults=None) -> list:
-    """Re-fly each UAV's best genome on the evaluators, trajectory and coverage kept.
+def _reflown(evaluators, task_refs, genomes, faults=None) -> list:
+    """Re-fly each UAV's genome on the evaluators, trajectory and coverage kept.
 
     ``evaluators`` is the run's :class:`~orchestrator.recovery.EvaluatorSet`: a flight whose
     evaluator was lost is flown again on a live one (the dead replaced first).
@@ -386,23 +432,57 @@ def _reflown(evaluators, setups: list[UavSetup], task_refs, best: dict, faults=N
 
     def launch(j):
         handles = evaluators.handles
-        return handles[j % len(handles)].fly.remote(task_refs[j], best[setups[j].uav_id]["genome"])
+        return handles[j % len(handles)].fly.remote(task_refs[j], genomes[j])
 
-    flights = retry_lost(range(len(setups)), launch, lambda failed: evaluators.check(faults))
-    return [flights[j] for j in range(len(setups))]
+    flights = retry_lost(range(len(genomes)), launch, lambda failed: evaluators.check(faults))
+    return [flights[j] for j in range(len(genomes))]
 
 
-def _write_plan(writer, stage: str, setups: list[UavSetup], flights, arrays, terrain,
-                weights0):
+def _genomes(setups: list[UavSetup], best: dict) -> list:
+    return [best[s.uav_id]["genome"] for s in setups]
+
+
+def _write_plan(writer, stage: str, uav_tasks, flights, arrays, terrain, weights0, bounds):
     from orchestrator.plan_tables import path_columns, summary_rows
 
-    for s, ev in zip(setups, flights, strict=True):
-        writer.write("paths", path_columns(stage, s.uav_id, ev, arrays, terrain), part="0")
-    rows = summary_rows(stage, [s.uav_id for s in setups], flights,
-                        [s.task.uav_task.dr_order for s in setups],
-                        [s.task.uav_task.mission_time_s for s in setups], arrays, weights0)
+    for task, ev in zip(uav_tasks, flights, strict=True):
+        writer.write("paths", path_columns(stage, task.uav_id, ev, arrays, terrain), part="0")
+    rows = summary_rows(stage, uav_tasks, flights, arrays, weights0, bounds)
     writer.write("summary", rows, part="0")
     return rows
+
+
+def _info_bounds(scenario, arrays, uav_tasks) -> tuple[list[float], float]:
+    """Each UAV's information bound and the team's (SPEC §11)."""
+    from planning.objective.bound import info_bound, team_info_bound
+
+    polygons = [r.polygon for r in scenario.regions.desired]
+    v_max = float(scenario.aircraft.airspeed_fps[1])
+    return ([info_bound(arrays, t, polygons, v_max) for t in uav_tasks],
+            team_info_bound(arrays, uav_tasks, polygons, v_max))
+
+
+def _turn_model(arrays):
+    """The aircraft's kinematic response, calibrated on the 6-DOF once per run."""
+    from planning.flight.autopilot import closed_loop_model
+    from planning.paths.final.kinematics import calibrate_turn_model
+
+    lo, hi = arrays.airspeed_range_fps
+    return calibrate_turn_model(closed_loop_model(arrays.aircraft_model),
+                                (lo, 0.5 * (lo + hi), hi))
+
+
+def _survey_area(scenario, arrays, turn):
+    """The survey grid's view of the regions, with the final stage's detour margin."""
+    from planning.paths.final.problem import clearance_margin_ft
+    from planning.paths.survey import build_survey_area
+
+    lo, hi = arrays.airspeed_range_fps
+    margin = clearance_margin_ft(turn, arrays.cell_ft, 0.5 * (lo + hi))
+    return build_survey_area([r.polygon for r in scenario.regions.desired],
+                             [r.polygon for r in scenario.regions.forbidden],
+                             (scenario.roi.width_ft, scenario.roi.height_ft), margin,
+                             arrays.cell_ft)
 
 
 @dataclass
@@ -564,36 +644,66 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
             sess = _Session(prep, evaluators, writer, progress, info, checkpoint, faults,
                             island_cls, injector, resume)
 
-            seed_params = _params(scenario.planner.seed_path, _seed_operations())
-            seed_best, seed_refs, islands = _run_one_stage(
-                STAGE_SEED, seed_setups, seed_params, sess, STREAM_SEED, reuse=islands)
-            seed_flights = _reflown(evaluators, seed_setups, seed_refs, seed_best, faults)
-            stages = [(STAGE_SEED, seed_setups, seed_flights, seed_best)]
+            uav_tasks = [st.task.uav_task for st in seed_setups]
+            bounds = _info_bounds(scenario, arrays, uav_tasks)
+            t2 = time.perf_counter()
+            turn = _turn_model(arrays)
+            final_tasks = _final_tasks(scenario, seed_setups, weights0)
+            final_refs = [ray.put(t) for t in final_tasks]
+            surveys = plan_surveys(evaluators, final_tasks, _survey_area(scenario, arrays, turn),
+                                   turn, scenario.planner.survey, faults)
+            survey_flights = _reflown(evaluators, final_refs, [p.genome for p in surveys],
+                                      faults)
+            info["timings"]["survey_s"] = time.perf_counter() - t2
+            picks = survey_picks(surveys, weights0, uav_tasks[0].tolerances,
+                                 scenario.aircraft.min_agl_ft)
+            stages = [(STAGE_SURVEY, uav_tasks, survey_flights, picks)]
+            progress and progress.log(
+                f"survey: planned in {info['timings']['survey_s']:.1f} s: " + "; ".join(
+                    f"{p.uav_id} info {p.row[0]:.0f} ({p.airspeed_fps:.0f} ft/s, "
+                    f"{p.agl_ft:.0f} ft AGL, lanes {sum(p.lanes_kept)}/{sum(p.lanes_total)})"
+                    for p in surveys))
+            if prep.options.planner == "survey":
+                gens, elites = survey_ga_rows(surveys, picks, weights0,
+                                              info["timings"]["survey_s"])
+                writer.write("generations", gens, part="e00000")
+                writer.write("elites", elites, part="e00000")
+                writer.ensure("operators")
+            else:
+                seed_params = _params(scenario.planner.seed_path, _seed_operations())
+                seed_best, seed_refs, islands = _run_one_stage(
+                    STAGE_SEED, seed_setups, seed_params, sess, STREAM_SEED, reuse=islands)
+                seed_flights = _reflown(evaluators, seed_refs, _genomes(seed_setups, seed_best),
+                                        faults)
+                stages.insert(0, (STAGE_SEED, uav_tasks, seed_flights, seed_best))
 
+                t2 = time.perf_counter()
+                final_setups, problems = _final_setups(
+                    scenario, arrays, seed_setups, seed_best, seed_flights, weights0, terrain,
+                    turn=turn, surveys=surveys, survey_flights=survey_flights)
+                info["timings"]["final_setup_s"] = time.perf_counter() - t2
+                final_params = _params(scenario.planner.final, _final_operations())
+                final_best, final_refs, islands = _run_one_stage(
+                    STAGE_FINAL, final_setups, final_params, sess, STREAM_FINAL,
+                    breeder=_final_breeder(), problem_refs=[ray.put(p) for p in problems],
+                    reuse=islands)
+                final_flights = _reflown(evaluators, final_refs,
+                                         _genomes(final_setups, final_best), faults)
+                stages.append((STAGE_FINAL, uav_tasks, final_flights, final_best))
             t2 = time.perf_counter()
-            final_setups, problems = _final_setups(scenario, arrays, seed_setups, seed_best,
-                                                   seed_flights, weights0, terrain)
-            info["timings"]["final_setup_s"] = time.perf_counter() - t2
-            final_params = _params(scenario.planner.final, _final_operations())
-            final_best, final_refs, islands = _run_one_stage(
-                STAGE_FINAL, final_setups, final_params, sess, STREAM_FINAL,
-                breeder=_final_breeder(), problem_refs=[ray.put(p) for p in problems],
-                reuse=islands)
-            t2 = time.perf_counter()
-            final_flights = _reflown(evaluators, final_setups, final_refs, final_best, faults)
-            stages.append((STAGE_FINAL, final_setups, final_flights, final_best))
             for h in [*evaluators.handles, *(h for row in islands for h in row)]:
                 ray.kill(h)
 
         summaries = {}
-        for stage, setups, flights, _best in stages:
-            summaries[stage] = _write_plan(writer, stage, setups, flights, arrays, terrain,
-                                           weights0)
+        for stage, tasks, flights, _best in stages:
+            summaries[stage] = _write_plan(writer, stage, tasks, flights, arrays, terrain,
+                                           weights0, bounds)
         info["timings"]["tables_s"] = time.perf_counter() - t2
-        stage, _setups, _flights, best = stages[-1]
+        stage, _tasks, _flights, best = stages[-1]
         team = summaries[stage][-1]
         info["result"] = {
             "stage": stage, "team_info": team["info"], "team_fitness_ref": team["fitness_ref"],
+            "team_info_bound": team["info_bound"],
             "best": {k: {"island": v["island"], "fitness_ref": v["fitness_ref"],
                          "feasible": v["feasible"], "generation": v["generation"]}
                      for k, v in best.items()},

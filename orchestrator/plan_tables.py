@@ -45,23 +45,31 @@ def path_columns(stage: str, uav_id: str, ev: Evaluation, arrays: ScenarioArrays
     return cols
 
 
-def summary_rows(stage: str, uav_ids: Sequence[str], evals: Sequence[Evaluation],
-                 dr_orders: Sequence[Sequence[int]], mission_s: Sequence[float],
-                 arrays: ScenarioArrays, base_weights) -> list[dict]:
-    """``summary`` rows of one stage: one per UAV, then ``team`` (module docstring)."""
+def summary_rows(stage: str, uav_tasks: Sequence, evals: Sequence[Evaluation],
+                 arrays: ScenarioArrays, base_weights,
+                 bounds: tuple[Sequence[float], float]) -> list[dict]:
+    """``summary`` rows of one stage: one per UAV, then ``team`` (module docstring).
+
+    ``uav_tasks`` are the UAVs' :class:`~planning.objective.task.UavTask` (id, assigned DRs,
+    mission time); ``bounds`` each UAV's information bound and the team's (SPEC §11).
+    """
     rows = []
-    for uav_id, ev, order, t_s in zip(uav_ids, evals, dr_orders, mission_s, strict=True):
+    uav_bounds, team_bound = bounds
+    for task, ev, bound in zip(uav_tasks, evals, uav_bounds, strict=True):
+        order = task.dr_order
         rows.append({
-            "stage": stage, "uav_id": uav_id, "info": ev.components.info,
+            "stage": stage, "uav_id": task.uav_id, "info": ev.components.info,
             "dr_visited": int(sum(bool(ev.dr_visited[k]) for k in order)),
             "dr_assigned": len(order), "forbidden_s": ev.forbidden_s,
             "outside_roi_s": ev.outside_roi_s, "final_error_ft": ev.final_horizontal_ft,
             "final_alt_error_ft": ev.final_alt_error_ft, "min_agl_ft": ev.min_agl_ft,
             "energy_ft_lbf": ev.components.energy_ft_lbf, "path_length_ft": ev.path_length_ft,
-            "mission_time_s": float(t_s), "fitness_ref": base_weights.fitness(ev.components),
+            "mission_time_s": float(task.mission_time_s),
+            "fitness_ref": base_weights.fitness(ev.components), "info_bound": float(bound),
+            "over_dr_s": ev.over_dr_s, "over_new_dr_s": ev.over_new_dr_s,
         })
     team = combine_team(arrays, evals, base_weights)
-    assigned = sorted({k for order in dr_orders for k in order})
+    assigned = sorted({k for task in uav_tasks for k in task.dr_order})
     rows.append({
         "stage": stage, "uav_id": "team", "info": team.info,
         "dr_visited": int(sum(bool(team.dr_visited[k]) for k in assigned)),
@@ -74,6 +82,8 @@ def summary_rows(stage: str, uav_ids: Sequence[str], evals: Sequence[Evaluation]
         "energy_ft_lbf": sum(r["energy_ft_lbf"] for r in rows),
         "path_length_ft": sum(r["path_length_ft"] for r in rows),
         "mission_time_s": max(r["mission_time_s"] for r in rows),
-        "fitness_ref": team.fitness,
+        "fitness_ref": team.fitness, "info_bound": float(team_bound),
+        "over_dr_s": sum(r["over_dr_s"] for r in rows),
+        "over_new_dr_s": sum(r["over_new_dr_s"] for r in rows),
     })
     return rows

@@ -104,7 +104,8 @@ def resume_command(args) -> int:
         return EXIT_BAD_INPUT
     progress = Progress(quiet=args.quiet)
     options = RunOptions(scenario=scenario_file, out=args.run_dir, seed=info["seed"],
-                         budget=info.get("budget"), address=args.address, cpus=args.cpus)
+                         budget=info.get("budget"), address=args.address, cpus=args.cpus,
+                         planner=info.get("planner", "ga"))
     try:
         prep = _prepare(options, Checkpoint(args.run_dir))
     except ScenarioError as exc:

@@ -35,6 +35,9 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
                              "instance on 127.0.0.1)")
     parser.add_argument("--cpus", type=int, metavar="N",
                         help="evaluator actors, and CPUs of a local Ray (default: all)")
+    parser.add_argument("--planner", choices=("ga", "survey"), default="ga",
+                        help="ga: the GA stages, the survey grid in the final stage's initial "
+                             "population (default); survey: the survey grid alone (seconds)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -66,7 +69,8 @@ def run_command(args) -> int:
         problems_to_stderr(ns.scenario, [f"--cpus: must be >= 1, got {ns.cpus}"])
         return EXIT_BAD_INPUT
     options = RunOptions(scenario=ns.scenario, out=ns.out, seed=ns.seed, budget=ns.budget,
-                         address=ns.address, cpus=ns.cpus)
+                         address=ns.address, cpus=ns.cpus,
+                         planner=getattr(ns, "planner", None) or "ga")
     progress = Progress(quiet=getattr(ns, "quiet", False))
     if ns.out and (Path(ns.out) / "run.json").exists():
         problems_to_stderr(ns.scenario, [f"--out: {ns.out} already holds a run (run.json)"])

@@ -74,8 +74,21 @@ def warm_kernels() -> dict[str, float]:
     t2 = time.perf_counter()
     _warm_final_operators(arrays)
     t3 = time.perf_counter()
+    _warm_route_follower(model, arrays)
+    t4 = time.perf_counter()
     return {"flight_objective_s": t1 - t0, "terrain_s": t2 - t1, "final_operators_s": t3 - t2,
-            "total_s": t3 - t0}
+            "route_follower_s": t4 - t3, "total_s": t4 - t0}
+
+
+def _warm_route_follower(model, arrays) -> None:
+    """The 6-DOF route follower of the survey grid (:mod:`planning.flight.guidance`)."""
+    from planning.flight.guidance import Route, fly_route
+
+    route = Route(np.array([[100.0, 100.0], [600.0, 600.0]]), np.array([np.nan]),
+                  np.array([900.0]), np.array([np.nan]), arrive_s=10.0)
+    fly_route(model, route, east_ft=100.0, north_ft=100.0, alt_ft=900.0, heading_rad=0.8,
+              airspeed_fps=70.0, duration_s=12, heights_ft=arrays.heights_ft,
+              cell_ft=arrays.cell_ft, loiter_radius_ft=500.0, alt_floor_ft=np.full(3, 850.0))
 
 
 def _warm_final_operators(arrays) -> None:

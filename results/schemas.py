@@ -172,6 +172,9 @@ TABLES: dict[str, TableSpec] = {
                 ("min_agl_ft", _F64), ("energy_ft_lbf", _F64), ("path_length_ft", _F64),
                 ("mission_time_s", _F64),
                 ("fitness_ref", _F64),  # fitness under the scenario's base weights
+                ("info_bound", _F64),  # upper bound of the UAV's (team's) info (SPEC §11)
+                ("over_dr_s", _F64),  # seconds with the ground track inside a DR
+                ("over_new_dr_s", _F64),  # of those, over cells the UAV could still improve
             ]),
             partition_by=("stage",),
             key=("stage", "uav_id"),

@@ -133,6 +133,17 @@ class ResultsWriter:
             written.append(path)
         return written
 
+    def ensure(self, table: str) -> Path:
+        """Make ``table``'s folder if it has none: the table exists, with no rows yet.
+
+        A run that has nothing to put in a table (a survey-only run's ``operators``) still has
+        it, so that :func:`results.load` gives an empty frame with the table's columns.
+        """
+        table_spec(table)
+        folder = self.tables_dir / table
+        folder.mkdir(parents=True, exist_ok=True)
+        return folder
+
     @staticmethod
     def _write_parquet(data: pa.Table, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -75,6 +75,10 @@ class Evaluator:
         """Re-fly one genome of ``task`` keeping trajectory and coverage (final tables)."""
         return task.fly(self.resources, np.asarray(genome), keep=True)
 
+    def survey(self, task):
+        """The survey grid of ``task`` (:class:`planning.paths.tasks.SurveyTask`)."""
+        return task.plan(self.resources)
+
     def refine(self, task):
         """Return ``task`` with its seed plan re-aimed (:func:`refine_seed_task`)."""
         return refine_seed_task(task, self.resources)

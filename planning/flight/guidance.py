@@ -180,7 +180,8 @@ def _terrain_floor(heights, cell_ft, x, y, cum, seg, s, reach, east, north, clim
 @njit(cache=True, error_model="numpy")
 def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights, cell_ft,
                v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft, loiter_ft, P, A,
-               S, n_sub, sample_every, method, out, chi_out, v_out, h_out, vertex_s):
+               S, n_sub, sample_every, method, h_floor, stop_at_end, out, chi_out, v_out, h_out,
+               vertex_s):
     """Kernel of :func:`fly_route`; returns ``(rows, status, arrived)``.
 
     Every second: position and course of the aircraft, forward-only projection, carrot,
@@ -225,6 +226,16 @@ def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
             if total - s_proj <= capture_ft:
                 arrived = True
                 vertex_s[nv - 1] = k
+                if stop_at_end and k > 0:  # timing a route: the rest repeats the last commands
+                    last = (k - 1) // 5
+                    for q in range(k, n_sec):
+                        chi_out[q] = cmd
+                    for q in range(last + 1, v_out.shape[0]):
+                        v_out[q] = v_out[last]
+                        h_out[q] = h_out[last]
+                    rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, n_sub,
+                                           sample_every, out, clock, work)
+                    return rows, status, arrived
         if arrived:  # circle the last waypoint: carrot ahead on the circle, clockwise
             cx0 = x[nv - 1]
             cy0 = y[nv - 1]
@@ -253,6 +264,9 @@ def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
                                          terrain_s * speed, east, north, climb / speed)
             if not math.isnan(alt) and alt > h:
                 h = alt
+            b = k // 5
+            if b < h_floor.shape[0] and h_floor[b] > h:
+                h = h_floor[b]
             v_ft = np.float32(v)
             h_ft = np.float32(h)
             v_out[k // 5] = v_ft
@@ -279,6 +293,7 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
               lookahead_s: float = LOOKAHEAD_S, lead_s: float = LEAD_S,
               terrain_ahead_s: float = TERRAIN_AHEAD_S,
               loiter_radius_ft: float, capture_ft: float | None = None,
+              alt_floor_ft: np.ndarray | None = None, stop_at_end: bool = False,
               sample_dt_s: float = 0.1,
               steps_per_second: int = DEFAULT_STEPS_PER_SECOND,
               method: str = DEFAULT_METHOD) -> RouteFlight:
@@ -307,6 +322,13 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
     loiter_radius_ft : float
         Radius of the circle flown after the last waypoint (e.g. :data:`LOITER_TURNS` times
         the tightest turn at the top speed, as the calibrated turn model gives it).
+    alt_floor_ft : numpy.ndarray, optional
+        ``(ceil(N / 5),)`` lowest altitude command per 5 s block (NaN: none); e.g. what a
+        decoder's terrain check would raise the commands to, so that the commands are kept
+        as they are.
+    stop_at_end : bool
+        Stop the flight when the last waypoint is reached (to time a route; the commands
+        after it repeat the last ones).
     sample_dt_s, steps_per_second, method
         As :func:`~planning.flight.simulator.simulate`.
 
@@ -348,13 +370,15 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
     h_out = np.empty(n5)
     vertex_s = np.empty(len(pts))
     heights = np.ascontiguousarray(heights_ft, dtype=np.float64)
+    floor = (np.full(0, -np.inf) if alt_floor_ft is None
+             else np.nan_to_num(np.asarray(alt_floor_ft, dtype=np.float64), nan=-np.inf))
     rows, status, arrived = _fly_route(
         x0, np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), cum,
         route.airspeed_fps, route.alt_ft, route.agl_ft, float(route.arrive_s), n_sec, heights,
         float(cell_ft), float(lo), float(hi), float(lookahead_s), float(lead_s),
         float(terrain_ahead_s), _climb_fps(model), capture, float(loiter), model.p, model.ap,
-        model.schedule_flat, int(steps_per_second), int(every), _method_id(method), out, chi,
-        v_out, h_out, vertex_s)
+        model.schedule_flat, int(steps_per_second), int(every), _method_id(method), floor,
+        bool(stop_at_end), out, chi, v_out, h_out, vertex_s)
     traj = Trajectory(out[:rows], COLUMNS, int(status), 1.0 / steps_per_second)
     return RouteFlight(chi, v_out, h_out, traj, vertex_s, bool(arrived))
 

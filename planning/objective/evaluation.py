@@ -92,6 +92,11 @@ class Evaluation:
         Footprints taken.
     path_length_ft : float
         Horizontal length flown (up to the crash).
+    over_dr_s : float
+        Seconds with the ground track inside a DR (SPEC §11).
+    over_new_dr_s : float
+        Of those, seconds over a DR cell holding less than the best value the UAV could give
+        it there (the inner ring's, at its AGL): seconds that can still add information.
     trajectory : object or None
         The flown trajectory (kept on request).
     coverage : numpy.ndarray or None
@@ -116,6 +121,8 @@ class Evaluation:
     min_agl_ft: float
     n_footprints: int
     path_length_ft: float
+    over_dr_s: float = 0.0
+    over_new_dr_s: float = 0.0
     trajectory: object | None = None
     coverage: np.ndarray | None = None
     sample_dr: np.ndarray | None = None

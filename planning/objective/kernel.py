@@ -61,8 +61,9 @@ REPEL_RANGE = 3.0
 
 # Layout of the kernel's scalar output vector.
 (_O_FORCES, _O_FR, _O_FR_S, _O_ROI_S, _O_CLEAR, _O_ENERGY, _O_FINAL, _O_FINAL_H, _O_FINAL_A,
- _O_CRASHED, _O_CRASH_T, _O_END, _O_NFP, _O_MIN_AGL, _O_LEN, _O_MAX_DT) = range(16)
-_N_OUT = 16
+ _O_CRASHED, _O_CRASH_T, _O_END, _O_NFP, _O_MIN_AGL, _O_LEN, _O_MAX_DT, _O_OVER_DR,
+ _O_OVER_NEW) = range(18)
+_N_OUT = 18
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -126,6 +127,8 @@ def _objective_kernel(data, col, energy_mode, heights, cell_ft, dr_labels, fr_la
     force_dt = 1.0
     w_over_g = 0.5 * weight_lbf / g
     max_dt = 0.0
+    over_dr = 0.0
+    over_new = 0.0
     e_prev = 0.0
     pe = 0.0
     pn = 0.0
@@ -180,6 +183,11 @@ def _objective_kernel(data, col, energy_mode, heights, cell_ft, dr_labels, fr_la
             roi_s += dt
         if dl >= 0:  # visited: one stay of at least visit_s seconds (SPEC §5)
             inside_s[dl] += dt
+            # over new DR area (SPEC §11): the cell under the UAV holds less than the inner
+            # ring would give it from here
+            over_dr += dt
+            if coverage[cell_index[i, j]] < ring_w[0] / max(agl, min_agl) * (1.0 - 1e-9):
+                over_new += dt
             if dl != stay_dr:
                 stay_dr = dl
                 stay_s = 0.0
@@ -248,6 +256,8 @@ def _objective_kernel(data, col, energy_mode, heights, cell_ft, dr_labels, fr_la
     out[_O_MIN_AGL] = min_agl_seen
     out[_O_LEN] = length
     out[_O_MAX_DT] = max_dt
+    out[_O_OVER_DR] = over_dr
+    out[_O_OVER_NEW] = over_new
 
 
 _KERNEL_COLUMNS = ("t_s", "east_ft", "north_ft", "alt_ft", "heading_rad")
@@ -395,6 +405,8 @@ def objective_from_trajectory(arrays: ScenarioArrays, task: UavTask, weights: We
         min_agl_ft=float(out[_O_MIN_AGL]),
         n_footprints=int(out[_O_NFP]),
         path_length_ft=float(out[_O_LEN]),
+        over_dr_s=float(out[_O_OVER_DR]),
+        over_new_dr_s=float(out[_O_OVER_NEW]),
         trajectory=trajectory if keep_trajectory else None,
         coverage=coverage if keep_coverage else None,
         sample_dr=sample_dr,

@@ -10,7 +10,9 @@ runs the same in-process (tests, benchmarks) as on Ray.
 
 :class:`SeedPathTask` is the task of the seed-path stage (§5.4), :class:`FinalPathTask` the
 final stage's (§5.5): it also returns each path's per-second flight summary, which the final
-stage's operators read (:mod:`planning.paths.final.summary`).
+stage's operators read (:mod:`planning.paths.final.summary`). :class:`SurveyTask` plans one
+UAV's survey grid (SPEC §11, :mod:`planning.paths.survey`) on an evaluator; its plan is a
+final-stage genome, flown and scored as one.
 """
 
 from __future__ import annotations
@@ -29,10 +31,11 @@ from planning.paths.final import chromosome as final_chromosome
 from planning.paths.final.summary import summarize
 from planning.paths.ga import Evaluations
 from planning.paths.seed_path import SeedLayout, decode, refine_plan
+from planning.paths.survey import plan_survey
 from planning.world.arrays import ScenarioArrays
 from planning.world.terrain import Terrain
 
-__all__ = ["EvalResources", "FinalPathTask", "SeedPathTask", "build_resources",
+__all__ = ["EvalResources", "FinalPathTask", "SeedPathTask", "SurveyTask", "build_resources",
            "refine_seed_task"]
 
 
@@ -154,6 +157,37 @@ class FinalPathTask:
         self.layout.airspeed(g)[:] = self.uav_task.start_airspeed_fps
         self.layout.altitude(g)[:] = self.uav_task.start[2]
         self.evaluate(resources, g)
+
+
+@dataclass(frozen=True, eq=False)
+class SurveyTask:
+    """Planning task of one UAV's survey grid (SPEC §11).
+
+    Parameters
+    ----------
+    final : FinalPathTask
+        The UAV's final-stage task: the survey plan is one of its genomes, flown and scored
+        by it.
+    area : planning.paths.survey.SurveyArea
+        The scenario's regions, keep-out area and detour graph.
+    turn : planning.paths.final.kinematics.TurnModel
+        The aircraft's measured turning.
+    settings : planning.paths.survey.SurveySettings
+    """
+
+    final: FinalPathTask
+    area: object
+    turn: object
+    settings: object
+
+    @property
+    def uav_id(self) -> str:
+        """The UAV."""
+        return self.final.uav_task.uav_id
+
+    def plan(self, resources: EvalResources):
+        """The survey grid, flown and scored (:func:`planning.paths.survey.plan_survey`)."""
+        return plan_survey(self.final, self.area, self.turn, resources, self.settings)
 
 
 def refine_seed_task(task: SeedPathTask, resources: EvalResources) -> SeedPathTask:

@@ -46,6 +46,7 @@ __all__ = [
     "ScenarioError",
     "SeedPathSettings",
     "SensorSpec",
+    "SurveySettings",
     "TerrainSpec",
     "Uav",
     "WeightSettings",
@@ -679,6 +680,51 @@ class WeightSettings:
 
 
 @dataclass(frozen=True)
+class SurveySettings:
+    """How the survey grid is made (SPEC §11, :mod:`planning.paths.survey`).
+
+    Parameters
+    ----------
+    overlap : float
+        Lanes overlap by this share of the swath (tracking errors leave no gaps), in [0, 0.5).
+    speed_fractions : tuple of float
+        Candidate survey airspeeds as fractions of the commandable range (1 = its top).
+    agl_factors : tuple of float
+        Candidate AGLs as multiples (>= 1) of the AGL at which a full grid just fits (never
+        below the lowest legal one).
+    lead_turns : tuple of float
+        Candidate turnaround distances (lanes begin and end this far outside the DR, so the
+        aircraft is straight on them), in turn radii at the survey airspeed, >= 0.
+    reserve_s : float
+        Seconds kept free at the end of the mission (the capture of the final point).
+
+    Raises
+    ------
+    ScenarioError
+        On an overlap outside [0, 0.5), no candidates, a fraction outside [0, 1], a factor
+        below 1, a negative turnaround distance or a negative reserve.
+    """
+
+    overlap: float = 0.05
+    speed_fractions: tuple[float, ...] = (1.0, 0.6)
+    agl_factors: tuple[float, ...] = (1.0, 1.25)
+    lead_turns: tuple[float, ...] = (0.0, 1.0)
+    reserve_s: float = 10.0
+
+    def __post_init__(self):
+        p = _Problems.finite(self)
+        p.check(0.0 <= self.overlap < 0.5, "overlap", f"must be in [0, 0.5), got {self.overlap}")
+        p.check(bool(self.speed_fractions) and all(0.0 <= f <= 1.0 for f in self.speed_fractions),
+                "speed_fractions", "must be one or more fractions in [0, 1]")
+        p.check(bool(self.agl_factors) and all(f >= 1.0 for f in self.agl_factors),
+                "agl_factors", "must be one or more factors >= 1")
+        p.check(bool(self.lead_turns) and all(f >= 0.0 for f in self.lead_turns), "lead_turns",
+                "must be one or more distances >= 0")
+        p.check(self.reserve_s >= 0, "reserve_s", f"must be >= 0, got {self.reserve_s}")
+        p.raise_if_any()
+
+
+@dataclass(frozen=True)
 class PlannerSettings:
     """Every planner setting, with defaults, beside the scenario (SPEC §3).
 
@@ -695,6 +741,7 @@ class PlannerSettings:
     final: FinalSettings = FinalSettings()
     islands: IslandSettings = IslandSettings()
     weights: WeightSettings = WeightSettings()
+    survey: SurveySettings = SurveySettings()
 
     def __post_init__(self):
         p = _Problems.finite(self)

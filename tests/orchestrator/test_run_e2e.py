@@ -31,6 +31,14 @@ def run2(ray_session, small_scenario, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
+def survey_run(ray_session, small_scenario, tmp_path_factory):
+    out = tmp_path_factory.mktemp("r") / "survey"
+    args = [str(small_scenario), "--out", str(out), "--planner", "survey", "--quiet"]
+    assert run_command(args) == EXIT_OK
+    return out
+
+
+@pytest.fixture(scope="module")
 def run1(ray_session, small_scenario, tmp_path_factory):
     return _run(small_scenario, tmp_path_factory.mktemp("r") / "cpus1", 1)
 
@@ -108,11 +116,18 @@ def test_one_cpu_and_two_cpus_give_identical_results(run1, run2):
     pd.testing.assert_frame_equal(results.load(run1, "summary"), results.load(run2, "summary"))
 
 
-def test_the_plan_is_the_final_stage_with_the_seed_beside_it(run2):
+def _feasible(rows: pd.DataFrame) -> pd.Series:
+    """The reference rule's feasibility (SPEC §5, §7) from summary rows."""
+    return ((rows.forbidden_s == 0) & (rows.outside_roi_s == 0) & (rows.final_error_ft <= 200)
+            & (rows.final_alt_error_ft <= 100) & (rows.dr_visited == rows.dr_assigned)
+            & (rows.min_agl_ft >= 300))
+
+
+def test_the_plan_is_the_final_stage_with_the_seed_and_the_survey_beside_it(run2):
     paths = results.load(run2, "paths")
-    assert set(paths.stage) == {"seed", "final"}
+    assert set(paths.stage) == {"seed", "survey", "final"}
     summary = results.load(run2, "summary")
-    assert set(summary.stage) == {"seed", "final"}
+    assert set(summary.stage) == {"seed", "survey", "final"}
     assert set(summary[summary.stage == "final"].uav_id) == {"UAV1", "UAV2", "team"}
     ops = results.load(run2, "operators")
     final_ops = set(ops[ops.stage == "final"].operator)
@@ -127,3 +142,40 @@ def test_the_plan_is_the_final_stage_with_the_seed_beside_it(run2):
     final = summary[(summary.stage == "final") & (summary.uav_id != "team")].set_index("uav_id")
     assert (final.forbidden_s <= seed.forbidden_s + 1e-9).all() or (
         final.fitness_ref >= seed.fitness_ref).all()
+
+
+def test_the_final_plan_is_never_below_the_survey_by_the_reference_rule(run2):
+    summary = results.load(run2, "summary")
+    uavs = summary[summary.uav_id != "team"]
+    survey = uavs[uavs.stage == "survey"].set_index("uav_id")
+    final = uavs[uavs.stage == "final"].set_index("uav_id")
+    for uav in survey.index:
+        s_key = (bool(_feasible(survey.loc[[uav]]).iloc[0]), survey.loc[uav, "fitness_ref"])
+        f_key = (bool(_feasible(final.loc[[uav]]).iloc[0]), final.loc[uav, "fitness_ref"])
+        assert f_key >= s_key, uav
+    for stage in ("seed", "survey", "final"):
+        rows = summary[summary.stage == stage]
+        assert (rows["info"] <= rows.info_bound + 1e-6).all()  # the bound is an upper bound
+        assert (rows.over_new_dr_s <= rows.over_dr_s + 1e-9).all()
+        assert (rows.over_dr_s <= rows.mission_time_s).all()
+
+
+def test_planner_survey_writes_the_tables_of_a_ga_run(survey_run, run2):
+    tables = sorted(p.name for p in (survey_run / "tables").iterdir())
+    assert tables == sorted(p.name for p in (run2 / "tables").iterdir()) == sorted(TABLES)
+    for name, spec in TABLES.items():
+        assert list(results.load(survey_run, name).columns) == spec.schema.names, name
+    summary = results.load(survey_run, "summary")
+    assert set(summary.stage) == {"survey"}
+    assert set(results.load(survey_run, "paths").stage) == {"survey"}
+    gens = results.load(survey_run, "generations")
+    assert set(gens.stage) == {"survey"} and len(gens) == 2 and (gens.generation == 0).all()
+    assert len(results.load(survey_run, "operators")) == 0
+    info = results.read_run_json(survey_run)
+    assert info["planner"] == "survey" and info["result"]["stage"] == "survey"
+    # the same survey as the GA run's (the plan depends on the geometry alone)
+    ga = results.load(run2, "summary")
+    pd.testing.assert_frame_equal(summary.reset_index(drop=True),
+                                  ga[ga.stage == "survey"].reset_index(drop=True))
+    elite = results.load(survey_run, "elites")
+    assert len(elite) == 2 and (elite["rank"] == 0).all()

@@ -172,15 +172,20 @@ def decode(genome: np.ndarray, layout: FinalLayout, terrain=None) -> Commands:
 
 
 def initial_population(genome: np.ndarray, layout: FinalLayout, size: int,
-                       rng: np.random.Generator) -> np.ndarray:
-    """``(size, N + 2 M)``: ``genome`` and ``size - 1`` copies perturbed at random positions.
+                       rng: np.random.Generator, others=()) -> np.ndarray:
+    """``(size, N + 2 M)``: ``genome``, ``others`` as they are, then perturbed copies of ``genome``.
 
     §5.5.1: "created by changing the randomly selected position of SEED_PATH". Each copy gets
     one to three heading kinks: a random 5 s block whose headings turn by ±U(pi/10, pi/5).
+    ``others`` are further starting paths (the survey grid, SPEC §11) kept unperturbed beside
+    the first.
     """
     pop = np.empty((size, layout.n_genes), dtype=GENOME_DTYPE)
     pop[0] = genome
-    for i in range(1, size):
+    kept = [np.asarray(g) for g in others][:size - 1]
+    for i, g in enumerate(kept):
+        pop[1 + i] = repair(g, layout)
+    for i in range(1 + len(kept), size):
         g = np.array(genome, dtype=np.float64)
         for _ in range(int(rng.integers(1, 4))):
             kink(g, layout, int(rng.integers(layout.n_blocks)), rng)

@@ -150,7 +150,7 @@ def _schedule(summary: FlightSummary, arrays: ScenarioArrays, order) -> np.ndarr
 
 def build_problem(*, layout: FinalLayout, task: UavTask, arrays: ScenarioArrays,
                   forbidden, flight_model, seed_summary: FlightSummary, base_weights: Weights,
-                  proposed, operator_repeats: int) -> FinalProblem:
+                  proposed, operator_repeats: int, turn: TurnModel | None = None) -> FinalProblem:
     """Build one UAV's :class:`FinalProblem`.
 
     Parameters
@@ -168,9 +168,12 @@ def build_problem(*, layout: FinalLayout, task: UavTask, arrays: ScenarioArrays,
     proposed : sequence of str
         Proposed operators in use (any order; kept in the pseudo-code's).
     operator_repeats : int
+    turn : TurnModel, optional
+        The calibrated kinematic model, if the caller has it already (else calibrated here).
     """
     lo, hi = layout.airspeed_fps
-    turn = calibrate_turn_model(flight_model, (lo, 0.5 * (lo + hi), hi))
+    if turn is None:
+        turn = calibrate_turn_model(flight_model, (lo, 0.5 * (lo + hi), hi))
     margin = clearance_margin_ft(turn, arrays.cell_ft, 0.5 * (lo + hi))
     polys = [np.asarray(p, dtype=np.float64) for p in forbidden]
     detours = build_detour_graph(polys, layout.roi_ft, margin, arrays.cell_ft)
