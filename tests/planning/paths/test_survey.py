@@ -79,7 +79,8 @@ def test_lanes_keep_out_of_the_keep_out_area_and_turns_have_room():
     for ln in lanes:
         for p, q in ln.pieces:
             assert not keep_out.intersects(LineString([p, q]))
-            assert not keep_out.intersects(LineString([q, q + np.array([500.0, 0.0])]))  # turn reach
+            reach = LineString([q, q + np.array([500.0, 0.0])])  # the turn beyond the end
+            assert not keep_out.intersects(reach)
 
 
 def test_skip_order_keeps_consecutive_lanes_a_turn_apart():
