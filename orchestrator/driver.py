@@ -383,7 +383,9 @@ def _final_setups(scenario, arrays, seed_setups: list[UavSetup], seed_best: dict
                                 seed_summary=summarize(first_flight, first_flight.trajectory,
                                                        arrays),
                                 base_weights=weights0, proposed=cfg.operators,
-                                operator_repeats=cfg.operator_repeats, turn=turn)
+                                operator_repeats=cfg.operator_repeats, turn=turn,
+                                desired=[r.polygon for r in scenario.regions.desired],
+                                survey_settings=scenario.planner.survey)
         setups.append(UavSetup(s.uav_id, ftask, problem, model, weights0,
                                _population(g0, layout, cfg.population, others),
                                s.n_assigned))

@@ -180,18 +180,23 @@ def _terrain_floor(heights, cell_ft, x, y, cum, seg, s, reach, east, north, clim
 @njit(cache=True, error_model="numpy")
 def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights, cell_ft,
                v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft, loiter_ft, P, A,
-               S, n_sub, sample_every, method, h_floor, stop_at_end, out, chi_out, v_out, h_out,
-               vertex_s):
+               S, n_sub, sample_every, method, h_floor, stop_at_end, t0, cmd0, out, chi_out,
+               v_out, h_out, vertex_s):
     """Kernel of :func:`fly_route`; returns ``(rows, status, arrived)``.
 
     Every second: position and course of the aircraft, forward-only projection, carrot,
     heading command (continuous, rounded to float32); every 5 s the segment's airspeed (or
     time to go) and altitude (terrain ahead + AGL, or the segment's altitude, whichever is
     higher), rounded to float32 in feet as the genome holds them; then one second of the
-    simulator's closed loop.
+    simulator's closed loop. The flight starts at second ``t0`` (a multiple of 5) of a
+    mission: its samples carry the mission's time, and time to go counts from there; ``cmd0``
+    is the heading command before it (continuity).
     """
     state = x0.copy()
     work, clock = _workspace(x0.shape[0])
+    clock[1] = t0 * n_sub
+    if t0 > 0:  # the energy of the first step counts from the state's own (no jump from 0)
+        clock[4] = math.inf
     kk = work[1]
     nv = x.shape[0]
     total = cum[nv - 1]
@@ -200,9 +205,9 @@ def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
     arrived = False
     for i in range(nv):
         vertex_s[i] = math.nan
-    vertex_s[0] = 0.0
+    vertex_s[0] = t0
     passed = 0
-    cmd = state[X_PSI]
+    cmd = cmd0
     chi_c = cmd
     v_c = 0.0
     h_c = 0.0
@@ -211,7 +216,7 @@ def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
         east = state[X_PE] * FT_PER_M
         north = state[X_PN] * FT_PER_M
         if k == 0:
-            course = state[X_PSI]
+            course = cmd0 if t0 > 0 else state[X_PSI]
         else:
             course = math.atan2(kk[X_PE], kk[X_PN])
         speed = max(v_ft, 1.0)
@@ -222,10 +227,10 @@ def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
             s_proj, seg = _project(x, y, cum, seg, east, north, s_proj, 3.0 * speed + capture_ft)
             while passed + 1 < nv and cum[passed + 1] <= s_proj:
                 passed += 1
-                vertex_s[passed] = k
+                vertex_s[passed] = t0 + k
             if total - s_proj <= capture_ft:
                 arrived = True
-                vertex_s[nv - 1] = k
+                vertex_s[nv - 1] = t0 + k
                 if stop_at_end and k > 0:  # timing a route: the rest repeats the last commands
                     last = (k - 1) // 5
                     for q in range(k, n_sec):
@@ -253,7 +258,7 @@ def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
             j = min(seg, nv - 2)
             v = seg_v[j]
             if math.isnan(v):  # time to go: the rest of the route in the time left
-                left = arrive_s - k
+                left = arrive_s - (t0 + k)
                 v = v_hi if left <= 1.0 else (total - s_proj) / left
             v = min(max(v, v_lo), v_hi)
             alt = seg_alt[j]
@@ -294,7 +299,8 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
               terrain_ahead_s: float = TERRAIN_AHEAD_S,
               loiter_radius_ft: float, capture_ft: float | None = None,
               alt_floor_ft: np.ndarray | None = None, stop_at_end: bool = False,
-              sample_dt_s: float = 0.1,
+              state: np.ndarray | None = None, t0_s: int = 0,
+              heading_cmd0_rad: float | None = None, sample_dt_s: float = 0.1,
               steps_per_second: int = DEFAULT_STEPS_PER_SECOND,
               method: str = DEFAULT_METHOD) -> RouteFlight:
     """Fly ``route`` from trimmed level flight for ``duration_s`` seconds (module docstring).
@@ -329,6 +335,16 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
     stop_at_end : bool
         Stop the flight when the last waypoint is reached (to time a route; the commands
         after it repeat the last ones).
+    state : numpy.ndarray, optional
+        Continue a flight from this SI closed-loop state
+        (:func:`planning.flight.simulator.state_after`) instead of trimmed level flight at
+        the start position (which is then ignored).
+    t0_s : int
+        Mission second of ``state`` (a multiple of 5, so the 5 s commands keep their blocks);
+        samples carry the mission's time and ``route.arrive_s`` is a mission time.
+    heading_cmd0_rad : float, optional
+        The heading command before ``t0_s`` (default: the state's yaw); the new commands
+        continue it without a jump of 2π.
     sample_dt_s, steps_per_second, method
         As :func:`~planning.flight.simulator.simulate`.
 
@@ -354,8 +370,15 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
         raise ValueError(f"airspeed_range_fps {lo, hi} is outside the envelope "
                          f"[{env_lo:.2f}, {env_hi:.2f}] ft/s")
     every = _steps(model, steps_per_second, sample_dt_s)
-    x0 = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
-                       heading_rad=heading_rad, airspeed_fps=airspeed_fps)
+    t0 = int(t0_s)
+    if t0 < 0 or t0 % _COMMAND_PERIOD_S:
+        raise ValueError(f"t0_s: must be a multiple of {_COMMAND_PERIOD_S} s, got {t0_s}")
+    if state is None:
+        x0 = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
+                           heading_rad=heading_rad, airspeed_fps=airspeed_fps)
+    else:
+        x0 = np.ascontiguousarray(state, dtype=np.float64).copy()
+    cmd0 = float(x0[X_PSI]) if heading_cmd0_rad is None else float(heading_cmd0_rad)
     pts = route.points_ft
     cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
     capture = float(hi) if capture_ft is None else float(capture_ft)
@@ -378,7 +401,7 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
         float(cell_ft), float(lo), float(hi), float(lookahead_s), float(lead_s),
         float(terrain_ahead_s), _climb_fps(model), capture, float(loiter), model.p, model.ap,
         model.schedule_flat, int(steps_per_second), int(every), _method_id(method), floor,
-        bool(stop_at_end), out, chi, v_out, h_out, vertex_s)
+        bool(stop_at_end), t0, cmd0, out, chi, v_out, h_out, vertex_s)
     traj = Trajectory(out[:rows], COLUMNS, int(status), 1.0 / steps_per_second)
     return RouteFlight(chi, v_out, h_out, traj, vertex_s, bool(arrived))
 

@@ -100,6 +100,7 @@ __all__ = [
     "simulate_into",
     "simulate_reference",
     "simulate_reference_continuous",
+    "state_after",
 ]
 
 M_PER_FT = 0.3048
@@ -353,6 +354,26 @@ def _run(x0, chi_cmd, v_cmd, h_cmd, P, A, S, n_sub, sample_every, method, out):
                        work):
             return int(clock[0]), 1
     return _finish(x, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, out, clock, work)
+
+
+@njit(cache=True, error_model="numpy")
+def _state_after(x0, chi_cmd, v_cmd, h_cmd, P, A, S, n_sub, method, n_sec):
+    """The closed-loop state after the first ``n_sec`` seconds of :func:`_run`'s flight.
+
+    The same steps as :func:`_run` (one :func:`_fly_second` per second); no samples kept.
+    Returns ``(state, status)``.
+    """
+    x = x0.copy()
+    work, clock = _workspace(x0.shape[0])
+    out = np.empty((1, N_COL))
+    clock[2] = 0.0
+    big = 1 << 62
+    for k in range(n_sec):
+        clock[0] = 0.0  # the one sample row is overwritten, never grown
+        if _fly_second(x, chi_cmd[k], v_cmd[k // 5], h_cmd[k // 5], P, A, S, n_sub, big,
+                       method, out, clock, work):
+            return x, 1
+    return x, 0
 
 
 @njit(cache=True, error_model="numpy")
@@ -644,6 +665,49 @@ def simulate_into(
                      model.schedule_flat, int(steps_per_second), int(sample_every),
                      _method_id(method), out)
     return int(n), int(status)
+
+
+def state_after(
+    model: ClosedLoopModel, *, east_ft: float, north_ft: float, alt_ft: float,
+    heading_rad: float, airspeed_fps: float, heading_cmd_rad: np.ndarray,
+    airspeed_cmd_fps: np.ndarray, alt_cmd_ft: np.ndarray, t_s: int,
+    steps_per_second: int = DEFAULT_STEPS_PER_SECOND, method: str = DEFAULT_METHOD,
+) -> np.ndarray:
+    """The closed-loop state at second ``t_s`` of :func:`simulate`'s flight of the commands.
+
+    Parameters
+    ----------
+    model, east_ft, north_ft, alt_ft, heading_rad, airspeed_fps, heading_cmd_rad,
+    airspeed_cmd_fps, alt_cmd_ft, steps_per_second, method
+        As :func:`simulate`.
+    t_s : int
+        Whole seconds flown, ``0 <= t_s <= N``.
+
+    Returns
+    -------
+    ndarray of shape (17,)
+        The SI state (aircraft, integrators, reference filters) at ``t_s``: the same steps as
+        :func:`simulate` takes, so a flight continued from it (the route follower of
+        :mod:`planning.flight.guidance`) is the flight of the commands continued.
+
+    Raises
+    ------
+    ValueError
+        As :func:`simulate`, or if ``t_s`` is out of range or the flight diverges before it.
+    """
+    chi, vc, hc = _check_commands(model, heading_cmd_rad, airspeed_cmd_fps, alt_cmd_ft,
+                                  float(airspeed_fps), float(alt_ft))
+    n = int(t_s)
+    if not 0 <= n <= chi.size:
+        raise ValueError(f"t_s = {t_s} is outside [0, {chi.size}]")
+    _steps(model, steps_per_second, 1.0 / steps_per_second)
+    x0 = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
+                       heading_rad=heading_rad, airspeed_fps=airspeed_fps)
+    x, status = _state_after(x0, chi, vc, hc, model.p, model.ap, model.schedule_flat,
+                             int(steps_per_second), _method_id(method), n)
+    if status:
+        raise ValueError(f"the flight diverged before t = {n} s")
+    return x
 
 
 def simulate(

@@ -571,10 +571,12 @@ class FinalSettings:
     """Final GA settings (§5.5, SPEC §7).
 
     ``operators`` names the proposed operators the "proposed" operation applies (PFFR, CALT,
-    ATES, SRDR, PTDR, PTDR2, RIDR, PTFP; any order, applied in the pseudo-code's). Classical
-    crossover and mutation are always in the operation list (§5.5.7 line 10); their names may
-    be listed too. An empty list means classical operators only. Names are checked against
-    the operator table when the scenario is loaded (:mod:`scenarios.validate`).
+    ATES, SRDR, PTDR, PTDR2, RIDR, PTFP; any order, applied in the pseudo-code's) and the
+    information operators of the "information" operation (cut_loops, sweep_new_area,
+    fly_fast, descend_imaged; beyond the paper, SPEC §11). Classical crossover and mutation
+    are always in the operation list (§5.5.7 line 10); their names may be listed too. An
+    empty list means classical operators only. Names are checked against the operator table
+    when the scenario is loaded (:mod:`scenarios.validate`).
 
     Raises
     ------
@@ -597,6 +599,10 @@ class FinalSettings:
         "PTDR2",
         "RIDR",
         "PTFP",
+        "cut_loops",
+        "sweep_new_area",
+        "fly_fast",
+        "descend_imaged",
         "crossover",
         "mutation",
     )

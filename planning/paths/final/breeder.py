@@ -38,14 +38,23 @@ from planning.paths.final.operators.common import incursions
 from planning.paths.final.operators.finish import ptfp
 from planning.paths.final.operators.pull import ptdr, ptdr2, srdr, wandering
 from planning.paths.final.operators.push import pffr
+from planning.paths.final.operators.replan import (
+    cut_loops,
+    descend_imaged,
+    fly_fast,
+    sweep_new_area,
+)
 from planning.paths.final.operators.sweep import ridr
 from planning.paths.final.problem import FinalProblem
 from planning.paths.final.summary import KIND_DR, FlightSummary
 from planning.paths.ga import GENOME_DTYPE, Brood, Evaluations, IslandState, better
 
-__all__ = ["defects", "final_breeder", "propose"]
+__all__ = ["defects", "final_breeder", "inform", "propose"]
 
 _GAP_S = 5  # heading stretches of one round keep this far apart
+#: The information operators by name (beyond the paper, SPEC §11).
+_INFORMATION = {"cut_loops": cut_loops, "sweep_new_area": sweep_new_area, "fly_fast": fly_fast,
+                "descend_imaged": descend_imaged}
 
 
 def defects(summary: FlightSummary, row: np.ndarray, problem: FinalProblem) -> bool:
@@ -137,6 +146,28 @@ def propose(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
     return child, applied
 
 
+def inform(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
+           rng: np.random.Generator,
+           failed: list[str] | None = None) -> tuple[np.ndarray, list[str]]:
+    """One information operator (beyond the paper): ``(child, [its name])``.
+
+    The information operators in use are tried in a random order; the first that changes
+    the path makes the child. An operator that raises on a geometry it cannot handle is
+    skipped and counted in ``failed``, as in :func:`propose`.
+    """
+    failed = [] if failed is None else failed
+    for k in rng.permutation(len(problem.information)):
+        name = problem.information[int(k)]
+        try:
+            child = _INFORMATION[name](genome, summary, problem, rng)
+        except (ArithmeticError, IndexError, ValueError):
+            failed.append(name)
+            continue
+        if not np.array_equal(child, genome):
+            return np.asarray(child, dtype=GENOME_DTYPE), [name]
+    return np.array(genome, dtype=GENOME_DTYPE), []
+
+
 def _count(stats: dict, names, improved: bool) -> None:
     for name in names:
         s = stats.setdefault(name, [0, 0])
@@ -159,6 +190,8 @@ def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_ch
     layout = problem.layout
     operations = ("proposed", "crossover", "mutation") if problem.proposed else (
         "crossover", "mutation")
+    if problem.information:
+        operations += ("information",)
     kids: list[np.ndarray] = []
     failed: list[str] = []
     lineage: list[tuple[tuple[str, ...], int]] = []  # operators and the parent they beat
@@ -181,6 +214,11 @@ def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_ch
         elif op == "mutation":
             kids.append(mutation(state.genomes[i], layout, rng))
             lineage.append((("mutation",), i))
+        elif op == "information":
+            child, used = inform(state.genomes[i], state.summaries[i], problem, rng, failed)
+            proposed.append(len(kids))
+            kids.append(child)
+            lineage.append((tuple(used), i))
         else:
             child, used = propose(state.genomes[i], state.summaries[i], problem, rng, failed)
             proposed.append(len(kids))

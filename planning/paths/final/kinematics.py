@@ -204,7 +204,7 @@ def _fly(east, north, course, rate, speed, headings, speed_cmds, speeds, gain, r
 
 @numba.njit(cache=True, nogil=True)
 def _steer(poly, east, north, course, rate, speed, speed_cmds, max_s, has_capture, capture_ft,
-           speeds, gain, rate_max, tau, speed_gain, accel):
+           lookahead_s, lead_s, speeds, gain, rate_max, tau, speed_gain, accel):
     """Kernel of :func:`steer`.
 
     Returns
@@ -252,15 +252,18 @@ def _steer(poly, east, north, course, rate, speed, speed_cmds, max_s, has_captur
     status = 0
     for k in range(steps):
         capture = capture_ft if has_capture else speed
-        s_proj, seg = _project(x, y, cum, seg, east, north, s_proj,
+        # plan from where the aircraft will be when the command takes hold (lead_s ahead)
+        pe = east + lead_s * speed * math.sin(course)
+        pn = north + lead_s * speed * math.cos(course)
+        s_proj, seg = _project(x, y, cum, seg, pe, pn, s_proj,
                                3.0 * _max(speed, 1.0) + capture)
         progress[n_prog] = s_proj
         n_prog += 1
         if total - s_proj <= capture:
             arrived = math.hypot(end_x - east, end_y - north) <= 2.0 * capture
             break
-        cx, cy = _point_at(x, y, cum, seg, s_proj + LOOKAHEAD_S * _max(speed, 1.0))
-        bearing = math.atan2(cx - east, cy - north)
+        cx, cy = _point_at(x, y, cum, seg, s_proj + lookahead_s * _max(speed, 1.0))
+        bearing = math.atan2(cx - pe, cy - pn)
         cmd = course + _wrap(bearing - course)
         heads[n_heads] = cmd
         n_heads += 1
@@ -385,7 +388,8 @@ class Steering:
 
 
 def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
-          capture_ft: float | None = None) -> Steering:
+          capture_ft: float | None = None, *, lookahead_s: float = LOOKAHEAD_S,
+          lead_s: float = 0.0) -> Steering:
     """Pursue ``polyline`` from ``state`` for at most ``max_s`` seconds.
 
     Every second the track is projected on the polyline, forward only: from the segment of
@@ -413,6 +417,12 @@ def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
         distance of its end and the track itself within twice it (default one second of
         flight). A track that passes the end farther away (the aircraft cannot turn that
         tight) stops there, not arrived.
+    lookahead_s : float
+        The carrot's distance ahead, in seconds of flight (:data:`LOOKAHEAD_S`).
+    lead_s : float
+        Project and aim from the position this many seconds of flight ahead on the course
+        (0: from the predicted position itself); with the 6-DOF route follower's values it
+        predicts that follower (:mod:`planning.flight.guidance`).
 
     Returns
     -------
@@ -434,7 +444,8 @@ def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
      east, north, course, rate, speed) = _steer(
         poly, float(state.east), float(state.north), float(state.course), float(state.rate),
         float(state.speed), speed_cmds, int(max_s), has_capture,
-        float(capture_ft) if has_capture else 0.0, *model._kernel_args())
+        float(capture_ft) if has_capture else 0.0, float(lookahead_s), float(lead_s),
+        *model._kernel_args())
     if status:
         raise IndexError("steer: no airspeed command (empty speeds)")
     miss = math.hypot(float(poly[-1, 0]) - east, float(poly[-1, 1]) - north)

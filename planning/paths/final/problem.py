@@ -22,7 +22,7 @@ from planning.objective.weights import Weights
 from planning.paths.final.chromosome import FinalLayout
 from planning.paths.final.detours import DetourGraph, build_detour_graph
 from planning.paths.final.kinematics import KinState, TurnModel, calibrate_turn_model
-from planning.paths.final.registry import PROPOSED_ORDER
+from planning.paths.final.registry import INFORMATION, PROPOSED_ORDER
 from planning.paths.final.summary import KIND_DR, FlightSummary
 from planning.world.arrays import ScenarioArrays
 from planning.world.terrain import Terrain
@@ -63,6 +63,17 @@ class FinalProblem:
         Successive applications of the proposed operators, each re-simulated (§5.5.7).
     fr_diagonal_ft : numpy.ndarray
         ``(F,)`` bounding-box diagonal of each FR (PFFR's b, §5.5.2).
+    flight_model : planning.flight.autopilot.ClosedLoopModel
+        The 6-DOF and its autopilot (the information operators fly their re-plans with it).
+    survey_area : planning.paths.routes.SurveyArea
+        The regions as the route engine sees them (keep-out area, detours).
+    survey_settings : planning.world.scenario.SurveySettings
+        Lane overlap and the like, shared with the survey grid.
+    information : tuple of str
+        The information operators in use (:data:`~planning.paths.final.registry.INFORMATION`).
+    team_coverage : numpy.ndarray or None
+        ``(M,)`` the team map of the other UAVs' best plans (team-aware information); None
+        for a UAV on its own.
     dr_cells : tuple of numpy.ndarray
         ``dr_cells[k]`` the ``(C_k, 2)`` cell centres (east, north) of DR ``k`` (derived).
     """
@@ -77,6 +88,11 @@ class FinalProblem:
     proposed: tuple[str, ...]
     operator_repeats: int
     fr_diagonal_ft: np.ndarray
+    flight_model: object = field(default=None, repr=False)
+    survey_area: object = field(default=None, repr=False)
+    survey_settings: object = None
+    information: tuple[str, ...] = ()
+    team_coverage: np.ndarray | None = field(default=None, repr=False)
     dr_cells: tuple[np.ndarray, ...] = field(default=(), repr=False)
     terrain: Terrain = field(init=False, repr=False)
 
@@ -150,7 +166,8 @@ def _schedule(summary: FlightSummary, arrays: ScenarioArrays, order) -> np.ndarr
 
 def build_problem(*, layout: FinalLayout, task: UavTask, arrays: ScenarioArrays,
                   forbidden, flight_model, seed_summary: FlightSummary, base_weights: Weights,
-                  proposed, operator_repeats: int, turn: TurnModel | None = None) -> FinalProblem:
+                  proposed, operator_repeats: int, turn: TurnModel | None = None,
+                  desired=None, survey_settings=None) -> FinalProblem:
     """Build one UAV's :class:`FinalProblem`.
 
     Parameters
@@ -170,6 +187,11 @@ def build_problem(*, layout: FinalLayout, task: UavTask, arrays: ScenarioArrays,
     operator_repeats : int
     turn : TurnModel, optional
         The calibrated kinematic model, if the caller has it already (else calibrated here).
+    desired : sequence of array_like, optional
+        The DR polygons (scenario order): with them the information operators named in
+        ``proposed`` are in use (they need the regions' geometry).
+    survey_settings : planning.world.scenario.SurveySettings, optional
+        The route engine's settings (default ones if omitted).
     """
     lo, hi = layout.airspeed_fps
     if turn is None:
@@ -179,7 +201,18 @@ def build_problem(*, layout: FinalLayout, task: UavTask, arrays: ScenarioArrays,
     detours = build_detour_graph(polys, layout.roi_ft, margin, arrays.cell_ft)
     diag = np.array([float(np.hypot(*(p.max(axis=0) - p.min(axis=0)))) for p in polys])
     chosen = tuple(name for name in PROPOSED_ORDER if name in set(proposed))
+    information, area = (), None
+    if desired is not None:
+        from planning.paths.routes import build_survey_area
+        from planning.world.scenario import SurveySettings
+
+        information = tuple(name for name in INFORMATION if name in set(proposed))
+        area = build_survey_area(desired, polys, layout.roi_ft, margin, arrays.cell_ft,
+                                 detours=detours)
+        survey_settings = survey_settings or SurveySettings()
     return FinalProblem(layout=layout, task=task, arrays=arrays, turn=turn, detours=detours,
                         schedule_s=_schedule(seed_summary, arrays, task.dr_order),
                         base_weights=base_weights, proposed=chosen,
-                        operator_repeats=int(operator_repeats), fr_diagonal_ft=diag)
+                        operator_repeats=int(operator_repeats), fr_diagonal_ft=diag,
+                        flight_model=flight_model, survey_area=area,
+                        survey_settings=survey_settings, information=information)

@@ -19,7 +19,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["CLASSICAL", "KNOWN", "PROPOSED", "PROPOSED_ORDER", "FinalOperator", "register"]
+__all__ = ["CLASSICAL", "INFORMATION", "KNOWN", "PROPOSED", "PROPOSED_ORDER", "FinalOperator",
+           "register"]
 
 FinalOperator = Callable[..., np.ndarray]
 
@@ -28,10 +29,13 @@ FinalOperator = Callable[..., np.ndarray]
 #: the final point (+ final altitude).
 PROPOSED_ORDER: tuple[str, ...] = ("PFFR", "CALT", "ATES", "SRDR", "PTDR", "PTDR2", "RIDR",
                                    "PTFP")
+#: Information operators (beyond the paper, SPEC §11): each re-plans the rest of a path from a
+#: moment that images nothing new (:mod:`planning.paths.final.operators.replan`).
+INFORMATION: tuple[str, ...] = ("cut_loops", "sweep_new_area", "fly_fast", "descend_imaged")
 #: The classical operators of the final stage, always in the operation list (§5.5.7 l. 10).
 CLASSICAL: tuple[str, ...] = ("crossover", "mutation")
 #: Every name ``planner.final.operators`` may hold.
-KNOWN: tuple[str, ...] = PROPOSED_ORDER + CLASSICAL
+KNOWN: tuple[str, ...] = PROPOSED_ORDER + INFORMATION + CLASSICAL
 
 #: name -> proposed operator.
 PROPOSED: dict[str, FinalOperator] = {}
@@ -45,7 +49,7 @@ def register(name: str) -> Callable[[FinalOperator], FinalOperator]:
     ValueError
         If ``name`` is not one of :data:`PROPOSED_ORDER` or is taken by another function.
     """
-    if name not in PROPOSED_ORDER:
+    if name not in PROPOSED_ORDER + INFORMATION:
         raise ValueError(f"{name!r} is not a proposed operator of the final stage")
 
     def decorate(func: FinalOperator) -> FinalOperator:

@@ -97,3 +97,30 @@ def test_route_refuses_bad_input():
         Route(pts, np.nan, 500.0, np.nan)
     with pytest.raises(ValueError, match="k >= 2"):
         Route(pts[:1], 70.0, 500.0, np.nan)
+
+
+def test_a_flight_continued_from_state_after_starts_where_the_flight_is(model):
+    from planning.flight.simulator import state_after
+
+    pts = _lanes(3)
+    n = len(pts) - 1
+    whole = _fly(model, Route(pts, np.full(n, 90.0), np.nan, 400.0), 300)
+    x = state_after(model, east_ft=0.0, north_ft=0.0, alt_ft=600.0, heading_rad=0.8,
+                    airspeed_fps=70.0, heading_cmd_rad=whole.heading_cmd_rad,
+                    airspeed_cmd_fps=whole.airspeed_cmd_fps, alt_cmd_ft=whole.alt_cmd_ft,
+                    t_s=150)
+    t = whole.trajectory
+    at = int(np.flatnonzero(np.isclose(t["t_s"], 150.0))[0])
+    here = np.array([t["east_ft"][at], t["north_ft"][at]])
+    passed = int(np.flatnonzero(whole.vertex_s <= 150.0)[-1])
+    rest = np.vstack([here, pts[passed + 1:]])  # the rest of the route, planned from here
+    tail = _fly(model, Route(rest, np.full(len(rest) - 1, 90.0), np.nan, 400.0), 150, state=x,
+                t0_s=150, heading_cmd0_rad=float(whole.heading_cmd_rad[149]))
+    tt = tail.trajectory
+    np.testing.assert_allclose(tt["t_s"], t["t_s"][at:])
+    for c in ("east_ft", "north_ft", "alt_ft", "airspeed_fps"):  # the same state at 150 s
+        assert tt[c][0] == pytest.approx(t[c][at], abs=1e-9)
+    d = np.hypot(tt["east_ft"] - t["east_ft"][at:], tt["north_ft"] - t["north_ft"][at:])
+    assert d.max() < 30.0  # the same lanes, planned afresh from that state
+    assert np.isclose(tail.vertex_s[-1], whole.vertex_s[-1], atol=3.0)
+    assert abs(tail.heading_cmd_rad[0] - whole.heading_cmd_rad[149]) < np.pi  # continuous

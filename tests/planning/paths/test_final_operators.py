@@ -10,7 +10,7 @@ from planning.objective.rows import ROW
 from planning.paths.final.chromosome import continuous, repair
 from planning.paths.final.operators import ates, calt, pffr, ptdr, ptdr2, ptfp, ridr
 from planning.paths.final.operators.push import push_steps
-from planning.paths.final.registry import KNOWN, PROPOSED, PROPOSED_ORDER
+from planning.paths.final.registry import INFORMATION, KNOWN, PROPOSED, PROPOSED_ORDER
 from planning.paths.final.summary import KIND_DR, KIND_FR, KIND_OUT
 
 
@@ -19,10 +19,12 @@ def world():
     return make_world()
 
 
-def test_registry_holds_the_eight_proposed_operators():
-    assert set(PROPOSED) == set(PROPOSED_ORDER) == {
-        "PFFR", "CALT", "ATES", "SRDR", "PTDR", "PTDR2", "RIDR", "PTFP"}
-    assert set(KNOWN) == set(PROPOSED_ORDER) | {"crossover", "mutation"}
+def test_registry_holds_the_eight_proposed_and_the_information_operators():
+    assert set(PROPOSED_ORDER) == {"PFFR", "CALT", "ATES", "SRDR", "PTDR", "PTDR2", "RIDR",
+                                   "PTFP"}
+    assert set(INFORMATION) == {"cut_loops", "sweep_new_area", "fly_fast", "descend_imaged"}
+    assert set(PROPOSED) == set(PROPOSED_ORDER) | set(INFORMATION)
+    assert set(KNOWN) == set(PROPOSED_ORDER) | set(INFORMATION) | {"crossover", "mutation"}
 
 
 def test_summary_segments_of_a_path_straight_through_the_fr(world):

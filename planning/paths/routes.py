@@ -1,0 +1,624 @@
+"""Coverage routes flown by the 6-DOF: survey grids over DRs, transits, a timed final leg.
+
+The engine under the survey-grid planner (:mod:`planning.paths.survey`, SPEC §11) and the
+final stage's information operators (:mod:`planning.paths.final.operators.replan`): given
+where a path is at some second of its mission (its start, or its flown state at ``t0``), the
+DRs to cover in order, and the cells already imaged, build a route —
+
+- per DR, lanes along its longest extent (or across it, where turns beside an FR or the ROI's
+  edge would cut them short), spaced by the outer footprint's width at the route's AGL less
+  an overlap, outside the keep-out area (FRs grown by the margin, the ROI's edge strip), ends
+  pulled back so the turn beyond them stays clear, an optional turnaround distance outside
+  the DR, and only where the cells under the swath are not yet imaged;
+- flown in skip order (consecutive lanes a turn diameter apart where possible), from the
+  entry corner that makes the transits shortest;
+- FR-free transits (the detour graph of :mod:`planning.paths.final.detours`);
+- the final leg at the final point's altitude with *time to go*, after loiter loops where it
+  would otherwise arrive early;
+
+fit it to the time left (whole lanes dropped fairly across DRs when too long, denser passes
+added when time is left), and fly it with the 6-DOF route follower
+(:mod:`planning.flight.guidance`) into a final-stage genome that the decoder keeps as it is.
+A plan that starts at ``t0`` continues the exact flown state there
+(:func:`planning.flight.simulator.state_after`) and keeps the parent's commands before it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import Point, Polygon, box
+
+from planning.flight.guidance import (
+    LEAD_S,
+    LOOKAHEAD_S,
+    Route,
+    RouteFlight,
+    _climb_fps,
+    fly_route,
+)
+from planning.objective.task import UavTask
+from planning.paths.final.chromosome import FinalLayout, decode, repair
+from planning.paths.final.detours import DetourGraph, build_detour_graph
+from planning.paths.final.kinematics import KinState, TurnModel, steer
+from planning.paths.lanes import Lane, lane_lines, lane_pattern, skip_order, sweep_direction
+from planning.paths.seed_path import COMMAND_PERIOD_S, TERRAIN_MARGIN_FT
+from planning.world.arrays import ScenarioArrays
+from planning.world.scenario import SurveySettings
+
+__all__ = ["LOITER_RADIUS_TURNS", "RouteContext", "RouteSpec", "RouteStart", "SurveyArea",
+           "build_survey_area", "fit_grids", "fits_full_grid", "lanes_flown", "plan_genome",
+           "route_of"]
+
+#: Loiter loops and the circle after the last waypoint, in tightest-turn radii.
+LOITER_RADIUS_TURNS = 1.3
+_MORE_AREA = 0.03  # a sweep direction covering this much more area wins
+_LOOP_VERTICES = 24  # a loiter loop's polygon
+_REFIT = 4  # rounds of fitting a grid to the time
+_FLOOR_ROUNDS = 6  # rounds of raising altitude floors until the decoder keeps them
+_NEW_SHARE = 0.3  # a lane is flown where this share of the cells under its swath are new
+
+
+@dataclass(frozen=True, eq=False)
+class SurveyArea:
+    """The scenario's geometry as coverage routes see it (shared by every UAV).
+
+    Attributes
+    ----------
+    dr_polygons : tuple of numpy.ndarray
+        DR polygons, scenario order.
+    roi_ft : tuple of float
+        ``(width, height)``.
+    margin_ft : float
+        How far lanes, turns and transits keep from FRs and the ROI's edge.
+    keep_out : shapely geometry
+        FRs grown by the margin and the strip of the ROI within the margin of its edge (and
+        everything outside it).
+    detours : DetourGraph
+        FR-free transits with the same margin.
+    """
+
+    dr_polygons: tuple[np.ndarray, ...]
+    roi_ft: tuple[float, float]
+    margin_ft: float
+    keep_out: object = field(repr=False)
+    detours: DetourGraph = field(repr=False)
+
+    def free(self, geometry) -> bool:
+        """Whether a shapely geometry stays out of the keep-out area."""
+        return not self.keep_out.intersects(geometry)
+
+
+def build_survey_area(dr_polygons, fr_polygons, roi_ft: tuple[float, float], margin_ft: float,
+                      cell_ft: float, detours: DetourGraph | None = None) -> SurveyArea:
+    """The :class:`SurveyArea` of a scenario's regions.
+
+    Parameters
+    ----------
+    dr_polygons, fr_polygons : sequence of array_like
+        ``(k, 2)`` polygons, scenario order.
+    roi_ft : tuple of float
+        ``(width, height)`` of the region of interest.
+    margin_ft : float
+        Clearance from FRs and the ROI's edge (the final stage's detour margin).
+    cell_ft : float
+        Raster cell (the detour graph's sight-line raster).
+    detours : DetourGraph, optional
+        The detour graph of the same FRs and margin, if built already.
+    """
+    w, h = float(roi_ft[0]), float(roi_ft[1])
+    m = float(margin_ft)
+    grown = [Polygon(np.asarray(p, dtype=np.float64)).buffer(m, join_style="mitre",
+                                                              mitre_limit=4.0)
+             for p in fr_polygons]
+    outside = box(-1e6, -1e6, w + 1e6, h + 1e6).difference(box(m, m, w - m, h - m))
+    keep_out = shapely.union_all([outside, *grown])
+    if detours is None:
+        detours = build_detour_graph([np.asarray(p, dtype=np.float64) for p in fr_polygons],
+                                     (w, h), m, cell_ft)
+    return SurveyArea(tuple(np.asarray(p, dtype=np.float64) for p in dr_polygons), (w, h), m,
+                      keep_out, detours)
+
+
+@dataclass(frozen=True, eq=False)
+class RouteStart:
+    """Where a route begins: the mission's start, or a parent path's flown state at ``t0``.
+
+    Attributes
+    ----------
+    t0 : int
+        Mission second (a multiple of 5).
+    position : numpy.ndarray
+        ``(east, north)`` there.
+    state : numpy.ndarray or None
+        The 6-DOF's SI state there (None at the mission's start: trimmed flight).
+    head : numpy.ndarray or None
+        The parent genome whose commands before ``t0`` are kept (None at the start).
+    covered : numpy.ndarray or None
+        ``(M,)`` best value per DR cell imaged so far (the parent's, the team's); lanes are
+        flown only where it leaves cells to improve.
+    """
+
+    t0: int
+    position: np.ndarray
+    state: np.ndarray | None = None
+    head: np.ndarray | None = None
+    covered: np.ndarray | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class RouteContext:
+    """What every route of one UAV shares.
+
+    Attributes
+    ----------
+    task : UavTask
+    layout : FinalLayout
+    area : SurveyArea
+    turn : TurnModel
+    flight_model : planning.flight.autopilot.ClosedLoopModel
+    arrays : ScenarioArrays
+    terrain : planning.world.terrain.Terrain
+    settings : SurveySettings
+    start : RouteStart
+    """
+
+    task: UavTask
+    layout: FinalLayout
+    area: SurveyArea
+    turn: TurnModel
+    flight_model: object
+    arrays: ScenarioArrays
+    terrain: object
+    settings: SurveySettings
+    start: RouteStart
+
+    @property
+    def agl_min(self) -> float:
+        """Lowest route AGL: min AGL + the decoder's terrain margin (it would raise lower)."""
+        return self.layout.min_agl_ft + TERRAIN_MARGIN_FT + 20.0
+
+    @property
+    def typical_ground_ft(self) -> float:
+        """Median terrain height (what a route's height is counted above)."""
+        cached = self.__dict__.get("_ground")
+        if cached is None:
+            cached = float(np.median(self.arrays.heights_ft[::8, ::8]))
+            object.__setattr__(self, "_ground", cached)
+        return cached
+
+    @property
+    def tan_outer(self) -> float:
+        """``tan`` of the outer ring's half angle."""
+        return float(self.arrays.tan_half[-1])
+
+    def radius(self, speed: float) -> float:
+        """Tightest turn radius at an airspeed (measured on the 6-DOF)."""
+        return self.turn.turn_radius_ft(speed)
+
+    def spacing(self, agl: float) -> float:
+        """Lane spacing at an AGL: the outer footprint's width less the overlap."""
+        return 2.0 * agl * self.tan_outer * (1.0 - self.settings.overlap)
+
+
+@dataclass(frozen=True)
+class RouteSpec:
+    """How one route covers its DRs: airspeed, height, turnaround distance.
+
+    Attributes
+    ----------
+    speed : float
+        Airspeed of lanes and transits (ft/s).
+    agl : float
+        Height above the terrain over lanes and transits (ft).
+    lead : float
+        Turnaround distance in turn radii (lanes begin and end that far outside the DR).
+    """
+
+    speed: float
+    agl: float
+    lead: float = 0.0
+
+
+# --------------------------------------------------------------------------- grids
+
+
+@dataclass
+class _Grid:
+    """One DR's lanes at one spacing, and which of them are flown."""
+
+    k: int  # DR index (scenario order)
+    lanes: list[Lane]  # first pass, across-track order
+    extra: list[Lane]  # denser pass (between the first pass's lanes)
+    keep: list[bool]
+    keep_extra: list[bool]
+
+    def flown(self) -> list[Lane]:
+        first = [ln for ln, k in zip(self.lanes, self.keep, strict=True) if k]
+        second = [ln for ln, k in zip(self.extra, self.keep_extra, strict=True) if k]
+        return first + second
+
+    @property
+    def share(self) -> float:
+        return sum(self.keep) / max(1, len(self.keep))
+
+
+def _grid(ctx: RouteContext, k: int, spec: RouteSpec) -> _Grid:
+    """DR ``k``'s lanes: along its longest extent, or across it where that covers more.
+
+    Lane ends are pulled back where the turn beyond them would meet the keep-out area (an FR
+    beside the DR, the ROI's edge): lanes across the DR keep their length there and may
+    cover more of it, for more turns. The direction covering the larger area wins when it
+    covers at least :data:`_MORE_AREA` more; otherwise the one with more area per second of
+    lanes and turns. With cells imaged already, lanes keep only the stretches where the cells
+    under their swath can still gain (:func:`_trim_to_new`).
+    """
+    area = ctx.area
+    poly = area.dr_polygons[k]
+    spacing = ctx.spacing(spec.agl)
+    radius = ctx.radius(spec.speed)
+    reach = radius + area.margin_ft
+    lead = spec.lead * radius
+    best = None
+    d0 = sweep_direction(poly)
+    for d in (d0, np.array([-d0[1], d0[0]])):
+        first = lane_lines(poly, d, spacing, keep_out=area.keep_out, turn_reach_ft=reach,
+                           lead_ft=lead)
+        covered = sum(ln.length_ft for ln in first) * spacing
+        time = sum(ln.length_ft + math.pi * radius * len(ln.pieces) for ln in first)
+        key = (covered, covered / max(time, 1.0))
+        if best is None or _better_cover(key, best[0]):
+            best = (key, d, first)
+    _key, d, first = best
+    if not first:  # the DR is too small or too close to the keep-out area: one lane anyway
+        first = lane_lines(poly, d0, spacing, keep_out=area.keep_out, turn_reach_ft=0.0)
+        d = d0
+    extra = lane_lines(poly, d, spacing, keep_out=area.keep_out, turn_reach_ft=reach,
+                       phase=1.0, lead_ft=lead)
+    if ctx.start.covered is not None:
+        first = _trim_to_new(ctx, first, d, spacing, spec.agl)
+        extra = _trim_to_new(ctx, extra, d, spacing, spec.agl)
+    return _Grid(k, first, extra, [True] * len(first), [False] * len(extra))
+
+
+def _better_cover(a, b) -> bool:
+    """Whether lanes covering ``a = (area, area per second)`` beat ``b``."""
+    if a[0] > (1.0 + _MORE_AREA) * b[0]:
+        return True
+    if b[0] > (1.0 + _MORE_AREA) * a[0]:
+        return False
+    return a[1] > b[1]
+
+
+def _trim_to_new(ctx: RouteContext, lanes: list[Lane], d: np.ndarray, spacing: float,
+                 agl: float) -> list[Lane]:
+    """Lanes cut to the stretches where the cells under the swath can still gain.
+
+    A cell can gain when it holds less than half the inner ring's value at ``agl``. Along each
+    piece, every cell's length is tested across the swath; a piece is kept from its first to
+    its last stretch where at least :data:`_NEW_SHARE` of those cells can gain.
+    """
+    arr = ctx.arrays
+    cov = ctx.start.covered
+    rows, cols = arr.shape
+    cell = arr.cell_ft
+    want = 0.5 * arr.ring_weights[0] / max(agl, arr.min_agl_ft)
+    n = np.array([-d[1], d[0]])
+    across = np.linspace(-0.5 * spacing, 0.5 * spacing, max(3, int(spacing / cell) + 1))
+    out = []
+    for ln in lanes:
+        pieces = []
+        for p, q in ln.pieces:
+            length = float(np.hypot(*(q - p)))
+            m = max(2, int(length / cell) + 1)
+            u = np.linspace(0.0, 1.0, m)
+            pts = (p + u[:, None] * (q - p))[:, None, :] + across[None, :, None] * n
+            i = np.clip((pts[..., 1] / cell).astype(np.int64), 0, rows - 1)
+            j = np.clip((pts[..., 0] / cell).astype(np.int64), 0, cols - 1)
+            idx = arr.dr_cell_index[i, j]
+            inside = idx >= 0
+            gain = inside & (cov[np.maximum(idx, 0)] < want)
+            share = gain.sum(axis=1) / np.maximum(inside.sum(axis=1), 1)
+            ok = np.flatnonzero(share >= _NEW_SHARE)
+            if len(ok):
+                pieces.append((p + u[ok[0]] * (q - p), p + u[ok[-1]] * (q - p)))
+        pieces = [(a, b) for a, b in pieces if np.hypot(*(b - a)) > cell]
+        if pieces:
+            out.append(Lane(ln.offset_ft, np.asarray(pieces, dtype=np.float64)))
+    return out
+
+
+def _pattern(grid: _Grid, gap: int, entry: np.ndarray, exit_to: np.ndarray) -> np.ndarray:
+    """The grid's waypoints from the entry side that makes the transits shortest."""
+    lanes = grid.flown()
+    if not lanes:
+        return np.zeros((0, 2))
+    lanes.sort(key=lambda ln: ln.offset_ft)
+    best, best_cost = None, math.inf
+    for reverse in (False, True):
+        seq = lanes[::-1] if reverse else lanes
+        order = skip_order(len(seq), gap)
+        for forward in (True, False):
+            pts = lane_pattern(seq, order, forward)
+            cost = float(np.hypot(*(pts[0] - entry)) + np.hypot(*(pts[-1] - exit_to)))
+            if cost < best_cost:
+                best, best_cost = pts, cost
+    return best
+
+
+def _transit(area: SurveyArea, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """FR-free polyline ``p -> q`` without ``p`` (straight if no detour is found)."""
+    path = area.detours.path(area.detours.clamp(p), area.detours.clamp(q))
+    if path is None:
+        return q[None]
+    return np.vstack([path[1:-1], q[None]])
+
+
+def _loop_at(area: SurveyArea, final: np.ndarray, before: np.ndarray, radius: float,
+             loops: int) -> np.ndarray | None:
+    """Loiter loops tangent to the final approach ``before -> final``, or None if none fits.
+
+    The loops start and end at a point ``Q`` of the approach and lie to one side of it; a
+    side and a distance from the final point are tried until the circle stays clear.
+    """
+    d = final - before
+    length = float(np.hypot(*d))
+    if length < 1e-6 or loops <= 0:
+        return None
+    u = d / length
+    n = np.array([-u[1], u[0]])
+    for back in (2.0 * radius, 3.5 * radius, 1.2 * radius, 5.0 * radius):
+        if back > length:
+            continue
+        q = final - back * u
+        for side in (1.0, -1.0):
+            c = q + side * radius * n
+            if not area.free(Point(c).buffer(radius, quad_segs=8)):
+                continue
+            # the circle from q, counter-clockwise for side=+1 (left), clockwise for right
+            a0 = math.atan2(q[1] - c[1], q[0] - c[0])
+            t = np.arange(1, _LOOP_VERTICES + 1) / _LOOP_VERTICES * 2 * math.pi
+            ang = a0 + side * t
+            circle = c + radius * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+            return np.vstack([q[None], np.tile(circle, (loops, 1))])
+    return None
+
+
+# --------------------------------------------------------------------------- routes
+
+
+def _route(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec, loops: int,
+           timed: bool) -> tuple[Route, np.ndarray, int]:
+    """The route of the grids flown in order, then the final leg; ``(route, points, i_final)``.
+
+    ``timed``: the final leg (from the last lane to the final point, loops included) flies
+    time to go; otherwise everything at the route's airspeed (to measure its time).
+    """
+    area, task = ctx.area, ctx.task
+    radius = ctx.radius(spec.speed)
+    gap = max(1, math.ceil(2.0 * radius / ctx.spacing(spec.agl)))
+    pos = np.asarray(ctx.start.position, dtype=np.float64)
+    final = np.asarray(task.final[:2], dtype=np.float64)
+    pts = [pos[None]]
+    for j, g in enumerate(grids):
+        nxt = (area.dr_polygons[grids[j + 1].k].mean(axis=0) if j + 1 < len(grids) else final)
+        pat = _pattern(g, gap, pos, nxt)
+        if not len(pat):
+            continue
+        pts.append(_transit(area, pos, pat[0]))
+        pts.append(pat[1:])
+        pos = pat[-1]
+    i_final = sum(len(p) for p in pts) - 1  # the final leg starts at this vertex
+    leg = _transit(area, pos, final)
+    if loops > 0:
+        before = leg[-2] if len(leg) >= 2 else pos
+        ring = _loop_at(area, final, before, LOITER_RADIUS_TURNS * radius, loops)
+        if ring is not None:
+            leg = np.vstack([leg[:-1], ring, final[None]])
+    pts.append(leg)
+    points = np.vstack(pts)
+    keep = np.concatenate([[True], np.hypot(*np.diff(points, axis=0).T) > 1e-6])
+    # vertex indices shift when duplicates go; recount the final leg's start
+    i_final = int(np.count_nonzero(keep[:i_final + 1])) - 1
+    points = points[keep]
+    if len(points) < 2:  # already on the final point
+        points = np.vstack([points, points[-1] + 1.0])
+    n_seg = len(points) - 1
+    i_final = min(i_final, n_seg - 1)
+    speed = np.full(n_seg, spec.speed)
+    alt = np.full(n_seg, np.nan)
+    agl = np.full(n_seg, spec.agl)
+    if timed:
+        speed[i_final:] = np.nan
+    alt[i_final:] = task.final[2]
+    agl[i_final:] = ctx.agl_min
+    return (Route(points, speed, alt, agl, arrive_s=task.mission_time_s if timed else math.nan),
+            points, i_final)
+
+
+def _fly(ctx: RouteContext, route: Route, duration: int, floor=None,
+         stop_at_end: bool = False) -> RouteFlight:
+    lo, hi = ctx.layout.airspeed_fps
+    arr = ctx.arrays
+    e, n, a = ctx.task.start
+    start = ctx.start
+    cmd0 = None
+    if start.head is not None and start.t0 > 0:
+        cmd0 = float(ctx.layout.heading(start.head)[start.t0 - 1])
+    return fly_route(ctx.flight_model, route, east_ft=e, north_ft=n, alt_ft=a,
+                     heading_rad=ctx.task.start_heading_rad,
+                     airspeed_fps=ctx.task.start_airspeed_fps, duration_s=duration,
+                     heights_ft=arr.heights_ft, cell_ft=arr.cell_ft, airspeed_range_fps=(lo, hi),
+                     loiter_radius_ft=LOITER_RADIUS_TURNS * ctx.radius(hi), alt_floor_ft=floor,
+                     stop_at_end=stop_at_end, state=start.state, t0_s=start.t0,
+                     heading_cmd0_rad=cmd0)
+
+
+def _assemble(ctx: RouteContext, flight: RouteFlight) -> np.ndarray:
+    """The genome: the parent's commands before ``t0`` (if any), the flight's after."""
+    layout, start = ctx.layout, ctx.start
+    h, v, a = flight.heading_cmd_rad, flight.airspeed_cmd_fps, flight.alt_cmd_ft
+    if start.head is not None and start.t0 > 0:
+        b0 = start.t0 // COMMAND_PERIOD_S
+        head = np.asarray(start.head, dtype=np.float64)
+        h = np.concatenate([layout.heading(head)[:start.t0], h])
+        v = np.concatenate([layout.airspeed(head)[:b0], v])
+        a = np.concatenate([layout.altitude(head)[:b0], a])
+    return repair(np.concatenate([h, v, a]), layout)
+
+
+def plan_genome(ctx: RouteContext, route: Route) -> np.ndarray:
+    """The final genome of ``route`` flown by the 6-DOF, kept as is by the decoder.
+
+    The final stage's decoder raises altitude commands over the terrain under the
+    dead-reckoned track (:func:`planning.paths.final.chromosome.decode`); heading commands
+    are open loop, so a raised altitude would move the rest of the path. The route is flown
+    again with those raised altitudes as floors until the decoder changes nothing (the floors
+    only grow, a few rounds).
+    """
+    layout, t0 = ctx.layout, ctx.start.t0
+    b0 = t0 // COMMAND_PERIOD_S
+    floor = None
+    for _ in range(_FLOOR_ROUNDS):
+        flight = _fly(ctx, route, layout.n_steps - t0, floor)
+        genome = _assemble(ctx, flight)
+        decoded = decode(genome, layout, ctx.terrain).alt_cmd_ft
+        raised = decoded > layout.altitude(genome)
+        raised[:b0] = False  # the parent's own commands are not changed
+        if not raised.any():
+            break
+        want = np.where(raised, decoded + 0.5, -np.inf)[b0:]
+        floor = want if floor is None else np.maximum(floor, want)
+    return genome
+
+
+def _route_time(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec,
+                kinematic: bool) -> tuple[float, float]:
+    """``(end, final-leg start)``: mission seconds of the grids flown at the route's airspeed.
+
+    Measured on the 6-DOF route follower, or (``kinematic``) predicted with the calibrated
+    kinematic model's pursuit (:func:`planning.paths.final.kinematics.steer`), a hundred
+    times cheaper.
+    """
+    route, points, i_final = _route(ctx, grids, spec, 0, timed=False)
+    t0 = ctx.start.t0
+    span = int(2.5 * (ctx.task.mission_time_s - t0)) + 60
+    if kinematic:
+        st = ctx.start
+        course = float(ctx.layout.heading(st.head)[t0 - 1]) if st.head is not None and t0 else (
+            ctx.task.start_heading_rad)
+        run = steer(ctx.turn, KinState(float(st.position[0]), float(st.position[1]), course,
+                                       0.0, spec.speed), points, spec.speed, span,
+                    lookahead_s=LOOKAHEAD_S, lead_s=LEAD_S)
+        reach = np.searchsorted(run.progress, run.vertex_s - 1e-6)
+        end = t0 + (run.seconds if run.arrived else math.inf)
+        leg = t0 + float(reach[i_final]) if reach[i_final] < len(run.progress) else math.inf
+        return float(end), float(leg)
+    flight = _fly(ctx, route, span, stop_at_end=True)
+    end = flight.vertex_s[-1]
+    leg = flight.vertex_s[i_final]
+    return (float(end) if np.isfinite(end) else math.inf,
+            float(leg) if np.isfinite(leg) else math.inf)
+
+
+def _climb_s(ctx: RouteContext, spec: RouteSpec) -> float:
+    """Time the final leg needs to climb from the route's height to the final altitude."""
+    low = ctx.typical_ground_ft + spec.agl
+    return max(0.0, ctx.task.final[2] - low) / _climb_fps(ctx.flight_model)
+
+
+def _drop_fairly(grids: list[_Grid], seconds: float, speed: float, radius: float) -> bool:
+    """Drop whole lanes worth ``seconds`` of flight, fairly across DRs; False if none left."""
+    saved = 0.0
+    while saved < seconds:
+        extra = [(g, i) for g in grids for i, k in enumerate(g.keep_extra) if k]
+        if extra:  # a denser pass goes before any lane of the first
+            g, i = max(extra, key=lambda gi: (sum(gi[0].keep_extra), -gi[0].k))
+            g.keep_extra[i] = False
+            saved += (g.extra[i].length_ft + math.pi * radius) / speed
+            continue
+        open_ = [g for g in grids if sum(g.keep) > 1]
+        if not open_:
+            return False
+        g = max(open_, key=lambda g: (g.share, -g.k))
+        kept = [i for i, k in enumerate(g.keep) if k]
+        # outermost lane, from the side with more lanes left
+        i = kept[-1] if len(kept) % 2 == 0 else kept[0]
+        g.keep[i] = False
+        saved += (g.lanes[i].length_ft + math.pi * radius) / speed
+    return True
+
+
+def _add_passes(grids: list[_Grid], seconds: float, speed: float, radius: float) -> float:
+    """Add denser-pass lanes worth at most ``seconds``, fairly; the seconds used."""
+    used = 0.0
+    while True:
+        todo = [g for g in grids if not all(g.keep_extra)]
+        if not todo:
+            return used
+        g = min(todo, key=lambda g: (sum(g.keep_extra) / max(1, len(g.extra)), g.k))
+        i = g.keep_extra.index(False)
+        cost = (g.extra[i].length_ft + math.pi * radius) / speed
+        if used + cost > seconds:
+            return used
+        g.keep_extra[i] = True
+        used += cost
+
+
+def fit_grids(ctx: RouteContext, drs, spec: RouteSpec, *, densify: bool,
+              kinematic: bool = False) -> tuple[list[_Grid], int]:
+    """The grids of ``drs`` (in order) fitted to the time left; ``(grids, loiter loops)``.
+
+    When the route is too long, whole lanes are dropped fairly (:func:`_drop_fairly`); with
+    ``densify`` and a minute or more to spare, denser-pass lanes are added
+    (:func:`_add_passes`). Then loiter loops make the final leg long enough for the time left
+    at the middle of the airspeed range. ``kinematic`` times the route with the kinematic
+    model instead of the 6-DOF (:func:`_route_time`).
+    """
+    radius = ctx.radius(spec.speed)
+    grids = [_grid(ctx, k, spec) for k in drs]
+    budget = ctx.task.mission_time_s - ctx.settings.reserve_s
+    for _ in range(_REFIT):
+        end, leg = _route_time(ctx, grids, spec, kinematic)
+        need = max(end, leg + _climb_s(ctx, spec))
+        if need > budget:
+            if not _drop_fairly(grids, need - budget, spec.speed, radius):
+                break
+        elif densify and budget - need > 60.0 and _add_passes(
+                grids, budget - need - 20.0, spec.speed, radius) > 0:
+            continue
+        else:
+            break
+    end, leg = _route_time(ctx, grids, spec, kinematic)
+    lo, hi = ctx.layout.airspeed_fps
+    left = ctx.task.mission_time_s - leg
+    leg_len = max(1.0, (end - leg) * spec.speed)
+    loops = 0
+    target = 0.5 * (lo + hi)
+    ring = 2 * math.pi * LOITER_RADIUS_TURNS * radius
+    while leg_len / max(left, 1.0) < 0.9 * target and loops < 50:  # too early: circle first
+        loops += 1
+        leg_len += ring
+    return grids, loops
+
+
+def fits_full_grid(ctx: RouteContext, drs, spec: RouteSpec) -> bool:
+    """Whether every first-pass lane of ``drs`` fits the time left (6-DOF timing)."""
+    grids = [_grid(ctx, k, spec) for k in drs]
+    end, leg = _route_time(ctx, grids, spec, kinematic=False)
+    return max(end, leg + _climb_s(ctx, spec)) <= ctx.task.mission_time_s - ctx.settings.reserve_s
+
+
+def route_of(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec, loops: int):
+    """The timed route of fitted grids: ``(route, waypoints)``."""
+    route, points, _ = _route(ctx, grids, spec, loops, timed=True)
+    return route, points
+
+
+def lanes_flown(grids: list[_Grid]) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """``(lanes flown, lanes of a full first pass)`` per grid."""
+    return (tuple(sum(g.keep) + sum(g.keep_extra) for g in grids),
+            tuple(len(g.lanes) for g in grids))
