@@ -98,6 +98,13 @@ def cmd_report(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    """``uavplan export RUN_DIR --format ...``: the plan for ground stations (SPEC §12)."""
+    from orchestrator.export import export_command
+
+    return export_command(args)
+
+
 _BENCHES = {
     "sim": "orchestrator.bench.sim",
     "eval": "orchestrator.bench.eval",
@@ -158,6 +165,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("run_dir", help="run directory (the one `uavplan run` printed)")
     p.add_argument("--out", default=None, help="output folder (default RUN_DIR/report)")
     p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("export", help="write a run's plan for ground stations (geo extra)")
+    from orchestrator.export import add_export_arguments
+
+    add_export_arguments(p)
+    p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("bench", help="run a benchmark and print JSON")
     p.add_argument("name", choices=sorted(_BENCHES))

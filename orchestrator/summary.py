@@ -52,4 +52,24 @@ def scenario_summary(scenario: Scenario) -> str:
     lines.append(
         f"planner   seed {scenario.planner.seed}, distances {scenario.planner.distance_method}"
     )
+    lines.extend(_origin_lines(scenario))
     return "\n".join(lines)
+
+
+def _origin_lines(scenario: Scenario) -> list[str]:
+    """Where the ROI lies (its corners on WGS84), if the scenario has an ``origin``."""
+    o = scenario.origin
+    if o is None:
+        return ["origin    none: the ROI is in a local frame only (`uavplan export` writes "
+                "qgc, kml and geojson only with an origin; wpl in the local frame)"]
+    from planning.world.geo import GeoUnavailable, LocalFrame
+
+    lines = [f"origin    ROI (0, 0) at {o.lat_deg:.6f}, {o.lon_deg:.6f} (WGS84 lat, lon), "
+             f"terrain datum {o.alt_amsl_ft:g} ft AMSL"]
+    try:
+        corners = LocalFrame(o).corners(scenario.roi)
+    except GeoUnavailable as exc:
+        return [*lines, f"          corner coordinates: {exc}"]
+    lines.append("corners   " + "  ".join(f"{name} {lat:.6f}, {lon:.6f}"
+                                          for name, lat, lon in corners))
+    return lines

@@ -38,6 +38,7 @@ __all__ = [
     "FinalSettings",
     "IslandSettings",
     "MtspSettings",
+    "Origin",
     "PlannerSettings",
     "Region",
     "Regions",
@@ -497,6 +498,34 @@ class Uav:
         return math.ceil(self.mission_time_s)
 
 
+@dataclass(frozen=True)
+class Origin:
+    """Where the ROI lies on the Earth (SPEC §12): its ``(0, 0)`` corner on WGS84.
+
+    The ROI's ``(east, north)`` plane is the local East-North-Up tangent plane at the corner
+    (:mod:`planning.world.geo`); altitudes above the terrain datum are above mean sea level
+    plus ``alt_amsl_ft``.
+
+    Raises
+    ------
+    ScenarioError
+        If a number is not finite, the latitude is outside [-85, 85] deg (the tangent plane
+        degenerates toward the poles) or the longitude outside [-180, 180] deg.
+    """
+
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_ft: float = 0.0
+
+    def __post_init__(self):
+        p = _Problems.finite(self)
+        p.check(-85.0 <= self.lat_deg <= 85.0, "lat_deg",
+                f"must be in [-85, 85] deg, got {self.lat_deg:g}")
+        p.check(-180.0 <= self.lon_deg <= 180.0, "lon_deg",
+                f"must be in [-180, 180] deg, got {self.lon_deg:g}")
+        p.raise_if_any()
+
+
 # --------------------------------------------------------------------------- planner
 
 
@@ -731,6 +760,7 @@ class Scenario:
     aircraft: AircraftSpec = AircraftSpec()
     sensor: SensorSpec = SensorSpec()
     planner: PlannerSettings = PlannerSettings()
+    origin: Origin | None = None
     version: int = 1
     source_path: Path | None = field(default=None, compare=False, metadata={"internal": True})
     sha256: str | None = field(default=None, compare=False, metadata={"internal": True})

@@ -1,4 +1,4 @@
-"""Terrain heights on the ROI's cell grid (§6): diamond-square or a ``.npy`` file.
+"""Terrain heights on the ROI's cell grid (§6): diamond-square, a ``.npy`` file or a DEM.
 
 Heights are in feet above the datum, one value per cell centre: ``heights_ft[i, j]`` is the
 height at ``(east, north) = ((j + 0.5) c, (i + 0.5) c)`` (SPEC §2). Between centres the
@@ -6,7 +6,9 @@ height is bilinear; beyond the outer centres it is held constant.
 
 A terrain file is untrusted input: it must lie in the scenario file's folder (or below it,
 symlinks followed), is read with ``allow_pickle=False`` after its header has been checked
-(shape, a plain real dtype), and must hold finite heights.
+(shape, a plain real dtype), and must hold finite heights. A file that starts like a TIFF is a
+GeoTIFF DEM instead, resampled to the cell grid around the scenario's ``origin``
+(:mod:`planning.world.dem`).
 """
 
 from __future__ import annotations
@@ -278,12 +280,19 @@ def make_terrain(scenario: Scenario) -> Terrain:
     Raises
     ------
     ScenarioError
-        If a terrain file is outside the scenario's folder, missing, or does not fit the grid.
+        If a terrain file is outside the scenario's folder, missing, or does not fit the grid
+    (a DEM: see :func:`planning.world.dem.load_dem`).
     """
     spec, roi = scenario.terrain, scenario.roi
     rows, cols = roi.shape
     if spec.method == "file":
-        heights = load_terrain_file(terrain_file_path(scenario.base_dir, spec.file), (rows, cols))
+        path = terrain_file_path(scenario.base_dir, spec.file)
+        from planning.world.dem import is_geotiff, load_dem
+
+        if is_geotiff(path):
+            heights = load_dem(path, roi, scenario.origin)
+        else:
+            heights = load_terrain_file(path, (rows, cols))
     else:
         n = max(1, int(np.ceil(np.log2(max(rows, cols, 2) - 1))))
         rng = np.random.default_rng(spec.seed)

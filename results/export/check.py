@@ -1,0 +1,331 @@
+"""Is the exported mission flyable? Re-fly each UAV's waypoint list through the 6-DOF.
+
+``uavplan export --check`` flies each :class:`~results.export.mission.Mission` the way an
+autopilot flies a ground station's mission: :func:`planning.flight.guidance.fly_route`, the
+project's pursuit waypoint follower on the LQR autopilot and the 6-DOF, from the UAV's start
+state, holding each segment's airspeed (the ``DO_CHANGE_SPEED`` items) and its end waypoint's
+altitude, for the mission time; after the last waypoint it circles it (radius
+:data:`~planning.flight.guidance.LOITER_TURNS` tightest turns at the top airspeed, from the
+calibrated turn model), as an autopilot loiters at the end of a mission. The flight is scored
+by the objective exactly as the planner scores its paths
+(:func:`planning.objective.kernel.objective_from_trajectory`, the run's base weights) and set
+against the plan's ``summary`` row: seconds in FRs and outside the ROI, final error, DRs
+visited, lowest AGL, and the information collected.
+
+A mission passes when it meets every tolerance of SPEC §7 (0 s in FRs and outside the ROI,
+final error within 200 ft horizontally and 100 ft in altitude, every assigned DR visited, no
+clearance violation, no crash) and collects at least :data:`INFO_TARGET` of the plan's
+information.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+
+from results.export.mission import Mission
+from results.export.plan import RunPlan
+
+__all__ = ["INFO_TARGET", "TIMING_PASSES", "MissionCheck", "check_mission", "check_plan",
+           "fly_mission", "timed_mission"]
+
+#: Share of the plan's information the re-flown mission must collect.
+INFO_TARGET = 0.90
+#: Flights :func:`timed_mission` makes to time the airspeeds.
+TIMING_PASSES = 4
+#: Share of a waypoint's lateness the next pass aims earlier by.
+TIMING_GAIN = 0.7
+#: The arrival is timed on the segments of the plan's last this many seconds.
+END_WINDOW_S = 60.0
+#: Bisection steps of the arrival timing.
+ARRIVAL_STEPS = 10
+
+
+@dataclass(frozen=True)
+class MissionCheck:
+    """The re-flown mission of one UAV against its plan (module docstring).
+
+    Attributes
+    ----------
+    uav_id : str
+    waypoints, samples : int
+        Waypoints of the mission; samples of the flown path they came from.
+    forbidden_s, outside_roi_s : float
+        Seconds in FRs and outside the ROI.
+    final_error_ft, final_alt_error_ft : float
+        Horizontal and altitude distance from the flight's end to the final point.
+    dr_visited, dr_assigned : int
+        Assigned DRs visited (SPEC §5: 2 s inside) and assigned.
+    min_agl_ft : float
+    crashed : bool
+    arrival_s : float
+        When the last waypoint was reached (NaN if never).
+    info, plan_info : float
+        Information of the re-flown mission and of the plan (``summary``).
+    plan_forbidden_s, plan_outside_roi_s, plan_final_error_ft, plan_final_alt_error_ft : float
+        The plan's figures (``summary``), for comparison.
+    plan_dr_visited : int
+    min_agl_limit_ft : float
+        ``aircraft.min_agl_ft``.
+    """
+
+    uav_id: str
+    waypoints: int
+    samples: int
+    forbidden_s: float
+    outside_roi_s: float
+    final_error_ft: float
+    final_alt_error_ft: float
+    dr_visited: int
+    dr_assigned: int
+    min_agl_ft: float
+    crashed: bool
+    arrival_s: float
+    info: float
+    plan_info: float
+    plan_forbidden_s: float
+    plan_outside_roi_s: float
+    plan_final_error_ft: float
+    plan_final_alt_error_ft: float
+    plan_dr_visited: int
+    min_agl_limit_ft: float
+    final_tolerance_ft: float = 200.0
+    final_alt_tolerance_ft: float = 100.0
+
+    @property
+    def info_ratio(self) -> float:
+        """Information of the mission over the plan's."""
+        return self.info / self.plan_info if self.plan_info > 0 else math.nan
+
+    @property
+    def tolerances_met(self) -> bool:
+        """Every tolerance of SPEC §7."""
+        return (not self.crashed and self.forbidden_s == 0.0 and self.outside_roi_s == 0.0
+                and self.final_error_ft <= self.final_tolerance_ft
+                and self.final_alt_error_ft <= self.final_alt_tolerance_ft
+                and self.dr_visited == self.dr_assigned
+                and self.min_agl_ft >= self.min_agl_limit_ft)
+
+    @property
+    def passed(self) -> bool:
+        """Tolerances met and at least :data:`INFO_TARGET` of the plan's information."""
+        return self.tolerances_met and self.info_ratio >= INFO_TARGET
+
+    def as_dict(self) -> dict:
+        """Plain dict with the derived figures, for JSON."""
+        return {**asdict(self), "info_ratio": self.info_ratio,
+                "tolerances_met": self.tolerances_met, "passed": self.passed}
+
+
+def check_mission(plan: RunPlan, mission: Mission, *, model=None, weights=None,
+                  keep_flight: bool = False):
+    """Re-fly one mission and score it (module docstring).
+
+    Parameters
+    ----------
+    plan : RunPlan
+    mission : Mission
+    model : planning.flight.autopilot.ClosedLoopModel, optional
+        Default: the scenario's aircraft.
+    weights : planning.objective.weights.Weights, optional
+        Default: the run's base weights.
+    keep_flight : bool
+        Also return the :class:`~planning.flight.guidance.RouteFlight`.
+
+    Returns
+    -------
+    MissionCheck, or (MissionCheck, RouteFlight) with ``keep_flight``
+    """
+    from planning.objective.kernel import objective_from_trajectory
+    from planning.objective.task import task_from_scenario
+
+    scenario, arrays = plan.scenario, plan.arrays
+    i = scenario.uav_index(mission.uav_id)
+    task = task_from_scenario(scenario, i, plan.dr_orders[mission.uav_id], arrays=arrays)
+    model = model if model is not None else _model(arrays)
+    weights = weights if weights is not None else _weights(scenario, arrays)
+    flight = fly_mission(plan, mission, model=model)
+    ev = objective_from_trajectory(arrays, task, weights, flight.trajectory)
+    row = plan.summary.get(mission.uav_id, {})
+    tol = task.tolerances
+    result = MissionCheck(
+        uav_id=mission.uav_id, waypoints=mission.n_waypoints, samples=mission.n_samples,
+        forbidden_s=ev.forbidden_s, outside_roi_s=ev.outside_roi_s,
+        final_error_ft=ev.final_horizontal_ft, final_alt_error_ft=ev.final_alt_error_ft,
+        dr_visited=int(sum(bool(ev.dr_visited[k]) for k in task.dr_order)),
+        dr_assigned=len(task.dr_order), min_agl_ft=ev.min_agl_ft, crashed=ev.crashed,
+        arrival_s=float(flight.vertex_s[-1]), info=ev.components.info,
+        plan_info=float(row.get("info", math.nan)),
+        plan_forbidden_s=float(row.get("forbidden_s", math.nan)),
+        plan_outside_roi_s=float(row.get("outside_roi_s", math.nan)),
+        plan_final_error_ft=float(row.get("final_error_ft", math.nan)),
+        plan_final_alt_error_ft=float(row.get("final_alt_error_ft", math.nan)),
+        plan_dr_visited=int(row.get("dr_visited", -1)),
+        min_agl_limit_ft=float(scenario.aircraft.min_agl_ft),
+        final_tolerance_ft=tol.final_horizontal_ft, final_alt_tolerance_ft=tol.final_alt_ft)
+    return (result, flight) if keep_flight else result
+
+
+def fly_mission(plan: RunPlan, mission: Mission, *, model=None):
+    """Fly ``mission`` with the waypoint follower from its UAV's start (module docstring).
+
+    Returns
+    -------
+    planning.flight.guidance.RouteFlight
+    """
+    from planning.flight.guidance import LOITER_TURNS, Route, fly_route
+    from planning.paths.final.kinematics import calibrate_turn_model
+
+    scenario, arrays = plan.scenario, plan.arrays
+    uav = scenario.uavs[scenario.uav_index(mission.uav_id)]
+    model = model if model is not None else _model(arrays)
+    lo, hi = scenario.aircraft.airspeed_fps
+    turn = calibrate_turn_model(model, (lo, 0.5 * (lo + hi), hi))
+    pts = mission.points_ft
+    route = Route(points_ft=pts[:, :2], airspeed_fps=mission.airspeed_fps, alt_ft=pts[1:, 2],
+                  agl_ft=np.nan)
+    e, n, a = uav.start
+    return fly_route(model, route, east_ft=e, north_ft=n, alt_ft=a,
+                     heading_rad=uav.start_heading_rad, airspeed_fps=uav.start_airspeed_fps,
+                     duration_s=math.ceil(uav.mission_time_s - 1e-9),
+                     heights_ft=arrays.heights_ft, cell_ft=arrays.cell_ft,
+                     airspeed_range_fps=(lo, hi),
+                     loiter_radius_ft=LOITER_TURNS * turn.turn_radius_ft(hi))
+
+
+def timed_mission(plan: RunPlan, mission: Mission, *, passes: int = TIMING_PASSES,
+                  model=None) -> Mission:
+    """Time the airspeeds of ``mission`` on the 6-DOF, so that it ends when the plan does.
+
+    The aircraft lags its speed commands and flies its own turns, so a mission whose
+    airspeeds are the segments' lengths over the plan's times arrives late (by some 10 s in
+    300 s), and the final point is missed by as many seconds of flight. Two steps:
+
+    1. ``passes`` times: fly the mission (:func:`fly_mission`), measure when each waypoint was
+       passed (the flight's closest approach, to 0.1 s), aim :data:`TIMING_GAIN` of the
+       lateness earlier and choose the airspeeds again
+       (:func:`results.export.mission.retimed`); keep the pass with the least mean lateness.
+    2. The arrival: scale the airspeeds of the segments of the plan's last
+       :data:`END_WINDOW_S` seconds by one factor in [0.8, 1.25], found by bisection on the
+       arrival time (late: route left over the speed; early: seconds circling), so that the
+       mission reaches its last waypoint as the mission time runs out; keep, of the flights
+       that stay out of FR cells and inside the ROI (if any do), the one that ends nearest
+       the final point (an early arrival circles the last waypoint, which leaves the ROI when
+       the final point is on its edge).
+
+    A waypoint never reached counts as late by the route left to it (from where the flight
+    ended) over the top airspeed.
+
+    Returns
+    -------
+    Mission
+        The same waypoints with the timed airspeeds.
+    """
+    from results.export.mission import retimed
+
+    model = model if model is not None else _model(plan.arrays)
+    v_range = plan.scenario.aircraft.airspeed_fps
+    aim = mission.t_s.copy()
+    best, best_late = mission, math.inf
+    current = mission
+    for _ in range(passes):
+        late = _lateness(current, fly_mission(plan, current, model=model), v_range[1])
+        if float(np.mean(np.abs(late))) < best_late:
+            best, best_late = current, float(np.mean(np.abs(late)))
+        aim = np.maximum.accumulate(aim - TIMING_GAIN * late)
+        current = retimed(mission, v_range, aim)
+    return _time_arrival(plan, best, model)
+
+
+def _time_arrival(plan: RunPlan, mission: Mission, model) -> Mission:
+    """Step 2 of :func:`timed_mission`."""
+    from planning.paths.simplify import Keepout
+    from results.export.mission import quantized
+
+    scenario = plan.scenario
+    uav = scenario.uavs[scenario.uav_index(mission.uav_id)]
+    final = np.asarray(uav.final)
+    v_range = scenario.aircraft.airspeed_fps
+    t_end = math.ceil(uav.mission_time_s - 1e-9)
+    tail = np.flatnonzero(mission.t_s[1:] > mission.t_s[-1] - END_WINDOW_S)
+    tail = tail if tail.size else np.array([len(mission.airspeed_fps) - 1])
+    keepout = Keepout(plan.arrays.fr_labels, plan.arrays.cell_ft)
+    tried: dict[float, tuple[bool, float, Mission]] = {}
+
+    def fly(scale: float) -> float:
+        v = mission.airspeed_fps.copy()
+        v[tail] = quantized(v[tail] * scale, v_range)
+        m = replace(mission, airspeed_fps=v)
+        flight = fly_mission(plan, m, model=model)
+        traj = flight.trajectory
+        end = np.array([traj["east_ft"][-1], traj["north_ft"][-1], traj["alt_ft"][-1]])
+        blocked = keepout.blocked(traj["east_ft"], traj["north_ft"]).any()
+        tried[scale] = (bool(blocked), float(np.linalg.norm(end - final)), m)
+        arrival = float(flight.vertex_s[-1])
+        if math.isfinite(arrival):
+            return arrival - t_end
+        return float(np.hypot(*(end[:2] - final[:2]))) / max(float(v[-1]), 1.0)
+
+    lo, hi = 0.8, 1.25
+    f_lo, f_hi = fly(lo), fly(hi)
+    fly(1.0)
+    if f_lo > 0 > f_hi:  # slow is late, fast is early: bisect on the arrival time
+        for _ in range(ARRIVAL_STEPS):
+            mid = 0.5 * (lo + hi)
+            if fly(mid) > 0:
+                lo = mid
+            else:
+                hi = mid
+    return min(tried.values(), key=lambda item: item[:2])[2]
+
+
+def _lateness(mission: Mission, flight, v_max: float) -> np.ndarray:
+    """Seconds each waypoint was passed after the plan passed it (see :func:`timed_mission`).
+
+    The passing time of waypoint ``k`` is the flight's closest approach to it between the
+    follower's passing of waypoints ``k - 1`` and ``k + 1`` (whole seconds).
+    """
+    traj = flight.trajectory
+    t = np.asarray(traj["t_s"], dtype=np.float64)
+    xy = np.column_stack([traj["east_ft"], traj["north_ft"]])
+    pts = mission.points_ft[:, :2]
+    reached = flight.vertex_s.astype(np.float64)
+    late = np.zeros(len(pts))
+    missing = ~np.isfinite(reached)
+    k_end = int(np.flatnonzero(missing)[0]) if missing.any() else len(pts)
+    for k in range(1, k_end):
+        lo = reached[k - 1]
+        hi = reached[k + 1] if k + 1 < k_end else reached[k] + 2.0
+        window = np.flatnonzero((t >= lo) & (t <= hi))
+        if window.size == 0:
+            late[k] = reached[k] - mission.t_s[k]
+            continue
+        d = np.hypot(*(xy[window] - pts[k]).T)
+        late[k] = t[window[np.argmin(d)]] - mission.t_s[k]
+    if k_end < len(pts):
+        end = xy[-1]
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts[k_end:], axis=0).T))])
+        left = float(np.hypot(*(pts[k_end] - end))) + along  # route left to each waypoint
+        late[k_end:] = t[-1] + left / v_max - mission.t_s[k_end:]
+    return late
+
+
+def check_plan(plan: RunPlan, missions: list[Mission]) -> list[MissionCheck]:
+    """:func:`check_mission` for every mission (one flight model and weights for all)."""
+    model = _model(plan.arrays)
+    weights = _weights(plan.scenario, plan.arrays)
+    return [check_mission(plan, m, model=model, weights=weights) for m in missions]
+
+
+def _model(arrays):
+    from planning.objective.evaluator import default_model
+
+    return default_model(arrays)
+
+
+def _weights(scenario, arrays):
+    from planning.objective import Weights
+
+    return Weights.from_settings(scenario.planner.weights, arrays)
