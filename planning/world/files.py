@@ -91,7 +91,8 @@ def named_files(doc: Mapping) -> list[tuple[str, str]]:
     """
     out = []
     terrain = doc.get("terrain") or {}
-    if isinstance(terrain, Mapping) and terrain.get("method") == "file" and terrain.get("file"):
+    # a `file` makes the terrain a file whatever `method` says (TerrainSpec)
+    if isinstance(terrain, Mapping) and terrain.get("file"):
         out.append(("terrain.file", str(terrain["file"])))
     aircraft = doc.get("aircraft") or {}
     model = aircraft.get("model") if isinstance(aircraft, Mapping) else None

@@ -129,7 +129,9 @@ def export_run(run_dir, fmt: str, *, tolerance_ft: float = DEFAULT_TOLERANCE_FT,
     out_dir = Path(out) if out is not None else plan.run_dir / "export"
     keepout = Keepout(plan.arrays.fr_labels, plan.arrays.cell_ft)
     v_range = plan.scenario.aircraft.airspeed_fps
-    missions = [timed_mission(plan, build_mission(u, p, tolerance_ft, keepout, v_range))
+    finals = {u.id: u.final for u in plan.scenario.uavs}
+    missions = [timed_mission(plan, build_mission(u, p, tolerance_ft, keepout, v_range,
+                                                  final_ft=finals[u]))
                 for u, p in plan.paths.items()]
     frame = LocalFrame(origin) if origin is not None else None
     placed = [place(m, frame, plan.terrain, altitude) for m in missions] if frame else None

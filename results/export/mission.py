@@ -6,8 +6,9 @@ turns a UAV's final path (``tables/paths``, 0.1 s samples) into one:
 
 - waypoints: the samples :func:`planning.paths.simplify.simplify` keeps (the polyline stays
   within the tolerance of the flown path, never meets an FR cell nor leaves the ROI), with the
-  path's altitude at each; a waypoint's altitude is the one to reach there (MAVLink
-  ``NAV_WAYPOINT``), so a segment flies at its end's altitude;
+  path's altitude at each, and the UAV's final point last (the plan ends within the SPEC §7
+  tolerance of it; the mission ends on it); a waypoint's altitude is the one to reach there
+  (MAVLink ``NAV_WAYPOINT``), so a segment flies at its end's altitude;
 - airspeeds: timed like the plan. Segment ``k`` should end when the plan passed its end
   waypoint, so its speed is its length over the time left to then, given the speeds already
   chosen (the error carries forward, so the mission does not drift from the plan's timing),
@@ -98,7 +99,7 @@ class Mission:
 
 def build_mission(uav_id: str, path, tolerance_ft: float, keepout: Keepout | None,
                   airspeed_range_fps: tuple[float, float], *,
-                  speed_step_fps: float = SPEED_STEP_FPS) -> Mission:
+                  speed_step_fps: float = SPEED_STEP_FPS, final_ft=None) -> Mission:
     """The mission of one UAV from its flown path (module docstring).
 
     Parameters
@@ -114,6 +115,10 @@ def build_mission(uav_id: str, path, tolerance_ft: float, keepout: Keepout | Non
         Commandable airspeeds.
     speed_step_fps : float
         Smallest airspeed change worth a ``DO_CHANGE_SPEED`` item.
+    final_ft : (float, float, float), optional
+        The UAV's final point. The mission ends on it, not where the plan ended (within the
+        final-point tolerance of it): it is added after the path's last sample, at the
+        path's end time, before the simplification.
 
     Returns
     -------
@@ -122,10 +127,14 @@ def build_mission(uav_id: str, path, tolerance_ft: float, keepout: Keepout | Non
     t = np.asarray(path["t_s"], dtype=np.float64)
     pts = np.column_stack([np.asarray(path[c], dtype=np.float64)
                            for c in ("east_ft", "north_ft", "alt_ft")])
+    n_samples = len(pts)
+    if final_ft is not None and np.linalg.norm(pts[-1] - np.asarray(final_ft)) > 1e-6:
+        pts = np.vstack([pts, np.asarray(final_ft, dtype=np.float64)])
+        t = np.r_[t, t[-1]]
     keep = simplify(pts, tolerance_ft, keepout)
     wp, tw = pts[keep], t[keep]
     speeds = timed_speeds(wp, tw, airspeed_range_fps, speed_step_fps)
-    return Mission(uav_id, wp, tw, speeds, len(pts), float(tolerance_ft))
+    return Mission(uav_id, wp, tw, speeds, n_samples, float(tolerance_ft))
 
 
 def retimed(mission: Mission, airspeed_range_fps: tuple[float, float], aim_s, *,

@@ -10,6 +10,7 @@ same ``section -> key`` map (``planner.final`` -> ``operator_repeats``, ``uavs[]
 import dataclasses
 import math
 import re
+import types
 import typing
 from pathlib import Path
 
@@ -63,6 +64,15 @@ def _parse_doc() -> tuple[dict[str, dict[str, list[str]]], dict[str, list[str]]]
 SECTIONS, LIMITS = _parse_doc()
 
 
+def _optional_dataclass(hint):
+    """The dataclass of an optional section (``Origin | None``), else ``None``."""
+    args = [a for a in typing.get_args(hint) if a is not type(None)]
+    if typing.get_origin(hint) in (typing.Union, types.UnionType) and len(args) == 1 \
+            and dataclasses.is_dataclass(args[0]):
+        return args[0]
+    return None
+
+
 def _walk(cls, path: str = "") -> list[tuple[str, str, dataclasses.Field, object]]:
     """``(section, yaml_key, field, hint)`` for every YAML field under ``cls``, depth first."""
     hints = typing.get_type_hints(cls)
@@ -77,6 +87,8 @@ def _walk(cls, path: str = "") -> list[tuple[str, str, dataclasses.Field, object
         args = typing.get_args(hint)
         if dataclasses.is_dataclass(hint):
             out += _walk(hint, child)
+        elif _optional_dataclass(hint) is not None:  # an optional section (origin)
+            out += _walk(_optional_dataclass(hint), child)
         elif typing.get_origin(hint) is tuple and len(args) == 2 and args[1] is Ellipsis:
             if dataclasses.is_dataclass(args[0]):
                 out += _walk(args[0], child + "[]")
@@ -123,7 +135,7 @@ def test_every_section_has_a_table():
     sections = {""} | {
         f"{s}.{k}" if s else k
         for s, k, _, hint in FIELDS
-        if dataclasses.is_dataclass(hint)
+        if dataclasses.is_dataclass(hint) or _optional_dataclass(hint) is not None
     } | {s for s, _, _, _ in FIELDS}
     assert sections <= set(SECTIONS), sorted(sections - set(SECTIONS))
 
