@@ -1,5 +1,7 @@
 """Waypoints from a flown path: tolerance both ways, FR cells and the ROI kept out."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -15,7 +17,7 @@ def _polyline_distance(points, poly):
 def _dense(poly, step=2.0):
     """Points every ``step`` ft along a polyline."""
     out = [poly[0]]
-    for a, b in zip(poly[:-1], poly[1:], strict=True):
+    for a, b in itertools.pairwise(poly):
         k = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
         out.extend(a + (b - a) * s for s in np.linspace(0, 1, k + 1)[1:])
     return np.array(out)
@@ -65,9 +67,9 @@ def test_segments_never_cut_into_a_forbidden_cell_or_leave_the_roi():
     p = np.column_stack([e, n, np.full_like(e, 1000.0)])
     assert not keepout.blocked(p[:, 0], p[:, 1]).any()
     loose = simplify(p, 400.0)  # without the keepout, chords would cut the FR's corner
-    assert any(keepout.crosses(p[a], p[b]) for a, b in zip(loose[:-1], loose[1:], strict=True))
+    assert any(keepout.crosses(p[a], p[b]) for a, b in itertools.pairwise(loose))
     keep = simplify(p, 400.0, keepout)
-    for a, b in zip(keep[:-1], keep[1:], strict=True):
+    for a, b in itertools.pairwise(keep):
         assert not keepout.crosses(p[a], p[b])
     assert keepout.blocked([-1.0, 2001.0, 900.0, 500.0], [500.0, 500.0, 900.0, 500.0]).tolist() == \
         [True, True, True, False]

@@ -5,8 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-rasterio = pytest.importorskip("rasterio")
+import rasterio
 from rasterio.transform import from_origin
 
 from planning.world.geo import FT_PER_M, LocalFrame
@@ -143,13 +142,14 @@ def test_missing_geo_extra_is_a_scenario_error(tmp_path, monkeypatch):
 
 
 def test_run_directory_copy_takes_the_dem_along(tmp_path):
-    from planning.world.files import copy_named_files, named_files
     import yaml
+
+    from planning.world.files import copy_named_files, named_files
 
     doc = yaml.safe_load(TINY_DEM.read_text())
     assert named_files(doc) == [("terrain.file", "tiny-dem.tif")]
     copies = copy_named_files(TINY_DEM.parent, doc, tmp_path)
     assert [p.name for p in copies] == ["tiny-dem.tif"]
     shutil.copy(TINY_DEM, tmp_path / "scenario.yaml")
-    np.testing.assert_array_equal(make_terrain(load_scenario(tmp_path / "scenario.yaml")).heights_ft,
-                                  make_terrain(load_scenario(TINY_DEM)).heights_ft)
+    copied = make_terrain(load_scenario(tmp_path / "scenario.yaml")).heights_ft
+    np.testing.assert_array_equal(copied, make_terrain(load_scenario(TINY_DEM)).heights_ft)

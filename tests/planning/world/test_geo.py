@@ -3,14 +3,13 @@
 import math
 
 import numpy as np
+import pyproj
 import pytest
-
-pyproj = pytest.importorskip("pyproj")
 
 from planning.world.geo import M_PER_FT, LocalFrame
 from planning.world.scenario import Origin, Roi, ScenarioError
-from scenarios.loader import parse_scenario
 from scenarios import shipped
+from scenarios.loader import parse_scenario
 
 ORIGIN = Origin(36.538, -84.1446, 950.0)
 

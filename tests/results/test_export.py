@@ -1,0 +1,370 @@
+"""``uavplan export``: WPL, QGroundControl .plan, KML, GeoJSON, the simplification, --check.
+
+Most tests use a hand-made run directory: one UAV of ``tiny-dem.yaml`` (real terrain, with an
+``origin``) whose "plan" is a real 6-DOF flight of a route through DR1 (flown with the route
+follower and scored by the objective, written with the driver's own table functions), so no
+Ray is needed. One slow test exports a real planner run.
+"""
+
+import itertools
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import results
+from orchestrator.cli import main
+from planning.paths.simplify import segment_distances
+from planning.world.geo import FT_PER_M, M_PER_FT, LocalFrame
+from results.export import export_run, read_plan
+from results.runinfo import write_run_json
+from results.writer import ResultsWriter
+from scenarios import shipped
+
+ROOT = Path(__file__).resolve().parents[2]
+MISSION_S = 130
+ROUTE = [(0, 0), (1400, 2700), (1900, 3200), (600, 900), (0, 0)]
+
+
+def _one_uav(text: str) -> str:
+    """The scenario text with UAV1 only, on a mission of MISSION_S seconds."""
+    lines, out, skip = text.splitlines(), [], False
+    for line in lines:
+        if line.strip().startswith("- {id: UAV2"):
+            skip = True
+            continue
+        if skip and line.startswith("     "):
+            continue
+        skip = False
+        out.append(line.replace("mission_time_s: 300", f"mission_time_s: {MISSION_S}"))
+    return "\n".join(out) + "\n"
+
+
+def make_hand_run(folder: Path, source: str = "tiny-dem") -> Path:
+    """A run directory whose final path is a flown route (module docstring)."""
+    from orchestrator.plan_tables import path_columns, summary_rows
+    from planning.flight.guidance import Route, fly_route
+    from planning.objective import Weights
+    from planning.objective.evaluator import default_model
+    from planning.objective.kernel import objective_from_trajectory
+    from planning.objective.task import task_from_scenario
+    from planning.world.arrays import build_scenario_arrays
+    from planning.world.terrain import Terrain
+    from scenarios.loader import load_scenario
+
+    folder.mkdir(parents=True)
+    (folder / "scenario.yaml").write_text(_one_uav(shipped(source).read_text()))
+    if source == "tiny-dem":
+        shutil.copy(ROOT / "scenarios" / "tiny-dem.tif", folder / "tiny-dem.tif")
+    scenario = load_scenario(folder / "scenario.yaml")
+    arrays = build_scenario_arrays(scenario)
+    uav = scenario.uavs[0]
+    task = task_from_scenario(scenario, 0, ["DR1"], arrays=arrays)
+    model = default_model(arrays)
+    flight = fly_route(model, Route(np.array(ROUTE, float), np.nan, 1300.0, np.nan,
+                                    arrive_s=MISSION_S + 1.0),
+                       east_ft=uav.start[0], north_ft=uav.start[1], alt_ft=uav.start[2],
+                       heading_rad=uav.start_heading_rad, airspeed_fps=uav.start_airspeed_fps,
+                       duration_s=MISSION_S, heights_ft=arrays.heights_ft,
+                       cell_ft=arrays.cell_ft, loiter_radius_ft=300.0)
+    weights = Weights.from_settings(scenario.planner.weights, arrays)
+    ev = objective_from_trajectory(arrays, task, weights, flight.trajectory,
+                                   keep_trajectory=True, keep_coverage=True)
+    terrain = Terrain(arrays.heights_ft, arrays.cell_ft)
+    writer = ResultsWriter(folder)
+    writer.write("paths", path_columns("final", uav.id, ev, arrays, terrain), part="0")
+    writer.write("summary", summary_rows("final", [uav.id], [ev], [task.dr_order],
+                                         [uav.mission_time_s], arrays, weights), part="0")
+    writer.write("assignment", [{"uav_id": uav.id, "dr_order": ["DR1"], "path_length_ft": 0.0,
+                                 "turn_cost": 0.0, "mtsp_generations": 1}], part="0")
+    write_run_json(folder, {"scenario": {"name": scenario.name}, "seed": 1, "budget": None,
+                            "status": "done", "created_utc": "2026-12-18T12:00:00+00:00"})
+    return folder
+
+
+@pytest.fixture(scope="module")
+def hand_run(tmp_path_factory):
+    return make_hand_run(tmp_path_factory.mktemp("export") / "run")
+
+
+@pytest.fixture(scope="module")
+def plan(hand_run):
+    return read_plan(hand_run)
+
+
+@pytest.fixture(scope="module")
+def frame(plan):
+    return LocalFrame(plan.scenario.origin)
+
+
+def _export(run, fmt, tmp_path, **kw):
+    return export_run(run, fmt, out=tmp_path / fmt, **kw)
+
+
+def test_hand_run_is_a_plan_within_tolerances(plan):
+    row = plan.summary["UAV1"]
+    assert row["forbidden_s"] == 0 and row["outside_roi_s"] == 0 and row["dr_visited"] == 1
+    assert row["final_error_ft"] < 200 and row["info"] > 100
+
+
+def test_simplified_polyline_stays_within_the_tolerance(plan, tmp_path):
+    for tol in (10.0, 30.0):
+        (m,) = _export(plan.run_dir, "wpl", tmp_path / str(tol), tolerance_ft=tol).missions
+        path = plan.paths["UAV1"][["east_ft", "north_ft", "alt_ft"]].to_numpy()
+        wp = m.points_ft
+        final = np.array(plan.scenario.uavs[0].final)
+        assert np.allclose(wp[-1], final)  # the mission ends on the final point
+        assert m.n_samples == len(path) and m.n_waypoints < len(path) / 20
+        # every flown sample near the polyline, every polyline point near the flown path
+        flown = np.vstack([path, final])
+        to_poly = np.min([segment_distances(flown, wp[k], wp[k + 1])
+                          for k in range(len(wp) - 1)], axis=0)
+        assert to_poly.max() <= tol + 1e-9
+        dense = np.vstack([wp[k] + (wp[k + 1] - wp[k]) * s for k in range(len(wp) - 1)
+                           for s in np.linspace(0, 1, 50)])
+        to_path = np.min([segment_distances(dense, flown[k], flown[k + 1])
+                          for k in range(len(flown) - 1)], axis=0)
+        assert to_path.max() <= tol + 1e-6
+        assert not plan.arrays.fr_labels[
+            np.clip((dense[:, 1] // 20).astype(int), 0, 299),
+            np.clip((dense[:, 0] // 20).astype(int), 0, 299)].max() >= 0
+
+
+def test_wpl_round_trip_through_pymavlink(plan, frame, tmp_path):
+    from results.export.wpl import load_wpl
+
+    result = _export(plan.run_dir, "wpl", tmp_path)
+    (m,) = result.missions
+    (path,) = result.files
+    assert path.name == "UAV1.waypoints" and path.read_text().startswith("QGC WPL 110\n")
+    loader = load_wpl(path)
+    items = [loader.wp(k) for k in range(loader.count())]
+    home, rest = items[0], items[1:]
+    assert (home.seq, home.current, home.command, home.frame) == (0, 1, 16, 0)
+    nav = [w for w in rest if w.command == 16]
+    speed = [w for w in rest if w.command == 178]
+    assert len(nav) == m.n_waypoints and {w.frame for w in nav} == {0}
+    east, north = frame.local([w.y for w in nav], [w.x for w in nav])
+    alt = np.array([w.z for w in nav]) * FT_PER_M - plan.scenario.origin.alt_amsl_ft
+    back = np.column_stack([east, north, alt])
+    assert np.abs(back - m.points_ft).max() <= 0.5  # ft, after projection
+    # one DO_CHANGE_SPEED per speed change, in m/s, airspeed, throttle unchanged
+    assert [(w.param1, w.param3) for w in speed] == [(0, -1)] * len(m.speed_changes)
+    np.testing.assert_allclose([w.param2 for w in speed],
+                               [v * M_PER_FT for _, v in m.speed_changes], atol=0.006)
+    assert all(w.autocontinue == 1 for w in items)
+
+
+def test_qgc_plan_has_what_qgroundcontrol_requires(plan, frame, tmp_path):
+    result = _export(plan.run_dir, "qgc", tmp_path, altitude="relative", firmware="px4")
+    (m,) = result.missions
+    doc = json.loads(result.files[0].read_text())
+    assert (doc["fileType"], doc["version"]) == ("Plan", 1)
+    mission = doc["mission"]
+    assert mission["version"] == 2 and mission["firmwareType"] == 12
+    assert mission["vehicleType"] == 1 and mission["globalPlanAltitudeMode"] == 1
+    home = mission["plannedHomePosition"]
+    assert len(home) == 3 and all(isinstance(v, float) for v in home)
+    items = mission["items"]
+    for k, item in enumerate(items):
+        assert item["type"] == "SimpleItem" and item["autoContinue"] is True
+        assert isinstance(item["frame"], int) and item["command"] in (16, 178)
+        assert len(item["params"]) == 7 and item["doJumpId"] == k + 1
+    nav = [i for i in items if i["command"] == 16]
+    assert len(nav) == m.n_waypoints and {i["frame"] for i in nav} == {3}
+    assert all(i["AltitudeMode"] == 1 and i["Altitude"] == i["params"][6] for i in nav)
+    lat = [i["params"][4] for i in nav]
+    lon = [i["params"][5] for i in nav]
+    east, north = frame.local(lon, lat)
+    rel_ft = np.array([i["params"][6] for i in nav]) * FT_PER_M
+    home_ground = home[2] * FT_PER_M - plan.scenario.origin.alt_amsl_ft
+    back = np.column_stack([east, north, rel_ft + home_ground])
+    assert np.abs(back - m.points_ft).max() <= 0.01
+    assert items[0]["command"] == 178 and items[0]["frame"] == 2
+    fence = doc["geoFence"]
+    assert fence["version"] == 2 and len(fence["polygons"]) == 2
+    for poly, fr in zip(fence["polygons"], plan.scenario.regions.forbidden, strict=True):
+        assert poly["inclusion"] is False and poly["version"] == 1
+        pts = np.array(poly["polygon"])
+        e, n = frame.local(pts[:, 1], pts[:, 0])
+        np.testing.assert_allclose(np.column_stack([e, n]), fr.polygon, atol=1e-6)
+    # relative to home: the start waypoint is the start altitude above the ground there
+    assert nav[0]["params"][6] == pytest.approx(
+        (plan.scenario.uavs[0].start[2] - home_ground) * M_PER_FT, abs=0.01)
+
+
+def test_kml_parses_with_fastkml_one_track_per_uav(plan, tmp_path):
+    from fastkml import kml as fkml
+
+    result = _export(plan.run_dir, "kml", tmp_path)
+    text = result.files[0].read_text()
+    doc = fkml.KML.from_string(text.encode())
+    tracks, polygons, lines = [], [], []
+
+    def walk(feature):
+        for f in getattr(feature, "features", []) or []:
+            geom = getattr(f, "kml_geometry", None)
+            if geom is not None:
+                kind = type(geom).__name__
+                {"Track": tracks, "Polygon": polygons, "LineString": lines}.get(
+                    kind, []).append((f, geom))
+            walk(f)
+
+    walk(doc)
+    assert len(tracks) == 1 and len(lines) == 1 and len(polygons) == 6
+    _, track = tracks[0]
+    assert track.altitude_mode.value == "absolute"
+    whens = [item.when.dt for item in track.track_items]
+    assert len(whens) == MISSION_S + 1
+    assert all(b > a for a, b in itertools.pairwise(whens))
+    coords = [item.coord for item in track.track_items]
+    amsl_ft = np.array([c.z for c in coords]) * FT_PER_M
+    path = plan.paths["UAV1"]
+    np.testing.assert_allclose(amsl_ft, path["alt_ft"].to_numpy()[::10]
+                               + plan.scenario.origin.alt_amsl_ft, atol=0.01)
+    assert "gx:Track" in text and "<when>2026-12-18T12:00:00" in text
+
+
+def test_geojson_parses_one_line_per_uav(plan, frame, tmp_path):
+    import geojson
+
+    result = _export(plan.run_dir, "geojson", tmp_path)
+    fc = geojson.loads(result.files[0].read_text())
+    assert fc.is_valid and fc["type"] == "FeatureCollection"
+    lines = [f for f in fc["features"] if f["geometry"]["type"] == "LineString"]
+    polys = [f for f in fc["features"] if f["geometry"]["type"] == "Polygon"]
+    assert [f["properties"]["uav_id"] for f in lines] == ["UAV1"]
+    assert {f["properties"]["kind"] for f in polys} == {"desired", "forbidden"}
+    assert len(polys) == 6
+    (m,) = result.missions
+    # geojson.loads rounds coordinates to 6 decimals; the file holds 9
+    raw = json.loads(result.files[0].read_text())
+    coords = np.array(next(f for f in raw["features"] if f["geometry"]["type"] == "LineString")
+                      ["geometry"]["coordinates"])
+    assert coords.shape == (m.n_waypoints, 3)
+    e, n = frame.local(coords[:, 0], coords[:, 1])
+    np.testing.assert_allclose(np.column_stack([e, n]), m.points_ft[:, :2], atol=0.01)
+    amsl_ft = coords[:, 2] * FT_PER_M
+    np.testing.assert_allclose(amsl_ft - plan.scenario.origin.alt_amsl_ft, m.points_ft[:, 2],
+                               atol=0.01)
+
+
+def test_check_reports_the_figures(plan, tmp_path, capsys):
+    out = tmp_path / "checked"
+    status = main(["export", str(plan.run_dir), "--format", "wpl", "--check", "--out",
+                   str(out)])
+    printed = capsys.readouterr().out
+    report = json.loads((out / "check.json").read_text())
+    (row,) = report["uavs"]
+    for key in ("forbidden_s", "outside_roi_s", "final_error_ft", "final_alt_error_ft",
+                "dr_visited", "dr_assigned", "info", "plan_info", "info_ratio", "min_agl_ft",
+                "waypoints", "samples", "passed"):
+        assert key in row
+    assert row["plan_info"] == pytest.approx(plan.summary["UAV1"]["info"])
+    assert row["dr_assigned"] == 1 and row["samples"] == 10 * MISSION_S + 1
+    assert all(math.isfinite(row[k]) for k in ("info", "final_error_ft", "min_agl_ft"))
+    assert row["forbidden_s"] == 0.0 and row["dr_visited"] == 1
+    assert row["info_ratio"] > 0.8
+    assert "check (re-flown mission vs plan):" in printed and "UAV1" in printed
+    assert status == (0 if row["passed"] else 1)
+
+
+def test_check_scores_the_plan_as_the_planner_did(plan):
+    """The check's scorer gives the plan's own path its summary figures back."""
+    from planning.objective import Weights
+    from planning.objective.kernel import objective_from_trajectory
+    from planning.objective.task import task_from_scenario
+
+    task = task_from_scenario(plan.scenario, 0, plan.dr_orders["UAV1"], arrays=plan.arrays)
+    weights = Weights.from_settings(plan.scenario.planner.weights, plan.arrays)
+    ev = objective_from_trajectory(plan.arrays, task, weights, plan.paths["UAV1"])
+    row = plan.summary["UAV1"]
+    assert ev.components.info == pytest.approx(row["info"], rel=1e-9)
+    assert ev.final_horizontal_ft == pytest.approx(row["final_error_ft"], abs=1e-6)
+
+
+def test_without_origin_qgc_exits_2_with_the_reason(tmp_path, capsys):
+    run = make_hand_run(tmp_path / "local", source="tiny")
+    for fmt in ("qgc", "kml", "geojson"):
+        assert main(["export", str(run), "--format", fmt]) == 2
+        err = capsys.readouterr().err
+        assert f"uavplan export: {fmt}: the run's scenario (tiny) has no `origin`" in err
+        assert "Traceback" not in err
+    assert not (run / "export").exists() or not any((run / "export").iterdir())
+    # the local frame is allowed in WPL: MAV_FRAME_LOCAL_ENU, metres
+    assert main(["export", str(run), "--format", "wpl"]) == 0
+    from results.export.wpl import load_wpl
+
+    loader = load_wpl(run / "export" / "UAV1.waypoints")
+    nav = [loader.wp(k) for k in range(1, loader.count()) if loader.wp(k).command == 16]
+    assert {w.frame for w in nav} == {4}
+    assert (nav[0].x, nav[0].y) == pytest.approx((0.0, 0.0), abs=1e-6)
+
+
+def test_bad_input_exits_2(tmp_path, hand_run, capsys):
+    assert main(["export", str(tmp_path), "--format", "wpl"]) == 2
+    assert "not a run directory" in capsys.readouterr().err
+    assert main(["export", str(hand_run), "--format", "wpl", "--tolerance-ft", "-3"]) == 2
+    assert "--tolerance-ft: must be a number > 0" in capsys.readouterr().err
+    assert main(["export", str(hand_run), "--format", "wpl", "--tolerance-ft", "nan"]) == 2
+
+
+def test_missing_extra_exits_2(hand_run, monkeypatch, capsys):
+    import planning.world.geo as geo
+
+    real = geo.require
+
+    def no_simplekml(package, what):
+        if package == "simplekml":
+            raise geo.GeoUnavailable(what, package)
+        return real(package, what)
+
+    monkeypatch.setattr(geo, "require", no_simplekml)
+    assert main(["export", str(hand_run), "--format", "kml"]) == 2
+    assert "needs simplekml, which comes with the geo extra: pip install 'uavplan[geo]'" in \
+        capsys.readouterr().err
+
+
+def test_hostile_uav_ids_make_safe_file_names():
+    from results.export import _file_names
+
+    names = _file_names(["../../etc/passwd", "UAV 1", "uav_1", ".hidden", ""])
+    assert all("/" not in n and not n.startswith(".") and n for n in names.values())
+    assert len(set(n.lower() for n in names.values())) == 5
+
+
+@pytest.mark.slow
+@pytest.mark.ray
+def test_real_run_on_real_terrain_exports_and_checks(ray_session, tmp_path):
+    """A planner run of tiny-dem (small GA), exported in every format and re-flown."""
+    from orchestrator.run import EXIT_OK, run_command
+    from scenarios import small_tiny
+
+    folder = tmp_path / "scn"
+    folder.mkdir()
+    small = small_tiny(folder / "small.yaml", final_generations=4)
+    text = small.read_text()
+    dem = shipped("tiny-dem").read_text()
+    origin = next(line for line in dem.splitlines() if line.startswith("origin:"))
+    text = text.replace("terrain:", f"{origin}\nterrain:", 1)
+    text = "\n".join("terrain: {file: tiny-dem.tif}" if line.startswith("terrain:") else line
+                     for line in text.splitlines()) + "\n"
+    small.write_text(text)
+    shutil.copy(ROOT / "scenarios" / "tiny-dem.tif", folder / "tiny-dem.tif")
+    run = tmp_path / "run"
+    assert run_command([str(small), "--out", str(run), "--cpus", "2", "--quiet"]) == EXIT_OK
+    assert (run / "tiny-dem.tif").is_file()
+    for fmt in ("qgc", "wpl", "kml", "geojson"):
+        assert main(["export", str(run), "--format", fmt, "--out", str(tmp_path / fmt)]) == 0
+    status = main(["export", str(run), "--format", "qgc", "--check", "--out",
+                   str(tmp_path / "check")])
+    report = json.loads((tmp_path / "check" / "check.json").read_text())
+    summary = results.load(run, "summary").set_index(["stage", "uav_id"])
+    assert [r["uav_id"] for r in report["uavs"]] == ["UAV1", "UAV2"]
+    for row in report["uavs"]:
+        assert row["plan_info"] == pytest.approx(summary.loc[("final", row["uav_id"]), "info"])
+        assert row["info_ratio"] > 0.5 and row["forbidden_s"] == 0.0
+    assert status in (0, 1)
