@@ -22,6 +22,7 @@ __all__ = [
     "FR_COLOR",
     "TERRAIN_COLOR",
     "draw_background",
+    "geo_ticks",
     "map_limits",
     "new_figure",
     "region_spans",
@@ -110,6 +111,49 @@ def map_limits(ax, data, paths=()) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("east (ft)")
     ax.set_ylabel("north (ft)")
+    if data.scenario is not None:
+        geo_ticks(ax, data.scenario)
+
+
+def geo_ticks(ax, scenario) -> bool:
+    """Label a map's axes in longitude and latitude when the scenario has an ``origin``.
+
+    The map stays in the ROI's tangent plane (ft); ticks sit at round longitudes along the
+    ROI's middle latitude and at round latitudes along its middle longitude (over a ROI the
+    meridians and parallels are straight and square to the axes to well under a tick's
+    width). Returns whether it did (not without an origin or without pyproj).
+    """
+    from matplotlib.ticker import MaxNLocator
+
+    from planning.world.geo import GeoUnavailable, LocalFrame
+
+    if getattr(scenario, "origin", None) is None:
+        return False
+    frame = LocalFrame(scenario.origin)
+    mid_e, mid_n = 0.5 * scenario.roi.width_ft, 0.5 * scenario.roi.height_ft
+    try:
+        mid_lon, mid_lat = (float(v) for v in frame.lonlat(mid_e, mid_n))
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        lon_lim, _ = frame.lonlat(np.array([x0, x1]), np.array([mid_n, mid_n]))
+        _, lat_lim = frame.lonlat(np.array([mid_e, mid_e]), np.array([y0, y1]))
+    except GeoUnavailable:
+        return False
+    lons = [v for v in MaxNLocator(5).tick_values(*lon_lim) if lon_lim[0] <= v <= lon_lim[1]]
+    lats = [v for v in MaxNLocator(5).tick_values(*lat_lim) if lat_lim[0] <= v <= lat_lim[1]]
+    east, _ = frame.local(np.array(lons), np.full(len(lons), mid_lat))
+    _, north = frame.local(np.full(len(lats), mid_lon), np.array(lats))
+    ax.set_xticks(east, [_degrees(v, "E", "W") for v in lons])
+    ax.set_yticks(north, [_degrees(v, "N", "S") for v in lats])
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.tick_params(axis="x", labelsize=7)
+    ax.set_xlabel("longitude (WGS84)")
+    ax.set_ylabel("latitude (WGS84)")
+    return True
+
+
+def _degrees(value: float, positive: str, negative: str) -> str:
+    return f"{abs(value):.4f}°{positive if value >= 0 else negative}"
 
 
 def region_spans(t_s, region_id, ids) -> list[tuple[float, float]]:

@@ -368,3 +368,26 @@ def test_real_run_on_real_terrain_exports_and_checks(ray_session, tmp_path):
         assert row["plan_info"] == pytest.approx(summary.loc[("final", row["uav_id"]), "info"])
         assert row["info_ratio"] > 0.5 and row["forbidden_s"] == 0.0
     assert status in (0, 1)
+
+
+def test_report_map_is_labelled_in_latitude_and_longitude(hand_run, tmp_path):
+    pytest.importorskip("matplotlib")
+    from results.report import load_run
+    from results.report.maps import plan_map
+
+    fig, _ = plan_map(load_run(hand_run))
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "longitude (WGS84)" and ax.get_ylabel() == "latitude (WGS84)"
+    xs = [t.get_text() for t in ax.get_xticklabels()]
+    ys = [t.get_text() for t in ax.get_yticklabels()]
+    assert len(xs) >= 3 and all(t.endswith("°W") for t in xs)
+    assert len(ys) >= 3 and all(t.endswith("°N") for t in ys)
+    # a tick sits where its longitude is, along the ROI's middle latitude
+    frame = LocalFrame(read_plan(hand_run).scenario.origin)
+    tick = ax.get_xticks()[1]
+    lon, _ = frame.lonlat(tick, 3000.0)
+    assert f"{abs(float(lon)):.4f}°W" == xs[1]
+    # without an origin the map stays in feet
+    local = make_hand_run(tmp_path / "local", source="tiny")
+    fig, _ = plan_map(load_run(local))
+    assert fig.axes[0].get_xlabel() == "east (ft)"
