@@ -170,7 +170,8 @@ def export_run(run_dir, fmt: str, *, tolerance_ft: float = DEFAULT_TOLERANCE_FT,
     if check:
         result.checks = check_plan(plan, missions)
         report = {"run_dir": str(plan.run_dir), "format": fmt, "tolerance_ft": tolerance_ft,
-                  "uavs": [c.as_dict() for c in result.checks]}
+                  "uavs": [{**c.as_dict(), "speed_items": len(m.speed_changes)}
+                           for c, m in zip(result.checks, missions, strict=True)]}
         result.files.append(_write_text(out_dir / "check.json",
                                         json.dumps(_plain(report), indent=2) + "\n"))
     return result
@@ -205,8 +206,11 @@ def _atomic(path: Path, write) -> Path:
     fd, name = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     os.close(fd)
     tmp = Path(name)
+    umask = os.umask(0)
+    os.umask(umask)
     try:
         write(tmp)
+        os.chmod(tmp, 0o666 & ~umask)  # as an ordinary file, not mkstemp's 0600
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

@@ -20,7 +20,7 @@ turns a UAV's final path (``tables/paths``, 0.1 s samples) into one:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -52,6 +52,8 @@ class Mission:
     n_samples : int
         Samples of the flown path the waypoints were chosen from.
     tolerance_ft : float
+    speed_step_fps : float
+        Smallest airspeed change the mission commands.
 
     Raises
     ------
@@ -65,6 +67,7 @@ class Mission:
     airspeed_fps: np.ndarray
     n_samples: int
     tolerance_ft: float
+    speed_step_fps: float = SPEED_STEP_FPS
 
     def __post_init__(self):
         p = np.asarray(self.points_ft, dtype=np.float64)
@@ -134,19 +137,17 @@ def build_mission(uav_id: str, path, tolerance_ft: float, keepout: Keepout | Non
     keep = simplify(pts, tolerance_ft, keepout)
     wp, tw = pts[keep], t[keep]
     speeds = timed_speeds(wp, tw, airspeed_range_fps, speed_step_fps)
-    return Mission(uav_id, wp, tw, speeds, n_samples, float(tolerance_ft))
+    return Mission(uav_id, wp, tw, speeds, n_samples, float(tolerance_ft), float(speed_step_fps))
 
 
-def retimed(mission: Mission, airspeed_range_fps: tuple[float, float], aim_s, *,
-            speed_step_fps: float = SPEED_STEP_FPS) -> Mission:
+def retimed(mission: Mission, airspeed_range_fps: tuple[float, float], aim_s) -> Mission:
     """``mission`` with its airspeeds chosen to reach the waypoints at times ``aim_s``.
 
     :func:`results.export.check.timed_mission` aims early where the flown mission was late.
     """
     speeds = timed_speeds(mission.points_ft, np.asarray(aim_s, dtype=np.float64),
-                          airspeed_range_fps, speed_step_fps)
-    return Mission(mission.uav_id, mission.points_ft, mission.t_s, speeds, mission.n_samples,
-                   mission.tolerance_ft)
+                          airspeed_range_fps, mission.speed_step_fps)
+    return replace(mission, airspeed_fps=speeds)
 
 
 def timed_speeds(points_ft: np.ndarray, t_s: np.ndarray, airspeed_range_fps,
