@@ -491,3 +491,58 @@ def test_sweep_agrees_with_the_definition():
         for pt in rng.integers(0, 4, (4, 2)).astype(float):
             expected = bool(geometry.points_in_polygon(pt[0], pt[1], poly))
             assert geometry.point_in_polygon(pt, poly) == expected
+
+
+# --------------------------------------------------------------------------- origin and DEMs
+
+ORIGIN = {"lat_deg": 36.538, "lon_deg": -84.1446, "alt_amsl_ft": 950}
+
+
+@pytest.mark.parametrize(("origin", "expect"), [
+    ({"lat_deg": 90, "lon_deg": 0}, "origin.lat_deg: must be in [-85, 85] deg, got 90"),
+    ({"lat_deg": 10, "lon_deg": 540}, "origin.lon_deg: must be in [-180, 180] deg, got 540"),
+    ({"lat_deg": ".nan", "lon_deg": 0}, "origin.lat_deg: expected a number"),
+    ({"lat_deg": 10, "lon_deg": 0, "alt_amsl_ft": float("inf")},
+     "origin.alt_amsl_ft: must be a finite number, got inf"),
+    ({"lat_deg": 10}, "origin.lon_deg: required"),
+    ([36.5, -84.1], "origin: expected a mapping"),
+])
+def test_bad_origin_is_refused(tmp_path, capsys, origin, expect):
+    scenario = _write(tmp_path / "s.yaml", _tiny(origin=origin))
+    assert expect in _refused(["validate", str(scenario)], capsys)
+
+
+def _tif(path: Path, rows: int, cols: int, step: float, *, write: bool = True) -> Path:
+    """A GeoTIFF of constant heights; ``write=False`` leaves every tile out (a sparse file)."""
+    import rasterio
+    from rasterio.transform import from_origin
+
+    with rasterio.open(path, "w", driver="GTiff", width=cols, height=rows, count=1,
+                       dtype="int16", crs="EPSG:4326", tiled=True, sparse_ok=True,
+                       transform=from_origin(-84.2, 36.6, step, step)) as dst:
+        if write:
+            dst.write(np.full((rows, cols), 300, dtype=np.int16), 1)
+    return path
+
+
+def test_hostile_dems_are_refused(tmp_path, capsys):
+    folder = tmp_path / "scn"
+    folder.mkdir()
+    # a DEM without an origin to place the ROI on it
+    _tif(folder / "dem.tif", 100, 100, 0.001)
+    scenario = _write(folder / "a.yaml", _tiny(terrain={"file": "dem.tif"}))
+    assert "terrain.file: dem.tif is a GeoTIFF DEM" in _refused(["validate", str(scenario)],
+                                                                 capsys)
+    # a TIFF header with garbage behind it
+    (folder / "junk.tif").write_bytes(b"II*\x00" + os.urandom(4000))
+    scenario = _write(folder / "b.yaml", _tiny(terrain={"file": "junk.tif"}, origin=ORIGIN))
+    assert "terrain.file: junk.tif is not a readable GeoTIFF" in _refused(
+        ["validate", str(scenario)], capsys)
+    # a DEM so fine that the window under the ROI would be 336 million pixels: refused unread
+    _tif(folder / "fine.tif", 40000, 40000, 1e-6, write=False)
+    assert (folder / "fine.tif").stat().st_size < 2**20
+    scenario = _write(folder / "c.yaml", _tiny(terrain={"file": "fine.tif"},
+                                              origin={**ORIGIN, "lat_deg": 36.57,
+                                                      "lon_deg": -84.19}))
+    err = _refused(["validate", str(scenario)], capsys, memory=True)
+    assert "pixels under the ROI, more than the limit of 64,000,000" in err
