@@ -86,24 +86,27 @@ def load_dem(path: Path, roi: Roi, origin: Origin | None) -> np.ndarray:
         dst_crs = frame.crs
     except GeoUnavailable as exc:
         raise ScenarioError([f"{_WHERE}: {exc}"]) from None
+    rows, cols = roi.shape
+    cell_m = roi.cell_ft * M_PER_FT
+    dst = np.full((rows, cols), np.nan)
     try:
         with rasterio.open(path, driver="GTiff") as src:
             _check_source(src, name)
             unit_ft = _unit_to_ft(src, name)
             window, src_transform, data = _read_window(rasterio, warp, src, frame, roi, name)
             src_crs = src.crs
-    except rasterio.errors.RasterioError as exc:
+        # finer DEM than the cells: average the pixels under each cell; else interpolate
+        fine = min(window.width / cols, window.height / rows) > 2
+        warp.reproject(source=data, destination=dst, src_transform=src_transform,
+                       src_crs=src_crs, src_nodata=np.nan,
+                       dst_transform=rasterio.Affine(cell_m, 0.0, 0.0, 0.0, -cell_m,
+                                                     rows * cell_m),
+                       dst_crs=dst_crs, dst_nodata=np.nan,
+                       resampling=warp.Resampling.average if fine else warp.Resampling.bilinear)
+    except ScenarioError:
+        raise
+    except (rasterio.errors.RasterioError, ValueError) as exc:  # CRSError is a ValueError
         raise ScenarioError([f"{_WHERE}: {name} is not a readable GeoTIFF ({exc})"]) from None
-    rows, cols = roi.shape
-    cell_m = roi.cell_ft * M_PER_FT
-    dst = np.full((rows, cols), np.nan)
-    # finer DEM than the cells: average the pixels under each cell; else interpolate
-    resampling = (warp.Resampling.average if min(window.width / cols, window.height / rows) > 2
-                  else warp.Resampling.bilinear)
-    warp.reproject(source=data, destination=dst, src_transform=src_transform, src_crs=src_crs,
-                   src_nodata=np.nan, dst_transform=rasterio.Affine(cell_m, 0.0, 0.0, 0.0,
-                                                                    -cell_m, rows * cell_m),
-                   dst_crs=dst_crs, dst_nodata=np.nan, resampling=resampling)
     heights = dst[::-1] * unit_ft - origin.alt_amsl_ft  # row 0 south (SPEC §2)
     bad = ~np.isfinite(heights)
     if bad.any():

@@ -99,8 +99,11 @@ def test_refusals(tmp_path):
         load_scenario(_scenario(tmp_path, "far.tif"))
 
     _write_tif(tmp_path / "nocrs.tif", data, crs=None)
-    with pytest.raises(ScenarioError, match=r"nocrs.tif has no coordinate reference system"):
+    with pytest.raises(ScenarioError) as exc:
         load_scenario(_scenario(tmp_path, "nocrs.tif"))
+    assert exc.value.problems == [
+        "terrain.file: nocrs.tif has no coordinate reference system; a DEM must say where it "
+        "lies (a GeoTIFF with its CRS)"]
 
     _write_tif(tmp_path / "holes.tif", np.full((80, 80), -9999, dtype=np.int16), nodata=-9999)
     with pytest.raises(ScenarioError, match=r"holes.tif does not cover the ROI: 90,000 of"):
