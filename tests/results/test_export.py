@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 import results
 from orchestrator.cli import main
@@ -346,13 +347,10 @@ def test_real_run_on_real_terrain_exports_and_checks(ray_session, tmp_path):
     folder = tmp_path / "scn"
     folder.mkdir()
     small = small_tiny(folder / "small.yaml", final_generations=4)
-    text = small.read_text()
-    dem = shipped("tiny-dem").read_text()
-    origin = next(line for line in dem.splitlines() if line.startswith("origin:"))
-    text = text.replace("terrain:", f"{origin}\nterrain:", 1)
-    text = "\n".join("terrain: {file: tiny-dem.tif}" if line.startswith("terrain:") else line
-                     for line in text.splitlines()) + "\n"
-    small.write_text(text)
+    data = yaml.safe_load(small.read_text())
+    dem = yaml.safe_load(shipped("tiny-dem").read_text())
+    data.update(origin=dem["origin"], terrain=dem["terrain"])
+    small.write_text(yaml.safe_dump(data, sort_keys=False))
     shutil.copy(ROOT / "scenarios" / "tiny-dem.tif", folder / "tiny-dem.tif")
     run = tmp_path / "run"
     assert run_command([str(small), "--out", str(run), "--cpus", "2", "--quiet"]) == EXIT_OK
