@@ -77,8 +77,9 @@ def make_hand_run(folder: Path, source: str = "tiny-dem") -> Path:
     terrain = Terrain(arrays.heights_ft, arrays.cell_ft)
     writer = ResultsWriter(folder)
     writer.write("paths", path_columns("final", uav.id, ev, arrays, terrain), part="0")
-    writer.write("summary", summary_rows("final", [uav.id], [ev], [task.dr_order],
-                                         [uav.mission_time_s], arrays, weights), part="0")
+    # the information bound (SPEC §11) plays no part in the export
+    writer.write("summary", summary_rows("final", [task], [ev], arrays, weights,
+                                         ([math.nan], math.nan)), part="0")
     writer.write("assignment", [{"uav_id": uav.id, "dr_order": ["DR1"], "path_length_ft": 0.0,
                                  "turn_cost": 0.0, "mtsp_generations": 1}], part="0")
     write_run_json(folder, {"scenario": {"name": scenario.name}, "seed": 1, "budget": None,
