@@ -169,7 +169,8 @@ def export_run(run_dir, fmt: str, *, tolerance_ft: float = DEFAULT_TOLERANCE_FT,
         result.files.append(_write_text(out_dir / f"{_safe(plan.scenario.name)}.geojson", text))
     if check:
         result.checks = check_plan(plan, missions)
-        report = {"run_dir": str(plan.run_dir), "format": fmt, "tolerance_ft": tolerance_ft,
+        report = {"run_dir": str(plan.run_dir), "stage": plan.stage, "format": fmt,
+                  "tolerance_ft": tolerance_ft,
                   "uavs": [{**c.as_dict(), "speed_items": len(m.speed_changes)}
                            for c, m in zip(result.checks, missions, strict=True)]}
         result.files.append(_write_text(out_dir / "check.json",

@@ -18,8 +18,9 @@ import pandas as pd
 
 __all__ = ["ExportError", "RunPlan", "read_plan"]
 
-#: The stage whose paths are the plan (SPEC §9).
-PLAN_STAGE = "final"
+#: The stages whose paths are a plan, in order of preference: the final GA's (SPEC §9), else
+#: the survey grid's of a ``uavplan run --planner survey`` run (SPEC §11).
+PLAN_STAGES = ("final", "survey")
 
 
 class ExportError(ValueError):
@@ -38,11 +39,13 @@ class RunPlan:
     scenario : planning.world.scenario.Scenario
         The run's scenario (the resolved copy: the run's budget and seed applied).
     paths : dict of str to pandas.DataFrame
-        The final path of each UAV (0.1 s samples, ``tables/paths`` columns), scenario order.
+        The planned path of each UAV (0.1 s samples, ``tables/paths`` columns), scenario order.
     summary : dict of str to dict
-        The final stage's ``summary`` row of each UAV.
+        The plan stage's ``summary`` row of each UAV.
     dr_orders : dict of str to list of str
         Each UAV's assigned DRs in visiting order (``tables/assignment``).
+    stage : str
+        The stage the plan comes from: ``final``, or ``survey`` for a survey-only run.
     """
 
     run_dir: Path
@@ -51,6 +54,7 @@ class RunPlan:
     paths: dict
     summary: dict
     dr_orders: dict
+    stage: str = "final"
 
     @cached_property
     def arrays(self):
@@ -78,8 +82,8 @@ def read_plan(run_dir) -> RunPlan:
     Raises
     ------
     ExportError
-        If the folder is not a run directory, the run has no final paths yet, or its
-        scenario copy no longer loads.
+        If the folder is not a run directory, the run has no plan yet (no ``final`` or
+        ``survey`` paths), or its scenario copy no longer loads.
     """
     import results
     from planning.world.scenario import ScenarioError
@@ -104,7 +108,11 @@ def read_plan(run_dir) -> RunPlan:
         assignment = results.load(run_dir, "assignment")
     except FileNotFoundError as exc:
         raise ExportError(f"{run_dir}: the run has no plan to export yet ({exc})") from None
-    final = paths[paths["stage"] == PLAN_STAGE]
+    present = set(paths["stage"].astype(str))
+    stage = next((s for s in PLAN_STAGES if s in present), None)
+    if stage is None:
+        raise ExportError(f"{run_dir}: no final paths in tables/paths (is the run finished?)")
+    final = paths[paths["stage"] == stage]
     by_uav = {}
     for u in scenario.uavs:
         p = final[final["uav_id"] == u.id].sort_values("t_s").reset_index(drop=True)
@@ -112,12 +120,12 @@ def read_plan(run_dir) -> RunPlan:
             by_uav[u.id] = p
     if not by_uav:
         raise ExportError(f"{run_dir}: no final paths in tables/paths (is the run finished?)")
-    rows = summary[summary["stage"] == PLAN_STAGE].set_index("uav_id")
+    rows = summary[summary["stage"] == stage].set_index("uav_id")
     orders = {r.uav_id: [str(d) for d in np.asarray(r.dr_order)]
               for r in assignment.itertuples()}
     return RunPlan(run_dir=run_dir, info=info, scenario=scenario, paths=by_uav,
                    summary={u: _plain_row(rows.loc[u]) for u in by_uav if u in rows.index},
-                   dr_orders={u: orders.get(u, []) for u in by_uav})
+                   dr_orders={u: orders.get(u, []) for u in by_uav}, stage=stage)
 
 
 def _plain_row(row: pd.Series) -> dict:

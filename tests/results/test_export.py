@@ -44,7 +44,7 @@ def _one_uav(text: str) -> str:
     return "\n".join(out) + "\n"
 
 
-def make_hand_run(folder: Path, source: str = "tiny-dem") -> Path:
+def make_hand_run(folder: Path, source: str = "tiny-dem", stage: str = "final") -> Path:
     """A run directory whose final path is a flown route (module docstring)."""
     from orchestrator.plan_tables import path_columns, summary_rows
     from planning.flight.guidance import Route, fly_route
@@ -76,9 +76,9 @@ def make_hand_run(folder: Path, source: str = "tiny-dem") -> Path:
                                    keep_trajectory=True, keep_coverage=True)
     terrain = Terrain(arrays.heights_ft, arrays.cell_ft)
     writer = ResultsWriter(folder)
-    writer.write("paths", path_columns("final", uav.id, ev, arrays, terrain), part="0")
+    writer.write("paths", path_columns(stage, uav.id, ev, arrays, terrain), part="0")
     # the information bound (SPEC §11) plays no part in the export
-    writer.write("summary", summary_rows("final", [task], [ev], arrays, weights,
+    writer.write("summary", summary_rows(stage, [task], [ev], arrays, weights,
                                          ([math.nan], math.nan)), part="0")
     writer.write("assignment", [{"uav_id": uav.id, "dr_order": ["DR1"], "path_length_ft": 0.0,
                                  "turn_cost": 0.0, "mtsp_generations": 1}], part="0")
@@ -304,6 +304,15 @@ def test_without_origin_qgc_exits_2_with_the_reason(tmp_path, capsys):
     nav = [loader.wp(k) for k in range(1, loader.count()) if loader.wp(k).command == 16]
     assert {w.frame for w in nav} == {4}
     assert (nav[0].x, nav[0].y) == pytest.approx((0.0, 0.0), abs=1e-6)
+
+
+def test_a_survey_only_run_exports_its_survey_plan(tmp_path):
+    run = make_hand_run(tmp_path / "survey", stage="survey")
+    result = export_run(run, "wpl", out=tmp_path / "out", check=True)
+    assert read_plan(run).stage == "survey"
+    assert json.loads((tmp_path / "out" / "check.json").read_text())["stage"] == "survey"
+    (c,) = result.checks
+    assert c.plan_info == pytest.approx(read_plan(run).summary["UAV1"]["info"])
 
 
 def test_bad_input_exits_2(tmp_path, hand_run, capsys):
