@@ -19,7 +19,7 @@ EXIT_OK, EXIT_BAD_INPUT = 0, 2
 
 
 def plan_assignment(scenario, rng: np.random.Generator | None = None):
-    """Distances and mTSP assignment of a loaded scenario.
+    """Distances and mTSP assignment of a loaded scenario (shared DRs split first).
 
     Parameters
     ----------
@@ -40,23 +40,26 @@ def plan_assignment(scenario, rng: np.random.Generator | None = None):
     planning.assignment.problem.InfeasibleAssignmentError
         If no assignment satisfies the constraints.
     """
-    from planning.assignment import distances, mtsp
-    from planning.assignment.problem import (
-        problem_from_scenario,
-        scenario_points,
-    )
+    import copy
 
+    from planning.assignment.assign import assign
+    from planning.assignment.shares import split_large_drs
+
+    scenario, _shares = split_large_drs(scenario)
     if rng is None:
         from orchestrator.driver import mtsp_stream
 
-        rng = mtsp_stream(scenario.planner.seed)
-    points, ids = scenario_points(scenario)
-    forbidden = [r.polygon for r in scenario.regions.forbidden]
-    table = distances.distance_matrix(points, ids, forbidden, scenario.planner.distance_method)
-    problem = problem_from_scenario(scenario, table)
-    # No wall-clock limit: the same seed gives the same assignment on any machine.
-    settings = mtsp.settings_from_scenario(scenario)
-    return table, problem, mtsp.solve_mtsp(problem, settings, rng)
+        def factory():
+            return mtsp_stream(scenario.planner.seed)
+    else:
+        state = copy.deepcopy(rng.bit_generator.state)
+
+        def factory():
+            g = np.random.Generator(type(rng.bit_generator)())
+            g.bit_generator.state = copy.deepcopy(state)
+            return g
+    a = assign(scenario, factory)
+    return a.table, a.problem, a.result
 
 
 def format_table(result, problem) -> str:

@@ -28,6 +28,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from orchestrator.stage import UavSetup, UavStage, best_of, run_stage, start_stage
 from orchestrator.streams import (
     STREAM_FINAL,
@@ -107,6 +109,8 @@ class Prepared:
     mtsp: Any  # planning.assignment.mtsp.MtspResult
     timings: dict[str, float] = field(default_factory=dict)
     warm_up: Any = None  # concurrent.futures.Future of planning.warmup.warm_kernels
+    workload: str = "imaging"  # what the mTSP weighed: imaging workload, or distance alone
+    shares: dict[str, list[str]] = field(default_factory=dict)  # split DR -> its parts
 
 
 @dataclass
@@ -137,41 +141,41 @@ def prepare(options: RunOptions, progress=None, *, warm: bool = False) -> Prepar
     planning.assignment.problem.InfeasibleAssignmentError
         If no assignment satisfies the constraints.
     """
-    from orchestrator.budget import apply_budget
-    from planning.assignment import distances, mtsp
-    from planning.assignment.problem import (
-        check_feasibility,
-        problem_from_scenario,
-        scenario_points,
-    )
+    from planning.assignment.assign import assign
     from scenarios.loader import load_scenario
 
     t0 = time.perf_counter()
-    scenario = apply_budget(load_scenario(options.scenario), options.budget, options.seed)
+    scenario, shares = configure(load_scenario(options.scenario), options)
     future = None
     if warm:
         from planning.warmup import start_warm_up
 
         future = start_warm_up()
     t1 = time.perf_counter()
-    pts, ids = scenario_points(scenario)
-    forbidden = [r.polygon for r in scenario.regions.forbidden]
-    table = distances.distance_matrix(pts, ids, forbidden, scenario.planner.distance_method)
-    t2 = time.perf_counter()
+    a = assign(scenario, lambda: mtsp_stream(scenario.planner.seed))
+    table, result = a.table, a.result
     if progress:
-        progress.log(f"distances: {len(ids)} points ({table.method}) in {t2 - t1:.1f} s")
-    problem = problem_from_scenario(scenario, table)
-    check_feasibility(problem)
-    # no wall-clock limit: it would make the assignment depend on the machine's speed
-    settings = mtsp.settings_from_scenario(scenario)
-    result = mtsp.solve_mtsp(problem, settings, mtsp_stream(scenario.planner.seed))
-    t3 = time.perf_counter()
-    if progress:
+        progress.log(f"distances: {len(table.ids)} points ({table.method}) in "
+                     f"{a.distances_s:.1f} s")
         progress.log(f"mtsp: cost {result.cost:.0f} after {len(result.generations)} generations "
-                     f"in {t3 - t2:.1f} s: " + "; ".join(
+                     f"in {a.mtsp_s:.1f} s ({a.workload} workload): " + "; ".join(
                          f"{u.uav_id} {'-'.join(u.dr_ids)}" for u in result.uavs))
     return Prepared(options, scenario, table, result,
-                    {"load_s": t1 - t0, "distances_s": t2 - t1, "mtsp_s": t3 - t2}, future)
+                    {"load_s": t1 - t0, "distances_s": a.distances_s, "mtsp_s": a.mtsp_s},
+                    future, a.workload, shares)
+
+
+def configure(scenario, options: RunOptions):
+    """The scenario as the run plans it: ``--budget`` and ``--seed`` applied, shared DRs split.
+
+    Returns ``(scenario, shares)``, ``shares`` mapping each split DR's id to its parts' ids
+    (:func:`planning.assignment.shares.split_large_drs`). Deterministic: a resume configures
+    the file again and gets the same scenario.
+    """
+    from orchestrator.budget import apply_budget
+    from planning.assignment.shares import split_large_drs
+
+    return split_large_drs(apply_budget(scenario, options.budget, options.seed))
 
 
 def _default_run_dir(scenario) -> Path:
@@ -202,6 +206,13 @@ def _create_run_dir(prep: Prepared) -> Path:
     return out
 
 
+def _assignment_rows(prep: Prepared) -> list[dict]:
+    """The ``assignment`` table: the mTSP's rows, with each DR's (or share's) polygon."""
+    polygon = {r.id: np.asarray(r.polygon).tolist() for r in prep.scenario.regions.desired}
+    return [{**row, "dr_polygons": [polygon[k] for k in row["dr_order"]]}
+            for row in prep.mtsp.assignment_rows()]
+
+
 def _write_scenario_copy(run_dir: Path, scenario) -> None:
     import yaml
 
@@ -228,6 +239,8 @@ def _run_info(prep: Prepared, run_dir: Path) -> dict:
         "budget": prep.options.budget,
         "planner": prep.options.planner,
         "settings": sc.to_dict()["planner"],
+        "assignment_workload": prep.workload,
+        "shared_drs": prep.shares,
         "versions": versions(),
         "status": "running",
         "created_utc": utc_now(),
@@ -504,7 +517,8 @@ class _Session:
 
 
 def _run_one_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, sess: _Session,
-                   stream: int, breeder=ga.classical_breeder, problem_refs=None, reuse=None):
+                   stream: int, breeder=ga.classical_breeder, problem_refs=None, reuse=None,
+                   team_aware: bool = False):
     """Start (or load) a stage's islands, run them to the end, pick each UAV's best.
 
     A stage the checkpoint says finished is not run again (its best paths come from there);
@@ -544,15 +558,47 @@ def _run_one_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, sess
     sess.progress and sess.progress.log(
         f"{stage}: {len(uavs)} UAVs x {cfg.islands.per_uav} islands, population "
         f"{params.population}, up to {params.max_generations} generations")
+    team_maps = None
+    if team_aware and len(setups) > 1:
+        def team_maps(stages):
+            return _team_maps(stages, sess.evaluators, task_refs, sess.faults)
+
     stats = run_stage(stage, uavs, cfg.islands, sess.writer, sess.progress, sess.evaluators,
                       checkpoint=sess.checkpoint, faults=sess.faults,
-                      island_cls=sess.island_cls, injector=sess.injector)
+                      island_cls=sess.island_cls, injector=sess.injector, team_maps=team_maps)
     sess.progress and sess.progress.close()
     sess.info["timings"][f"{stage}_s"] = stats["wall_s"]
     sess.info["runtime"][stage] = stats
     best = {u.uav_id: best_of(u) for u in uavs}
     sess.checkpoint.save_done(stage, best, stats)
     return best, task_refs, [u.islands for u in uavs]
+
+
+def _team_maps(uavs: list[UavStage], evaluators, task_refs, faults=None) -> list:
+    """Per UAV: the team map of the other UAVs' best plans now (team-aware, SPEC §11).
+
+    A UAV's best plan is its reference best over its islands' states (:func:`best_of`), or,
+    before its first generation, its first starting path; each is flown once on the
+    evaluators for its DR-cell map, and UAV ``j``'s team map is the cell-wise best of the
+    others'.
+    """
+    import numpy as np
+
+    from orchestrator.recovery import retry_lost
+
+    genomes = [best_of(u)["genome"] if u.states[0].generation >= 0 else u.states[0].genomes[0]
+               for u in uavs]
+
+    def launch(j):
+        handles = evaluators.handles
+        return handles[j % len(handles)].coverage.remote(task_refs[j], genomes[j])
+
+    maps = retry_lost(range(len(uavs)), launch, lambda failed: evaluators.check(faults))
+    out = []
+    for j in range(len(uavs)):
+        others = [maps[i] for i in range(len(uavs)) if i != j]
+        out.append(np.maximum.reduce(others) if others else None)
+    return out
 
 
 def execute(prep: Prepared, progress=None, *, resume: bool = False,
@@ -591,7 +637,7 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
         if not resume:
             _write_scenario_copy(run_dir, scenario)
             writer.write("distances", prep.table.rows(), part="0")
-            writer.write("assignment", prep.mtsp.assignment_rows(), part="0")
+            writer.write("assignment", _assignment_rows(prep), part="0")
             writer.write("mtsp_generations", prep.mtsp.generation_rows(), part="0")
             checkpoint.save_prepared(prep.table, prep.mtsp)
 
@@ -688,7 +734,7 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
                 final_best, final_refs, islands = _run_one_stage(
                     STAGE_FINAL, final_setups, final_params, sess, STREAM_FINAL,
                     breeder=_final_breeder(), problem_refs=[ray.put(p) for p in problems],
-                    reuse=islands)
+                    reuse=islands, team_aware=scenario.planner.final.team_aware)
                 final_flights = _reflown(evaluators, final_refs,
                                          _genomes(final_setups, final_best), faults)
                 stages.append((STAGE_FINAL, uav_tasks, final_flights, final_best))

@@ -118,14 +118,13 @@ def resume_command(args) -> int:
 
 def _prepare(options, checkpoint):
     """:func:`orchestrator.driver.prepare` for a resume: the scenario, the checkpoint's mTSP."""
-    from orchestrator.budget import apply_budget
-    from orchestrator.driver import Prepared
+    from orchestrator.driver import Prepared, configure
     from planning.warmup import start_warm_up
     from scenarios.loader import load_scenario
 
-    scenario = apply_budget(load_scenario(options.scenario), options.budget, options.seed)
+    scenario, shares = configure(load_scenario(options.scenario), options)
     table, mtsp = checkpoint.load_prepared()
-    return Prepared(options, scenario, table, mtsp, {}, start_warm_up())
+    return Prepared(options, scenario, table, mtsp, {}, start_warm_up(), shares=shares)
 
 
 if __name__ == "__main__":  # pragma: no cover

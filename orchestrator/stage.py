@@ -219,12 +219,13 @@ def _launch(u: UavStage, generations: int) -> list:
     return [h.run_epoch.remote(generations) for h in u.islands]
 
 
-def _migrate_and_continue(u: UavStage, islands_cfg, sources: list, generations: int):
-    """After an epoch: migration, the next epoch (unless stopped), the states' refs.
+def _migrate_and_continue(u: UavStage, islands_cfg, sources: list, generations: int,
+                          go: bool = True):
+    """After an epoch: migration, the next epoch (unless stopped, or not ``go``), the states.
 
     The islands' states are asked for between the migration and the next epoch (an actor runs
     a caller's calls in order), so they are the start of the next epoch: what the checkpoint
-    holds.
+    holds. Without ``go`` the next epoch waits for the team maps (:func:`run_stage`).
     """
     import ray
 
@@ -233,7 +234,7 @@ def _migrate_and_continue(u: UavStage, islands_cfg, sources: list, generations: 
         ray.get([h.immigrate.remote(*[out[i] for i in sources[j]])
                  for j, h in enumerate(u.islands)])
     state_refs = [h.get_state.remote() for h in u.islands]
-    return (None if u.stopped else _launch(u, generations)), state_refs
+    return (None if u.stopped or not go else _launch(u, generations)), state_refs
 
 
 def _restore(u: UavStage, island_cls, exc: BaseException, faults) -> None:
@@ -272,10 +273,31 @@ def _recover(u: UavStage, uavs: list[UavStage], evaluators, island_cls, exc, fau
     _restore(u, island_cls, exc, faults)
 
 
+def _share_team(uavs: list[UavStage], team_maps) -> None:
+    """Hand every UAV's islands the team map of the other UAVs' best plans (team-aware)."""
+    import ray
+
+    from workers.evaluator import TaskHandle
+
+    maps = team_maps(uavs)
+    calls = []
+    for u, m in zip(uavs, maps, strict=True):
+        if u.stopped or m is None:
+            continue
+        ref = ray.put(m)
+        calls += [h.set_team.remote(TaskHandle(ref), ref) for h in u.islands]
+    ray.get(calls)
+
+
 def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
               evaluators, *, checkpoint=None, faults=None, island_cls=None,
-              injector=None) -> dict[str, float]:
+              injector=None, team_maps=None) -> dict[str, float]:
     """Epoch loop of one GA stage over every UAV (module docstring); runtime figures.
+
+    ``team_maps(uavs) -> [map or None per UAV]``, if given, makes the stage team-aware
+    (SPEC §11): the UAVs run their epochs in step, and before each epoch every UAV's islands
+    get the team map of the other UAVs' best plans at the end of the previous one, so the
+    result stays a function of the seed alone.
 
     ``evaluators`` is the run's :class:`~orchestrator.recovery.EvaluatorSet`. With
     ``checkpoint`` (:class:`~orchestrator.checkpoint.Checkpoint`) every UAV epoch is
@@ -296,6 +318,9 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
     gens_per_epoch = islands_cfg.migration_interval
     latest: dict[tuple[str, int], dict] = {}
     by_id = {u.uav_id: u for u in uavs}
+    lockstep = team_maps is not None
+    if lockstep:
+        _share_team(uavs, team_maps)
     pending = {u.uav_id: _launch(u, gens_per_epoch) for u in uavs if not u.stopped}
     for u in uavs:
         if injector is not None and u.uav_id in pending:
@@ -319,7 +344,7 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                 u.generation = min(rep.generation for rep in reports)
                 u.stopped = all(rep.stopped for rep in reports)
                 following, state_refs = _migrate_and_continue(u, islands_cfg, sources[uav_id],
-                                                              gens_per_epoch)
+                                                              gens_per_epoch, go=not lockstep)
             except Exception as exc:
                 if not is_fault(exc) or u.retries >= MAX_RETRIES:
                     raise
@@ -359,6 +384,13 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                 pending[uav_id] = following
                 if injector is not None:
                     injector(stage, u, evaluators)
+            if lockstep and not pending:  # every UAV finished the epoch: new maps, next epoch
+                _share_team(uavs, team_maps)
+                for v in uavs:
+                    if not v.stopped:
+                        pending[v.uav_id] = _launch(v, gens_per_epoch)
+                        if injector is not None:
+                            injector(stage, v, evaluators)
             if progress:
                 wall = time.perf_counter() - t0
                 left = sum(v.params.max_generations - max(v.generation, 0)

@@ -98,6 +98,8 @@ TABLES: dict[str, TableSpec] = {
             pa.schema([
                 ("uav_id", _STR), ("dr_order", pa.list_(_STR)), ("path_length_ft", _F64),
                 ("turn_cost", _F64), ("mtsp_generations", _I32),
+                # each DR's (or shared DR part's, "DRk.p") polygon, in dr_order
+                ("dr_polygons", pa.list_(pa.list_(pa.list_(_F64)))),
             ]),
             key=("uav_id",),
         ),

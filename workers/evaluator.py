@@ -58,15 +58,18 @@ class Evaluator:
             task.warm_up(res)
         return time.perf_counter() - t0
 
-    def evaluate(self, task, genomes: np.ndarray) -> Evaluations:
-        """Evaluate ``genomes`` ``(K, G)`` for ``task``.
+    def evaluate(self, task, genomes: np.ndarray, team=None) -> Evaluations:
+        """Evaluate ``genomes`` ``(K, G)`` for ``task`` (on the ``team`` map, if given).
 
         ``busy_s`` is the wall time the batch took in this actor and ``cpu_s`` the CPU time of
         its thread (:func:`time.thread_time`): on a machine where other processes compete for
         the cores the two differ, and their difference is that contention.
         """
         w0, c0 = time.perf_counter(), time.thread_time()
-        ev = task.evaluate(self.resources, np.asarray(genomes))
+        if team is None:
+            ev = task.evaluate(self.resources, np.asarray(genomes))
+        else:
+            ev = task.evaluate(self.resources, np.asarray(genomes), team=team)
         ev.busy_s = time.perf_counter() - w0
         ev.cpu_s = time.thread_time() - c0
         return ev
@@ -74,6 +77,10 @@ class Evaluator:
     def fly(self, task, genome: np.ndarray):
         """Re-fly one genome of ``task`` keeping trajectory and coverage (final tables)."""
         return task.fly(self.resources, np.asarray(genome), keep=True)
+
+    def coverage(self, task, genome: np.ndarray) -> np.ndarray:
+        """The DR-cell map one genome of ``task`` images (a member of a team map)."""
+        return task.fly(self.resources, np.asarray(genome), keep=True).coverage
 
     def survey(self, task):
         """The survey grid of ``task`` (:class:`planning.paths.tasks.SurveyTask`)."""
@@ -146,8 +153,11 @@ class PoolClient:
             raise RuntimeError("every evaluator of the pool died")
         return live
 
-    def evaluate(self, task, genomes: np.ndarray, offset: int = 0) -> Evaluations:
-        """Evaluate ``genomes`` on the pool; results in input order."""
+    def evaluate(self, task, genomes: np.ndarray, offset: int = 0, team=None) -> Evaluations:
+        """Evaluate ``genomes`` on the pool; results in input order.
+
+        ``team`` (a :class:`TaskHandle` of the team map, or the map) goes with every chunk.
+        """
         import ray
         from ray.exceptions import RayActorError
 
@@ -155,8 +165,9 @@ class PoolClient:
         n = len(live)
         slices = _chunks(len(genomes), n * self.chunks_per_evaluator)
         t = _unwrap(task)
+        m = _unwrap(team)
         jobs = [(live[(offset + i) % n], sl) for i, sl in enumerate(slices)]
-        refs = [h.evaluate.remote(t, genomes[sl]) for h, sl in jobs]
+        refs = [h.evaluate.remote(t, genomes[sl], m) for h, sl in jobs]
         parts: list = [None] * len(refs)
         todo = list(range(len(refs)))
         while todo:
@@ -172,7 +183,7 @@ class PoolClient:
                 for k, i in enumerate(again):
                     h = live[(offset + i + k) % len(live)]
                     jobs[i] = (h, jobs[i][1])
-                    refs[i] = h.evaluate.remote(t, genomes[jobs[i][1]])
+                    refs[i] = h.evaluate.remote(t, genomes[jobs[i][1]], m)
             todo = again
         return Evaluations.concat(parts)
 
@@ -188,9 +199,10 @@ class LocalPool:
     def __init__(self, evaluators: list[Evaluator]):
         self.evaluators = list(evaluators)
 
-    def evaluate(self, task, genomes: np.ndarray, offset: int = 0) -> Evaluations:
+    def evaluate(self, task, genomes: np.ndarray, offset: int = 0, team=None) -> Evaluations:
         """Evaluate ``genomes`` in this process, chunked as the Ray pool would."""
         n = len(self.evaluators)
-        parts = [self.evaluators[(offset + i) % n].evaluate(_unwrap(task), genomes[sl])
+        parts = [self.evaluators[(offset + i) % n].evaluate(_unwrap(task), genomes[sl],
+                                                            _unwrap(team))
                  for i, sl in enumerate(_chunks(len(genomes), n))]
         return Evaluations.concat(parts)

@@ -128,9 +128,30 @@ class IslandRunner:
         self._t0 = time.perf_counter()
         self._eval_s = 0.0
         self._eval_cpu_s = 0.0
+        self.team = None
+        self._team_changed = False
+
+    def set_team(self, handle, coverage: np.ndarray) -> None:
+        """Evaluate against the other UAVs' team map from the next epoch on (team-aware).
+
+        ``handle`` (a :class:`workers.evaluator.TaskHandle` of the map's ObjectRef) goes with
+        every batch to the evaluators; ``coverage`` (the map itself, resolved by Ray) is what
+        the operators read (``problem.team_coverage``). The population is evaluated again at
+        the start of the next epoch, under the new map.
+        """
+        import dataclasses
+
+        self.team = handle
+        if hasattr(self.problem, "team_coverage"):
+            self.problem = dataclasses.replace(self.problem, team_coverage=coverage)
+        self._team_changed = True
 
     def _evaluate(self, genomes: np.ndarray) -> ga.Evaluations:
-        ev = self.pool.evaluate(self.task, genomes, offset=self.state.island)
+        if self.team is None:
+            ev = self.pool.evaluate(self.task, genomes, offset=self.state.island)
+        else:
+            ev = self.pool.evaluate(self.task, genomes, offset=self.state.island,
+                                    team=self.team)
         self._eval_s += ev.busy_s
         self._eval_cpu_s += ev.cpu_s
         return ev
@@ -150,6 +171,9 @@ class IslandRunner:
 
         if s.generation < 0:
             keep(ga.evaluate_initial(s, self.model, self._evaluate))
+        elif self._team_changed:  # the objective changed: the population's rows are stale
+            ga.reevaluate(s, self.model, self._evaluate)
+        self._team_changed = False
         for _ in range(n_generations):
             if s.generation >= p.max_generations:
                 break

@@ -26,6 +26,7 @@ __all__ = [
     "MtspGaParams",
     "MtspResult",
     "UavAssignment",
+    "rescored",
     "settings_from_scenario",
     "solve_mtsp",
 ]
@@ -301,6 +302,16 @@ def solve_mtsp(problem: MtspProblem, settings: MtspGaParams | None = None,
             if stale >= settings.same_result_limit:
                 break
     return _result(problem, pop.chromosomes[0], history, time.perf_counter() - t0)
+
+
+def rescored(result: MtspResult, problem: MtspProblem) -> MtspResult:
+    """``result``'s assignment with its lengths, turn costs and cost under ``problem``.
+
+    The assignment is solved on the imaging-workload instance
+    (:func:`planning.assignment.shares.with_service`); its path lengths are reported on the
+    plain distances.
+    """
+    return _result(problem, result.chromosome, list(result.generations), result.wall_s)
 
 
 def _warm_up_kernels(problem: MtspProblem) -> None:

@@ -147,16 +147,17 @@ class Evaluator:
 
     def evaluate_flight(self, task: UavTask, commands, weights: Weights, *,
                         info_dt_s: float = 1.0, keep_trajectory: bool = False,
-                        keep_coverage: bool = False):
+                        keep_coverage: bool = False, base_coverage=None):
         """Fly and evaluate; ``(evaluation, trajectory)``.
 
         Without ``keep_trajectory`` the trajectory is a view of the reused buffer, valid until
-        the next call (what the final stage summarizes per second).
+        the next call (what the final stage summarizes per second). ``base_coverage``: the
+        team map the information adds to (team-aware, :func:`objective_from_trajectory`).
         """
         traj = self.fly(task, commands, copy=keep_trajectory)
         ev = objective_from_trajectory(self.arrays, task, weights, traj, info_dt_s=info_dt_s,
                                        keep_trajectory=keep_trajectory,
-                                       keep_coverage=keep_coverage)
+                                       keep_coverage=keep_coverage, base_coverage=base_coverage)
         return _flag_divergence(ev, traj, self.arrays, weights, task), traj
 
 

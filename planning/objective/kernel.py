@@ -311,7 +311,8 @@ def _trajectory_matrix(trajectory) -> tuple[np.ndarray, np.ndarray, int]:
 def objective_from_trajectory(arrays: ScenarioArrays, task: UavTask, weights: Weights,
                               trajectory, *, info_dt_s: float = 1.0,
                               keep_trajectory: bool = False,
-                              keep_coverage: bool = False) -> Evaluation:
+                              keep_coverage: bool = False,
+                              base_coverage: np.ndarray | None = None) -> Evaluation:
     """Evaluate the objective on an already flown trajectory (no simulation).
 
     Parameters
@@ -331,6 +332,12 @@ def objective_from_trajectory(arrays: ScenarioArrays, task: UavTask, weights: We
         Keep the trajectory and the per-sample region indices in the result.
     keep_coverage : bool
         Keep the ``(M,)`` DR-cell map (team evaluation needs it).
+    base_coverage : numpy.ndarray, optional
+        ``(M,)`` the team map of the other UAVs' plans (team-aware information, SPEC §11): the
+        path's map starts from it, so CI counts only what the path adds to it — a cell another
+        UAV imaged better is worth nothing, one it imaged worse is worth the improvement —
+        and a DR's collected area (the attraction of §3.2, ``dr_collected_ft2``) includes what
+        the team imaged. Visits are the path's own.
 
     Returns
     -------
@@ -353,8 +360,15 @@ def objective_from_trajectory(arrays: ScenarioArrays, task: UavTask, weights: We
     ns = data.shape[0]
     if ns == 0:
         raise ValueError("trajectory has no samples")
-    coverage = np.zeros(arrays.n_dr_cells)
-    counts = np.zeros(arrays.n_dr, dtype=np.int64)
+    if base_coverage is None:
+        coverage = np.zeros(arrays.n_dr_cells)
+        counts = np.zeros(arrays.n_dr, dtype=np.int64)
+    else:
+        coverage = np.array(base_coverage, dtype=np.float64)
+        if coverage.shape != (arrays.n_dr_cells,):
+            raise ValueError("base_coverage must hold one value per DR cell")
+        counts = np.bincount(arrays.dr_cell_region[coverage > 0],
+                             minlength=arrays.n_dr).astype(np.int64)
     visited = np.zeros(arrays.n_dr, dtype=np.bool_)
     inside_s = np.zeros(arrays.n_dr)
     dr_info = np.zeros(arrays.n_dr)
@@ -372,6 +386,10 @@ def objective_from_trajectory(arrays: ScenarioArrays, task: UavTask, weights: We
         order, fe, fn, fa, arrays.force_scale, REPEL_RANGE, arrays.weight_lbf,
         arrays.propulsive_efficiency, G_FPS2, coverage, counts, visited, inside_s, dr_info, out,
     )
+    if base_coverage is not None:  # CI = what the path adds to the team's map
+        base_info = np.bincount(arrays.dr_cell_region, weights=base_coverage,
+                                minlength=arrays.n_dr) * arrays.cell_area_ft2
+        dr_info = np.maximum(dr_info - base_info, 0.0)
     if out[_O_MAX_DT] > 1.0 + 1e-9:
         raise ValueError(f"trajectory samples {out[_O_MAX_DT]:.3g} s apart; the objective needs "
                          "at least one sample per second (SPEC §4)")

@@ -467,6 +467,22 @@ def evaluate_initial(state: IslandState, model: FitnessModel,
     return generation_record(state, model)
 
 
+def reevaluate(state: IslandState, model: FitnessModel,
+               evaluate: Callable[[np.ndarray], Evaluations]) -> None:
+    """Evaluate the population again: the objective changed under it (a new team map).
+
+    The population is re-sorted and SameResult's reference restarts from the new best (its
+    counter is kept: a new team map is not an improvement of the path).
+    """
+    ev = evaluate(state.genomes)
+    state.evaluations += len(state.genomes)
+    state.components = np.asarray(ev.components, dtype=np.float64)
+    state.summaries = ev.summaries
+    _rescore(state, model)
+    state.best_fitness = float(state.fitness[0])
+    state.best_feasible = _top_feasible(state, model)
+
+
 def survivors(state: IslandState, params: GaParams, model: FitnessModel) -> np.ndarray:
     """Indices of the individuals kept unchanged in the next generation (elitism).
 

@@ -139,13 +139,18 @@ class FinalPathTask:
                                             self.weights, keep_trajectory=keep,
                                             keep_coverage=keep)
 
-    def evaluate(self, resources: EvalResources, genomes: np.ndarray) -> Evaluations:
-        """Components rows and flight summaries of ``genomes``."""
+    def evaluate(self, resources: EvalResources, genomes: np.ndarray,
+                 team: np.ndarray | None = None) -> Evaluations:
+        """Components rows and flight summaries of ``genomes``.
+
+        ``team``: the other UAVs' team map; the rows' information is then what each path adds
+        to it (team-aware, SPEC §11), and so is the summaries' collected share per DR.
+        """
         order = self.uav_task.dr_order
         rows, summaries = [], []
         for g in genomes:
             ev, traj = resources.objective.evaluate_flight(
-                self.uav_task, self.commands(resources, g), self.weights)
+                self.uav_task, self.commands(resources, g), self.weights, base_coverage=team)
             rows.append(evaluation_row(ev, order))
             summaries.append(summarize(ev, traj, resources.arrays,
                                        resources.objective.sample_dt_s))

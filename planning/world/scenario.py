@@ -605,7 +605,9 @@ class FinalSettings:
     fly_fast, descend_imaged; beyond the paper, SPEC §11). Classical crossover and mutation
     are always in the operation list (§5.5.7 line 10); their names may be listed too. An
     empty list means classical operators only. Names are checked against the operator table
-    when the scenario is loaded (:mod:`scenarios.validate`).
+    when the scenario is loaded (:mod:`scenarios.validate`). ``team_aware`` (beyond the
+    paper, SPEC §11): each UAV's information counts only what it adds to the team map of the
+    other UAVs' best plans, refreshed every epoch (the UAVs' epochs then run in step).
 
     Raises
     ------
@@ -619,6 +621,7 @@ class FinalSettings:
     max_generations: int = 200
     same_result_limit: int = 20
     operator_repeats: int = 3
+    team_aware: bool = True
     operators: tuple[str, ...] = (
         "PFFR",
         "CALT",

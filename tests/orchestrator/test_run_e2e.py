@@ -65,14 +65,25 @@ def test_generations_have_no_gaps(run2):
     assert g.immigrants.max() == 2  # ring migration of two migrants
 
 
-def test_elitism_never_lowers_best_under_fixed_weights(run2):
+def _same_objective(stage: str, generations: np.ndarray, interval: int) -> np.ndarray:
+    """Whether each generation after the first was scored on the same objective as the one
+    before it: the team-aware final stage gets a new team map at every epoch (SPEC §11) and
+    evaluates its population again, so its best may fall across an epoch boundary."""
+    if stage != "final":
+        return np.ones(len(generations) - 1, dtype=bool)
+    return (generations[1:] - 1) % interval != 0
+
+
+def test_elitism_never_lowers_best_under_fixed_weights(run2, small_scenario):
     # the final stage ranks feasible paths first: its best may lose fitness once, when it
     # becomes feasible (then best_feasible, which is the best's own feasibility there, rises)
+    interval = results.read_run_json(run2)["settings"]["islands"]["migration_interval"]
     g = results.load(run2, "generations")
     wcols = [c for c in g.columns if c.startswith("w_")]
     for (stage, _, _), grp in g.groupby(["stage", "uav_id", "island"]):
         grp = grp.sort_values("generation")
         same_w = (grp[wcols].diff().abs().sum(axis=1) == 0).to_numpy()[1:]
+        same_w = same_w & _same_objective(stage, grp.generation.to_numpy(), interval)
         feasible = grp.best_feasible.to_numpy() if stage == "final" else np.zeros(len(grp))
         keys = list(zip(feasible, grp.best_fitness, strict=True))
         assert all(b >= a for (a, b), same in zip(itertools.pairwise(keys), same_w,
@@ -80,10 +91,14 @@ def test_elitism_never_lowers_best_under_fixed_weights(run2):
 
 
 def test_reference_best_never_gets_worse(run2):
+    interval = results.read_run_json(run2)["settings"]["islands"]["migration_interval"]
     g = results.load(run2, "generations")
-    for _, grp in g.groupby(["stage", "uav_id", "island"]):
+    for (stage, _, _), grp in g.groupby(["stage", "uav_id", "island"]):
+        grp = grp.sort_values("generation")
+        same = _same_objective(stage, grp.generation.to_numpy(), interval)
         keys = list(zip(grp.best_feasible, grp.best_fitness_ref, strict=True))
-        assert all(b >= a for a, b in itertools.pairwise(keys)), keys
+        assert all(b >= a for (a, b), ok in zip(itertools.pairwise(keys), same, strict=True)
+                   if ok), keys
 
 
 def test_best_elite_reflown_gives_recorded_components(run2, small_scenario):

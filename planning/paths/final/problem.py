@@ -27,7 +27,8 @@ from planning.paths.final.summary import KIND_DR, FlightSummary
 from planning.world.arrays import ScenarioArrays
 from planning.world.terrain import Terrain
 
-__all__ = ["CRITICAL_MARGIN_FT", "FinalProblem", "build_problem", "clearance_margin_ft"]
+__all__ = ["CRITICAL_MARGIN_FT", "FinalProblem", "build_problem", "clearance_margin_ft",
+           "principal_frame"]
 
 #: ATES's critical level: this far above the minimum AGL (§5.5.5).
 CRITICAL_MARGIN_FT = 150.0
@@ -76,6 +77,12 @@ class FinalProblem:
         for a UAV on its own.
     dr_cells : tuple of numpy.ndarray
         ``dr_cells[k]`` the ``(C_k, 2)`` cell centres (east, north) of DR ``k`` (derived).
+    dr_cell_ids : tuple of numpy.ndarray
+        ``dr_cell_ids[k]`` the ``(C_k,)`` indices of those cells in the compact DR-cell map
+        (derived).
+    dr_frames : tuple of tuple
+        ``dr_frames[k]`` the centre and principal axes of DR ``k``'s cells (derived; RIDR's
+        lanes run along the first axis).
     """
 
     layout: FinalLayout
@@ -94,12 +101,19 @@ class FinalProblem:
     information: tuple[str, ...] = ()
     team_coverage: np.ndarray | None = field(default=None, repr=False)
     dr_cells: tuple[np.ndarray, ...] = field(default=(), repr=False)
+    dr_cell_ids: tuple[np.ndarray, ...] = field(default=(), repr=False)
+    dr_frames: tuple = field(default=(), repr=False)
     terrain: Terrain = field(init=False, repr=False)
 
     def __post_init__(self):
         object.__setattr__(self, "terrain", Terrain(self.arrays.heights_ft, self.arrays.cell_ft))
         if not self.dr_cells:
-            object.__setattr__(self, "dr_cells", _dr_cells(self.arrays))
+            cells, ids = _dr_cells(self.arrays)
+            object.__setattr__(self, "dr_cells", cells)
+            object.__setattr__(self, "dr_cell_ids", ids)
+        if not self.dr_frames:
+            object.__setattr__(self, "dr_frames", tuple(principal_frame(c)
+                                                        for c in self.dr_cells))
 
     def __getstate__(self):
         state = self.__dict__.copy()
@@ -137,13 +151,22 @@ class FinalProblem:
         return self.turn.turn_radius_ft(self.cruise_fps if speed_fps is None else speed_fps)
 
 
-def _dr_cells(arrays: ScenarioArrays) -> tuple[np.ndarray, ...]:
-    """Cell centres of every DR, ``(C_k, 2)`` each."""
-    cells = []
+def _dr_cells(arrays: ScenarioArrays) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """Cell centres ``(C_k, 2)`` of every DR and their compact DR-cell map indices."""
+    cells, ids = [], []
     for k in range(arrays.n_dr):
         ii, jj = np.nonzero(arrays.dr_labels == k)
         cells.append(np.stack([(jj + 0.5) * arrays.cell_ft, (ii + 0.5) * arrays.cell_ft], axis=1))
-    return tuple(cells)
+        ids.append(arrays.dr_cell_index[ii, jj].astype(np.int64))
+    return tuple(cells), tuple(ids)
+
+
+def principal_frame(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centre and rotation (rows: long axis, short axis) of a set of points."""
+    centre = cells.mean(axis=0)
+    cov = np.cov((cells - centre).T) if len(cells) > 2 else np.eye(2)
+    _vals, vecs = np.linalg.eigh(cov)
+    return centre, vecs[:, ::-1].T  # long axis first
 
 
 def _schedule(summary: FlightSummary, arrays: ScenarioArrays, order) -> np.ndarray:

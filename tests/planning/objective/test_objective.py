@@ -492,3 +492,40 @@ def test_a_diverged_simulation_is_an_infeasible_crash_with_its_reason(tiny):
     assert crash_counts(rows) == {"crashed_terrain": 0, "diverged": 1}
     feasible, _ = reference_scores(rows, w, tk.tolerances, tk.min_agl_ft)
     assert not feasible[0]
+
+
+# --------------------------------------------------------------------------- team-aware
+
+def _strip(alt, north=1500.0):
+    """A straight pass east over the DR (rows 50-100 = north 1000-2000 ft) at one altitude."""
+    t = np.arange(0.0, 41.0)
+    return traj(t, 500.0 + 75.0 * t, np.full_like(t, north), alt, heading=math.pi / 2,
+                airspeed=75.0)
+
+
+def test_team_aware_info_gives_zero_for_cells_another_uav_imaged_better():
+    arrays = make_arrays()
+    w = weights(arrays)
+    t = task(mission=40.0)
+    area = arrays.cell_area_ft2
+    first = objective_from_trajectory(arrays, t, w, _strip(400.0), keep_coverage=True)
+    # the same strip at the same height again: every cell imaged as well already, worth 0
+    again = objective_from_trajectory(arrays, t, w, _strip(400.0), base_coverage=first.coverage)
+    assert again.components.info == pytest.approx(0.0, abs=1e-9)
+    assert again.dr_visited[0]  # visits are the UAV's own
+    assert again.over_new_dr_s == 0.0  # no second over cells it could still improve
+    # higher: a wider swath at a worse value; only the cells the first did not image better
+    high = objective_from_trajectory(arrays, t, w, _strip(800.0), keep_coverage=True)
+    aware = objective_from_trajectory(arrays, t, w, _strip(800.0), base_coverage=first.coverage)
+    better_first = first.coverage >= high.coverage
+    assert better_first.sum() > 0
+    want = np.maximum(high.coverage - first.coverage, 0.0).sum() * area
+    assert aware.components.info == pytest.approx(want, rel=1e-9)
+    assert np.maximum(high.coverage - first.coverage, 0.0)[better_first].sum() == 0.0
+    assert 0 < aware.components.info < high.components.info
+    # lower: the same strip is worth the improvement, cell by cell
+    low = objective_from_trajectory(arrays, t, w, _strip(300.0), keep_coverage=True)
+    gain = objective_from_trajectory(arrays, t, w, _strip(300.0), base_coverage=first.coverage)
+    want = (np.maximum(first.coverage, low.coverage) - first.coverage).sum() * area
+    assert gain.components.info == pytest.approx(want, rel=1e-9)
+    assert 0 < gain.components.info < low.components.info

@@ -122,6 +122,8 @@ def _turn_away(genome, summary, problem, t_a, t_b) -> np.ndarray | None:
 
 # --------------------------------------------------------------------------- CALT
 
+_GAIN_SAMPLES = 150  # footprints an altitude estimate takes at most
+
 
 def altitude_gain(summary: FlightSummary, problem: FinalProblem, dr: int, t0: int, t1: int,
                   offsets_ft=_DR_OFFSETS_FT) -> tuple[np.ndarray, np.ndarray]:
@@ -141,7 +143,8 @@ def altitude_gain(summary: FlightSummary, problem: FinalProblem, dr: int, t0: in
     offsets = np.asarray(offsets_ft, dtype=np.float64)
     if t1 < t0:
         return offsets, np.zeros(len(offsets))
-    window = slice(t0, t1 + 1)
+    # at most _GAIN_SAMPLES footprints: the estimate compares offsets, its cost stays small
+    window = slice(t0, t1 + 1, max(1, (t1 - t0 + 1) // _GAIN_SAMPLES))
     e, n = summary.east[window], summary.north[window]
     agl, course = summary.agl[window].astype(np.float64), summary.course[window]
     mine = arr.dr_cell_region == dr

@@ -21,10 +21,11 @@ import itertools
 
 import numpy as np
 
+from planning.objective.information import collect_information
 from planning.paths.final.chromosome import repair
 from planning.paths.final.kinematics import steer
 from planning.paths.final.operators.common import unchanged
-from planning.paths.final.problem import FinalProblem
+from planning.paths.final.problem import FinalProblem, principal_frame
 from planning.paths.final.registry import register
 from planning.paths.final.splice import splice
 from planning.paths.final.summary import KIND_DR, FlightSummary
@@ -38,23 +39,17 @@ _PHASES = (0.5, 0.25, 0.75)  # offsets of the later passes, in lane spacings
 _LATE_S = 6  # a sweep may rejoin the parent this many seconds early or late
 
 
-def _principal_frame(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Centre and rotation (rows: long axis, short axis) of a set of points."""
-    centre = cells.mean(axis=0)
-    cov = np.cov((cells - centre).T) if len(cells) > 2 else np.eye(2)
-    _vals, vecs = np.linalg.eigh(cov)
-    return centre, vecs[:, ::-1].T  # long axis first
-
-
-def lanes(cells: np.ndarray, spacing_ft: float, start, phase: float = 0.0) -> np.ndarray:
+def lanes(cells: np.ndarray, spacing_ft: float, start, phase: float = 0.0,
+          frame=None) -> np.ndarray:
     """Lane end points over ``cells`` ``(C, 2)``: ``(2 L, 2)``, flown in order.
 
     Lanes run along the cells' long axis, ``spacing_ft`` apart across it; each spans the
     cells within half a spacing of its centre line; they alternate direction, beginning at the
     end nearest ``start``. ``phase`` shifts the lanes across by that fraction of the spacing
-    (a second pass at ``phase=0.5`` flies between the first pass's lanes).
+    (a second pass at ``phase=0.5`` flies between the first pass's lanes). ``frame`` is the
+    cells' principal frame if known (:func:`~planning.paths.final.problem.principal_frame`).
     """
-    centre, rot = _principal_frame(cells)
+    centre, rot = principal_frame(cells) if frame is None else frame
     local = (cells - centre) @ rot.T  # (along, across)
     lo, hi = local[:, 1].min(), local[:, 1].max()
     count = max(1, int(np.ceil((hi - lo) / spacing_ft)))
@@ -77,29 +72,18 @@ def lanes(cells: np.ndarray, spacing_ft: float, start, phase: float = 0.0) -> np
     return np.asarray(pts) @ rot + centre
 
 
-def _covered(problem: FinalProblem, cells: np.ndarray, east, north, course, agl) -> np.ndarray:
-    """Which ``cells`` the outer footprint of samples ``(east, north, course, agl)`` reaches."""
-    e = np.asarray(east, dtype=np.float64)
-    n = np.asarray(north, dtype=np.float64)
-    s, c = np.sin(course), np.cos(course)
-    reach = np.maximum(np.asarray(agl, dtype=np.float64), 0.0) * problem.arrays.tan_half[2]
-    out = np.zeros(len(cells), dtype=bool)
-    if len(e) == 0:
-        return out
-    for k in range(0, len(cells), 4096):
-        dx = cells[k:k + 4096, 0:1] - e
-        dy = cells[k:k + 4096, 1:2] - n
-        cheb = np.maximum(np.abs(dx * s + dy * c), np.abs(dx * c - dy * s))
-        out[k:k + 4096] = (cheb <= reach).any(axis=1)
-    return out
-
-
-def _uncovered(summary: FlightSummary, problem: FinalProblem, cells: np.ndarray, t0: int,
+def _uncovered(summary: FlightSummary, problem: FinalProblem, k: int, t0: int,
                t1: int) -> np.ndarray:
-    """Which ``cells`` none of the parent's footprints over ``[t0, t1]`` reached."""
+    """Which cells of DR ``k`` none of the parent's footprints over ``[t0, t1]`` reached.
+
+    The objective's footprint kernel (:func:`planning.objective.information.
+    collect_information`) on the per-second samples: a cell is reached when its centre lies
+    in a footprint's outer square. Its cost grows with the footprints, not the DR's cells.
+    """
     sl = slice(t0, t1 + 1)
-    return ~_covered(problem, cells, summary.east[sl], summary.north[sl], summary.course[sl],
-                     summary.agl[sl])
+    cov, _counts = collect_information(problem.arrays, summary.east[sl], summary.north[sl],
+                                       np.maximum(summary.agl[sl], 0.0), summary.course[sl])
+    return cov[problem.dr_cell_ids[k]] <= 0.0
 
 
 @register("RIDR")
@@ -133,18 +117,19 @@ def ridr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
     radius = problem.turn_radius_ft(speed)
     spacing = float(np.clip(1.1 * arr.dr_areas_ft2[k] / max(budget, 1.0), inner, outer))
     spacing = max(spacing, _MIN_SPACING_TURNS * 2 * radius)  # U-turns the aircraft can fly
+    frame = problem.dr_frames[k]
     if arr.dr_areas_ft2[k] / outer > budget:  # cannot cover it all: sweep what was missed
-        missed = _uncovered(summary, problem, cells, max(0, t0 - 10),
-                            min(len(summary) - 1, t1 + 10))
+        missed = _uncovered(summary, problem, k, max(0, t0 - 10), min(len(summary) - 1, t1 + 10))
         if missed.sum() < 3:
             return unchanged(genome)
         cells = cells[missed]
+        frame = principal_frame(cells)
     start = summary.position(t0)
-    via = lanes(cells, spacing, start)
+    via = lanes(cells, spacing, start, frame=frame)
     for phase in _PHASES:  # more passes between the lanes, while there is time for them
         if len(_fitting(problem, summary, t0, t1, via)) < len(via):
             break
-        via = np.vstack([via, lanes(cells, spacing, via[-1], phase=phase)])
+        via = np.vstack([via, lanes(cells, spacing, via[-1], phase=phase, frame=frame)])
     via = _fitting(problem, summary, t0, t1, via)
     det = problem.detours
     while len(via) >= 2 and not (det.free(start, via[:1])[0] and all(
