@@ -401,7 +401,7 @@ def _final_setups(scenario, arrays, seed_setups: list[UavSetup], seed_best: dict
                                 survey_settings=scenario.planner.survey)
         setups.append(UavSetup(s.uav_id, ftask, problem, model, weights0,
                                _population(g0, layout, cfg.population, others),
-                               s.n_assigned))
+                               s.n_assigned, s.references))
         problems.append(problem)
     return setups, problems
 
@@ -711,6 +711,9 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
                     f"{p.uav_id} info {p.row[0]:.0f} ({p.airspeed_fps:.0f} ft/s, "
                     f"{p.agl_ft:.0f} ft AGL, lanes {sum(p.lanes_kept)}/{sum(p.lanes_total)})"
                     for p in surveys))
+            refs = {p.uav_id: {"survey_info": float(p.row[0]), "info_bound": b}
+                    for p, b in zip(surveys, bounds[0], strict=True)}
+            seed_setups = [replace(st, references=refs[st.uav_id]) for st in seed_setups]
             if prep.options.planner == "survey":
                 gens, elites = survey_ga_rows(surveys, picks, weights0,
                                               info["timings"]["survey_s"])

@@ -100,7 +100,9 @@ class Progress:
     def summary(self, stage: str, rows: list[dict]) -> None:
         """One line per UAV (and the team) of a stage's ``summary`` rows."""
         for r in rows:
-            self.log(f"{stage} {r['uav_id']}: info {r['info']:.0f}, DRs visited "
+            bound = (f" of a bound {r['info_bound']:.0f} ({r['info'] / r['info_bound']:.0%})"
+                     if r.get("info_bound") else "")
+            self.log(f"{stage} {r['uav_id']}: info {r['info']:.0f}{bound}, DRs visited "
                      f"{r['dr_visited']}/{r['dr_assigned']}, {r['forbidden_s']:.1f} s in FRs, "
                      f"{r['outside_roi_s']:.1f} s outside the ROI, final error "
                      f"{r['final_error_ft']:.0f} ft (altitude {r['final_alt_error_ft']:.0f} ft), "
@@ -114,6 +116,16 @@ class Progress:
             self._line = False
 
 
+def _against(r: dict, short: bool) -> str:
+    """The information's references: the survey grid's and the bound (SPEC §11)."""
+    parts = []
+    if "survey_info" in r:
+        parts.append(f"{'sv' if short else 'survey'} {r['survey_info']:.0f}")
+    if "info_bound" in r:
+        parts.append(f"{'bd' if short else 'bound'} {r['info_bound']:.0f}")
+    return f" ({', '.join(parts)})" if parts else ""
+
+
 def _best_text(r: dict, short: bool) -> str:
     """The reference best of an island (or UAV) as text."""
     ok = "feasible" if r["best_feasible"] else "infeasible"
@@ -121,9 +133,9 @@ def _best_text(r: dict, short: bool) -> str:
         return f"ref {r['best_fitness_ref']:.5g} {ok}"
     if short:
         return (f"{r['best_fitness_ref']:.4g}{'' if r['best_feasible'] else '*'} info "
-                f"{r['info']:.0f} FR {r['forbidden_s']:.0f}s end {r['final_error_ft']:.0f}ft "
-                f"DR {r['dr_visited']}/{r['dr_assigned']}")
-    return (f"ref {r['best_fitness_ref']:.6g} {ok}: info {r['info']:.0f}, "
+                f"{r['info']:.0f}{_against(r, True)} FR {r['forbidden_s']:.0f}s end "
+                f"{r['final_error_ft']:.0f}ft DR {r['dr_visited']}/{r['dr_assigned']}")
+    return (f"ref {r['best_fitness_ref']:.6g} {ok}: info {r['info']:.0f}{_against(r, False)}, "
             f"{r['forbidden_s']:.1f} s in FRs, end {r['final_error_ft']:.0f} ft, DRs "
             f"{r['dr_visited']}/{r['dr_assigned']}")
 

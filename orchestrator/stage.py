@@ -52,6 +52,9 @@ class UavSetup:
         ``population(rng) -> (P, G)`` initial genomes of one island, from its own stream.
     n_assigned : int
         DRs assigned to the UAV (the progress lines count visits against it).
+    references : dict
+        What the progress lines show the information against: ``survey_info`` (the UAV's
+        survey grid) and ``info_bound`` (SPEC §11), where known.
     """
 
     uav_id: str
@@ -61,6 +64,7 @@ class UavSetup:
     weights0: Any
     population: Callable[[np.random.Generator], np.ndarray]
     n_assigned: int
+    references: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -211,6 +215,7 @@ def _progress_row(u: UavStage, rep) -> dict:
                    final_error_ft=float(c[ROW["final_horizontal_ft"]]),
                    dr_visited=int(np.sum(c[len(ROW_COLUMNS):] > 0.5)),
                    dr_assigned=u.setup.n_assigned)
+    row.update(u.setup.references)
     return row
 
 

@@ -98,8 +98,11 @@ BENCH_JSON = "bench.json"
 #: Plan-quality columns of the ``summary`` table reported per UAV and stage.
 QUALITY: tuple[str, ...] = (
     "forbidden_s", "outside_roi_s", "final_error_ft", "final_alt_error_ft", "dr_visited",
-    "dr_assigned", "min_agl_ft", "info", "fitness_ref",
+    "dr_assigned", "min_agl_ft", "info", "fitness_ref", "info_bound", "over_dr_s",
+    "over_new_dr_s", "mission_time_s",
 )
+#: The stages a run's ``summary`` holds, in run order.
+STAGES: tuple[str, ...] = ("seed", "survey", "final")
 
 #: Tolerances of a good plan (SPEC §7): upper limits of ``summary`` columns. Besides these,
 #: every assigned DR visited and no clearance violation (min AGL >= ``aircraft.min_agl_ft``).
@@ -111,6 +114,8 @@ TOLERANCES: dict[str, float] = {
 }
 
 INFO_RATIO_TARGET = 1.10
+#: Final team info over the survey grid's (SPEC §11): never below it; these at the budgets.
+SURVEY_RATIO_TARGETS = {"quick": 1.10, "standard": 1.30}
 S1_QUICK_TARGET_S = 300.0
 _DEFAULT_MIN_AGL_FT = 300.0  # the scenario default (README, aircraft.min_agl_ft)
 
@@ -490,21 +495,35 @@ def read_run(run_dir) -> dict:
     entry["evaluations"] = {st: (runtime.get(st) or {}).get("evaluations")
                             for st in ("seed", "final")}
     entry["final_settings"] = _settings_final(info)
-    entry.update(uavs={}, team={"seed": None, "final": None}, info_ratio=None)
+    entry.update(uavs={}, team={st: None for st in STAGES}, info_ratio=None,
+                 survey_ratio=None, bound_share=None, over_dr_share=None, survey_passed_s=None)
     if entry["status"] != "done":
         entry.update(meets_tolerances=False, failures=[
             {"uav": None, "tolerance": "run", "value": entry["status"], "limit": "done"}])
         return _plain(entry)
     summary = results.load(run_dir, "summary")
-    stages = {st: _stage_figures(summary, st) for st in ("seed", "final")}
+    stages = {st: _stage_figures(summary, st) for st in STAGES}
     for st, figures in stages.items():
         team = figures.pop("team", None)
-        entry["team"][st] = team and {"info": team["info"], "fitness_ref": team["fitness_ref"]}
+        entry["team"][st] = team and {k: team[k] for k in (
+            "info", "fitness_ref", "info_bound", "over_dr_s", "over_new_dr_s")}
         for uav, fig in figures.items():
             entry["uavs"].setdefault(uav, {})[st] = fig
-    seed_team, final_team = entry["team"]["seed"], entry["team"]["final"]
+    seed_team, survey_team, final_team = (entry["team"][st] for st in STAGES)
     if seed_team and final_team and seed_team["info"] > 0:
         entry["info_ratio"] = final_team["info"] / seed_team["info"]
+    plan = final_team or survey_team
+    if survey_team and final_team and survey_team["info"] > 0:
+        entry["survey_ratio"] = final_team["info"] / survey_team["info"]
+    if plan and plan["info_bound"]:
+        entry["bound_share"] = plan["info"] / plan["info_bound"]
+    missions = sum(fig["final" if final_team else "survey"]["mission_time_s"]
+                   for fig in entry["uavs"].values() if ("final" if final_team else "survey")
+                   in fig)
+    if plan and missions > 0:
+        entry["over_dr_share"] = plan["over_dr_s"] / missions
+    if final_team and (run_dir / "tables" / "generations").is_dir():
+        entry["survey_passed_s"] = _passed_start_s(results.load(run_dir, "generations"))
     min_agl = _min_agl(run_dir)
     failures = [{"uav": uav, **f} for uav, fig in entry["uavs"].items() if "final" in fig
                 for f in uav_failures(fig["final"], min_agl)]
@@ -513,6 +532,31 @@ def read_run(run_dir) -> dict:
                          "limit": None})
     entry.update(meets_tolerances=not failures, failures=failures)
     return _plain(entry)
+
+
+def _passed_start_s(gens) -> float | None:
+    """Final-stage seconds until every UAV's reference best beat its generation-0 best.
+
+    The final stage starts from the better of the seed path and the survey grid (both are in
+    its initial population), so this is when the GA's plan first passed the survey's on every
+    UAV; ``None`` if some UAV never improved on its start. Reference bests are compared as
+    the reference rule ranks them (feasible first, then ``best_fitness_ref``).
+    """
+    g = gens[gens["stage"] == "final"]
+    if g.empty:
+        return None
+    times = []
+    for _uav, grp in g.groupby("uav_id"):
+        by_gen = grp.groupby("generation").agg(
+            feasible=("best_feasible", "max"), ref=("best_fitness_ref", "max"),
+            wall=("wall_s", "max")).sort_index()
+        start = (bool(by_gen["feasible"].iloc[0]), float(by_gen["ref"].iloc[0]))
+        later = [w for f, r, w in zip(by_gen["feasible"], by_gen["ref"], by_gen["wall"],
+                                      strict=True) if (bool(f), float(r)) > start]
+        if not later:
+            return None
+        times.append(float(later[0]))
+    return max(times)
 
 
 def _sort_key(entry: Mapping):
@@ -541,7 +585,9 @@ def targets(entries: Sequence[Mapping]) -> dict:
     Returns
     -------
     dict
-        ``tolerances``, ``info_ratio_standard``, ``paper_s1_quick_wall``.
+        ``final_over_survey`` (the final plan's team info over the survey grid's: never below
+        1, and :data:`SURVEY_RATIO_TARGETS` per budget), ``tolerances``,
+        ``info_ratio_standard``, ``paper_s1_quick_wall``.
     """
     prop = [e for e in entries if e["variant"] == "proposed"]
     met = sum(bool(e["meets_tolerances"]) for e in prop)
@@ -549,7 +595,21 @@ def targets(entries: Sequence[Mapping]) -> dict:
     s1 = [e["wall_s"] for e in prop if e["scenario"] == "paper-s1" and e["budget"] == "quick"]
     known = [r for r in std if r is not None]
     walls = [w for w in s1 if w is not None]
+    ratios = [e.get("survey_ratio") for e in prop]
+    known_ratios = [r for r in ratios if r is not None]
+    survey = {"never_below": {"runs": len(ratios), "min": min(known_ratios) if known_ratios
+                              else None, "target": 1.0,
+                              "ok": (len(known_ratios) == len(ratios)
+                                     and all(r >= 1.0 for r in known_ratios)) if ratios
+                              else None}}
+    for budget, target in SURVEY_RATIO_TARGETS.items():
+        rs = [e.get("survey_ratio") for e in prop if e["budget"] == budget]
+        ks = [r for r in rs if r is not None]
+        survey[budget] = {"runs": len(rs), "min": min(ks) if ks else None, "target": target,
+                          "ok": (len(ks) == len(rs) and all(r >= target for r in ks))
+                          if rs else None}
     return {
+        "final_over_survey": survey,
         "tolerances": {"runs": len(prop), "met": met,
                        "fraction": met / len(prop) if prop else None, "target": 1.0,
                        "ok": met == len(prop) if prop else None},
@@ -700,6 +760,17 @@ def _run_rows(e: Mapping) -> list[str]:
     return rows
 
 
+def _team_row(e: Mapping) -> str:
+    """One run's team figures: info by stage, the ratios, the share over DRs, the times."""
+    info = " / ".join(_num((e["team"].get(st) or {}).get("info"), 0) for st in STAGES)
+    share = e.get("over_dr_share")
+    return (f"| {e['scenario']} | {e['budget']} | {e['seed']} | {e['variant']} | {info} | "
+            f"{_num(e.get('survey_ratio'), 2)} | {_num(e.get('bound_share'), 2)} | "
+            f"{'–' if share is None else f'{share:.0%}'} | "
+            f"{'yes' if e['meets_tolerances'] else 'no'} | {_num(e['wall_s'], 0)} | "
+            f"{_num(e.get('survey_passed_s'), 0)} |")
+
+
 def _ablation_rows(ab: Mapping) -> list[str]:
     """The ablation table and its two sentences."""
     lines = ["| scenario | seed | evaluations proposed / classical | fitness_ref proposed | "
@@ -731,10 +802,16 @@ def markdown(report: Mapping) -> str:
         and info whole; wall time on a run's first row) and a ``team`` row (team info, its
         ratio, whether the whole plan meets the tolerances), then the ablation table if any.
     """
-    lines = ["| scenario | budget | seed | variant | UAV | s in FRs | s outside ROI | "
-             "final error horiz. / alt. (ft) | DRs visited/assigned | min AGL (ft) | info | "
-             "tolerances (final) | wall (s) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| scenario | budget | seed | variant | team info: seed / survey / final | "
+             "final ÷ survey | info ÷ bound | over DRs (share of mission) | every UAV within "
+             "tolerances | wall (s) | final stage s until it beat its start |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for e in report["runs"]:
+        lines.append(_team_row(e))
+    lines += ["", "| scenario | budget | seed | variant | UAV | s in FRs | s outside ROI | "
+              "final error horiz. / alt. (ft) | DRs visited/assigned | min AGL (ft) | info | "
+              "tolerances (final) | wall (s) |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for e in report["runs"]:
         lines += _run_rows(e)
     lines += ["", "Each figure: seed path → final plan."]

@@ -47,12 +47,15 @@ class Part:
 
 PARTS: tuple[Part, ...] = (
     Part("summary", "Summary per UAV and team",
-         "From the `summary` table. Red cells fail a tolerance of a good plan (0 s in FRs and "
+         "From the `summary` table: stages seed, survey (the survey grid, SPEC §11) and "
+         "final; info bound = the most the UAV could image in its time (SPEC §11). Red cells "
+         "fail a tolerance of a good plan (0 s in FRs and "
          "outside the ROI, final error ≤ 200 ft horizontally and ≤ 100 ft in altitude, every "
          "assigned DR visited, never below the minimum AGL); hover for the reason.",
          "tables:summary_table_html", "table"),
     Part("changes", "What the final stage changed",
-         "Final minus seed per UAV and team; green is better, red worse.",
+         "Final minus seed, and final minus the survey grid (what an operator would fly "
+         "without the planner, SPEC §11), per UAV and team; green is better, red worse.",
          "tables:change_table_html", "table"),
     Part("map2d", "Plan map",
          "The plan of every UAV over the terrain (hillshade): DRs blue, FRs red, start ▲, "

@@ -31,7 +31,7 @@ __all__ = [
 ]
 
 #: Stages in the order a run produces them.
-STAGE_ORDER: tuple[str, ...] = ("seed", "final")
+STAGE_ORDER: tuple[str, ...] = ("seed", "survey", "final")
 
 #: UAV colours: no blue or red (the DRs and FRs), readable on grey terrain.
 _PALETTE: tuple[str, ...] = (
@@ -55,7 +55,7 @@ class Unavailable(Exception):
 
 
 def ordered_stages(stages) -> list[str]:
-    """Stage names in run order (``seed``, ``final``, then any other, sorted)."""
+    """Stage names in run order (``seed``, ``survey``, ``final``, then any other, sorted)."""
     present = {str(s) for s in stages}
     known = [s for s in STAGE_ORDER if s in present]
     return known + sorted(present - set(STAGE_ORDER))

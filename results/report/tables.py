@@ -32,6 +32,9 @@ __all__ = [
 #: ``(column, heading, format)`` of the summary table, after stage and UAV.
 SUMMARY_COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("info", "info CI (ft)", "{:,.1f}"),
+    ("info_bound", "info bound (ft)", "{:,.0f}"),
+    ("over_dr_s", "over DRs (s)", "{:,.0f}"),
+    ("over_new_dr_s", "over new DR area (s)", "{:,.0f}"),
     ("dr_visited", "DRs visited / assigned", "{:d}"),
     ("forbidden_s", "in FRs (s)", "{:.1f}"),
     ("outside_roi_s", "outside ROI (s)", "{:.1f}"),
@@ -135,28 +138,38 @@ _CHANGES: tuple[tuple[str, str, bool], ...] = (
 
 
 def change_table_html(data: RunData) -> str:
-    """What the final stage changed: final minus seed, per UAV and team."""
+    """What the final stage changed: final minus seed and final minus survey, per UAV and team.
+
+    The survey grid (SPEC §11) is what an operator would fly without the planner: the second
+    block says what the plan adds to it.
+    """
     (summary,) = data.require("summary")
     stages = set(summary["stage"])
-    if not {"seed", "final"} <= stages:
-        raise Unavailable("no final stage yet" if "seed" in stages else "no seed stage")
-    seed = summary[summary["stage"] == "seed"].set_index("uav_id")
+    if "final" not in stages:
+        raise Unavailable("no final stage yet" if stages & {"seed", "survey"}
+                          else "no seed stage")
     final = summary[summary["stage"] == "final"].set_index("uav_id")
     head = "".join(f"<th>{escape(h)}</th>" for _, h, _ in _CHANGES)
     rows = []
-    for uav_id in [u for u in [*data.uav_ids, "team"] if u in seed.index and u in final.index]:
-        cells = [f"<th>{escape(uav_id)}</th>"]
-        for col, _, higher in _CHANGES:
-            d = float(final.at[uav_id, col]) - float(seed.at[uav_id, col])
-            if abs(d) < 0.05:  # nothing that shows at the table's precision
-                cls, text = "", "0.0"
-            else:
-                cls = ' class="better"' if (d > 0) == higher else ' class="worse"'
-                text = f"{d:+,.1f}"
-            cells.append(f'<td data-col="{col}" data-value="{d!r}"{cls}>{text}</td>')
-        rows.append(f'<tr data-uav="{escape(uav_id)}">{"".join(cells)}</tr>')
-    return (f'<table class="changes"><thead><tr><th>UAV</th>{head}</tr></thead>'
-            f'<tbody>{"".join(rows)}</tbody></table>')
+    for base_stage in ("seed", "survey"):
+        if base_stage not in stages:
+            continue
+        base = summary[summary["stage"] == base_stage].set_index("uav_id")
+        for uav_id in [u for u in [*data.uav_ids, "team"] if u in base.index
+                       and u in final.index]:
+            cells = [f"<td>final − {base_stage}</td>", f"<th>{escape(uav_id)}</th>"]
+            for col, _, higher in _CHANGES:
+                d = float(final.at[uav_id, col]) - float(base.at[uav_id, col])
+                if abs(d) < 0.05:  # nothing that shows at the table's precision
+                    cls, text = "", "0.0"
+                else:
+                    cls = ' class="better"' if (d > 0) == higher else ' class="worse"'
+                    text = f"{d:+,.1f}"
+                cells.append(f'<td data-col="{col}" data-value="{d!r}"{cls}>{text}</td>')
+            rows.append(f'<tr data-base="{base_stage}" data-uav="{escape(uav_id)}">'
+                        f'{"".join(cells)}</tr>')
+    return (f'<table class="changes"><thead><tr><th>against</th><th>UAV</th>{head}</tr>'
+            f'</thead><tbody>{"".join(rows)}</tbody></table>')
 
 
 def operator_use(data: RunData) -> pd.DataFrame:

@@ -14,7 +14,8 @@ TINY = Path(__file__).resolve().parents[2] / "scenarios" / "tiny.yaml"
 
 GOOD = {"forbidden_s": 0.0, "outside_roi_s": 0.0, "final_error_ft": 50.0,
         "final_alt_error_ft": 20.0, "dr_visited": 2, "dr_assigned": 2, "min_agl_ft": 400.0,
-        "info": 1000.0, "fitness_ref": 900.0}
+        "info": 1000.0, "fitness_ref": 900.0, "info_bound": 4000.0, "over_dr_s": 120.0,
+        "over_new_dr_s": 80.0}
 
 
 def _row(stage, uav, **over):
@@ -44,9 +45,11 @@ def make_run(out, name, *, status="done", final=None, seed=None, team=None, wall
         seed = seed or {u: {"info": 800.0, "final_error_ft": 500.0} for u in final}
         team = team or {"seed": {"info": 1500.0, "fitness_ref": 100.0},
                         "final": {"info": 1800.0, "fitness_ref": 1700.0}}
+        team = {"survey": {"info": 1600.0, "fitness_ref": 1500.0}, **team}
         rows = [_row("seed", u, **o) for u, o in seed.items()]
+        rows += [_row("survey", u) for u in final]
         rows += [_row("final", u, **o) for u, o in final.items()]
-        rows += [_row(st, "team", **team[st]) for st in ("seed", "final")]
+        rows += [_row(st, "team", **team[st]) for st in ("seed", "survey", "final")]
         ResultsWriter(run_dir).write("summary", rows, part="0")
     if wall is not None:
         (run_dir / plan.BENCH_JSON).write_text(json.dumps({"wall_s": wall}))
@@ -84,8 +87,11 @@ def test_read_run_figures_ratio_and_failures(tmp_path):
     assert set(e["uavs"]) == {"UAV1", "UAV2"}
     assert e["uavs"]["UAV1"]["seed"]["final_error_ft"] == 500.0
     assert set(e["uavs"]["UAV1"]["final"]) == set(plan.QUALITY)
-    assert e["team"]["final"] == {"info": 1800.0, "fitness_ref": 1700.0}
+    assert e["team"]["final"]["info"] == 1800.0 and e["team"]["final"]["fitness_ref"] == 1700.0
     assert e["info_ratio"] == pytest.approx(1.2)
+    assert e["survey_ratio"] == pytest.approx(1800.0 / 1600.0)
+    assert e["bound_share"] == pytest.approx(1800.0 / 4000.0)
+    assert e["over_dr_share"] == pytest.approx(120.0 / 600.0)  # team 120 s of 2 x 300 s
     assert not e["meets_tolerances"]
     # min AGL 400 < the scenario's 450: a clearance violation for both UAVs
     got = {(f["uav"], f["tolerance"]) for f in e["failures"]}
@@ -118,6 +124,11 @@ def test_targets(tmp_path):
     assert t["paper_s1_quick_wall"] == {"runs": 2, "max_s": 310.0, "target_s": 300.0,
                                         "ok": False}
     assert plan.targets([])["tolerances"]["ok"] is None
+    survey = t["final_over_survey"]
+    assert survey["never_below"]["min"] == pytest.approx(1050.0 / 1600.0)
+    assert survey["never_below"]["ok"] is False
+    assert survey["quick"]["min"] == pytest.approx(1800.0 / 1600.0)
+    assert survey["quick"]["ok"] is True and survey["standard"]["ok"] is False
 
 
 def test_collect_orders_runs_and_ablation(tmp_path):
@@ -329,7 +340,12 @@ def test_markdown(tmp_path):
     make_run(tmp_path, "tiny-quick-s1", status="failed")
     text = plan.markdown(plan.collect(tmp_path))
     lines = text.splitlines()
-    table = lines[:lines.index("")]
+    runs = lines[:lines.index("")]  # one row per run: team info by stage and the ratios
+    assert len(runs) == 2 + 3 and all(line.count("|") == 12 for line in runs)
+    proposed = next(line for line in runs if "| standard | 1 | proposed |" in line)
+    assert "| 1500 / 1600 / 1800 | 1.12 | 0.45 | 40% | yes | 61 |" in proposed
+    rest = lines[lines.index("") + 1:]
+    table = rest[:rest.index("")]
     assert len(table) == 2 + 1 + 2 + 2  # header, rule, failed run, two runs of UAV1 + team
     assert all(line.count("|") == 14 for line in table)
     row = next(line for line in lines if "| standard | 1 | proposed | UAV1 |" in line)
@@ -338,7 +354,7 @@ def test_markdown(tmp_path):
     team = next(line for line in lines if "| proposed | team |" in line and "standard" in line)
     assert "1500 → 1800 (× 1.20)" in team
     assert "no: dr_visited" in next(line for line in lines if "classical | UAV1" in line)
-    assert "run failed" in next(line for line in lines if "| quick |" in line)
+    assert "run failed" in next(line for line in table if "| quick |" in line)
     assert "| tiny | 1 | 2000 / 2000 | 1700.0 | 1700.0 | tie | met | missed |" in text
     assert "Proposed higher on 0 of 1 runs; tolerances met: proposed 1, classical 0" in text
 
