@@ -457,12 +457,13 @@ def _genomes(setups: list[UavSetup], best: dict) -> list:
     return [best[s.uav_id]["genome"] for s in setups]
 
 
-def _write_plan(writer, stage: str, uav_tasks, flights, arrays, terrain, weights0, bounds):
+def _write_plan(writer, stage: str, uav_tasks, flights, arrays, terrain, weights0, bounds,
+                fr_polygons):
     from orchestrator.plan_tables import path_columns, summary_rows
 
     for task, ev in zip(uav_tasks, flights, strict=True):
         writer.write("paths", path_columns(stage, task.uav_id, ev, arrays, terrain), part="0")
-    rows = summary_rows(stage, uav_tasks, flights, arrays, weights0, bounds)
+    rows = summary_rows(stage, uav_tasks, flights, arrays, weights0, bounds, fr_polygons)
     writer.write("summary", rows, part="0")
     return rows
 
@@ -489,11 +490,11 @@ def _turn_model(arrays):
 
 def _survey_area(scenario, arrays, turn):
     """The survey grid's view of the regions, with the final stage's detour margin."""
-    from planning.paths.final.problem import clearance_margin_ft
+    from planning.paths.final.problem import detour_margin_ft
     from planning.paths.survey import build_survey_area
 
     lo, hi = arrays.airspeed_range_fps
-    margin = clearance_margin_ft(turn, arrays.cell_ft, 0.5 * (lo + hi))
+    margin = detour_margin_ft(turn, arrays, 0.5 * (lo + hi))
     return build_survey_area([r.polygon for r in scenario.regions.desired],
                              [r.polygon for r in scenario.regions.forbidden],
                              (scenario.roi.width_ft, scenario.roi.height_ft), margin,
@@ -748,7 +749,8 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
         summaries = {}
         for stage, tasks, flights, _best in stages:
             summaries[stage] = _write_plan(writer, stage, tasks, flights, arrays, terrain,
-                                           weights0, bounds)
+                                           weights0, bounds,
+                                           [r.polygon for r in scenario.regions.forbidden])
         info["timings"]["tables_s"] = time.perf_counter() - t2
         stage, _tasks, _flights, best = stages[-1]
         team = summaries[stage][-1]

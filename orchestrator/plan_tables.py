@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from planning.objective.clearance import edge_clearance_ft, fr_clearance_ft
 from planning.objective.evaluation import Evaluation
 from planning.objective.team import combine_team
 from planning.world.arrays import ScenarioArrays
@@ -47,16 +48,19 @@ def path_columns(stage: str, uav_id: str, ev: Evaluation, arrays: ScenarioArrays
 
 def summary_rows(stage: str, uav_tasks: Sequence, evals: Sequence[Evaluation],
                  arrays: ScenarioArrays, base_weights,
-                 bounds: tuple[Sequence[float], float]) -> list[dict]:
+                 bounds: tuple[Sequence[float], float], fr_polygons=()) -> list[dict]:
     """``summary`` rows of one stage: one per UAV, then ``team`` (module docstring).
 
     ``uav_tasks`` are the UAVs' :class:`~planning.objective.task.UavTask` (id, assigned DRs,
-    mission time); ``bounds`` each UAV's information bound and the team's (SPEC §11).
+    mission time); ``bounds`` each UAV's information bound and the team's (SPEC §11);
+    ``fr_polygons`` the FRs, for the exact clearances (:mod:`planning.objective.clearance`).
     """
     rows = []
     uav_bounds, team_bound = bounds
+    roi = (arrays.shape[1] * arrays.cell_ft, arrays.shape[0] * arrays.cell_ft)
     for task, ev, bound in zip(uav_tasks, evals, uav_bounds, strict=True):
         order = task.dr_order
+        e, n = ev.trajectory["east_ft"], ev.trajectory["north_ft"]
         rows.append({
             "stage": stage, "uav_id": task.uav_id, "info": ev.components.info,
             "dr_visited": int(sum(bool(ev.dr_visited[k]) for k in order)),
@@ -67,6 +71,9 @@ def summary_rows(stage: str, uav_tasks: Sequence, evals: Sequence[Evaluation],
             "mission_time_s": float(task.mission_time_s),
             "fitness_ref": base_weights.fitness(ev.components), "info_bound": float(bound),
             "over_dr_s": ev.over_dr_s, "over_new_dr_s": ev.over_new_dr_s,
+            "fr_clearance_ft": fr_clearance_ft(e, n, fr_polygons),
+            "edge_clearance_ft": edge_clearance_ft(e, n, roi, task.start, task.final,
+                                                   arrays.edge_margin_ft),
         })
     team = combine_team(arrays, evals, base_weights)
     assigned = sorted({k for task in uav_tasks for k in task.dr_order})
@@ -85,5 +92,7 @@ def summary_rows(stage: str, uav_tasks: Sequence, evals: Sequence[Evaluation],
         "fitness_ref": team.fitness, "info_bound": float(team_bound),
         "over_dr_s": sum(r["over_dr_s"] for r in rows),
         "over_new_dr_s": sum(r["over_new_dr_s"] for r in rows),
+        "fr_clearance_ft": min(r["fr_clearance_ft"] for r in rows),
+        "edge_clearance_ft": min(r["edge_clearance_ft"] for r in rows),
     })
     return rows

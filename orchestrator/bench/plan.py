@@ -99,7 +99,7 @@ BENCH_JSON = "bench.json"
 QUALITY: tuple[str, ...] = (
     "forbidden_s", "outside_roi_s", "final_error_ft", "final_alt_error_ft", "dr_visited",
     "dr_assigned", "min_agl_ft", "info", "fitness_ref", "info_bound", "over_dr_s",
-    "over_new_dr_s", "mission_time_s",
+    "over_new_dr_s", "mission_time_s", "fr_clearance_ft", "edge_clearance_ft",
 )
 #: The stages a run's ``summary`` holds, in run order.
 STAGES: tuple[str, ...] = ("seed", "survey", "final")
@@ -422,7 +422,23 @@ def _min_agl(run_dir: Path) -> float:
     return _DEFAULT_MIN_AGL_FT
 
 
-def uav_failures(row: Mapping, min_agl_ft: float = _DEFAULT_MIN_AGL_FT) -> list[dict]:
+def _margins(run_dir: Path) -> dict[str, float]:
+    """The FR and edge margins of the run's scenario copy (none when it has none)."""
+    import yaml
+
+    for name in ("scenario.resolved.yaml", "scenario.yaml"):
+        try:
+            doc = yaml.safe_load((run_dir / name).read_text())
+        except (OSError, yaml.YAMLError):
+            continue
+        if isinstance(doc, dict):
+            return {"fr_clearance_ft": float((doc.get("regions") or {}).get("fr_margin_ft", 0)),
+                    "edge_clearance_ft": float((doc.get("roi") or {}).get("edge_margin_ft", 0))}
+    return {}
+
+
+def uav_failures(row: Mapping, min_agl_ft: float = _DEFAULT_MIN_AGL_FT,
+                 margins: Mapping[str, float] | None = None) -> list[dict]:
     """The tolerances of a good plan (SPEC §7) one UAV's ``summary`` row misses.
 
     Parameters
@@ -431,13 +447,16 @@ def uav_failures(row: Mapping, min_agl_ft: float = _DEFAULT_MIN_AGL_FT) -> list[
         One ``summary`` row (the columns of :data:`QUALITY`).
     min_agl_ft : float
         The scenario's lowest allowed height above ground.
+    margins : mapping, optional
+        Lowest ``fr_clearance_ft`` and ``edge_clearance_ft`` ([13/14]: the scenario's
+        ``regions.fr_margin_ft`` and ``roi.edge_margin_ft``).
 
     Returns
     -------
     list of dict
         ``{"tolerance", "value", "limit"}`` per miss: a column of :data:`TOLERANCES` above its
-        limit, ``dr_visited`` below ``dr_assigned``, ``min_agl_ft`` below ``min_agl_ft``.
-        A missing (NaN) value is a miss.
+        limit, ``dr_visited`` below ``dr_assigned``, ``min_agl_ft`` below ``min_agl_ft``, a
+        clearance below its margin. A missing (NaN) value is a miss.
     """
     out = []
     for col, limit in TOLERANCES.items():
@@ -449,6 +468,10 @@ def uav_failures(row: Mapping, min_agl_ft: float = _DEFAULT_MIN_AGL_FT) -> list[
                     "limit": row["dr_assigned"]})
     if not row["min_agl_ft"] >= min_agl_ft:
         out.append({"tolerance": "min_agl_ft", "value": row["min_agl_ft"], "limit": min_agl_ft})
+    for col, limit in (margins or {}).items():
+        value = row.get(col)
+        if value is not None and not value >= limit:
+            out.append({"tolerance": col, "value": value, "limit": limit})
     return out
 
 
@@ -525,9 +548,11 @@ def read_run(run_dir) -> dict:
     if final_team and (run_dir / "tables" / "generations").is_dir():
         entry["survey_passed_s"] = _passed_start_s(results.load(run_dir, "generations"))
     min_agl = _min_agl(run_dir)
-    failures = [{"uav": uav, **f} for uav, fig in entry["uavs"].items() if "final" in fig
-                for f in uav_failures(fig["final"], min_agl)]
-    if not stages["final"]:
+    margins = _margins(run_dir)
+    plan_stage = "final" if stages["final"] else "survey"
+    failures = [{"uav": uav, **f} for uav, fig in entry["uavs"].items() if plan_stage in fig
+                for f in uav_failures(fig[plan_stage], min_agl, margins)]
+    if not stages["final"] and not stages["survey"]:
         failures.append({"uav": None, "tolerance": "summary", "value": "no final plan",
                          "limit": None})
     entry.update(meets_tolerances=not failures, failures=failures)

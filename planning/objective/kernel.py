@@ -18,14 +18,16 @@ For one UAV, one numba pass over the trajectory samples accumulates every compon
     the FRs within ``R = REPEL_RANGE`` equivalent radii (the repulsion is shifted to vanish
     there, so far FRs add no constant offset). The integrand is refreshed once per second and
     held in between.
-``forbidden`` — FR penalty (§3.1, Fig. 3)::
+``forbidden`` — FR penalty (§3.1, Fig. 3) inside the FRs grown by ``regions.fr_margin_ft``
+    (the raster of :func:`planning.world.regions.grown_forbidden`)::
 
         FR = ∫_{inside FRs} depth_cells * cell_ft * (1 + min_agl / max(agl, 1 ft)) dt   [ft·s]
 
     ``depth`` is the taxicab distance transform of [1/8] (1 on the border cells); the AGL
     factor is 2 at ``min_agl``, grows without bound as the UAV descends and tends to 1 high
-    up. Flight outside the region of interest counts the same way (SPEC §5), with ``depth``
-    the number of cells beyond the edge (east and north added, taxicab).
+    up. Flight outside the region of interest shrunk by ``roi.edge_margin_ft`` counts the
+    same way (SPEC §5), with ``depth`` the number of cells beyond that (east and north added,
+    taxicab) — except near the path's own start and final points, which may lie on the edge.
 ``final_dist_ft`` — 3-D distance from the path's end (or crash point) to the final point
     (§3.3).
 ``energy_ft_lbf`` — dissipated energy (§3.4): the trajectory's cumulative
@@ -51,7 +53,7 @@ from planning.objective.evaluation import Components, Evaluation
 from planning.objective.information import _apply_footprint, _due
 from planning.objective.task import VISIT_S, UavTask
 from planning.objective.weights import Weights
-from planning.world.arrays import G_FPS2, ScenarioArrays
+from planning.world.arrays import EDGE_EXEMPT_MARGINS, G_FPS2, ScenarioArrays
 from planning.world.terrain import bilinear_height
 
 __all__ = ["REPEL_RANGE", "objective_from_trajectory", "sample_regions"]
@@ -81,8 +83,8 @@ def _objective_kernel(data, col, energy_mode, heights, cell_ft, dr_labels, fr_la
                       cell_index, cell_region, row_lo, row_hi, dr_boxes, dr_centers, dr_areas,
                       dr_radius, fr_centers, fr_areas, fr_radius, fr_base, tan_half, ring_w,
                       min_agl, info_dt, visit_s, order, final_e, final_n, final_alt,
-                      force_scale, repel_range, weight_lbf, efficiency, g, coverage, counts,
-                      visited, inside_s, dr_info, out):
+                      force_scale, repel_range, weight_lbf, efficiency, g, edge_m, exempt,
+                      coverage, counts, visited, inside_s, dr_info, out):
     """One pass over the trajectory: CI map, forces, FR/ROI penalty, clearance, energy, end.
 
     ``data`` is ``(n, ncols)``; ``col`` gives the columns of t, east, north, alt, heading and
@@ -177,8 +179,16 @@ def _objective_kernel(data, col, energy_mode, heights, cell_ft, dr_labels, fr_la
         if fl >= 0:  # FR penalty (§3.1, Fig. 3): depth times an AGL factor, per second
             fr_pen += fr_base[i, j] * cell_ft * agl_factor * dt
             fr_s += dt
-        beyond = _cells_beyond(eq, width, cell_ft) + _cells_beyond(nq, height, cell_ft)
-        if beyond > 0.0:  # outside the ROI counts like an FR (SPEC §5)
+        beyond = (_cells_beyond(eq - edge_m, width - 2.0 * edge_m, cell_ft)
+                  + _cells_beyond(nq - edge_m, height - 2.0 * edge_m, cell_ft))
+        if beyond > 0.0 and edge_m > 0.0:  # the edge strip is crossed near start and final
+            for z in range(exempt.shape[0]):
+                dx = eq - exempt[z, 0]
+                dy = nq - exempt[z, 1]
+                if dx * dx + dy * dy <= exempt[z, 2] * exempt[z, 2]:
+                    beyond = 0.0
+                    break
+        if beyond > 0.0:  # outside the ROI (less its edge margin) counts like an FR (SPEC §5)
             fr_pen += beyond * cell_ft * agl_factor * dt
             roi_s += dt
         if dl >= 0:  # visited: one stay of at least visit_s seconds (SPEC §5)
@@ -261,6 +271,17 @@ def _objective_kernel(data, col, energy_mode, heights, cell_ft, dr_labels, fr_la
 
 
 _KERNEL_COLUMNS = ("t_s", "east_ft", "north_ft", "alt_ft", "heading_rad")
+
+
+def _edge_exemptions(arrays: ScenarioArrays, task: UavTask) -> np.ndarray:
+    """``(2, 3)`` discs ``(east, north, radius)`` around the task's start and final point.
+
+    A path may cross the ROI's edge strip there (its start or end may lie on the edge):
+    within :data:`~planning.world.arrays.EDGE_EXEMPT_MARGINS` margins of them.
+    """
+    r = EDGE_EXEMPT_MARGINS * float(arrays.edge_margin_ft)
+    return np.array([[task.start[0], task.start[1], r], [task.final[0], task.final[1], r]],
+                    dtype=np.float64)
 
 
 def _trajectory_matrix(trajectory) -> tuple[np.ndarray, np.ndarray, int]:
@@ -384,7 +405,8 @@ def objective_from_trajectory(arrays: ScenarioArrays, task: UavTask, weights: We
         arrays.fr_centers, arrays.fr_areas_ft2, arrays.fr_radius_ft, arrays.fr_penalty_base,
         arrays.tan_half, arrays.ring_weights, arrays.min_agl_ft, float(info_dt_s), VISIT_S,
         order, fe, fn, fa, arrays.force_scale, REPEL_RANGE, arrays.weight_lbf,
-        arrays.propulsive_efficiency, G_FPS2, coverage, counts, visited, inside_s, dr_info, out,
+        arrays.propulsive_efficiency, G_FPS2, float(arrays.edge_margin_ft),
+        _edge_exemptions(arrays, task), coverage, counts, visited, inside_s, dr_info, out,
     )
     if base_coverage is not None:  # CI = what the path adds to the team's map
         base_info = np.bincount(arrays.dr_cell_region, weights=base_coverage,

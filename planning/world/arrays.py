@@ -42,8 +42,12 @@ from planning.world.files import aircraft_source
 from planning.world.regions import penalty_base, rasterize
 from planning.world.terrain import make_terrain
 
-__all__ = ["FT_PER_M", "G_FPS2", "LBF_PER_N", "ScenarioArrays", "build_scenario_arrays"]
+__all__ = ["EDGE_EXEMPT_MARGINS", "FT_PER_M", "G_FPS2", "LBF_PER_N", "ScenarioArrays",
+           "build_scenario_arrays"]
 
+#: Paths may cross the ROI's edge margin within this many margins of their start and final
+#: points (which may lie on the edge), [13/14].
+EDGE_EXEMPT_MARGINS = 3.0
 FT_PER_M = 1.0 / 0.3048
 LBF_PER_N = 1.0 / 4.4482216152605
 G_FPS2 = 9.80665 * FT_PER_M
@@ -106,6 +110,10 @@ class ScenarioArrays:
         Scale constants, see the module docstring.
     clearance_rate, crash_penalty, crash_rate : float
         Scale constants, see the module docstring.
+    fr_margin_ft : float
+        How far the FR raster grows each FR ([13/14]; the FR cells may then cover DR cells).
+    edge_margin_ft : float
+        Width of the strip along the ROI's edge that counts as outside (SPEC §5, [13/14]).
 
     Raises
     ------
@@ -148,6 +156,8 @@ class ScenarioArrays:
     clearance_rate: float
     crash_penalty: float
     crash_rate: float
+    fr_margin_ft: float = 0.0
+    edge_margin_ft: float = 0.0
 
     def __post_init__(self):
         shape = self.heights_ft.shape
@@ -237,6 +247,8 @@ class ScenarioArrays:
         weight_lbf: float = 11.0 * 9.80665 * LBF_PER_N,
         propulsive_efficiency: float = 0.6,
         name: str = "grids",
+        fr_margin_ft: float = 0.0,
+        edge_margin_ft: float = 0.0,
     ) -> ScenarioArrays:
         """Build from raw grids; region figures not given are derived from the labels.
 
@@ -262,6 +274,10 @@ class ScenarioArrays:
         weight_lbf, propulsive_efficiency : float
             Aircraft weight and the §3.4 efficiency (default Aerosonde, 11 kg, 0.6).
         name : str
+        fr_margin_ft : float
+            The margin ``fr_labels`` grew the FRs by (> 0: FR cells may cover DR cells).
+        edge_margin_ft : float
+            The ROI's edge strip that counts as outside.
 
         Returns
         -------
@@ -281,7 +297,7 @@ class ScenarioArrays:
                else np.ascontiguousarray(fr_labels, dtype=np.int32))
         if drl.shape != heights.shape or frl.shape != heights.shape:
             raise ValueError("label grids must have the terrain's shape")
-        if np.any((drl >= 0) & (frl >= 0)):
+        if fr_margin_ft <= 0 and np.any((drl >= 0) & (frl >= 0)):
             raise ValueError("a cell is in both a DR and an FR (regions must not overlap)")
         n_dr = int(drl.max()) + 1 if drl.size and drl.max() >= 0 else 0
         n_fr = int(frl.max()) + 1 if frl.size and frl.max() >= 0 else 0
@@ -370,6 +386,8 @@ class ScenarioArrays:
             clearance_rate=100.0 * ci_rate / agl_floor,
             crash_penalty=10.0 * max(max_info, ci_rate),
             crash_rate=100.0 * ci_rate,
+            fr_margin_ft=float(fr_margin_ft),
+            edge_margin_ft=float(edge_margin_ft),
         )
 
     def describe(self) -> dict:
@@ -431,4 +449,6 @@ def build_scenario_arrays(scenario) -> ScenarioArrays:
         weight_lbf=params.mass * 9.80665 * LBF_PER_N,
         propulsive_efficiency=params.propulsive_efficiency,
         name=scenario.name,
+        fr_margin_ft=scenario.regions.fr_margin_ft,
+        edge_margin_ft=scenario.roi.edge_margin_ft,
     )

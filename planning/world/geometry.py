@@ -13,6 +13,7 @@ __all__ = [
     "EdgePairBudget",
     "TooIntricateError",
     "as_polygon",
+    "distance_to_polygon",
     "point_in_polygon",
     "points_in_polygon",
     "polygon_area",
@@ -73,6 +74,18 @@ def as_polygon(vertices) -> np.ndarray:
     if len(poly) > 1 and np.array_equal(poly[0], poly[-1]):
         poly = poly[:-1]
     return poly
+
+
+def distance_to_polygon(point, poly: np.ndarray) -> float:
+    """Distance from ``point`` to the boundary of ``poly`` (the nearest edge), ft."""
+    p = np.asarray(point, dtype=np.float64)[:2]
+    a = np.asarray(poly, dtype=np.float64)
+    b = np.roll(a, -1, axis=0)
+    d = b - a
+    length2 = np.maximum(np.sum(d * d, axis=1), 1e-300)
+    u = np.clip(np.sum((p - a) * d, axis=1) / length2, 0.0, 1.0)
+    nearest = a + u[:, None] * d
+    return float(np.min(np.hypot(*(nearest - p).T)))
 
 
 def polygon_area(poly: np.ndarray) -> float:

@@ -8,6 +8,7 @@ distance transform of each FR mask: 1 on the FR's border cells, growing toward i
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,7 +16,8 @@ from scipy import ndimage
 
 from planning.world.scenario import Region, Roi, Scenario
 
-__all__ = ["RegionRasters", "label_grid", "penalty_base", "rasterize", "taxicab_depth"]
+__all__ = ["RegionRasters", "grown_forbidden", "label_grid", "penalty_base", "rasterize",
+           "taxicab_depth"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,12 +128,32 @@ def taxicab_depth(mask: np.ndarray) -> np.ndarray:
     return depth[1:-1, 1:-1].astype(np.float64)
 
 
+def grown_forbidden(scenario: Scenario) -> tuple[np.ndarray, ...]:
+    """The FR polygons grown by ``regions.fr_margin_ft`` plus half a cell's diagonal.
+
+    What the rasters mark forbidden ([13/14]): a cell is an FR cell when its centre lies
+    within the margin of an FR, and the extra half diagonal makes that conservative — every
+    point of a cell outside the grown polygons is at least the margin from every FR.
+    Without a margin, the FR polygons themselves.
+    """
+    margin = scenario.regions.fr_margin_ft
+    polys = [np.asarray(r.polygon, dtype=np.float64) for r in scenario.regions.forbidden]
+    if margin <= 0:
+        return tuple(polys)
+    from shapely.geometry import Polygon
+
+    # the buffer's arcs are polygons inside the true circles: 0.3 ft more covers them
+    grow = margin + scenario.roi.cell_ft * math.sqrt(0.5) + 0.3
+    return tuple(np.asarray(Polygon(p).buffer(grow, quad_segs=16).exterior.coords)[:-1]
+                 for p in polys)
+
+
 def rasterize(scenario: Scenario) -> RegionRasters:
-    """Rasterize the scenario's DRs and FRs on its cell grid."""
+    """Rasterize the scenario's DRs and FRs (grown by the FR margin) on its cell grid."""
     roi = scenario.roi
     desired, forbidden = scenario.regions.desired, scenario.regions.forbidden
     dr_labels = label_grid(roi, desired)
-    fr_labels = label_grid(roi, forbidden)
+    fr_labels = label_grid(roi, tuple(_Outline(p) for p in grown_forbidden(scenario)))
     cell_area = roi.cell_ft**2
     dr_counts = np.bincount(dr_labels[dr_labels >= 0], minlength=len(desired)).astype(np.int64)
     fr_counts = np.bincount(fr_labels[fr_labels >= 0], minlength=len(forbidden)).astype(np.int64)
@@ -149,6 +171,13 @@ def rasterize(scenario: Scenario) -> RegionRasters:
         fr_areas_ft2=fr_counts * cell_area,
         fr_penalty_base=penalty_base(fr_labels, len(forbidden)),
     )
+
+
+class _Outline:
+    """A polygon where :func:`label_grid` wants a region (the grown FRs)."""
+
+    def __init__(self, polygon: np.ndarray):
+        self.polygon = polygon
 
 
 def penalty_base(labels: np.ndarray, count: int) -> np.ndarray:

@@ -177,20 +177,28 @@ def _yaml(name: str, **extra) -> dict:
 class Roi:
     """Region of interest ``[0, width] x [0, height]`` in (east, north), in square cells.
 
+    ``edge_margin_ft``: paths keep this far inside the ROI's edge (the strip along it counts
+    as outside, SPEC §5), except near their own start and final points, which may lie on the
+    edge (:data:`planning.world.arrays.EDGE_EXEMPT_MARGINS` margins around them).
+
     Raises
     ------
     ScenarioError
         If a size is not finite and positive, the grid has more than :data:`MAX_ROI_CELLS`
-        cells, or the sides are not whole multiples of ``cell_ft``.
+        cells, the sides are not whole multiples of ``cell_ft``, or the edge margin is
+        negative or leaves less than half of either side.
     """
 
     width_ft: float
     height_ft: float
     cell_ft: float = 20.0
+    edge_margin_ft: float = 100.0
 
     def __post_init__(self):
         p = _Problems.finite(self)
         p.positive(self, "width_ft", "height_ft", "cell_ft")
+        p.check(self.edge_margin_ft >= 0, "edge_margin_ft",
+                f"must be >= 0, got {self.edge_margin_ft:g}")
         if p:
             p.raise_if_any()
         cells = (self.width_ft / self.cell_ft) * (self.height_ft / self.cell_ft)
@@ -212,6 +220,8 @@ class Roi:
                 name,
                 f"must be at least two cells of {self.cell_ft:g} ft, got {getattr(self, name):g}",
             )
+        p.check(4 * self.edge_margin_ft <= min(self.width_ft, self.height_ft), "edge_margin_ft",
+                f"{self.edge_margin_ft:g} ft leaves less than half of the ROI's shorter side")
         p.raise_if_any()
 
     @property
@@ -412,6 +422,9 @@ class Region:
 class Regions:
     """Desired and forbidden regions, in file order (their index is their raster label).
 
+    ``fr_margin_ft``: paths keep this far from every FR (SPEC §5, [13/14]): the objective,
+    the operators, the survey and the summary treat each FR grown by it as forbidden.
+
     Raises
     ------
     ScenarioError
@@ -421,9 +434,12 @@ class Regions:
 
     desired: tuple[Region, ...] = ()
     forbidden: tuple[Region, ...] = ()
+    fr_margin_ft: float = 100.0
 
     def __post_init__(self):
         p = _Problems()
+        p.check(math.isfinite(self.fr_margin_ft) and self.fr_margin_ft >= 0, "fr_margin_ft",
+                f"must be a finite number >= 0, got {self.fr_margin_ft}")
         p.check(len(self.desired) > 0, "desired", "at least one desired region is needed")
         n_dr, n_fr = len(self.desired), len(self.forbidden)
         p.check(
@@ -921,9 +937,17 @@ class Scenario:
                     p.append(f"{path}: ({e:g}, {n:g}) is outside the ROI")
                     continue
                 regions = self.regions.all()
-                for k in _regions_holding(regions, boxes, (e, n)):
+                held = _regions_holding(regions, boxes, (e, n))
+                for k in held:
                     kind, _, r = regions[k]
                     p.append(f"{path}: inside {kind} region {r.id}")
+                margin = self.regions.fr_margin_ft
+                for r in self.regions.forbidden:
+                    if margin > 0 and not any(regions[k][2] is r for k in held):
+                        d = geometry.distance_to_polygon((e, n), r.polygon)
+                        if d < margin:
+                            p.append(f"{path}: {d:.0f} ft from forbidden region {r.id}, inside "
+                                     f"its margin (regions.fr_margin_ft = {margin:g} ft)")
             p.check(
                 lo <= u.start_airspeed_fps <= hi,
                 f"uavs[{i}].start_airspeed_fps",

@@ -15,7 +15,7 @@ TINY = Path(__file__).resolve().parents[2] / "scenarios" / "tiny.yaml"
 GOOD = {"forbidden_s": 0.0, "outside_roi_s": 0.0, "final_error_ft": 50.0,
         "final_alt_error_ft": 20.0, "dr_visited": 2, "dr_assigned": 2, "min_agl_ft": 400.0,
         "info": 1000.0, "fitness_ref": 900.0, "info_bound": 4000.0, "over_dr_s": 120.0,
-        "over_new_dr_s": 80.0}
+        "over_new_dr_s": 80.0, "fr_clearance_ft": 500.0, "edge_clearance_ft": 400.0}
 
 
 def _row(stage, uav, **over):

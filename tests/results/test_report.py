@@ -240,10 +240,15 @@ def _recompute(paths, scenario):
     fr_ids = {r.id for r in scenario.regions.forbidden}
     e, n = paths["east_ft"].to_numpy(), paths["north_ft"].to_numpy()
     w, h = scenario.roi.width_ft, scenario.roi.height_ft
-    final = scenario.uavs[[u.id for u in scenario.uavs].index(paths["uav_id"].iloc[0])].final
+    m = scenario.roi.edge_margin_ft  # the edge strip counts as outside, but near start / final
+    uav = scenario.uavs[[u.id for u in scenario.uavs].index(paths["uav_id"].iloc[0])]
+    final = uav.final
+    out = (e < m) | (e > w - m) | (n < m) | (n > h - m)
+    for p in (uav.start, uav.final):
+        out &= np.hypot(e - p[0], n - p[1]) > 3.0 * m
     return {
         "forbidden_s": 0.1 * sum(r in fr_ids for r in paths["region_id"]),
-        "outside_roi_s": 0.1 * int(np.count_nonzero((e < 0) | (e > w) | (n < 0) | (n > h))),
+        "outside_roi_s": 0.1 * int(np.count_nonzero(out)),
         "final_error_ft": math.hypot(e[-1] - final[0], n[-1] - final[1]),
         "final_alt_error_ft": abs(paths["alt_ft"].iloc[-1] - final[2]),
         "min_agl_ft": float((paths["alt_ft"] - paths["terrain_ft"]).min()),

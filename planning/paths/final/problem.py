@@ -28,7 +28,7 @@ from planning.world.arrays import ScenarioArrays
 from planning.world.terrain import Terrain
 
 __all__ = ["CRITICAL_MARGIN_FT", "FinalProblem", "build_problem", "clearance_margin_ft",
-           "principal_frame"]
+           "detour_margin_ft", "principal_frame"]
 
 #: ATES's critical level: this far above the minimum AGL (§5.5.5).
 CRITICAL_MARGIN_FT = 150.0
@@ -41,6 +41,17 @@ def clearance_margin_ft(turn: TurnModel, cell_ft: float, speed_fps: float) -> fl
     radius at the planning speed covers the corners of FR polygons with a margin.
     """
     return max(4.0 * cell_ft, 0.5 * turn.turn_radius_ft(speed_fps))
+
+
+def detour_margin_ft(turn: TurnModel, arrays: ScenarioArrays, speed_fps: float) -> float:
+    """How far planned stretches keep from the FRs' polygons and the ROI's edge.
+
+    The scenario's margins (``regions.fr_margin_ft``, ``roi.edge_margin_ft``: the objective
+    counts those strips as forbidden, [13/14]) plus the :func:`clearance_margin_ft` a pursuit
+    needs on top.
+    """
+    return (max(arrays.fr_margin_ft, arrays.edge_margin_ft)
+            + clearance_margin_ft(turn, arrays.cell_ft, speed_fps))
 
 
 @dataclass(frozen=True, eq=False)
@@ -219,7 +230,7 @@ def build_problem(*, layout: FinalLayout, task: UavTask, arrays: ScenarioArrays,
     lo, hi = layout.airspeed_fps
     if turn is None:
         turn = calibrate_turn_model(flight_model, (lo, 0.5 * (lo + hi), hi))
-    margin = clearance_margin_ft(turn, arrays.cell_ft, 0.5 * (lo + hi))
+    margin = detour_margin_ft(turn, arrays, 0.5 * (lo + hi))
     polys = [np.asarray(p, dtype=np.float64) for p in forbidden]
     detours = build_detour_graph(polys, layout.roi_ft, margin, arrays.cell_ft)
     diag = np.array([float(np.hypot(*(p.max(axis=0) - p.min(axis=0)))) for p in polys])

@@ -7,11 +7,11 @@ from planning.world.regions import rasterize, taxicab_depth
 from planning.world.scenario import Region, Regions, Roi, Scenario, Uav
 
 
-def _scenario(desired, forbidden=()):
+def _scenario(desired, forbidden=(), fr_margin_ft=0.0):
     return Scenario(
         name="t",
         roi=Roi(2000.0, 2000.0, 20.0),
-        regions=Regions(tuple(desired), tuple(forbidden)),
+        regions=Regions(tuple(desired), tuple(forbidden), fr_margin_ft=fr_margin_ft),
         uavs=(Uav("U", (0.0, 0.0, 1500.0), (0.0, 0.0, 1500.0), 100.0),),
     )
 
@@ -80,3 +80,26 @@ def test_adjacent_frs_keep_their_own_borders():
     s = dataclasses.replace(_scenario([_rect("DR1", 100, 100, 300, 300)], [a, b]))
     r = rasterize(s)
     assert r.fr_penalty_base[r.fr_labels >= 0].max() == pytest.approx(3.0)
+
+
+def test_fr_raster_grows_each_fr_by_its_margin_and_half_a_cell():
+    from planning.world.geometry import distance_to_polygon, point_in_polygon
+
+    fr = _rect("FR1", 1000, 1000, 1400, 1400)
+    s = _scenario([_rect("DR1", 100, 100, 300, 300)], [fr], fr_margin_ft=100.0)
+    labels = rasterize(s).fr_labels
+    rows, cols = np.indices(labels.shape)
+    east, north = (cols + 0.5) * 20.0, (rows + 0.5) * 20.0
+    poly = fr.polygon
+    near = np.zeros(labels.shape, dtype=bool)
+    for i, j in zip(*np.nonzero((abs(east - 1200) < 700) & (abs(north - 1200) < 700)),
+                    strict=True):
+        p = (east[i, j], north[i, j])
+        near[i, j] = point_in_polygon(p, poly) or distance_to_polygon(p, poly) <= 100.0
+    assert (labels[near] == 0).all()  # every cell centre within the margin is forbidden
+    # and a cell left outside holds no point within the margin (half a diagonal more)
+    out = (labels < 0) & (abs(east - 1200) < 700) & (abs(north - 1200) < 700)
+    d = np.array([distance_to_polygon((east[i, j], north[i, j]), poly)
+                  for i, j in zip(*np.nonzero(out), strict=True)])
+    assert d.min() >= 100.0 + 10.0 * np.sqrt(2.0) - 1e-6
+    assert rasterize(s).fr_areas_ft2[0] > 400.0 * 400.0 + 4 * 400.0 * 100.0

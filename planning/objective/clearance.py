@@ -1,0 +1,60 @@
+"""Clearances of a flown path, on the exact geometry ([13/14], SPEC §5).
+
+The objective checks FRs and the ROI on the cell raster; the summary reports how far the
+ground track actually kept from them, from the polygons themselves:
+
+- ``fr_clearance_ft``: the least horizontal distance from the track to any FR polygon — the
+  distance of the 0.1 s polyline to the FRs when it stays outside them all, else minus the
+  deepest incursion (the largest distance of a sample inside an FR to its boundary);
+- ``edge_clearance_ft``: the least distance of a sample to the ROI's edge (negative
+  outside), leaving out the samples near the path's start and final points, which may lie
+  on the edge (:data:`~planning.world.arrays.EDGE_EXEMPT_MARGINS` edge margins around
+  them, as the objective does).
+
+A plan meets the margins when ``fr_clearance_ft >= regions.fr_margin_ft`` and
+``edge_clearance_ft >= roi.edge_margin_ft``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Point, Polygon
+
+from planning.world.arrays import EDGE_EXEMPT_MARGINS
+
+__all__ = ["edge_clearance_ft", "fr_clearance_ft"]
+
+
+def fr_clearance_ft(east, north, fr_polygons: Sequence[np.ndarray]) -> float:
+    """Signed least distance of the track to the FR polygons (module docstring); inf if none."""
+    e = np.asarray(east, dtype=np.float64)
+    n = np.asarray(north, dtype=np.float64)
+    if not len(fr_polygons) or not len(e):
+        return float("inf")
+    polys = [Polygon(np.asarray(p, dtype=np.float64)) for p in fr_polygons]
+    union = shapely.union_all(polys)
+    inside = shapely.contains_xy(union, e, n)
+    if inside.any():
+        boundary = union.boundary
+        pts = shapely.points(e[inside], n[inside])
+        return -float(shapely.distance(pts, boundary).max())
+    track = LineString(np.stack([e, n], axis=1)) if len(e) > 1 else Point(e[0], n[0])
+    return float(track.distance(union))
+
+
+def edge_clearance_ft(east, north, roi_ft: tuple[float, float], start, final,
+                      edge_margin_ft: float) -> float:
+    """Least signed distance of the track's samples to the ROI's edge (module docstring)."""
+    e = np.asarray(east, dtype=np.float64)
+    n = np.asarray(north, dtype=np.float64)
+    w, h = roi_ft
+    d = np.minimum(np.minimum(e, w - e), np.minimum(n, h - n))
+    r = EDGE_EXEMPT_MARGINS * float(edge_margin_ft)
+    keep = np.ones(len(e), dtype=bool)
+    if r > 0:
+        for p in (start, final):
+            keep &= np.hypot(e - p[0], n - p[1]) > r
+    return float(d[keep].min()) if keep.any() else float("inf")
