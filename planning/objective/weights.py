@@ -21,6 +21,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, replace
 
+import numpy as np
+
 from planning.objective.evaluation import Components, Evaluation
 from planning.objective.task import UavTask
 from planning.world.arrays import ScenarioArrays
@@ -34,7 +36,7 @@ WEIGHT_NAMES = ("info", "force", "forbidden", "final_point", "energy")
 class Weights:
     """Resolved objective weights.
 
-    ``fitness = info*CI + force*forces - forbidden*FR - final_point*final_unit*dist
+    ``fitness = info*CI + force*forces - forbidden*FR - final_point*final_unit*(dist - slack)+
     - energy*E - clearance`` (SPEC §5; :meth:`fitness`).
 
     Parameters
@@ -46,6 +48,10 @@ class Weights:
         Fixed scenario constant (1/ft²·CI-ft, see
         :class:`~planning.world.arrays.ScenarioArrays`) that turns ``final_point`` times a
         distance in ft into fitness units; not adapted.
+    final_slack_ft : float
+        The final-point distance that costs nothing (beyond the paper, docs/decisions.md):
+        within the tolerance of a good plan an end closer still is not worth information.
+        Fixed, not adapted; 0 is the paper's §3.3.
 
     Raises
     ------
@@ -59,6 +65,7 @@ class Weights:
     final_point: float = 1.0
     energy: float = 0.01
     final_unit: float = 1.0
+    final_slack_ft: float = 0.0
 
     def __post_init__(self):
         for name in WEIGHT_NAMES:
@@ -69,6 +76,9 @@ class Weights:
         if not (math.isfinite(self.final_unit) and self.final_unit > 0):
             raise ValueError(f"weights.final_unit: must be > 0, got {self.final_unit}")
         object.__setattr__(self, "final_unit", float(self.final_unit))
+        if not (math.isfinite(self.final_slack_ft) and self.final_slack_ft >= 0):
+            raise ValueError(f"weights.final_slack_ft: must be >= 0, got {self.final_slack_ft}")
+        object.__setattr__(self, "final_slack_ft", float(self.final_slack_ft))
 
     @classmethod
     def from_settings(cls, settings, arrays: ScenarioArrays) -> Weights:
@@ -90,7 +100,8 @@ class Weights:
         if final is None or final == "auto":
             final = arrays.mean_dr_area_ft2
         return cls(info=settings.info, force=settings.force, forbidden=settings.forbidden,
-                   final_point=final, energy=settings.energy, final_unit=arrays.final_unit)
+                   final_point=final, energy=settings.energy, final_unit=arrays.final_unit,
+                   final_slack_ft=getattr(settings, "final_slack_ft", 0.0))
 
     @property
     def final_per_ft(self) -> float:
@@ -100,13 +111,16 @@ class Weights:
     def combine(self, info, forces, forbidden, final_dist_ft, energy_ft_lbf, clearance):
         """The fitness formula of SPEC §5 on the six components (floats or arrays).
 
-        ``w_info*CI + w_force*forces - w_forbidden*FR - w_final*dist - w_energy*E
-        - clearance``, with ``w_final`` per foot being :attr:`final_per_ft`. The one place
-        the formula is written: :meth:`fitness` and the vectorized scoring of component rows
-        (:func:`planning.objective.rows.score_rows`) both call it, so they agree bit for bit.
+        ``w_info*CI + w_force*forces - w_forbidden*FR - w_final*(dist - slack)+ - w_energy*E
+        - clearance``, with ``w_final`` per foot being :attr:`final_per_ft` and ``slack``
+        :attr:`final_slack_ft`. The one place the formula is written: :meth:`fitness` and the
+        vectorized scoring of component rows (:func:`planning.objective.rows.score_rows`)
+        both call it, so they agree bit for bit.
         """
+        beyond = np.maximum(np.asarray(final_dist_ft, dtype=np.float64) - self.final_slack_ft,
+                            0.0) if self.final_slack_ft > 0 else final_dist_ft
         return (self.info * info + self.force * forces - self.forbidden * forbidden
-                - self.final_per_ft * final_dist_ft - self.energy * energy_ft_lbf - clearance)
+                - self.final_per_ft * beyond - self.energy * energy_ft_lbf - clearance)
 
     def fitness(self, components: Components) -> float:
         """Fitness of SPEC §5 from ``components`` under these weights (:meth:`combine`)."""

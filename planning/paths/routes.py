@@ -350,40 +350,54 @@ def _pattern(grid: _Grid, gap: int, entry: np.ndarray, exit_to: np.ndarray) -> n
 
 
 def _transit(area: SurveyArea, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """FR-free polyline ``p -> q`` without ``p`` (straight if no detour is found)."""
-    path = area.detours.path(area.detours.clamp(p), area.detours.clamp(q))
+    """FR-free polyline ``p -> q`` without ``p`` (straight if no detour is found).
+
+    The polyline keeps inside the margin of the ROI's edge: a ``p`` or ``q`` on the edge strip
+    (a start or final point on the ROI's corner) is left or reached straight from its nearest
+    point inside.
+    """
+    outer = area.detours.clamp(p)
+    inner = area.detours.clamp(q)
+    path = area.detours.path(outer, inner)
     if path is None:
         return q[None]
-    return np.vstack([path[1:-1], q[None]])
+    first = 0 if np.hypot(*(outer - p)) > 1e-6 else 1
+    last = len(path) if np.hypot(*(inner - q)) > 1e-6 else len(path) - 1
+    return np.vstack([path[first:last], q[None]])
 
 
-def _loop_at(area: SurveyArea, final: np.ndarray, before: np.ndarray, radius: float,
+def _loop_at(area: SurveyArea, leg: np.ndarray, radius: float,
              loops: int) -> np.ndarray | None:
-    """Loiter loops tangent to the final approach ``before -> final``, or None if none fits.
+    """``leg`` with loiter loops inserted before its end, or None if none fits.
 
-    The loops start and end at a point ``Q`` of the approach and lie to one side of it; a
-    side and a distance from the final point are tried until the circle stays clear.
+    The loops start and end at a point ``Q`` of one of the leg's last segments (walking back
+    from the end) and lie to one side of it; sides and distances along the segment are
+    tried until the circle stays clear of the keep-out area.
     """
-    d = final - before
-    length = float(np.hypot(*d))
-    if length < 1e-6 or loops <= 0:
+    if loops <= 0 or len(leg) < 2:
         return None
-    u = d / length
-    n = np.array([-u[1], u[0]])
-    for back in (2.0 * radius, 3.5 * radius, 1.2 * radius, 5.0 * radius):
-        if back > length:
+    t = np.arange(1, _LOOP_VERTICES + 1) / _LOOP_VERTICES * 2 * math.pi
+    for i in range(len(leg) - 1, 0, -1):
+        a, b = leg[i - 1], leg[i]
+        d = b - a
+        length = float(np.hypot(*d))
+        if length < 1e-6:
             continue
-        q = final - back * u
-        for side in (1.0, -1.0):
-            c = q + side * radius * n
-            if not area.free(Point(c).buffer(radius, quad_segs=8)):
+        u = d / length
+        n = np.array([-u[1], u[0]])
+        for back in (2.0 * radius, 3.5 * radius, 1.2 * radius, 5.0 * radius):
+            if back > length:
                 continue
-            # the circle from q, counter-clockwise for side=+1 (left), clockwise for right
-            a0 = math.atan2(q[1] - c[1], q[0] - c[0])
-            t = np.arange(1, _LOOP_VERTICES + 1) / _LOOP_VERTICES * 2 * math.pi
-            ang = a0 + side * t
-            circle = c + radius * np.stack([np.cos(ang), np.sin(ang)], axis=1)
-            return np.vstack([q[None], np.tile(circle, (loops, 1))])
+            q = b - back * u
+            for side in (1.0, -1.0):
+                c = q + side * radius * n
+                if not area.free(Point(c).buffer(radius, quad_segs=8)):
+                    continue
+                # the circle from q, counter-clockwise for side=+1 (left), clockwise else
+                a0 = math.atan2(q[1] - c[1], q[0] - c[0])
+                ang = a0 + side * t
+                circle = c + radius * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+                return np.vstack([leg[:i], q[None], np.tile(circle, (loops, 1)), leg[i:]])
     return None
 
 
@@ -412,13 +426,12 @@ def _route(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec, loops: int,
         pts.append(pat[1:])
         pos = pat[-1]
     i_final = sum(len(p) for p in pts) - 1  # the final leg starts at this vertex
-    leg = _transit(area, pos, final)
+    leg = np.vstack([pos[None], _transit(area, pos, final)])
     if loops > 0:
-        before = leg[-2] if len(leg) >= 2 else pos
-        ring = _loop_at(area, final, before, LOITER_RADIUS_TURNS * radius, loops)
-        if ring is not None:
-            leg = np.vstack([leg[:-1], ring, final[None]])
-    pts.append(leg)
+        looped = _loop_at(area, leg, LOITER_RADIUS_TURNS * radius, loops)
+        if looped is not None:
+            leg = looped
+    pts.append(leg[1:])
     points = np.vstack(pts)
     keep = np.concatenate([[True], np.hypot(*np.diff(points, axis=0).T) > 1e-6])
     # vertex indices shift when duplicates go; recount the final leg's start

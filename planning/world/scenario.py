@@ -702,7 +702,9 @@ class IslandSettings:
 class WeightSettings:
     """Initial objective weights and their adaptation (§3, SPEC §5).
 
-    ``final_point=None`` is the paper's "auto": the mean DR area (§3.3).
+    ``final_point=None`` is the paper's "auto": the mean DR area (§3.3). ``final_slack_ft``
+    (beyond the paper): the final-point distance that costs nothing, so that within the
+    tolerance of a good plan the GA does not trade information for an end closer still.
 
     Raises
     ------
@@ -717,6 +719,7 @@ class WeightSettings:
     energy: float = 0.01
     adapt_every: int = 10
     adapt_factor: float = 1.5
+    final_slack_ft: float = 150.0
 
     def __post_init__(self):
         p = _Problems.finite(self)
@@ -730,6 +733,8 @@ class WeightSettings:
         )
         _check_ge(p, self, 1, "adapt_every")
         p.check(self.adapt_factor >= 1, "adapt_factor", f"must be >= 1, got {self.adapt_factor}")
+        p.check(self.final_slack_ft >= 0, "final_slack_ft",
+                f"must be >= 0, got {self.final_slack_ft}")
         p.raise_if_any()
 
 

@@ -130,3 +130,31 @@ def test_short_mission_drops_lanes_fairly_and_still_ends_on_the_final_point(worl
     assert ev.dr_visited[0]
     assert ev.final_horizontal_ft <= 200.0 and ev.final_alt_error_ft <= 100.0
     assert feasible_rows(plan.row[None], task.tolerances, task.min_agl_ft)[0]
+
+
+def test_a_dr_at_the_roi_edge_and_a_final_point_on_its_corner_keep_the_edge_margin():
+    n = int(SIDE / CELL)
+    edge_dr = np.array([[200.0, 3000.0], [2200.0, 3000.0], [2200.0, 5000.0], [200.0, 5000.0]])
+    arrays = ScenarioArrays.from_grids(heights_ft=np.zeros((n, n)), cell_ft=CELL,
+                                       dr_labels=_labels(edge_dr, n), name="edge-world",
+                                       edge_margin_ft=100.0)
+    resources = build_resources(arrays)
+    turn = calibrate_turn_model(closed_loop_model("aerosonde"), (55.0, 75.0, 95.0))
+    task = UavTask("U1", (3000.0, 1000.0, 1000.0), 0.0, 75.0, (0.0, 0.0, 1100.0), 600.0, (0,),
+                   min_agl_ft=300.0, tolerances=Tolerances())
+    layout = FinalLayout(uav_id="U1", n_steps=task.n_heading_commands, start=task.start,
+                         start_heading_rad=task.start_heading_rad, start_airspeed_fps=75.0,
+                         final=task.final, airspeed_fps=(55.0, 95.0), min_alt_ft=300.0,
+                         min_agl_ft=300.0, roi_ft=(SIDE, SIDE))
+    weights = Weights(final_point=arrays.mean_dr_area_ft2, final_unit=arrays.final_unit)
+    area = build_survey_area([edge_dr], [], (SIDE, SIDE), 260.0, CELL)
+    final_task = FinalPathTask(layout, task, weights)
+    plan = plan_survey(final_task, area, turn, resources, SurveySettings())
+    ev = final_task.fly(resources, plan.genome, keep=True)
+    assert ev.outside_roi_s == 0.0  # the edge strip is crossed only near the final point
+    from planning.objective.clearance import edge_clearance_ft
+
+    e, nn = ev.trajectory["east_ft"], ev.trajectory["north_ft"]
+    assert edge_clearance_ft(e, nn, (SIDE, SIDE), task.start, task.final, 100.0) >= 100.0
+    assert ev.dr_collected_ft2[0] / arrays.dr_areas_ft2[0] > 0.8  # still images the edge DR
+    assert ev.final_horizontal_ft <= 200.0
