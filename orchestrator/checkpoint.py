@@ -1,19 +1,24 @@
 """A run's checkpoint: what a killed run needs to continue as if it had never stopped (SPEC §8).
 
-Everything lives under ``RUN_DIR/checkpoint/``, each file written atomically (temporary name,
-``fsync``, rename) and sealed with the SHA-256 of its contents, so a torn or truncated file is
-recognised and never loaded:
+Everything lives under ``RUN_DIR/checkpoint/``. A checkpoint is plain data only — loading one
+never runs code, whoever wrote it: each is a pair of files, ``NAME.npz`` (the arrays, read
+with ``allow_pickle=False``) and ``NAME.json`` (the manifest: every other value, and the type
+of every object, named from the allow-list :data:`CHECKPOINT_TYPES`), written by the codec of
+:mod:`orchestrator.plaindata`. The ``.npz`` is written first and the ``.json`` last, each
+atomically (temporary name, ``fsync``, rename); the manifest is sealed with the SHA-256 of its
+own text and the ``.npz``'s bytes, so a torn, truncated or mismatched pair is recognised and
+never used. ``NAME``:
 
-``prepared.ckpt``
+``prepared``
     The distance table and the mTSP result (the run's first, island-free step).
-``<stage>/setups.ckpt``
+``<stage>/setups``
     What the stage's setups were built from that a resume cannot recompute without the
     evaluators (the seed stage: each UAV's re-aimed seed task).
-``<stage>/<uav_id>/e<NNNNN>.ckpt``
+``<stage>/<uav_id>/e<NNNNN>``
     The UAV's island states after epoch ``NNNNN`` and its migration — the start of the next
     epoch — with the stopping state. Written *after* the epoch's table parts (``part-e<NNNNN>``),
     so a checkpoint never announces rows that are not on disk; the newest two are kept.
-``<stage>/done.ckpt``
+``<stage>/done``
     The stage's result: each UAV's best path (the reference rule) and its runtime figures.
 
 The table writer names part files by epoch and rewrites a part in place, and a UAV's islands
@@ -21,33 +26,49 @@ are deterministic given their states, so resuming from epoch ``e`` rewrites part
 bit-for-bit: no generation row is missing or doubled. :func:`resume_point` picks, per UAV, the
 newest checkpoint whose epoch's table parts are all readable and deletes the parts after it.
 
-Checkpoints are pickles: load them only from run directories you made (``uavplan resume``
-refuses a directory whose ``run.json`` is not a uavplan run's).
+A damaged checkpoint (:class:`CheckpointError`) is passed over for an older one; one whose
+seal holds but whose content is not plain data of the allow-list — or a pickle checkpoint
+(``*.ckpt``) of earlier versions — is refused (:class:`CheckpointRefused`): ``uavplan resume``
+checks every file of the checkpoint (:meth:`Checkpoint.audit`) before anything runs.
 """
 
 from __future__ import annotations
 
 import hashlib
-import pickle
+import json
 import re
+import time
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 from typing import Any
 
 import pyarrow.parquet as pq
 
+from orchestrator.plaindata import (
+    PlainDataError,
+    TypeRegistry,
+    decode,
+    encode,
+    pool_dtypes,
+    read_pools,
+    write_pools,
+)
 from results.writer import atomic_write_bytes
 
-__all__ = ["CHECKPOINT_DIR", "KEEP_EPOCHS", "Checkpoint", "CheckpointError", "ResumePoint",
-           "resume_point"]
+__all__ = ["CHECKPOINT_DIR", "KEEP_EPOCHS", "Checkpoint", "CheckpointError", "CheckpointRefused",
+           "EpochCheckpoint", "ResumePoint", "checkpoint_types", "resume_point"]
 
 CHECKPOINT_DIR = "checkpoint"
 #: Epoch checkpoints kept per UAV and stage: the newest, and one to fall back on when the
 #: newest epoch's table parts are damaged.
 KEEP_EPOCHS = 2
-_MAGIC = b"uavplan-checkpoint 1\n"
-_EPOCH = re.compile(r"^e(\d{5})\.ckpt$")
+FORMAT = "uavplan-checkpoint 2"
+_EPOCH = re.compile(r"^e(\d{5})\.json$")
 _PART = re.compile(r"^part-(?:.+-)?e(\d{5})\.parquet$")
+# the manifest file: {"seal":"<64 hex>","manifest":<the manifest's JSON text>}
+_HEAD, _MID = b'{"seal":"', b'","manifest":'
+_BODY = len(_HEAD) + 64 + len(_MID)
 #: Tables written once per UAV epoch (their part names end in the epoch).
 EPOCH_TABLES = ("generations", "elites", "operators")
 
@@ -56,20 +77,16 @@ class CheckpointError(RuntimeError):
     """A checkpoint file is missing, damaged or not a uavplan checkpoint."""
 
 
-def _seal(obj: Any) -> bytes:
-    payload = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
-    return _MAGIC + hashlib.sha256(payload).hexdigest().encode() + b"\n" + payload
+class CheckpointRefused(CheckpointError):
+    """A checkpoint's seal holds but its content is not plain data of the allow-list.
+
+    Never a damage: someone wrote it so (or it is a pickle checkpoint of an earlier version).
+    Nothing in it is used.
+    """
 
 
-def _unseal(path: Path) -> Any:
-    data = path.read_bytes()
-    head = len(_MAGIC) + 65
-    if not data.startswith(_MAGIC) or len(data) < head:
-        raise CheckpointError(f"{path}: not a uavplan checkpoint")
-    digest, payload = data[len(_MAGIC):head - 1].decode(), data[head:]
-    if hashlib.sha256(payload).hexdigest() != digest:
-        raise CheckpointError(f"{path}: damaged (checksum mismatch)")
-    return pickle.loads(payload)  # our own file, checksum verified
+def _seal(body: bytes, arrays: bytes) -> str:
+    return hashlib.sha256(body + arrays).hexdigest()
 
 
 @dataclass
@@ -84,11 +101,52 @@ class EpochCheckpoint:
         The islands' states after that epoch's migration.
     stopped : bool
         Whether the UAV met its stopping rule (no further epoch).
+
+    Raises
+    ------
+    ValueError
+        If ``epoch`` is not a count, ``states`` not a non-empty list of island states or
+        ``stopped`` not a bool.
     """
 
     epoch: int
     states: list
     stopped: bool
+
+    def __post_init__(self):
+        from planning.paths.ga import IslandState
+
+        if type(self.epoch) is not int or self.epoch < 0:
+            raise ValueError(f"epoch must be an int >= 0, got {self.epoch!r}")
+        if not (isinstance(self.states, list) and self.states
+                and all(isinstance(s, IslandState) for s in self.states)):
+            raise ValueError("states must be a non-empty list of IslandState")
+        if type(self.stopped) is not bool:
+            raise ValueError(f"stopped must be a bool, got {self.stopped!r}")
+
+
+@cache
+def checkpoint_types() -> TypeRegistry:
+    """The allow-list: every class a checkpoint may hold (a new kind of state adds its class).
+
+    Checkpoints hold the prepared step (distances, mTSP), the seed stage's re-aimed tasks, the
+    islands' states (with the final stage's per-individual flight summaries) and each stage's
+    result; anything else in a manifest is refused.
+    """
+    from planning.assignment.distances import DistanceTable
+    from planning.assignment.mtsp import GenerationStats, MtspResult, UavAssignment
+    from planning.objective.task import Tolerances, UavTask
+    from planning.objective.weights import Weights
+    from planning.paths.final.summary import FlightSummary
+    from planning.paths.ga import IslandState
+    from planning.paths.seed_path import SeedLayout
+    from planning.paths.tasks import SeedPathTask
+
+    return TypeRegistry([
+        EpochCheckpoint, IslandState, Weights, FlightSummary,  # epochs
+        DistanceTable, MtspResult, UavAssignment, GenerationStats,  # prepared
+        SeedPathTask, SeedLayout, UavTask, Tolerances,  # the seed stage's setups
+    ])
 
 
 class Checkpoint:
@@ -106,48 +164,126 @@ class Checkpoint:
         self.seconds = 0.0  # time spent writing (the cost of checkpointing)
 
     # -- generic sealed files
-    def _write(self, path: Path, obj: Any) -> None:
-        import time
-
+    def _write(self, name: Path, obj: Any) -> None:
+        """Write ``obj`` as ``name.npz`` and then ``name.json`` (module docstring)."""
         t0 = time.perf_counter()
-        atomic_write_bytes(path, _seal(obj))
+        tree, pools = encode(obj, checkpoint_types())
+        arrays = write_pools(pools)
+        body = json.dumps({"format": FORMAT, "pools": pool_dtypes(pools), "value": tree},
+                          separators=(",", ":"), allow_nan=False).encode()
+        manifest = _HEAD + _seal(body, arrays).encode() + _MID + body + b"}"
+        atomic_write_bytes(name.with_suffix(".npz"), arrays)
+        atomic_write_bytes(name.with_suffix(".json"), manifest)
         self.seconds += time.perf_counter() - t0
 
-    def _read(self, path: Path) -> Any:
-        if not path.is_file():
-            raise CheckpointError(f"{path}: missing")
-        return _unseal(path)
+    def _read(self, name: Path, keys: tuple[str, ...] = ()) -> Any:
+        """The value of checkpoint ``name`` (raises :class:`CheckpointError`).
+
+        With ``keys`` the value must be a dict holding them (else it is refused).
+        """
+        path = name.with_suffix(".json")
+        try:
+            data = path.read_bytes()
+        except FileNotFoundError:
+            raise CheckpointError(f"{path}: missing") from None
+        if not (data.startswith(_HEAD) and data[_BODY - len(_MID):_BODY] == _MID
+                and data.endswith(b"}")):
+            raise CheckpointError(f"{path}: not a uavplan checkpoint")
+        seal, body = data[len(_HEAD):_BODY - len(_MID)].decode("ascii", "replace"), \
+            data[_BODY:-1]
+        try:
+            arrays = name.with_suffix(".npz").read_bytes()
+        except FileNotFoundError:
+            raise CheckpointError(f"{name.with_suffix('.npz')}: missing") from None
+        if _seal(body, arrays) != seal:
+            raise CheckpointError(f"{path}: damaged (checksum mismatch with its .npz)")
+        try:  # sealed: whoever wrote it meant it; from here a problem is a refusal
+            manifest = json.loads(body)
+            if type(manifest) is not dict or manifest.get("format") != FORMAT:
+                raise PlainDataError(f"not a {FORMAT!r} manifest")
+            value = decode(manifest.get("value"), read_pools(arrays, manifest.get("pools")),
+                           checkpoint_types())
+            if keys and not (type(value) is dict and all(k in value for k in keys)):
+                raise PlainDataError(f"not a mapping of {', '.join(keys)}")
+            return value
+        except (PlainDataError, ValueError, RecursionError) as exc:
+            raise CheckpointRefused(f"{path}: refused, not plain checkpoint data ({exc})") \
+                from None
+
+    def audit(self) -> list[str]:
+        """Load every checkpoint file once; the damaged ones (resume passes over them).
+
+        Raises
+        ------
+        CheckpointRefused
+            At a pickle checkpoint of an earlier version (``*.ckpt``), or a file whose content
+            is refused (:meth:`_read`). Nothing of it is used.
+        """
+        if not self.root.is_dir():
+            return []
+        old = sorted(self.root.rglob("*.ckpt"))
+        if old:
+            raise CheckpointRefused(
+                f"{old[0]}: a pickle checkpoint (uavplan before checkpoint format 2); it is "
+                "never loaded, loading a pickle can run code: start the run again")
+        damaged = []
+        for path in sorted(self.root.rglob("*.json")):
+            if path.name.startswith("."):
+                continue  # a temporary file of an interrupted write
+            try:
+                self._read(path.with_suffix(""))
+            except CheckpointRefused:
+                raise
+            except CheckpointError as exc:
+                damaged.append(str(exc))
+        return damaged
 
     # -- run level
     def save_prepared(self, table, mtsp) -> None:
         """The distance table and the mTSP result."""
-        self._write(self.root / "prepared.ckpt", {"table": table, "mtsp": mtsp})
+        self._write(self.root / "prepared", {"table": table, "mtsp": mtsp})
 
     def load_prepared(self) -> tuple[Any, Any]:
         """``(table, mtsp)`` (raises :class:`CheckpointError`)."""
-        d = self._read(self.root / "prepared.ckpt")
+        d = self._read(self.root / "prepared", ("table", "mtsp"))
         return d["table"], d["mtsp"]
 
     # -- stage level
     def save_setups(self, stage: str, data: Any) -> None:
         """What ``stage``'s setups were built from (module docstring)."""
-        self._write(self.root / stage / "setups.ckpt", data)
+        self._write(self.root / stage / "setups", data)
 
     def load_setups(self, stage: str) -> Any | None:
-        """The saved setups data of ``stage``, or ``None``."""
+        """The saved setups data of ``stage``, or ``None`` (missing or damaged).
+
+        Raises
+        ------
+        CheckpointRefused
+            If the file's content is refused.
+        """
         try:
-            return self._read(self.root / stage / "setups.ckpt")
+            return self._read(self.root / stage / "setups")
+        except CheckpointRefused:
+            raise
         except CheckpointError:
             return None
 
     def save_done(self, stage: str, best: dict, runtime: dict) -> None:
         """``stage`` finished: each UAV's best path and the stage's runtime figures."""
-        self._write(self.root / stage / "done.ckpt", {"best": best, "runtime": runtime})
+        self._write(self.root / stage / "done", {"best": best, "runtime": runtime})
 
     def load_done(self, stage: str) -> tuple[dict, dict] | None:
-        """``(best, runtime)`` of a finished stage, or ``None``."""
+        """``(best, runtime)`` of a finished stage, or ``None`` (missing or damaged).
+
+        Raises
+        ------
+        CheckpointRefused
+            If the file's content is refused.
+        """
         try:
-            d = self._read(self.root / stage / "done.ckpt")
+            d = self._read(self.root / stage / "done", ("best", "runtime"))
+        except CheckpointRefused:
+            raise
         except CheckpointError:
             return None
         return d["best"], d["runtime"]
@@ -160,12 +296,13 @@ class Checkpoint:
                    stopped: bool) -> None:
         """The UAV's island states after ``epoch`` (its parts already written)."""
         folder = self._uav_dir(stage, uav_id)
-        self._write(folder / f"e{epoch:05d}.ckpt", EpochCheckpoint(epoch, list(states), stopped))
+        self._write(folder / f"e{epoch:05d}", EpochCheckpoint(epoch, list(states), stopped))
         for old in self.epochs(stage, uav_id)[:-KEEP_EPOCHS]:
-            (folder / f"e{old:05d}.ckpt").unlink(missing_ok=True)
+            for suffix in (".json", ".npz"):  # the manifest first: no pair is left half
+                (folder / f"e{old:05d}{suffix}").unlink(missing_ok=True)
 
     def epochs(self, stage: str, uav_id: str) -> list[int]:
-        """Epochs with a checkpoint file for the UAV, oldest first."""
+        """Epochs with a checkpoint manifest for the UAV, oldest first."""
         folder = self._uav_dir(stage, uav_id)
         if not folder.is_dir():
             return []
@@ -173,7 +310,11 @@ class Checkpoint:
 
     def load_epoch(self, stage: str, uav_id: str, epoch: int) -> EpochCheckpoint:
         """One epoch checkpoint (raises :class:`CheckpointError`)."""
-        return self._read(self._uav_dir(stage, uav_id) / f"e{epoch:05d}.ckpt")
+        got = self._read(self._uav_dir(stage, uav_id) / f"e{epoch:05d}")
+        if not isinstance(got, EpochCheckpoint):
+            raise CheckpointRefused(f"{self._uav_dir(stage, uav_id)}/e{epoch:05d}.json: "
+                                    f"holds a {type(got).__name__}, not an epoch checkpoint")
+        return got
 
     def uavs(self, stage: str) -> list[str]:
         """UAVs with epoch checkpoints in ``stage``."""
@@ -245,6 +386,8 @@ def resume_point(ckpt: Checkpoint, stage: str, uav_id: str) -> ResumePoint:
         try:
             chosen = ckpt.load_epoch(stage, uav_id, epoch)
             break
+        except CheckpointRefused:
+            raise
         except CheckpointError as exc:
             skipped.append(str(exc))
     last = chosen.epoch if chosen is not None else -1

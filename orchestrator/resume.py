@@ -1,7 +1,9 @@
 """``uavplan resume RUN_DIR``: continue a killed run from its checkpoint (SPEC §8, §10).
 
 A run directory is resumable when its ``run.json`` is a uavplan run's that did not finish
-(``running`` — the driver was killed — or ``failed``), it holds a checkpoint, and its
+(``running`` — the driver was killed — or ``failed``), it holds a checkpoint of plain data
+only (every file is checked before anything starts: a pickle, an object array or a type
+outside the allow-list refuses the whole directory, :mod:`orchestrator.checkpoint`), and its
 scenario is the one the run started with: the source file if it still exists (its SHA-256
 must equal ``run.json``'s), else the copy in the run directory. The budget and seed come from
 ``run.json``; the distances and the mTSP result from the checkpoint. The stages then continue
@@ -9,7 +11,7 @@ from the checkpoint (:func:`orchestrator.driver.execute` with ``resume``), and t
 tables included — is the one an uninterrupted run would have written.
 
 Exit status: 0 done, 2 a directory that cannot be resumed (complete, foreign, without
-checkpoint, scenario changed: the reason is printed), 1 failure.
+checkpoint, a checkpoint refused, scenario changed: the reason is printed), 1 failure.
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ def check_resumable(run_dir) -> tuple[dict, Path]:
     """
     import json
 
-    from orchestrator.checkpoint import Checkpoint, CheckpointError
+    from orchestrator.checkpoint import Checkpoint, CheckpointError, CheckpointRefused
 
     run_dir = Path(run_dir)
     if not (run_dir / "run.json").is_file():
@@ -64,8 +66,13 @@ def check_resumable(run_dir) -> tuple[dict, Path]:
         raise NotResumable(f"{run_dir}: run.json is not a uavplan run's")
     if info["status"] == "done":
         raise NotResumable(f"{run_dir}: the run is complete; nothing to resume")
+    checkpoint = Checkpoint(run_dir)
     try:
-        Checkpoint(run_dir).load_prepared()
+        checkpoint.audit()
+    except CheckpointRefused as exc:
+        raise NotResumable(f"{exc}; nothing was resumed") from None
+    try:
+        checkpoint.load_prepared()
     except CheckpointError as exc:
         raise NotResumable(f"{run_dir}: no usable checkpoint ({exc})") from None
     want = (info.get("scenario") or {}).get("sha256")

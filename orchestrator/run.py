@@ -88,16 +88,17 @@ def run_command(args) -> int:
 def execute_and_report(prep, progress, where: str, **kwargs) -> int:
     """:func:`orchestrator.driver.execute`, its outcome as an exit status (run and resume).
 
-    Prints the run directory when done. A run directory taken by another run is bad input
-    (named after ``where``); any other error is printed with its traceback (``run.json``
-    records it too) and is a failure.
+    Prints the run directory when done. A run directory taken by another run, or a checkpoint
+    whose content is refused, is bad input (named after ``where``); any other error is printed
+    with its traceback (``run.json`` records it too) and is a failure.
     """
+    from orchestrator.checkpoint import CheckpointRefused
     from orchestrator.driver import execute
     from orchestrator.faults import Injector
 
     try:
         outcome = execute(prep, progress, injector=Injector.from_env(), **kwargs)
-    except FileExistsError as exc:
+    except (FileExistsError, CheckpointRefused) as exc:
         problems_to_stderr(where, [str(exc)])
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

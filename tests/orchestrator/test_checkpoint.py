@@ -1,11 +1,25 @@
-"""The checkpoint files: sealed, kept two deep, and the resume point's choice of epoch."""
+"""The checkpoint files: plain data, sealed, kept two deep, the resume point's choice of epoch,
+and planted checkpoints that would run a command if unpickled: refused, nothing run."""
+
+import hashlib
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
+from planted import PLANTS
 
-from orchestrator.checkpoint import Checkpoint, CheckpointError, resume_point
+from orchestrator.checkpoint import (
+    Checkpoint,
+    CheckpointError,
+    CheckpointRefused,
+    resume_point,
+)
+from orchestrator.resume import resume_command
+from orchestrator.run import EXIT_BAD_INPUT
 from planning.paths import ga
 from results.writer import ResultsWriter
+from scenarios import shipped
 
 
 def _state(generation):
@@ -31,13 +45,24 @@ def test_sealed_files_round_trip_and_damage_is_caught(tmp_path):
     ck = Checkpoint(tmp_path)
     ck.save_prepared({"d": 1}, [1, 2, 3])
     assert ck.load_prepared() == ({"d": 1}, [1, 2, 3])
-    path = tmp_path / "checkpoint" / "prepared.ckpt"
-    data = path.read_bytes()
-    path.write_bytes(data[:-5])  # truncated
+    manifest = tmp_path / "checkpoint" / "prepared.json"
+    arrays = tmp_path / "checkpoint" / "prepared.npz"
+    assert json.loads(manifest.read_text())["manifest"]["format"] == "uavplan-checkpoint 2"
+    good_arrays, good_manifest = arrays.read_bytes(), manifest.read_bytes()
+    arrays.write_bytes(good_arrays[:-5])  # truncated
+    with pytest.raises(CheckpointError, match="damaged") as info:
+        ck.load_prepared()
+    assert not isinstance(info.value, CheckpointRefused)
+    arrays.write_bytes(good_arrays)
+    manifest.write_bytes(good_manifest.replace(b"[1,2,3]", b"[1,2,4]"))  # one digit changed
     with pytest.raises(CheckpointError, match="damaged"):
         ck.load_prepared()
-    path.write_bytes(b"garbage")
+    manifest.write_bytes(b"garbage")
     with pytest.raises(CheckpointError, match="not a uavplan checkpoint"):
+        ck.load_prepared()
+    arrays.unlink()
+    manifest.write_bytes(good_manifest)
+    with pytest.raises(CheckpointError, match=r"prepared\.npz: missing"):
         ck.load_prepared()
     assert ck.seconds > 0
 
@@ -47,6 +72,8 @@ def test_two_epochs_are_kept_and_states_come_back_equal(tmp_path):
     for e in range(4):
         ck.save_epoch("seed", "U1", e, [_state(e)], stopped=e == 3)
     assert ck.epochs("seed", "U1") == [2, 3]
+    assert sorted(p.name for p in (tmp_path / "checkpoint" / "seed" / "U1").iterdir()) == [
+        "e00002.json", "e00002.npz", "e00003.json", "e00003.npz"]
     got = ck.load_epoch("seed", "U1", 3)
     assert got.epoch == 3 and got.stopped and got.states[0].generation == 3
     np.testing.assert_array_equal(got.states[0].genomes, _state(3).genomes)
@@ -77,3 +104,60 @@ def test_resume_point_without_checkpoint_starts_the_stage_afresh(tmp_path):
     point = resume_point(ck, "seed", "U1")
     assert point.checkpoint is None and len(point.removed) == 1
     assert not list((tmp_path / "tables").rglob("part-*.parquet"))
+
+
+# --------------------------------------------------------------------------- planted files
+
+
+def _resumable_run(tmp_path: Path) -> Path:
+    """A killed run's directory as ``uavplan resume`` checks it (no GA needed to refuse)."""
+    run = tmp_path / "run"
+    ck = Checkpoint(run)
+    ck.save_prepared({"distances": np.zeros((2, 2))}, {"cost": 1.0})
+    for e in (1, 2):
+        ck.save_epoch("final", "UAV1", e, [_state(e)], stopped=False)
+    scenario = shipped("tiny").read_bytes()
+    (run / "scenario.yaml").write_bytes(scenario)
+    (run / "run.json").write_text(json.dumps({
+        "scenario": {"sha256": hashlib.sha256(scenario).hexdigest(), "source": None},
+        "settings": {}, "status": "running", "seed": 1, "created_utc": "now", "budget": None}))
+    return run
+
+
+@pytest.mark.parametrize("plant", sorted(PLANTS))
+def test_resume_refuses_a_planted_checkpoint_and_runs_nothing(tmp_path, plant, monkeypatch,
+                                                              capsys):
+    import orchestrator.resume
+
+    def never(*args, **kwargs):
+        raise AssertionError("resume went on past its checks")
+
+    monkeypatch.setattr(orchestrator.resume, "execute_and_report", never)
+    monkeypatch.setattr(orchestrator.resume, "_prepare", never)
+    run = _resumable_run(tmp_path)
+    marker = tmp_path / "ran"
+    PLANTS[plant](run / "checkpoint" / "final" / "UAV1", marker)
+    before = (run / "run.json").read_bytes()
+    assert resume_command([str(run), "--quiet"]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "nothing was resumed" in err and "Traceback" not in err
+    assert ("pickle checkpoint" if plant == "pickle_checkpoint" else "refused") in err
+    assert not marker.exists()
+    assert (run / "run.json").read_bytes() == before
+    if plant != "pickle_checkpoint":  # the driver's own reading refuses it too
+        with pytest.raises(CheckpointRefused):
+            resume_point(Checkpoint(run), "final", "UAV1")
+        assert not marker.exists()
+
+
+def test_audit_passes_over_damage_but_not_over_refusals(tmp_path):
+    run = _resumable_run(tmp_path)
+    ck = Checkpoint(run)
+    assert ck.audit() == []
+    torn = run / "checkpoint" / "final" / "UAV1" / "e00002.npz"
+    torn.write_bytes(torn.read_bytes()[:30])
+    (run / "checkpoint" / ".prepared.json.0123.tmp").write_bytes(b"half a write")
+    damaged = ck.audit()
+    assert len(damaged) == 1 and "e00002.json: damaged" in damaged[0]
+    point = resume_point(ck, "final", "UAV1")  # falls back one epoch
+    assert point.checkpoint.epoch == 1 and point.skipped

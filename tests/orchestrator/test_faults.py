@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from planted import PLANTS
 from run_compare import assert_same_run
 
 import results
@@ -94,13 +95,30 @@ def test_resume_recovers_from_a_damaged_file(ray_session, reference, killed, tmp
         parts = sorted((run / "tables" / "generations" / "stage=final").rglob("part-*.parquet"))
         victim = max(parts, key=lambda p: (p.name, str(p)))
     else:
-        victim = max((run / "checkpoint" / "final").rglob("e*.ckpt"), key=lambda p: p.name)
+        victim = max((run / "checkpoint" / "final").rglob("e*.npz"), key=lambda p: p.name)
     victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 2])
     assert resume_command([str(run), "--quiet"]) == EXIT_OK
     assert_same_run(reference, run)
     resumed = [e for e in results.read_run_json(run)["faults"] if e["event"] == "resumed"
                and e["stage"] == "final"]
     assert any(e["skipped"] for e in resumed)  # the damaged epoch was not trusted
+
+
+@pytest.mark.parametrize("plant", ["pickle_checkpoint", "object_array"])
+def test_resume_refuses_a_planted_checkpoint_and_runs_nothing(killed, tmp_path, plant, capsys):
+    """A killed run's directory, one epoch checkpoint replaced by one that runs a command."""
+    run = _copy(killed, tmp_path)
+    marker = tmp_path / "ran"
+    folder = run / "checkpoint" / "final" / "UAV1"
+    for old in folder.iterdir():
+        old.unlink()
+    PLANTS[plant](folder, marker)
+    before = {p: p.read_bytes() for p in run.rglob("*") if p.is_file()}
+    assert resume_command([str(run), "--quiet"]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "nothing was resumed" in err and "Traceback" not in err
+    assert not marker.exists()
+    assert {p: p.read_bytes() for p in run.rglob("*") if p.is_file()} == before  # untouched
 
 
 def test_resume_refuses_what_it_cannot_continue(reference, killed, tmp_path, capsys):
