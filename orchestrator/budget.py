@@ -14,7 +14,9 @@ reproducible from the file and its seed). A preset replaces settings through
     SPEC §3 defaults for generation limits), whatever the file says.
 
 ``quick`` and ``standard`` only *cap* the file's values (a smaller setting in the file stays),
-``paper`` sets them.
+``paper`` sets them. Counts that depend on the changed ones are capped to stay valid:
+``elites`` below the population, ``islands.migrants``, ``islands.migration_interval`` and
+``weights.adapt_every`` as the scenario's count checks require.
 """
 
 from __future__ import annotations
@@ -62,6 +64,33 @@ def _paper():
     }
 
 
+def _keep_counts_consistent(planner, changes: dict) -> dict:
+    """``changes`` plus what keeps the file's dependent counts valid under the new sizes.
+
+    A preset shrinks populations and generation caps; counts checked against them
+    (:func:`planning.world.scenario._check_counts`) are capped in turn, as ``elites`` is:
+    ``islands.migrants`` so the immigrants leave each stage's elites alone,
+    ``weights.adapt_every`` and ``islands.migration_interval`` so adaptation and migration
+    still happen in the longer stage.
+    """
+    stages = [changes.get(k, getattr(planner, k)) for k in ("seed_path", "final")]
+    islands = changes.get("islands", planner.islands)
+    weights = planner.weights
+    longest = max(st.max_generations for st in stages)
+    room = min(st.population - st.elites for st in stages)
+    fixed = {}
+    if islands.senders and islands.immigrants > room:
+        fixed["migrants"] = room // islands.senders
+    if islands.immigrants and islands.migration_interval >= longest:
+        fixed["migration_interval"] = max(1, longest - 1)
+    out = dict(changes)
+    if fixed:
+        out["islands"] = dataclasses.replace(islands, **fixed)
+    if weights.adapt_every > longest:
+        out["weights"] = dataclasses.replace(weights, adapt_every=longest)
+    return out
+
+
 def apply_budget(scenario, budget: str | None, seed: int | None = None):
     """Return ``scenario`` with the ``budget`` preset (and ``seed``) applied to its planner.
 
@@ -99,7 +128,7 @@ def apply_budget(scenario, budget: str | None, seed: int | None = None):
                 pop = new.get("population", current.population)
                 new["elites"] = min(new.get("elites", current.elites), pop - 1)
             changes[section] = dataclasses.replace(current, **new)
-        planner = dataclasses.replace(planner, **changes)
+        planner = dataclasses.replace(planner, **_keep_counts_consistent(planner, changes))
     if seed is not None:
         if seed < 0:
             raise ValueError(f"seed must be >= 0, got {seed}")

@@ -642,6 +642,18 @@ class IslandSettings:
         )
         p.raise_if_any()
 
+    @property
+    def senders(self) -> int:
+        """Islands whose migrants one island receives: 1 on a ring, all others when full."""
+        if self.per_uav < 2:
+            return 0
+        return 1 if self.topology == "ring" else self.per_uav - 1
+
+    @property
+    def immigrants(self) -> int:
+        """Individuals one island receives per migration (``migrants`` from each sender)."""
+        return self.migrants * self.senders
+
 
 @dataclass(frozen=True)
 class WeightSettings:
@@ -704,7 +716,42 @@ class PlannerSettings:
             "distance_method",
             f"unknown method {self.distance_method!r} (visibility or pattern-search)",
         )
+        _check_counts(p, self)
         p.raise_if_any()
+
+
+def _check_counts(p: _Problems, planner: PlannerSettings) -> None:
+    """The counts that only make sense against a count of another section.
+
+    Immigrants replace an island's worst individuals and must leave its elites alone:
+    ``islands.immigrants <= population - elites`` in each GA stage (``elites < population``
+    is the stage's own check). Weight adaptation and migration must happen at least once in
+    the longer GA stage: ``weights.adapt_every <= max_generations`` and, when islands exchange
+    migrants, ``islands.migration_interval < max_generations`` (a UAV's islands migrate after
+    an epoch only if it goes on).
+    """
+    isl = planner.islands
+    stages = (("seed_path", planner.seed_path), ("final", planner.final))
+    for name, st in stages:
+        room = st.population - st.elites
+        if isl.immigrants <= room or st.elites >= st.population:
+            continue
+        who = (f"{isl.migrants} from each of {isl.senders} islands (topology full): "
+               f"{isl.immigrants} immigrants" if isl.senders > 1
+               else f"{isl.migrants} immigrants")
+        p.append(f"islands.migrants: {who} would replace more individuals of an island than "
+                 f"{name}.population - {name}.elites = {st.population} - {st.elites} = {room} "
+                 "(immigrants replace the worst, never the elites)")
+    longest, gens = max(((st.max_generations, n) for n, st in stages), key=lambda x: x[0])
+    p.check(planner.weights.adapt_every <= longest, "weights.adapt_every",
+            f"must be <= the longer stage's max_generations ({gens}.max_generations = "
+            f"{longest}), got {planner.weights.adapt_every}: the weights would never adapt "
+            "(adapt_factor: 1 keeps them fixed)")
+    if isl.immigrants > 0:
+        p.check(isl.migration_interval < longest, "islands.migration_interval",
+                f"must be < the longer stage's max_generations ({gens}.max_generations = "
+                f"{longest}), got {isl.migration_interval}: islands would never exchange "
+                "migrants (migrants: 0 keeps them apart)")
 
 
 # --------------------------------------------------------------------------- scenario

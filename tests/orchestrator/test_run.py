@@ -26,6 +26,59 @@ def test_budget_presets():
         budget.apply_budget(sc, "huge")
 
 
+def test_a_budget_keeps_dependent_counts_valid(tmp_path):
+    data = yaml.safe_load(open(TINY).read())
+    data["planner"]["seed_path"].update(population=60, max_generations=100)
+    data["planner"]["final"].update(population=60, max_generations=100)
+    data["planner"]["islands"].update(per_uav=3, topology="full", migrants=12,
+                                      migration_interval=30)
+    data["planner"]["weights"]["adapt_every"] = 50
+    path = tmp_path / "big.yaml"
+    path.write_text(yaml.safe_dump(data))
+    sc = load_scenario(path)  # valid as written
+    q = budget.apply_budget(sc, "quick").planner  # population 20, 20 generations
+    assert q.seed_path.population == 20 and q.final.max_generations == 20
+    # 2 senders x 8 migrants = 16 <= 20 - 3; adaptation and migration still happen
+    assert q.islands.migrants == 8 and q.islands.immigrants == 16
+    assert q.islands.migration_interval == 5 and q.weights.adapt_every == 20
+    p = budget.apply_budget(sc, "paper").planner  # population 50: 12 x 2 = 24 fits
+    assert p.islands.migrants == 12 and p.weights.adapt_every == 50
+
+
+def test_islands_count_their_immigrants():
+    from planning.world.scenario import IslandSettings
+
+    assert IslandSettings(per_uav=1, migrants=5).immigrants == 0
+    assert IslandSettings(per_uav=4, migrants=5, topology="ring").immigrants == 5
+    assert IslandSettings(per_uav=4, migrants=5, topology="full").immigrants == 15
+
+
+def test_counts_that_do_nothing_are_fine_when_switched_off():
+    from planning.world.scenario import (
+        FinalSettings,
+        IslandSettings,
+        PlannerSettings,
+        ScenarioError,
+        SeedPathSettings,
+        WeightSettings,
+    )
+
+    short, long = SeedPathSettings(max_generations=4), FinalSettings(max_generations=30)
+    # adapts and migrates in the longer stage only: valid
+    PlannerSettings(seed_path=short, final=long, weights=WeightSettings(adapt_every=30),
+                    islands=IslandSettings(migration_interval=10))
+    # no migrants: the interval only sets the epochs (and checkpoints)
+    PlannerSettings(seed_path=short, islands=IslandSettings(migrants=0, migration_interval=500))
+    PlannerSettings(islands=IslandSettings(per_uav=1, migrants=100))
+    with pytest.raises(ScenarioError) as info:
+        PlannerSettings(seed_path=short, final=FinalSettings(max_generations=4, population=4,
+                                                             elites=3),
+                        weights=WeightSettings(adapt_every=5),
+                        islands=IslandSettings(migrants=2, migration_interval=4))
+    assert [p.split(":")[0] for p in info.value.problems] == [
+        "islands.migrants", "weights.adapt_every", "islands.migration_interval"]
+
+
 def test_streams_are_fixed_and_distinct():
     a = driver.stage_streams(3, 1, 2, 2)
     b = driver.stage_streams(3, 1, 2, 2)
