@@ -533,33 +533,34 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
             arrays_ref = ray.put(arrays)
             evaluator_cls = evaluator_actor_class()
             warm_task = ray.put(seed_setups[0].task)
-            handles = [evaluator_cls.remote(arrays_ref) for _ in range(n_eval)]
+
+            def evaluator():
+                h = evaluator_cls.remote(arrays_ref)
+                return h, h.warm_up.remote(warm_task)
+
+            evaluators = EvaluatorSet.start(n_eval, evaluator, PoolClient)
             # the islands' processes start while the evaluators warm up; stages load into them
             island_cls = island_actor_class()
             islands = [[island_cls.remote() for _ in range(scenario.planner.islands.per_uav)]
                        for _ in seed_setups]
-            warm = ray.get([e.warm_up.remote(warm_task) for e in handles])
-
-            def replacement():
-                h = evaluator_cls.remote(arrays_ref)
-                return h, h.warm_up.remote(warm_task)
-
-            evaluators = EvaluatorSet(handles, replacement, PoolClient)
+            evaluators.wait_for_one(faults)  # on a shared cluster the others may come later
+            handles, warm = evaluators.handles, evaluators.warm_up_s
             refined = checkpoint.load_setups(STAGE_SEED) if resume else None
             if refined is None:  # re-aim each UAV's plan on the evaluators: refine_plan
-                refined = ray.get([handles[j % n_eval].refine.remote(s.task)
+                refined = ray.get([handles[j % len(handles)].refine.remote(s.task)
                                    for j, s in enumerate(seed_setups)])
                 checkpoint.save_setups(STAGE_SEED, refined)
             seed_setups = [_seed_setup(t, s.model, weights0, scenario.planner.seed_path
                                        .population) for t, s in zip(refined, seed_setups,
                                                                    strict=True)]
             info["timings"]["ray_start_s"] = time.perf_counter() - t1
-            info["runtime"].update({"evaluators": n_eval, "address": prep.options.address
+            info["runtime"].update({"evaluators": n_eval, "evaluators_at_start": len(handles),
+                                    "address": prep.options.address
                                     or os.environ.get("RAY_ADDRESS") or "local",
                                     "evaluator_warm_up_s": max(warm),
                                     "nodes": sorted({n["NodeManagerAddress"] for n in
                                                      ray.nodes() if n["Alive"]})})
-            progress and progress.log(f"ray: {n_eval} evaluators ready in "
+            progress and progress.log(f"ray: {len(handles)} of {n_eval} evaluators ready in "
                                       f"{info['timings']['ray_start_s']:.1f} s")
             sess = _Session(prep, evaluators, writer, progress, info, checkpoint, faults,
                             island_cls, injector, resume)
@@ -582,7 +583,8 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
             t2 = time.perf_counter()
             final_flights = _reflown(evaluators, final_setups, final_refs, final_best, faults)
             stages.append((STAGE_FINAL, final_setups, final_flights, final_best))
-            for h in [*evaluators.handles, *(h for row in islands for h in row)]:
+            evaluators.kill()
+            for h in (h for row in islands for h in row):
                 ray.kill(h)
 
         summaries = {}

@@ -1,6 +1,11 @@
 """Surviving what clusters do: dead island and evaluator actors, lost nodes (SPEC §8).
 
-Two layers:
+Two layers, and a start that does not wait for every evaluator:
+
+- **Start.** A run asks for one evaluator per CPU of the cluster and goes on as soon as one
+  has warmed up; the others join the pool when they start (:meth:`EvaluatorSet.start`). On
+  a cluster shared with other jobs, each of which asked for every CPU, no job then waits for
+  a CPU another job holds while that one waits for its own.
 
 - **Evaluators.** An island's :class:`~workers.evaluator.PoolClient` sends a chunk whose
   evaluator died to a live one, so a batch never fails while one evaluator is left. The
@@ -19,6 +24,7 @@ Two layers:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -109,6 +115,42 @@ class EvaluatorSet:
         self._pool_client = pool_client
         self._starting: list[tuple[Any, Any]] = []  # (handle, warm-up ref)
         self._dead: set[str] = set()
+        self._late: set[str] = set()  # first evaluators still waiting for a CPU
+        self.warm_up_s: list[float] = []
+
+    @classmethod
+    def start(cls, n: int, make, pool_client) -> EvaluatorSet:
+        """Start ``n`` evaluators (``make() -> (handle, warm-up ref)``), none ready yet.
+
+        :meth:`wait_for_one` waits for the first; the others join the pool when they have
+        warmed up (:meth:`ready`, as replacements do). On a cluster that other jobs share some
+        may wait for a CPU: jobs that each asked for every CPU of the cluster then never wait
+        on each other half-started, each going on with what it got.
+        """
+        out = cls([], make, pool_client)
+        out._starting = [make() for _ in range(n)]
+        out._late = {actor_id(h) for h, _ in out._starting}
+        return out
+
+    def wait_for_one(self, log: FaultLog | None = None) -> None:
+        """Wait until at least one evaluator has warmed up (take in all that have).
+
+        Raises
+        ------
+        RuntimeError
+            If every evaluator failed to start.
+        """
+        self.ready(log, wait_s=math.inf)
+        if not self.handles:
+            raise RuntimeError("no evaluator could be started")
+
+    def kill(self) -> None:
+        """End every evaluator, those still starting included."""
+        import ray
+
+        for h in [*self.handles, *(h for h, _ in self._starting)]:
+            ray.kill(h)
+        self.handles, self._starting = [], []
 
     def client(self):
         """A pool client over the live evaluators."""
@@ -156,21 +198,37 @@ class EvaluatorSet:
         if not self._starting:
             return False
         refs = [r for _, r in self._starting]
-        done, _ = ray.wait(refs, num_returns=1 if wait_s > 0 else len(refs), timeout=wait_s)
-        if wait_s > 0:
-            done, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
+        timeout = None if wait_s == math.inf else wait_s
+        while True:
+            done, _ = ray.wait(refs, num_returns=1 if wait_s > 0 else len(refs),
+                               timeout=timeout)
+            if wait_s > 0:
+                done, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
+            changed = self._take(done, log)
+            if changed or wait_s != math.inf or not self._starting:
+                return changed
+            refs = [r for _, r in self._starting]  # only failures so far: wait on
+
+    def _take(self, done, log) -> bool:
+        import ray
+
         changed = False
         for h, r in list(self._starting):
-            if r in done:
-                self._starting.remove((h, r))
-                try:
-                    ray.get(r)
-                except Exception as exc:  # a replacement that failed: drop it
-                    if log is not None:
-                        log.add("evaluator_replacement_failed", error=repr(exc))
-                    continue
-                self.handles.append(h)
-                changed = True
+            if r not in done:
+                continue
+            self._starting.remove((h, r))
+            i = actor_id(h)
+            late = i in self._late
+            self._late.discard(i)
+            try:
+                self.warm_up_s.append(float(ray.get(r)))
+            except Exception as exc:  # a replacement that failed: drop it
                 if log is not None:
-                    log.add("evaluator_replaced", actor=actor_id(h))
+                    log.add("evaluator_start_failed" if late else "evaluator_replacement_failed",
+                            error=repr(exc))
+                continue
+            self.handles.append(h)
+            changed = True
+            if log is not None and not late:
+                log.add("evaluator_replaced", actor=i)
         return changed

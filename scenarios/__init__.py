@@ -41,7 +41,8 @@ def small_tiny(dest: Path, *, seed_generations: int = 4, final_generations: int 
     """Write ``tiny.yaml`` with a small GA to ``dest``: a whole run in seconds, many epochs.
 
     For the tests and benchmarks that run the planner end to end again and again: mTSP of
-    20 x 40 generations, populations of 8, two islands per UAV migrating every 2 generations.
+    20 x 40 generations, populations of 8, two islands per UAV migrating every 2 generations,
+    weights adapting every 5 generations (or at the last one of the longer stage).
     ``final_generations`` ``None`` keeps tiny.yaml's final stage as it is.
     """
     import yaml
@@ -55,6 +56,9 @@ def small_tiny(dest: Path, *, seed_generations: int = 4, final_generations: int 
         planner["final"].update(population=8, max_generations=final_generations,
                                 same_result_limit=same_result_limit)
     planner["islands"].update(per_uav=2, migration_interval=2, migrants=2)
+    # weights adapt at least once (the scenario's count checks)
+    longest = max(planner["seed_path"]["max_generations"], planner["final"]["max_generations"])
+    planner["weights"]["adapt_every"] = min(planner["weights"]["adapt_every"], longest)
     dest = Path(dest)
     dest.write_text(yaml.safe_dump(data, sort_keys=False))
     return dest

@@ -20,6 +20,16 @@ A fault is *survived* when its run finishes and every table equals the reference
 The cost of checkpointing is measured on a run of ``--scenario`` at ``--budget`` (default
 paper-s1, quick): per stage, the driver's seconds spent fetching island states and writing
 checkpoints over the stage's wall time (target <= 0.03).
+
+``--soak`` runs the soak instead: one uninterrupted run of ``--scenario`` at ``--budget``
+(default paper-s1, standard), then the same run with its driver SIGKILLed from outside at
+``--kills`` random moments and resumed each time (``uavplan resume``) until it finishes. The
+moments come from a Generator of ``--seed``: the ``k``-th lies in the ``k``-th of ``--kills``
+equal parts of the uninterrupted run's wall time (uniformly within its middle 70 %), counted
+in the killed run's own driver time, restarts included (a kill before the run directory
+was written leaves nothing to resume: the run starts again). The soak is survived when
+every kill hit a running driver and the final tables equal the uninterrupted run's
+(``wall_s`` aside).
 """
 
 from __future__ import annotations
@@ -27,6 +37,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -37,7 +48,7 @@ from pathlib import Path
 from orchestrator.bench.machine import ROOT, load_average, snapshot
 from scenarios import small_tiny
 
-__all__ = ["main", "run"]
+__all__ = ["main", "run", "soak"]
 
 _TABLES = ("generations", "elites", "operators", "summary")
 
@@ -119,11 +130,7 @@ def run(scenario: str = "scenarios/paper-s1.yaml", budget: str = "quick") -> dic
         cost_dir = tmp / "cost"
         assert _orchestrator(code, ["run", str(ROOT / scenario), "--budget", budget,
                                     "--out", str(cost_dir)]) == 0
-        info = json.loads((cost_dir / "run.json").read_text())
-        cost = {stage: {"checkpoint_s": st["checkpoint_s"], "wall_s": st["wall_s"],
-                        "fraction": st["checkpoint_s"] / st["wall_s"]}
-                for stage, st in info["runtime"].items()
-                if isinstance(st, dict) and "checkpoint_s" in st}
+        cost = _checkpoint_cost(json.loads((cost_dir / "run.json").read_text()))
     worst = max(c["fraction"] for c in cost.values())
     return {
         "benchmark": "faults",
@@ -140,14 +147,141 @@ def run(scenario: str = "scenarios/paper-s1.yaml", budget: str = "quick") -> dic
     }
 
 
+def _checkpoint_cost(info: dict) -> dict:
+    """Per stage: seconds spent checkpointing, the stage's wall time, their ratio."""
+    return {stage: {"checkpoint_s": st["checkpoint_s"], "wall_s": st["wall_s"],
+                    "fraction": st["checkpoint_s"] / st["wall_s"]}
+            for stage, st in info["runtime"].items()
+            if isinstance(st, dict) and "checkpoint_s" in st}
+
+
+def _where(run_dir: Path) -> dict:
+    """The newest epoch checkpoint of every stage and UAV (what a resume continues from)."""
+    out = {}
+    root = run_dir / "checkpoint"
+    for stage in ("seed", "final"):
+        if (root / stage / "done.json").is_file():
+            out[stage] = "done"
+            continue
+        uavs = [u for u in sorted((root / stage).glob("*")) if any(u.glob("e*.json"))]
+        epochs = {u.name: max(int(p.stem[1:]) for p in u.glob("e*.json")) for u in uavs}
+        if epochs:
+            out[stage] = epochs
+    return out
+
+
+class _Driver:
+    """``python -m orchestrator ARGS --quiet`` in its own process group (its local Ray too)."""
+
+    def __init__(self, code: Path, args: list[str], log: Path):
+        env = dict(os.environ, PYTHONPATH=str(code), UAVPLAN_FAULTS="")
+        self.log = open(log, "ab")  # closed in run_for
+        self.t0 = time.perf_counter()
+        self.proc = subprocess.Popen([sys.executable, "-m", "orchestrator", *args, "--quiet"],
+                                     cwd=code, env=env, stdout=self.log, stderr=self.log,
+                                     start_new_session=True)
+
+    def run_for(self, seconds: float | None) -> tuple[int, float, bool]:
+        """Let it run ``seconds`` (``None``: to its end), then SIGKILL the driver.
+
+        Returns ``(exit status, seconds it ran, whether the kill hit it running)``; what is
+        left of its process group (its local Ray) is ended afterwards.
+        """
+        killed = False
+        try:
+            self.proc.wait(timeout=seconds)
+        except subprocess.TimeoutExpired:
+            os.kill(self.proc.pid, signal.SIGKILL)  # the driver alone, as a crash would
+            self.proc.wait()
+            killed = True
+        ran = time.perf_counter() - self.t0
+        time.sleep(5.0)  # Ray's own reaper ends the instance; then whatever is left of it
+        try:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        self.log.close()
+        return self.proc.returncode, ran, killed
+
+
+def soak(scenario: str = "scenarios/paper-s1.yaml", budget: str = "standard", kills: int = 3,
+         seed: int = 2024) -> dict:
+    """Run the soak (module docstring); its JSON object."""
+    import numpy as np
+
+    t0 = time.perf_counter()
+    load0 = load_average()
+    rng = np.random.default_rng(seed)
+    with tempfile.TemporaryDirectory(prefix="bench-soak-") as tmp:
+        tmp = Path(tmp)
+        code = snapshot(tmp / "code")
+        path = str(ROOT / scenario)
+        ref = tmp / "reference"
+        rc, ref_s, _ = _Driver(code, ["run", path, "--budget", budget, "--out", str(ref)],
+                               tmp / "reference.log").run_for(None)
+        assert rc == 0, (tmp / "reference.log").read_text()[-3000:]
+        parts = (np.arange(kills) + rng.uniform(0.15, 0.85, kills)) / kills
+        moments = (parts * ref_s).tolist()  # in the killed run's driver time
+        run_dir, log = tmp / "killed", tmp / "killed.log"
+        events, spent = [], 0.0
+        args = ["run", path, "--budget", budget, "--out", str(run_dir)]
+        for k in range(kills + 1):
+            due = None if k == kills else max(0.0, moments[k] - spent)
+            rc, ran, killed = _Driver(code, args, log).run_for(due)
+            spent += ran
+            events.append({"process": args[0], "ran_s": ran, "exit": rc, "killed": killed,
+                           "at_s": spent, "continues_from": _where(run_dir)})
+            if not killed:
+                break
+            if (run_dir / "run.json").is_file():
+                args = ["resume", str(run_dir)]
+            else:  # killed before the run directory was written: nothing to resume
+                shutil.rmtree(run_dir, ignore_errors=True)
+        info = json.loads((run_dir / "run.json").read_text())
+        tables = _compare(ref, run_dir) if info["status"] == "done" else None
+        ref_info = json.loads((ref / "run.json").read_text())
+    kills_done = sum(e["killed"] for e in events)
+    same = tables is not None and all(t["equal"] for t in tables.values())
+    return {
+        "benchmark": "faults-soak",
+        "scenario": scenario, "budget": budget, "seed": seed,
+        "kill_moments_s": moments,
+        "kills": kills_done,
+        "survived": same and kills_done == kills and events[-1]["exit"] == 0,
+        "rows_lost": None if tables is None else sum(t["missing"] + t["doubled"]
+                                                     for t in tables.values()),
+        "tables": tables,
+        "processes": events,
+        "resumes": len(info.get("resumed_utc", [])),
+        "reference_wall_s": ref_s,
+        "killed_run_wall_s": spent,
+        "checkpoint_cost": _checkpoint_cost(ref_info),
+        "wall_s": time.perf_counter() - t0,
+        "load_before": load0,
+        "load_after": load_average(),
+        "cpu_count": os.cpu_count(),
+    }
+
+
 def main(argv=None) -> int:
-    """Print :func:`run`'s JSON object."""
+    """Print :func:`run`'s (or, with ``--soak``, :func:`soak`'s) JSON object."""
     ap = argparse.ArgumentParser(prog="uavplan bench faults", description=__doc__.split("\n")[0])
     ap.add_argument("--scenario", default="scenarios/paper-s1.yaml",
-                    help="scenario of the checkpoint-cost run")
-    ap.add_argument("--budget", default="quick", choices=("quick", "standard", "paper"))
+                    help="scenario of the checkpoint-cost run (and of the soak)")
+    ap.add_argument("--budget", choices=("quick", "standard", "paper"),
+                    help="budget of that run (default quick; the soak's: standard)")
+    ap.add_argument("--soak", action="store_true",
+                    help="the soak: a run killed at random moments and resumed each time")
+    ap.add_argument("--kills", type=int, default=3, help="the soak's kills (default 3)")
+    ap.add_argument("--seed", type=int, default=2024, help="seed of the soak's kill moments")
     args = ap.parse_args(argv)
-    json.dump(run(args.scenario, args.budget), sys.stdout, indent=2)
+    if args.soak:
+        if args.kills < 1:
+            ap.error("--kills must be >= 1")
+        out = soak(args.scenario, args.budget or "standard", args.kills, args.seed)
+    else:
+        out = run(args.scenario, args.budget or "quick")
+    json.dump(out, sys.stdout, indent=2)
     sys.stdout.write("\n")
     return 0
 
