@@ -484,7 +484,7 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
     ``injector`` is a fault injector for tests (:mod:`orchestrator.faults`).
     """
     from orchestrator.checkpoint import Checkpoint
-    from orchestrator.recovery import EvaluatorSet, FaultLog
+    from orchestrator.recovery import EvaluatorSet, FaultLog, owned
     from planning.objective import Weights
     from planning.world.arrays import build_scenario_arrays
     from planning.world.terrain import Terrain
@@ -547,8 +547,8 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
             handles, warm = evaluators.handles, evaluators.warm_up_s
             refined = checkpoint.load_setups(STAGE_SEED) if resume else None
             if refined is None:  # re-aim each UAV's plan on the evaluators: refine_plan
-                refined = ray.get([handles[j % len(handles)].refine.remote(s.task)
-                                   for j, s in enumerate(seed_setups)])
+                refined = owned(ray.get([handles[j % len(handles)].refine.remote(s.task)
+                                         for j, s in enumerate(seed_setups)]))
                 checkpoint.save_setups(STAGE_SEED, refined)
             seed_setups = [_seed_setup(t, s.model, weights0, scenario.planner.seed_path
                                        .population) for t, s in zip(refined, seed_setups,

@@ -30,10 +30,32 @@ from typing import Any
 
 from workers.evaluator import actor_id
 
-__all__ = ["MAX_RETRIES", "EvaluatorSet", "FaultLog", "is_fault"]
+__all__ = ["MAX_RETRIES", "EvaluatorSet", "FaultLog", "get_owned", "is_fault", "owned",
+           "retry_lost"]
 
 #: Consecutive failed attempts of one UAV epoch before the run gives up.
 MAX_RETRIES = 3
+
+
+def owned(value):
+    """``value`` with every array in the process's own memory (a deep copy).
+
+    What ``ray.get`` returns reads numpy arrays in place from the node's shared object store.
+    The driver keeps results (island states, re-flown paths) long after their references
+    went, while other jobs on the node allocate in the same store; under the load test
+    (four jobs on two CPUs) a re-flown path's small arrays changed under the driver in two
+    runs of six. Results the driver keeps are copied out while their reference lives.
+    """
+    import copy
+
+    return copy.deepcopy(value)
+
+
+def get_owned(ref):
+    """``ray.get(ref)``, copied into the process's own memory (:func:`owned`)."""
+    import ray
+
+    return owned(ray.get(ref))
 
 
 def retry_lost(todo, launch, recover) -> dict:
@@ -42,17 +64,16 @@ def retry_lost(todo, launch, recover) -> dict:
     ``launch(key)`` starts the call for ``key`` and returns its ref; after an attempt in
     which some calls failed with a fault (:func:`is_fault`), ``recover(failed_keys)`` repairs
     what they ran on and only those are launched again, up to :data:`MAX_RETRIES` times.
-    Any other error, or a fault on the last attempt, is raised.
+    Any other error, or a fault on the last attempt, is raised. Results are the process's
+    own (:func:`owned`).
     """
-    import ray
-
     done, todo = {}, list(todo)
     for attempt in range(MAX_RETRIES + 1):
         refs = {k: launch(k) for k in todo}
         failed = []
         for k, ref in refs.items():
             try:
-                done[k] = ray.get(ref)
+                done[k] = get_owned(ref)
             except Exception as exc:
                 if not is_fault(exc) or attempt == MAX_RETRIES:
                     raise

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestrator.recovery import MAX_RETRIES, is_fault, retry_lost
+from orchestrator.recovery import MAX_RETRIES, get_owned, is_fault, retry_lost
 from orchestrator.streams import migration_sources
 from planning.objective.reference import reference_best
 from planning.objective.rows import ROW, ROW_COLUMNS
@@ -344,7 +344,7 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
             writer.write("operators", op_rows, part=f"{uav_id}-{part}")
             t_ck = time.perf_counter()
             try:
-                states = ray.get(state_refs)
+                states = [get_owned(r) for r in state_refs]
             except Exception as exc:
                 if not is_fault(exc) or u.retries >= MAX_RETRIES:
                     raise

@@ -84,11 +84,23 @@ class Evaluator:
         return True
 
 
+#: Evaluators one logical CPU of a Ray node admits (each requests ``1 / EVALUATORS_PER_CPU``).
+#: A run starts one evaluator per CPU, so a cluster runs this many runs' evaluators at once
+#: before later ones wait for theirs (a run goes on with the first it gets).
+EVALUATORS_PER_CPU = 4
+
+
 def evaluator_actor_class():
-    """The Ray actor class of :class:`Evaluator` (one CPU each); imports Ray lazily."""
+    """The Ray actor class of :class:`Evaluator`, spread over the nodes; imports Ray lazily.
+
+    Each requests ``1 / EVALUATORS_PER_CPU`` CPU: Ray's CPUs are admission tokens, and an
+    evaluator busy some 70 % of its time (it waits on its islands for the rest) would make
+    runs that share a cluster take turns for whole CPUs while the cores idle.
+    """
     import ray
 
-    return ray.remote(num_cpus=1, max_restarts=0)(Evaluator)
+    return ray.remote(num_cpus=1 / EVALUATORS_PER_CPU, max_restarts=0,
+                      scheduling_strategy="SPREAD")(Evaluator)
 
 
 # --------------------------------------------------------------------------- pools
