@@ -43,8 +43,8 @@ def owned(value):
     What ``ray.get`` returns reads numpy arrays in place from the node's shared object store.
     The driver keeps results (island states, re-flown paths) long after their references
     went, while other jobs on the node allocate in the same store; under the load test
-    (four jobs on two CPUs) a re-flown path's small arrays changed under the driver in two
-    runs of six. Results the driver keeps are copied out while their reference lives.
+    (four jobs on two CPUs) a re-flown path's small arrays changed under the driver in three
+    runs of eight. Results the driver keeps are copied out while their reference lives.
     """
     import copy
 

@@ -1,10 +1,11 @@
 """Four ``ray job submit`` jobs at once on one loopback cluster of 2 CPUs (load).
 
 Two small runs (``scenarios.small_tiny``, seeds 1 and 2) are first submitted alone, one after
-the other: their tables are the reference and their wall times (Ray's own start and end of
-each job) the solo times. Then each is submitted twice more, the four submissions at once,
-each with its own ``--out``. Every job must succeed, hold exactly its seed's solo tables
-(``wall_s`` aside) and take at most :data:`RATIO` times its seed's solo time.
+the other: their tables are the reference. Then each is submitted twice more, the four
+submissions at once, each with its own ``--out``, and after them each alone once more. A
+run's solo time is the mean of its two runs alone (the machine's load drifts), a wall time
+Ray's own start and end of the job. Every job must succeed, hold exactly its seed's solo
+tables (``wall_s`` aside) and take at most :data:`RATIO` times its seed's solo time.
 
 Every job asks for one evaluator per CPU of the cluster, so four jobs ask for four times the
 CPUs there are: a job goes on as soon as one of its evaluators starts and takes in the others
@@ -44,29 +45,34 @@ def test_four_jobs_at_once_on_two_cpus(tmp_path):
     wd = working_dir(tmp_path, SCENARIO)
     figures = {"cpus": 2, "ratio_limit": RATIO, "solo_s": {}, "jobs": []}
     with Cluster(tmp_path, cpus=2) as cluster:
-        solo = {}
-        for seed in SEEDS:
-            out = tmp_path / f"solo-{seed}"
+        def alone(seed: int, out) -> float:
             job = cluster.submit(wd, _entrypoint(seed, out))
             info = cluster.wait([job], timeout_s=900)[job]
             assert info["status"] == "SUCCEEDED", cluster.logs(job)[-4000:]
-            solo[seed] = out
-            figures["solo_s"][seed] = _wall_s(info)
+            return _wall_s(info)
+
+        solo = {seed: tmp_path / f"solo-{seed}" for seed in SEEDS}
+        before = {seed: alone(seed, solo[seed]) for seed in SEEDS}
 
         runs = [(seed, tmp_path / f"load-{k}") for k, seed in enumerate(SEEDS * 2)]
         with ThreadPoolExecutor(len(runs)) as pool:  # the four submissions at once
             jobs = list(pool.map(lambda r: cluster.submit(wd, _entrypoint(*r)), runs))
         done = cluster.wait(jobs, timeout_s=1800)
+        for job in jobs:
+            assert done[job]["status"] == "SUCCEEDED", cluster.logs(job)[-4000:]
+        # alone again: the solo time is the mean of before and after (the load drifts)
+        after = {seed: alone(seed, tmp_path / f"solo-after-{seed}") for seed in SEEDS}
+        for seed in SEEDS:
+            figures["solo_s"][seed] = {"before": before[seed], "after": after[seed],
+                                       "mean": (before[seed] + after[seed]) / 2}
         for (seed, out), job in zip(runs, jobs, strict=True):
-            info = done[job]
-            assert info["status"] == "SUCCEEDED", cluster.logs(job)[-4000:]
-            run = results.read_run_json(out)
+            wall = _wall_s(done[job])
             figures["jobs"].append({
-                "seed": seed, "wall_s": _wall_s(info),
-                "ratio": _wall_s(info) / figures["solo_s"][seed],
-                "evaluators_at_start": run["runtime"]["evaluators_at_start"]})
+                "seed": seed, "wall_s": wall, "ratio": wall / figures["solo_s"][seed]["mean"],
+                "evaluators_at_start":
+                    results.read_run_json(out)["runtime"]["evaluators_at_start"]})
     print(json.dumps({"load": figures}))
-    for seed, out in runs:
+    for seed, out in [*runs, *((seed, tmp_path / f"solo-after-{seed}") for seed in SEEDS)]:
         assert_same_run(solo[seed], out)  # bit for bit: the run alone's tables
         assert results.read_run_json(out)["runtime"]["evaluators"] == 2
     worst = max(f["ratio"] for f in figures["jobs"])
