@@ -23,7 +23,7 @@ from run_compare import assert_same_run
 
 import results
 
-pytestmark = [pytest.mark.ray, pytest.mark.slow]
+pytestmark = pytest.mark.slow  # its own cluster: not the shared local Ray
 
 #: Two different runs, each submitted twice at once: four jobs.
 SEEDS = (1, 2)
