@@ -38,6 +38,7 @@ __all__ = [
     "FinalSettings",
     "IslandSettings",
     "MtspSettings",
+    "Origin",
     "PlannerSettings",
     "Region",
     "Regions",
@@ -498,6 +499,34 @@ class Uav:
         return math.ceil(self.mission_time_s)
 
 
+@dataclass(frozen=True)
+class Origin:
+    """Where the ROI lies on the Earth (SPEC §12): its ``(0, 0)`` corner on WGS84.
+
+    The ROI's ``(east, north)`` plane is the local East-North-Up tangent plane at the corner
+    (:mod:`planning.world.geo`); altitudes above the terrain datum are above mean sea level
+    plus ``alt_amsl_ft``.
+
+    Raises
+    ------
+    ScenarioError
+        If a number is not finite, the latitude is outside [-85, 85] deg (the tangent plane
+        degenerates toward the poles) or the longitude outside [-180, 180] deg.
+    """
+
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_ft: float = 0.0
+
+    def __post_init__(self):
+        p = _Problems.finite(self)
+        p.check(-85.0 <= self.lat_deg <= 85.0, "lat_deg",
+                f"must be in [-85, 85] deg, got {self.lat_deg:g}")
+        p.check(-180.0 <= self.lon_deg <= 180.0, "lon_deg",
+                f"must be in [-180, 180] deg, got {self.lon_deg:g}")
+        p.raise_if_any()
+
+
 # --------------------------------------------------------------------------- planner
 
 
@@ -571,10 +600,14 @@ class FinalSettings:
     """Final GA settings (§5.5, SPEC §7).
 
     ``operators`` names the proposed operators the "proposed" operation applies (PFFR, CALT,
-    ATES, SRDR, PTDR, PTDR2, RIDR, PTFP; any order, applied in the pseudo-code's). Classical
-    crossover and mutation are always in the operation list (§5.5.7 line 10); their names may
-    be listed too. An empty list means classical operators only. Names are checked against
-    the operator table when the scenario is loaded (:mod:`scenarios.validate`).
+    ATES, SRDR, PTDR, PTDR2, RIDR, PTFP; any order, applied in the pseudo-code's) and the
+    information operators of the "information" operation (cut_loops, sweep_new_area,
+    fly_fast, descend_imaged; beyond the paper, SPEC §11). Classical crossover and mutation
+    are always in the operation list (§5.5.7 line 10); their names may be listed too. An
+    empty list means classical operators only. Names are checked against the operator table
+    when the scenario is loaded (:mod:`scenarios.validate`). ``team_aware`` (beyond the
+    paper, SPEC §11): each UAV's information counts only what it adds to the team map of the
+    other UAVs' best plans, refreshed every epoch (the UAVs' epochs then run in step).
 
     Raises
     ------
@@ -588,6 +621,7 @@ class FinalSettings:
     max_generations: int = 200
     same_result_limit: int = 20
     operator_repeats: int = 3
+    team_aware: bool = True
     operators: tuple[str, ...] = (
         "PFFR",
         "CALT",
@@ -597,6 +631,10 @@ class FinalSettings:
         "PTDR2",
         "RIDR",
         "PTFP",
+        "cut_loops",
+        "sweep_new_area",
+        "fly_fast",
+        "descend_imaged",
         "crossover",
         "mutation",
     )
@@ -825,6 +863,7 @@ class Scenario:
     aircraft: AircraftSpec = AircraftSpec()
     sensor: SensorSpec = SensorSpec()
     planner: PlannerSettings = PlannerSettings()
+    origin: Origin | None = None
     version: int = 1
     source_path: Path | None = field(default=None, compare=False, metadata={"internal": True})
     sha256: str | None = field(default=None, compare=False, metadata={"internal": True})
