@@ -57,7 +57,7 @@ from orchestrator.plaindata import (
 from results.writer import atomic_write_bytes
 
 __all__ = ["CHECKPOINT_DIR", "KEEP_EPOCHS", "Checkpoint", "CheckpointError", "CheckpointRefused",
-           "EpochCheckpoint", "ResumePoint", "checkpoint_types", "resume_point"]
+           "EpochCheckpoint", "ResumePoint", "checkpoint_types", "common_epoch", "resume_point"]
 
 CHECKPOINT_DIR = "checkpoint"
 #: Epoch checkpoints kept per UAV and stage: the newest, and one to fall back on when the
@@ -368,28 +368,58 @@ def _readable(path: Path) -> bool:
         return False
 
 
-def resume_point(ckpt: Checkpoint, stage: str, uav_id: str) -> ResumePoint:
-    """The newest epoch checkpoint of a UAV whose table parts are intact; tidy the parts.
-
-    A checkpoint of epoch ``e`` is usable when it loads (checksum) and every part of the
-    epoch tables up to ``e`` reads; parts of epochs after the chosen one are deleted (the
-    resumed run writes them again). Without a usable checkpoint every part of the UAV's stage
-    is deleted and the stage starts afresh for it.
-    """
-    parts = _uav_parts(ckpt.run_dir / "tables", stage, uav_id)
+def _usable(ckpt: Checkpoint, stage: str, uav_id: str, parts, at_most: int | None):
+    """``(checkpoint or None, skipped)``: the newest usable epoch <= ``at_most``."""
     bad = {e for e, p in parts if not _readable(p)}
-    chosen, skipped = None, []
+    skipped = []
     for epoch in reversed(ckpt.epochs(stage, uav_id)):
+        if at_most is not None and epoch > at_most:
+            skipped.append(f"e{epoch:05d}: after epoch {at_most}, where every UAV can resume")
+            continue
         if any(b <= epoch for b in bad):
             skipped.append(f"e{epoch:05d}: a table part of epoch {min(bad)} is damaged")
             continue
         try:
-            chosen = ckpt.load_epoch(stage, uav_id, epoch)
-            break
+            return ckpt.load_epoch(stage, uav_id, epoch), skipped
         except CheckpointRefused:
             raise
         except CheckpointError as exc:
             skipped.append(str(exc))
+    return None, skipped
+
+
+def common_epoch(ckpt: Checkpoint, stage: str, uav_ids: list[str]) -> int:
+    """The newest epoch from which every UAV of ``stage`` can resume (``-1``: none).
+
+    A team-aware stage runs its UAVs' epochs in step, each epoch under the team map of the
+    others' states after the previous one, so its UAVs resume from one epoch together. Nothing
+    is deleted here.
+    """
+    limit = None
+    while True:
+        epochs = []
+        for uav_id in uav_ids:
+            got, _ = _usable(ckpt, stage, uav_id, _uav_parts(ckpt.run_dir / "tables", stage,
+                                                             uav_id), limit)
+            epochs.append(-1 if got is None else got.epoch)
+        low = min(epochs, default=-1)
+        if low == -1 or all(e == low for e in epochs):
+            return low
+        limit = low  # some UAV is ahead: every UAV back to the others' epoch, or earlier
+
+
+def resume_point(ckpt: Checkpoint, stage: str, uav_id: str,
+                 at_most: int | None = None) -> ResumePoint:
+    """The newest epoch checkpoint of a UAV whose table parts are intact; tidy the parts.
+
+    A checkpoint of epoch ``e`` is usable when it loads (checksum) and every part of the
+    epoch tables up to ``e`` reads; with ``at_most`` (:func:`common_epoch`) it is also no
+    later than that. Parts of epochs after the chosen one are deleted (the resumed run writes
+    them again). Without a usable checkpoint every part of the UAV's stage is deleted and the
+    stage starts afresh for it.
+    """
+    parts = _uav_parts(ckpt.run_dir / "tables", stage, uav_id)
+    chosen, skipped = _usable(ckpt, stage, uav_id, parts, at_most)
     last = chosen.epoch if chosen is not None else -1
     removed = [p for e, p in parts if e > last]
     for p in removed:

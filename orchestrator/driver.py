@@ -528,7 +528,7 @@ def _run_one_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, sess
     """
     import ray
 
-    from orchestrator.checkpoint import resume_point
+    from orchestrator.checkpoint import common_epoch, resume_point
 
     cfg = sess.prep.scenario.planner
     task_refs = [ray.put(s.task) for s in setups]
@@ -541,8 +541,11 @@ def _run_one_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, sess
     restored = None
     if sess.resume:
         restored = {}
+        lockstep = team_aware and len(setups) > 1  # the UAVs resume from one epoch together
+        at_most = (common_epoch(sess.checkpoint, stage, [s.uav_id for s in setups])
+                   if lockstep else None)
         for s in setups:
-            point = resume_point(sess.checkpoint, stage, s.uav_id)
+            point = resume_point(sess.checkpoint, stage, s.uav_id, at_most)
             if point.checkpoint is not None:
                 restored[s.uav_id] = point.checkpoint
             sess.faults.add("resumed", stage=stage, uav=s.uav_id,

@@ -81,6 +81,7 @@ class UavStage:
     stopped: bool = False
     generation: int = -1
     retries: int = 0
+    team: tuple | None = None  # the last team map handed to the islands (set_team's arguments)
 
     @property
     def uav_id(self) -> str:
@@ -252,6 +253,8 @@ def _restore(u: UavStage, island_cls, exc: BaseException, faults) -> None:
         if not ok[i]:
             _replace_island(u, i, island_cls, faults)
     _load_islands(u, island_cls, faults)
+    if u.team is not None:  # loading clears it: the epoch restarts under the same team map
+        ray.get([h.set_team.remote(*u.team) for h in u.islands])
     if faults is not None:
         faults.add("epoch_retried", stage=u.states[0].stage, uav=u.uav_id, epoch=u.epoch,
                    error=f"{type(exc).__name__}: {str(exc)[:200]}")
@@ -285,7 +288,8 @@ def _share_team(uavs: list[UavStage], team_maps) -> None:
         if u.stopped or m is None:
             continue
         ref = ray.put(m)
-        calls += [h.set_team.remote(TaskHandle(ref), ref) for h in u.islands]
+        u.team = (TaskHandle(ref), ref)
+        calls += [h.set_team.remote(*u.team) for h in u.islands]
     ray.get(calls)
 
 

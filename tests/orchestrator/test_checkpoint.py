@@ -13,6 +13,7 @@ from orchestrator.checkpoint import (
     Checkpoint,
     CheckpointError,
     CheckpointRefused,
+    common_epoch,
     resume_point,
 )
 from orchestrator.resume import resume_command
@@ -161,3 +162,17 @@ def test_audit_passes_over_damage_but_not_over_refusals(tmp_path):
     assert len(damaged) == 1 and "e00002.json: damaged" in damaged[0]
     point = resume_point(ck, "final", "UAV1")  # falls back one epoch
     assert point.checkpoint.epoch == 1 and point.skipped
+
+
+def test_uavs_in_step_resume_from_one_epoch(tmp_path):
+    ck = Checkpoint(tmp_path)
+    for uav, epochs in (("U1", (0, 1, 2, 3)), ("U2", (0, 1, 2))):
+        for e in epochs:
+            ck.save_epoch("final", uav, e, [_state(e)], stopped=False)
+    assert ck.epochs("final", "U1") == [2, 3] and ck.epochs("final", "U2") == [1, 2]
+    assert common_epoch(ck, "final", ["U1", "U2"]) == 2
+    point = resume_point(ck, "final", "U1", at_most=2)
+    assert point.checkpoint.epoch == 2 and "after epoch 2" in point.skipped[0]
+    torn = tmp_path / "checkpoint" / "final" / "U2" / "e00002.npz"
+    torn.write_bytes(torn.read_bytes()[:30])  # U2 can only go back to 1, U1 keeps 2 and 3
+    assert common_epoch(ck, "final", ["U1", "U2"]) == -1  # the stage starts afresh
