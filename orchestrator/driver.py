@@ -529,7 +529,7 @@ def _run_one_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, sess
     """
     import ray
 
-    from orchestrator.checkpoint import resume_point
+    from orchestrator.checkpoint import common_epoch, resume_point
 
     cfg = sess.prep.scenario.planner
     task_refs = [ray.put(s.task) for s in setups]
@@ -542,8 +542,11 @@ def _run_one_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, sess
     restored = None
     if sess.resume:
         restored = {}
+        lockstep = team_aware and len(setups) > 1  # the UAVs resume from one epoch together
+        at_most = (common_epoch(sess.checkpoint, stage, [s.uav_id for s in setups])
+                   if lockstep else None)
         for s in setups:
-            point = resume_point(sess.checkpoint, stage, s.uav_id)
+            point = resume_point(sess.checkpoint, stage, s.uav_id, at_most)
             if point.checkpoint is not None:
                 restored[s.uav_id] = point.checkpoint
             sess.faults.add("resumed", stage=stage, uav=s.uav_id,
@@ -613,7 +616,7 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
     ``injector`` is a fault injector for tests (:mod:`orchestrator.faults`).
     """
     from orchestrator.checkpoint import Checkpoint
-    from orchestrator.recovery import EvaluatorSet, FaultLog
+    from orchestrator.recovery import EvaluatorSet, FaultLog, owned
     from planning.objective import Weights
     from planning.world.arrays import build_scenario_arrays
     from planning.world.terrain import Terrain
@@ -662,33 +665,34 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
             arrays_ref = ray.put(arrays)
             evaluator_cls = evaluator_actor_class()
             warm_task = ray.put(seed_setups[0].task)
-            handles = [evaluator_cls.remote(arrays_ref) for _ in range(n_eval)]
+
+            def evaluator():
+                h = evaluator_cls.remote(arrays_ref)
+                return h, h.warm_up.remote(warm_task)
+
+            evaluators = EvaluatorSet.start(n_eval, evaluator, PoolClient)
             # the islands' processes start while the evaluators warm up; stages load into them
             island_cls = island_actor_class()
             islands = [[island_cls.remote() for _ in range(scenario.planner.islands.per_uav)]
                        for _ in seed_setups]
-            warm = ray.get([e.warm_up.remote(warm_task) for e in handles])
-
-            def replacement():
-                h = evaluator_cls.remote(arrays_ref)
-                return h, h.warm_up.remote(warm_task)
-
-            evaluators = EvaluatorSet(handles, replacement, PoolClient)
+            evaluators.wait_for_one(faults)  # on a shared cluster the others may come later
+            handles, warm = evaluators.handles, evaluators.warm_up_s
             refined = checkpoint.load_setups(STAGE_SEED) if resume else None
             if refined is None:  # re-aim each UAV's plan on the evaluators: refine_plan
-                refined = ray.get([handles[j % n_eval].refine.remote(s.task)
-                                   for j, s in enumerate(seed_setups)])
+                refined = owned(ray.get([handles[j % len(handles)].refine.remote(s.task)
+                                         for j, s in enumerate(seed_setups)]))
                 checkpoint.save_setups(STAGE_SEED, refined)
             seed_setups = [_seed_setup(t, s.model, weights0, scenario.planner.seed_path
                                        .population) for t, s in zip(refined, seed_setups,
                                                                    strict=True)]
             info["timings"]["ray_start_s"] = time.perf_counter() - t1
-            info["runtime"].update({"evaluators": n_eval, "address": prep.options.address
+            info["runtime"].update({"evaluators": n_eval, "evaluators_at_start": len(handles),
+                                    "address": prep.options.address
                                     or os.environ.get("RAY_ADDRESS") or "local",
                                     "evaluator_warm_up_s": max(warm),
                                     "nodes": sorted({n["NodeManagerAddress"] for n in
                                                      ray.nodes() if n["Alive"]})})
-            progress and progress.log(f"ray: {n_eval} evaluators ready in "
+            progress and progress.log(f"ray: {len(handles)} of {n_eval} evaluators ready in "
                                       f"{info['timings']['ray_start_s']:.1f} s")
             sess = _Session(prep, evaluators, writer, progress, info, checkpoint, faults,
                             island_cls, injector, resume)
@@ -743,7 +747,8 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
                                          _genomes(final_setups, final_best), faults)
                 stages.append((STAGE_FINAL, uav_tasks, final_flights, final_best))
             t2 = time.perf_counter()
-            for h in [*evaluators.handles, *(h for row in islands for h in row)]:
+            evaluators.kill()
+            for h in (h for row in islands for h in row):
                 ray.kill(h)
 
         summaries = {}

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestrator.recovery import MAX_RETRIES, is_fault, retry_lost
+from orchestrator.recovery import MAX_RETRIES, get_owned, is_fault, retry_lost
 from orchestrator.streams import migration_sources
 from planning.objective.reference import reference_best
 from planning.objective.rows import ROW, ROW_COLUMNS
@@ -85,6 +85,7 @@ class UavStage:
     stopped: bool = False
     generation: int = -1
     retries: int = 0
+    team: tuple | None = None  # the last team map handed to the islands (set_team's arguments)
 
     @property
     def uav_id(self) -> str:
@@ -257,6 +258,8 @@ def _restore(u: UavStage, island_cls, exc: BaseException, faults) -> None:
         if not ok[i]:
             _replace_island(u, i, island_cls, faults)
     _load_islands(u, island_cls, faults)
+    if u.team is not None:  # loading clears it: the epoch restarts under the same team map
+        ray.get([h.set_team.remote(*u.team) for h in u.islands])
     if faults is not None:
         faults.add("epoch_retried", stage=u.states[0].stage, uav=u.uav_id, epoch=u.epoch,
                    error=f"{type(exc).__name__}: {str(exc)[:200]}")
@@ -290,7 +293,8 @@ def _share_team(uavs: list[UavStage], team_maps) -> None:
         if u.stopped or m is None:
             continue
         ref = ray.put(m)
-        calls += [h.set_team.remote(TaskHandle(ref), ref) for h in u.islands]
+        u.team = (TaskHandle(ref), ref)
+        calls += [h.set_team.remote(*u.team) for h in u.islands]
     ray.get(calls)
 
 
@@ -374,7 +378,7 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
             writer.write("operators", op_rows, part=f"{uav_id}-{part}")
             t_ck = time.perf_counter()
             try:
-                states = ray.get(state_refs)
+                states = [get_owned(r) for r in state_refs]
             except Exception as exc:
                 if not is_fault(exc) or u.retries >= MAX_RETRIES:
                     raise
