@@ -1,7 +1,9 @@
 """``uavplan resume RUN_DIR``: continue a killed run from its checkpoint (SPEC §8, §10).
 
 A run directory is resumable when its ``run.json`` is a uavplan run's that did not finish
-(``running`` — the driver was killed — or ``failed``), it holds a checkpoint, and its
+(``running`` — the driver was killed — or ``failed``), it holds a checkpoint of plain data
+only (every file is checked before anything starts: a pickle, an object array or a type
+outside the allow-list refuses the whole directory, :mod:`orchestrator.checkpoint`), and its
 scenario is the one the run started with: the source file if it still exists (its SHA-256
 must equal ``run.json``'s), else the copy in the run directory. The budget and seed come from
 ``run.json``; the distances and the mTSP result from the checkpoint. The stages then continue
@@ -9,7 +11,7 @@ from the checkpoint (:func:`orchestrator.driver.execute` with ``resume``), and t
 tables included — is the one an uninterrupted run would have written.
 
 Exit status: 0 done, 2 a directory that cannot be resumed (complete, foreign, without
-checkpoint, scenario changed: the reason is printed), 1 failure.
+checkpoint, a checkpoint refused, scenario changed: the reason is printed), 1 failure.
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ def check_resumable(run_dir) -> tuple[dict, Path]:
     """
     import json
 
-    from orchestrator.checkpoint import Checkpoint, CheckpointError
+    from orchestrator.checkpoint import Checkpoint, CheckpointError, CheckpointRefused
 
     run_dir = Path(run_dir)
     if not (run_dir / "run.json").is_file():
@@ -64,8 +66,13 @@ def check_resumable(run_dir) -> tuple[dict, Path]:
         raise NotResumable(f"{run_dir}: run.json is not a uavplan run's")
     if info["status"] == "done":
         raise NotResumable(f"{run_dir}: the run is complete; nothing to resume")
+    checkpoint = Checkpoint(run_dir)
     try:
-        Checkpoint(run_dir).load_prepared()
+        checkpoint.audit()
+    except CheckpointRefused as exc:
+        raise NotResumable(f"{exc}; nothing was resumed") from None
+    try:
+        checkpoint.load_prepared()
     except CheckpointError as exc:
         raise NotResumable(f"{run_dir}: no usable checkpoint ({exc})") from None
     want = (info.get("scenario") or {}).get("sha256")
@@ -104,7 +111,8 @@ def resume_command(args) -> int:
         return EXIT_BAD_INPUT
     progress = Progress(quiet=args.quiet)
     options = RunOptions(scenario=scenario_file, out=args.run_dir, seed=info["seed"],
-                         budget=info.get("budget"), address=args.address, cpus=args.cpus)
+                         budget=info.get("budget"), address=args.address, cpus=args.cpus,
+                         planner=info.get("planner", "ga"))
     try:
         prep = _prepare(options, Checkpoint(args.run_dir))
     except ScenarioError as exc:
@@ -117,15 +125,14 @@ def resume_command(args) -> int:
 
 def _prepare(options, checkpoint):
     """:func:`orchestrator.driver.prepare` for a resume: the scenario, the checkpoint's mTSP."""
-    from orchestrator.budget import apply_budget
-    from orchestrator.driver import Prepared
+    from orchestrator.driver import Prepared, configure
     from planning.warmup import start_warm_up
     from scenarios.loader import load_scenario
 
-    scenario = apply_budget(load_scenario(options.scenario), options.budget, options.seed)
+    scenario, shares = configure(load_scenario(options.scenario), options)
     table, mtsp = checkpoint.load_prepared()
     return Prepared(options, scenario, table, mtsp, {},
-                    start_warm_up(wind=scenario.wind.speed_fps > 0.0))
+                    start_warm_up(wind=scenario.wind.speed_fps > 0.0), shares=shares)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,7 +1,8 @@
 """``uavplan robustness RUN_DIR --draws N [--gusts light|moderate]``: the plan in turbulence.
 
 A plan is made for the scenario's mean wind (SPEC §13). This command re-flies the finished
-run's final plan — each UAV's best final genome, decoded exactly as the run decoded it — under
+run's plan — each UAV's best final genome (the survey grid of a ``--planner survey`` run),
+decoded exactly as the run decoded it — under
 ``N`` realisations of the Dryden gusts, on the evaluator pool (one actor per CPU, as in a run),
 and reports per UAV and for the team the share of draws that keep every tolerance of a good
 plan, the 5th-percentile information and the worst FR clearance (and each tolerance's share on
@@ -69,18 +70,30 @@ class Plan:
 
 
 def load_plan(run_dir) -> Plan:
-    """The final plan of a finished run (the scenario copy, checkpoint and best genomes).
+    """The plan of a finished run: its scenario copy, checkpoint and plan genomes.
+
+    The plan is the final stage's best path of every UAV (the checkpoint's), or for a
+    ``--planner survey`` run the survey grid (the ``elites`` table's survey row), decoded by
+    the final stage's layout as the run decoded it.
 
     Raises
     ------
     RobustnessError
         If the folder is not a finished run or its checkpoint is gone.
     """
-    from orchestrator.budget import apply_budget
+    import results
     from orchestrator.checkpoint import Checkpoint, CheckpointError
-    from orchestrator.driver import STAGE_FINAL, STAGE_SEED, _seed_setups, _Terrain, final_layout
+    from orchestrator.driver import (
+        STAGE_FINAL,
+        STAGE_SEED,
+        RunOptions,
+        _final_tasks,
+        _seed_setup,
+        _seed_setups,
+        _Terrain,
+        configure,
+    )
     from planning.objective import Weights
-    from planning.paths.tasks import FinalPathTask
     from planning.world.arrays import build_scenario_arrays
     from planning.world.terrain import Terrain
     from results.runinfo import read_run_json
@@ -95,36 +108,47 @@ def load_plan(run_dir) -> Plan:
         raise RobustnessError(f"{run_dir}/run.json: unreadable ({exc})") from None
     if info.get("status") != "done":
         raise RobustnessError(f"{run_dir}: the run is not finished (status "
-                              f"{info.get('status')!r}); there is no final plan to re-fly")
+                              f"{info.get('status')!r}); there is no plan to re-fly")
     ckpt = Checkpoint(run_dir)
     try:
         table, mtsp = ckpt.load_prepared()
     except CheckpointError as exc:
         raise RobustnessError(f"{run_dir}: no usable checkpoint ({exc})") from None
-    done = ckpt.load_done(STAGE_FINAL)
-    if done is None:
-        raise RobustnessError(f"{run_dir}: the checkpoint holds no finished final stage")
-    best = done[0]
+    stage = (info.get("result") or {}).get("stage", STAGE_FINAL)
+    if stage == STAGE_FINAL:
+        done = ckpt.load_done(STAGE_FINAL)
+        if done is None:
+            raise RobustnessError(f"{run_dir}: the checkpoint holds no finished final stage")
+        genomes = {u: b["genome"] for u, b in done[0].items()}
+    else:  # a survey-only run: its one plan per UAV is in the elites table
+        try:
+            el = results.load(run_dir, "elites")
+        except FileNotFoundError:
+            raise RobustnessError(f"{run_dir}: no elites table") from None
+        el = el[(el.stage == stage) & (el["rank"] == 0)]
+        genomes = {r.uav_id: np.asarray(r.genome, dtype=np.float32)
+                   for r in el.itertuples(index=False)}
+    options = RunOptions(run_dir / "scenario.yaml", budget=info.get("budget"),
+                         seed=info.get("seed"), planner=info.get("planner", "ga"))
     try:
-        scenario = apply_budget(load_scenario(run_dir / "scenario.yaml"), info.get("budget"),
-                                info.get("seed"))
+        scenario, _shares = configure(load_scenario(options.scenario), options)
     except ScenarioError as exc:
         raise RobustnessError(f"{run_dir}/scenario.yaml: " + "; ".join(exc.problems)) from None
     arrays = build_scenario_arrays(scenario)
     terrain = Terrain(arrays.heights_ft, arrays.cell_ft)
     weights0 = Weights.from_settings(scenario.planner.weights, arrays)
+    setups = _seed_setups(scenario, table, mtsp, arrays, terrain)
     refined = ckpt.load_setups(STAGE_SEED)
-    seed_tasks = refined if refined is not None else [
-        s.task for s in _seed_setups(scenario, table, mtsp, arrays, terrain)]
+    if refined is not None:  # the plans the run re-aimed (layouts are the same either way)
+        setups = [_seed_setup(t, s.model, weights0, 1) for t, s in zip(refined, setups,
+                                                                      strict=True)]
     tasks, commands = [], []
-    for st in seed_tasks:
-        uav = st.uav_task
-        if uav.uav_id not in best:
-            raise RobustnessError(f"{run_dir}: no final plan of {uav.uav_id} in the checkpoint")
-        layout = final_layout(st.layout, uav, scenario.planner.final.mutation_rate)
-        final = FinalPathTask(layout, uav, weights0)
+    for final in _final_tasks(scenario, setups, weights0):
+        uav = final.uav_task
+        if uav.uav_id not in genomes:
+            raise RobustnessError(f"{run_dir}: no {stage} plan of {uav.uav_id}")
         tasks.append(uav)
-        commands.append(final.commands(_Terrain(terrain), best[uav.uav_id]["genome"]))
+        commands.append(final.commands(_Terrain(terrain), genomes[uav.uav_id]))
     return Plan(run_dir, info, scenario, arrays, tasks, commands, weights0)
 
 

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestrator.recovery import MAX_RETRIES, is_fault, retry_lost
+from orchestrator.recovery import MAX_RETRIES, get_owned, is_fault, retry_lost
 from orchestrator.streams import migration_sources
 from planning.objective.reference import reference_best
 from planning.objective.rows import ROW, ROW_COLUMNS
@@ -52,6 +52,9 @@ class UavSetup:
         ``population(rng) -> (P, G)`` initial genomes of one island, from its own stream.
     n_assigned : int
         DRs assigned to the UAV (the progress lines count visits against it).
+    references : dict
+        What the progress lines show the information against: ``survey_info`` (the UAV's
+        survey grid) and ``info_bound`` (SPEC §11), where known.
     """
 
     uav_id: str
@@ -61,6 +64,7 @@ class UavSetup:
     weights0: Any
     population: Callable[[np.random.Generator], np.ndarray]
     n_assigned: int
+    references: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -81,6 +85,7 @@ class UavStage:
     stopped: bool = False
     generation: int = -1
     retries: int = 0
+    team: tuple | None = None  # the last team map handed to the islands (set_team's arguments)
 
     @property
     def uav_id(self) -> str:
@@ -211,6 +216,7 @@ def _progress_row(u: UavStage, rep) -> dict:
                    final_error_ft=float(c[ROW["final_horizontal_ft"]]),
                    dr_visited=int(np.sum(c[len(ROW_COLUMNS):] > 0.5)),
                    dr_assigned=u.setup.n_assigned)
+    row.update(u.setup.references)
     return row
 
 
@@ -219,12 +225,13 @@ def _launch(u: UavStage, generations: int) -> list:
     return [h.run_epoch.remote(generations) for h in u.islands]
 
 
-def _migrate_and_continue(u: UavStage, islands_cfg, sources: list, generations: int):
-    """After an epoch: migration, the next epoch (unless stopped), the states' refs.
+def _migrate_and_continue(u: UavStage, islands_cfg, sources: list, generations: int,
+                          go: bool = True):
+    """After an epoch: migration, the next epoch (unless stopped, or not ``go``), the states.
 
     The islands' states are asked for between the migration and the next epoch (an actor runs
     a caller's calls in order), so they are the start of the next epoch: what the checkpoint
-    holds.
+    holds. Without ``go`` the next epoch waits for the team maps (:func:`run_stage`).
     """
     import ray
 
@@ -233,7 +240,7 @@ def _migrate_and_continue(u: UavStage, islands_cfg, sources: list, generations: 
         ray.get([h.immigrate.remote(*[out[i] for i in sources[j]])
                  for j, h in enumerate(u.islands)])
     state_refs = [h.get_state.remote() for h in u.islands]
-    return (None if u.stopped else _launch(u, generations)), state_refs
+    return (None if u.stopped or not go else _launch(u, generations)), state_refs
 
 
 def _restore(u: UavStage, island_cls, exc: BaseException, faults) -> None:
@@ -251,6 +258,8 @@ def _restore(u: UavStage, island_cls, exc: BaseException, faults) -> None:
         if not ok[i]:
             _replace_island(u, i, island_cls, faults)
     _load_islands(u, island_cls, faults)
+    if u.team is not None:  # loading clears it: the epoch restarts under the same team map
+        ray.get([h.set_team.remote(*u.team) for h in u.islands])
     if faults is not None:
         faults.add("epoch_retried", stage=u.states[0].stage, uav=u.uav_id, epoch=u.epoch,
                    error=f"{type(exc).__name__}: {str(exc)[:200]}")
@@ -272,10 +281,32 @@ def _recover(u: UavStage, uavs: list[UavStage], evaluators, island_cls, exc, fau
     _restore(u, island_cls, exc, faults)
 
 
+def _share_team(uavs: list[UavStage], team_maps) -> None:
+    """Hand every UAV's islands the team map of the other UAVs' best plans (team-aware)."""
+    import ray
+
+    from workers.evaluator import TaskHandle
+
+    maps = team_maps(uavs)
+    calls = []
+    for u, m in zip(uavs, maps, strict=True):
+        if u.stopped or m is None:
+            continue
+        ref = ray.put(m)
+        u.team = (TaskHandle(ref), ref)
+        calls += [h.set_team.remote(*u.team) for h in u.islands]
+    ray.get(calls)
+
+
 def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
               evaluators, *, checkpoint=None, faults=None, island_cls=None,
-              injector=None) -> dict[str, float]:
+              injector=None, team_maps=None) -> dict[str, float]:
     """Epoch loop of one GA stage over every UAV (module docstring); runtime figures.
+
+    ``team_maps(uavs) -> [map or None per UAV]``, if given, makes the stage team-aware
+    (SPEC §11): the UAVs run their epochs in step, and before each epoch every UAV's islands
+    get the team map of the other UAVs' best plans at the end of the previous one, so the
+    result stays a function of the seed alone.
 
     ``evaluators`` is the run's :class:`~orchestrator.recovery.EvaluatorSet`. With
     ``checkpoint`` (:class:`~orchestrator.checkpoint.Checkpoint`) every UAV epoch is
@@ -296,6 +327,9 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
     gens_per_epoch = islands_cfg.migration_interval
     latest: dict[tuple[str, int], dict] = {}
     by_id = {u.uav_id: u for u in uavs}
+    lockstep = team_maps is not None
+    if lockstep:
+        _share_team(uavs, team_maps)
     pending = {u.uav_id: _launch(u, gens_per_epoch) for u in uavs if not u.stopped}
     for u in uavs:
         if injector is not None and u.uav_id in pending:
@@ -319,7 +353,7 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                 u.generation = min(rep.generation for rep in reports)
                 u.stopped = all(rep.stopped for rep in reports)
                 following, state_refs = _migrate_and_continue(u, islands_cfg, sources[uav_id],
-                                                              gens_per_epoch)
+                                                              gens_per_epoch, go=not lockstep)
             except Exception as exc:
                 if not is_fault(exc) or u.retries >= MAX_RETRIES:
                     raise
@@ -344,7 +378,7 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
             writer.write("operators", op_rows, part=f"{uav_id}-{part}")
             t_ck = time.perf_counter()
             try:
-                states = ray.get(state_refs)
+                states = [get_owned(r) for r in state_refs]
             except Exception as exc:
                 if not is_fault(exc) or u.retries >= MAX_RETRIES:
                     raise
@@ -359,6 +393,13 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                 pending[uav_id] = following
                 if injector is not None:
                     injector(stage, u, evaluators)
+            if lockstep and not pending:  # every UAV finished the epoch: new maps, next epoch
+                _share_team(uavs, team_maps)
+                for v in uavs:
+                    if not v.stopped:
+                        pending[v.uav_id] = _launch(v, gens_per_epoch)
+                        if injector is not None:
+                            injector(stage, v, evaluators)
             if progress:
                 wall = time.perf_counter() - t0
                 left = sum(v.params.max_generations - max(v.generation, 0)

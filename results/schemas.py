@@ -102,6 +102,8 @@ TABLES: dict[str, TableSpec] = {
             pa.schema([
                 ("uav_id", _STR), ("dr_order", pa.list_(_STR)), ("path_length_ft", _F64),
                 ("turn_cost", _F64), ("mtsp_generations", _I32),
+                # each DR's (or shared DR part's, "DRk.p") polygon, in dr_order
+                ("dr_polygons", pa.list_(pa.list_(pa.list_(_F64)))),
             ]),
             key=("uav_id",),
         ),
@@ -176,6 +178,12 @@ TABLES: dict[str, TableSpec] = {
                 ("min_agl_ft", _F64), ("energy_ft_lbf", _F64), ("path_length_ft", _F64),
                 ("mission_time_s", _F64),
                 ("fitness_ref", _F64),  # fitness under the scenario's base weights
+                ("info_bound", _F64),  # upper bound of the UAV's (team's) info (SPEC §11)
+                ("over_dr_s", _F64),  # seconds with the ground track inside a DR
+                ("over_new_dr_s", _F64),  # of those, over cells the UAV could still improve
+                # least distance from the ground track to an FR polygon (negative inside) and
+                # to the ROI's edge (near start and final excepted), exact geometry
+                ("fr_clearance_ft", _F64), ("edge_clearance_ft", _F64),
             ]),
             partition_by=("stage",),
             key=("stage", "uav_id"),

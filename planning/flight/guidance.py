@@ -180,28 +180,35 @@ def _terrain_floor(heights, cell_ft, x, y, cum, seg, s, reach, east, north, clim
 
 
 @njit(inline="always")
-def _route(x0, path, n_sec, heights, limits, P, A, S, wind0, windy, noise, n_sub,
+def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise, n_sub,
            sample_every, method, outs):
     """Kernel body of :func:`fly_route`; returns ``(rows, status, arrived)``.
 
-    ``path`` is ``(x, y, cum, seg_v, seg_alt, seg_agl)``, ``limits`` ``(arrive_s, cell_ft,
-    v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft, loiter_ft)``, ``outs``
-    ``(out, chi_out, v_out, h_out, vertex_s)`` (grouped: an inlined call takes few arguments).
+    ``path`` is ``(x, y, cum, seg_v, seg_alt, seg_agl, h_floor)``, ``limits`` ``(arrive_s,
+    cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft, loiter_ft)``,
+    ``start`` ``(stop_at_end, t0, cmd0)``, ``outs`` ``(out, chi_out, v_out, h_out,
+    vertex_s)`` (grouped: an inlined call takes few arguments).
 
     Every second: position and course of the aircraft, forward-only projection, carrot,
     heading command (continuous, rounded to float32); every 5 s the segment's airspeed (or
     time to go) and altitude (terrain ahead + AGL, or the segment's altitude, whichever is
     higher), rounded to float32 in feet as the genome holds them; then one second of the
     simulator's closed loop (in the wind ``wind0``, gusts from ``noise``; the course commands
-    are made good in the mean wind by the simulator's course loop).
+    are made good in the mean wind by the simulator's course loop). The flight starts at
+    second ``t0`` (a multiple of 5) of a mission: its samples carry the mission's time, and
+    time to go counts from there; ``cmd0`` is the heading command before it (continuity).
     """
-    x, y, cum, seg_v, seg_alt, seg_agl = path
+    x, y, cum, seg_v, seg_alt, seg_agl, h_floor = path
     (arrive_s, cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft,
      loiter_ft) = limits
+    stop_at_end, t0, cmd0 = start
     out, chi_out, v_out, h_out, vertex_s = outs
     state = x0.copy()
     wind = wind0.copy()
     work, clock = _workspace(x0.shape[0])
+    clock[1] = t0 * n_sub
+    if t0 > 0:  # the energy of the first step counts from the state's own (no jump from 0)
+        clock[4] = math.inf
     kk = work[1]
     nv = x.shape[0]
     total = cum[nv - 1]
@@ -210,9 +217,9 @@ def _route(x0, path, n_sec, heights, limits, P, A, S, wind0, windy, noise, n_sub
     arrived = False
     for i in range(nv):
         vertex_s[i] = math.nan
-    vertex_s[0] = 0.0
+    vertex_s[0] = t0
     passed = 0
-    cmd = state[X_PSI]
+    cmd = cmd0
     chi_c = cmd
     v_c = 0.0
     h_c = 0.0
@@ -221,7 +228,7 @@ def _route(x0, path, n_sec, heights, limits, P, A, S, wind0, windy, noise, n_sub
         east = state[X_PE] * FT_PER_M
         north = state[X_PN] * FT_PER_M
         if k == 0:
-            course = state[X_PSI]
+            course = cmd0 if t0 > 0 else state[X_PSI]
         else:
             course = math.atan2(kk[X_PE], kk[X_PN])
         speed = max(v_ft, 1.0)
@@ -232,10 +239,20 @@ def _route(x0, path, n_sec, heights, limits, P, A, S, wind0, windy, noise, n_sub
             s_proj, seg = _project(x, y, cum, seg, east, north, s_proj, 3.0 * speed + capture_ft)
             while passed + 1 < nv and cum[passed + 1] <= s_proj:
                 passed += 1
-                vertex_s[passed] = k
+                vertex_s[passed] = t0 + k
             if total - s_proj <= capture_ft:
                 arrived = True
-                vertex_s[nv - 1] = k
+                vertex_s[nv - 1] = t0 + k
+                if stop_at_end and k > 0:  # timing a route: the rest repeats the last commands
+                    last = (k - 1) // 5
+                    for q in range(k, n_sec):
+                        chi_out[q] = cmd
+                    for q in range(last + 1, v_out.shape[0]):
+                        v_out[q] = v_out[last]
+                        h_out[q] = h_out[last]
+                    rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, wind, windy,
+                                           noise, n_sub, sample_every, out, clock, work)
+                    return rows, status, arrived
         if arrived:  # circle the last waypoint: carrot ahead on the circle, clockwise
             cx0 = x[nv - 1]
             cy0 = y[nv - 1]
@@ -253,7 +270,7 @@ def _route(x0, path, n_sec, heights, limits, P, A, S, wind0, windy, noise, n_sub
             j = min(seg, nv - 2)
             v = seg_v[j]
             if math.isnan(v):  # time to go: the rest of the route in the time left
-                left = arrive_s - k
+                left = arrive_s - (t0 + k)
                 v = v_hi if left <= 1.0 else (total - s_proj) / left
             v = min(max(v, v_lo), v_hi)
             alt = seg_alt[j]
@@ -264,6 +281,9 @@ def _route(x0, path, n_sec, heights, limits, P, A, S, wind0, windy, noise, n_sub
                                          terrain_s * speed, east, north, climb / speed)
             if not math.isnan(alt) and alt > h:
                 h = alt
+            b = k // 5
+            if b < h_floor.shape[0] and h_floor[b] > h:
+                h = h_floor[b]
             v_ft = np.float32(v)
             h_ft = np.float32(h)
             v_out[k // 5] = v_ft
@@ -286,25 +306,25 @@ def _route(x0, path, n_sec, heights, limits, P, A, S, wind0, windy, noise, n_sub
 @njit(cache=True, error_model="numpy")
 def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights, cell_ft,
                v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft, loiter_ft, P, A,
-               S, wind0, noise, n_sub, sample_every, method, out, chi_out, v_out, h_out,
-               vertex_s):
+               S, wind0, noise, n_sub, sample_every, method, h_floor, stop_at_end, t0, cmd0,
+               out, chi_out, v_out, h_out, vertex_s):
     """:func:`_route` in still air (the simulator's still-air step)."""
-    return _route(x0, (x, y, cum, seg_v, seg_alt, seg_agl), n_sec, heights,
+    return _route(x0, (x, y, cum, seg_v, seg_alt, seg_agl, h_floor), n_sec, heights,
                   (arrive_s, cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb,
-                   capture_ft, loiter_ft), P, A, S, wind0, False, noise, n_sub, sample_every,
-                  method, (out, chi_out, v_out, h_out, vertex_s))
+                   capture_ft, loiter_ft), (stop_at_end, t0, cmd0), P, A, S, wind0, False,
+                  noise, n_sub, sample_every, method, (out, chi_out, v_out, h_out, vertex_s))
 
 
 @njit(cache=True, error_model="numpy")
 def _fly_route_wind(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
                     cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft,
-                    loiter_ft, P, A, S, wind0, noise, n_sub, sample_every, method, out,
-                    chi_out, v_out, h_out, vertex_s):
+                    loiter_ft, P, A, S, wind0, noise, n_sub, sample_every, method, h_floor,
+                    stop_at_end, t0, cmd0, out, chi_out, v_out, h_out, vertex_s):
     """:func:`_route` in wind (compiled on first use)."""
-    return _route(x0, (x, y, cum, seg_v, seg_alt, seg_agl), n_sec, heights,
+    return _route(x0, (x, y, cum, seg_v, seg_alt, seg_agl, h_floor), n_sec, heights,
                   (arrive_s, cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb,
-                   capture_ft, loiter_ft), P, A, S, wind0, True, noise, n_sub, sample_every,
-                  method, (out, chi_out, v_out, h_out, vertex_s))
+                   capture_ft, loiter_ft), (stop_at_end, t0, cmd0), P, A, S, wind0, True,
+                  noise, n_sub, sample_every, method, (out, chi_out, v_out, h_out, vertex_s))
 
 
 def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft: float,
@@ -314,7 +334,9 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
               lookahead_s: float = LOOKAHEAD_S, lead_s: float = LEAD_S,
               terrain_ahead_s: float = TERRAIN_AHEAD_S,
               loiter_radius_ft: float, capture_ft: float | None = None,
-              sample_dt_s: float = 0.1,
+              alt_floor_ft: np.ndarray | None = None, stop_at_end: bool = False,
+              state: np.ndarray | None = None, t0_s: int = 0,
+              heading_cmd0_rad: float | None = None, sample_dt_s: float = 0.1,
               steps_per_second: int = DEFAULT_STEPS_PER_SECOND,
               method: str = DEFAULT_METHOD, wind: Wind | None = None,
               gust_noise: np.ndarray | None = None) -> RouteFlight:
@@ -343,11 +365,29 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
     loiter_radius_ft : float
         Radius of the circle flown after the last waypoint (e.g. :data:`LOITER_TURNS` times
         the tightest turn at the top speed, as the calibrated turn model gives it).
+    alt_floor_ft : numpy.ndarray, optional
+        ``(ceil(N / 5),)`` lowest altitude command per 5 s block (NaN: none); e.g. what a
+        decoder's terrain check would raise the commands to, so that the commands are kept
+        as they are.
+    stop_at_end : bool
+        Stop the flight when the last waypoint is reached (to time a route; the commands
+        after it repeat the last ones).
+    state : numpy.ndarray, optional
+        Continue a flight from this SI closed-loop state
+        (:func:`planning.flight.simulator.state_after`) instead of trimmed level flight at
+        the start position (which is then ignored).
+    t0_s : int
+        Mission second of ``state`` (a multiple of 5, so the 5 s commands keep their blocks);
+        samples carry the mission's time and ``route.arrive_s`` is a mission time.
+    heading_cmd0_rad : float, optional
+        The heading command before ``t0_s`` (default: the state's yaw); the new commands
+        continue it without a jump of 2π.
     sample_dt_s, steps_per_second, method
         As :func:`~planning.flight.simulator.simulate`.
     wind, gust_noise : optional
         As :func:`~planning.flight.simulator.simulate` (the gusts' height above ground over
-        ``heights_ft``).
+        ``heights_ft``; gusts only for a flight from the start). A continued flight's
+        ``state`` must come from the same mean wind.
 
     Returns
     -------
@@ -371,8 +411,18 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
         raise ValueError(f"airspeed_range_fps {lo, hi} is outside the envelope "
                          f"[{env_lo:.2f}, {env_hi:.2f}] ft/s")
     every = _steps(model, steps_per_second, sample_dt_s)
-    x0 = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
-                       heading_rad=heading_rad, airspeed_fps=airspeed_fps, wind=wind)
+    t0 = int(t0_s)
+    if t0 < 0 or t0 % _COMMAND_PERIOD_S:
+        raise ValueError(f"t0_s: must be a multiple of {_COMMAND_PERIOD_S} s, got {t0_s}")
+    if wind is not None and wind.gusty and (state is not None or t0 > 0):
+        raise ValueError("fly_route: gusts only from the start (a continued flight would need "
+                         "its turbulence's state)")
+    if state is None:
+        x0 = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
+                           heading_rad=heading_rad, airspeed_fps=airspeed_fps, wind=wind)
+    else:
+        x0 = np.ascontiguousarray(state, dtype=np.float64).copy()
+    cmd0 = float(x0[X_PSI]) if heading_cmd0_rad is None else float(heading_cmd0_rad)
     pts = route.points_ft
     cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
     capture = float(hi) if capture_ft is None else float(capture_ft)
@@ -388,6 +438,8 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
     vertex_s = np.empty(len(pts))
     w, noise, heights, cell = flight_wind(wind, gust_noise, _Grid(heights_ft, float(cell_ft)),
                                           n_sec, steps_per_second)
+    floor = (np.full(0, -np.inf) if alt_floor_ft is None
+             else np.nan_to_num(np.asarray(alt_floor_ft, dtype=np.float64), nan=-np.inf))
     kernel = _fly_route if w[W_ON] == 0.0 else _fly_route_wind
     rows, status, arrived = kernel(
         x0, np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), cum,
@@ -395,7 +447,7 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
         cell, float(lo), float(hi), float(lookahead_s), float(lead_s),
         float(terrain_ahead_s), _climb_fps(model), capture, float(loiter), model.p, model.ap,
         model.schedule_flat, w, noise, int(steps_per_second), int(every), _method_id(method),
-        out, chi, v_out, h_out, vertex_s)
+        floor, bool(stop_at_end), t0, cmd0, out, chi, v_out, h_out, vertex_s)
     traj = Trajectory(out[:rows], COLUMNS, int(status), 1.0 / steps_per_second)
     return RouteFlight(chi, v_out, h_out, traj, vertex_s, bool(arrived))
 

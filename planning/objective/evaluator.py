@@ -171,17 +171,19 @@ class Evaluator:
 
     def evaluate_flight(self, task: UavTask, commands, weights: Weights, *,
                         info_dt_s: float = 1.0, keep_trajectory: bool = False,
-                        keep_coverage: bool = False, wind=None, gust_noise=None):
+                        keep_coverage: bool = False, base_coverage=None, wind=None,
+                        gust_noise=None):
         """Fly and evaluate; ``(evaluation, trajectory)``.
 
         Without ``keep_trajectory`` the trajectory is a view of the reused buffer, valid until
-        the next call (what the final stage summarizes per second). ``wind`` and
-        ``gust_noise`` as :meth:`fly`.
+        the next call (what the final stage summarizes per second). ``base_coverage``: the
+        team map the information adds to (team-aware, :func:`objective_from_trajectory`).
+        ``wind`` and ``gust_noise`` as :meth:`fly`.
         """
         traj = self.fly(task, commands, copy=keep_trajectory, wind=wind, gust_noise=gust_noise)
         ev = objective_from_trajectory(self.arrays, task, weights, traj, info_dt_s=info_dt_s,
                                        keep_trajectory=keep_trajectory,
-                                       keep_coverage=keep_coverage)
+                                       keep_coverage=keep_coverage, base_coverage=base_coverage)
         return _flag_divergence(ev, traj, self.arrays, weights, task), traj
 
 

@@ -10,7 +10,9 @@ runs the same in-process (tests, benchmarks) as on Ray.
 
 :class:`SeedPathTask` is the task of the seed-path stage (§5.4), :class:`FinalPathTask` the
 final stage's (§5.5): it also returns each path's per-second flight summary, which the final
-stage's operators read (:mod:`planning.paths.final.summary`). Both fly every path in the
+stage's operators read (:mod:`planning.paths.final.summary`). :class:`SurveyTask` plans one
+UAV's survey grid (SPEC §11, :mod:`planning.paths.survey`) on an evaluator; its plan is a
+final-stage genome, flown and scored as one. Every stage flies every path in the
 scenario's mean wind (the objective evaluator's default, SPEC §13), so the GA plans for it.
 :class:`RobustnessTask` re-flies a finished plan: its "genomes" are draw numbers, each one
 realisation of the gusts for every UAV (``uavplan robustness``).
@@ -32,10 +34,12 @@ from planning.paths.final import chromosome as final_chromosome
 from planning.paths.final.summary import summarize
 from planning.paths.ga import Evaluations
 from planning.paths.seed_path import SeedLayout, decode, refine_plan
+from planning.paths.survey import plan_survey
 from planning.world.arrays import ScenarioArrays
 from planning.world.terrain import Terrain
 
-__all__ = ["EvalResources", "FinalPathTask", "RobustnessTask", "SeedPathTask", "build_resources",
+__all__ = ["EvalResources", "FinalPathTask", "RobustnessTask", "SeedPathTask", "SurveyTask",
+           "build_resources",
            "refine_seed_task"]
 
 
@@ -139,13 +143,18 @@ class FinalPathTask:
                                             self.weights, keep_trajectory=keep,
                                             keep_coverage=keep)
 
-    def evaluate(self, resources: EvalResources, genomes: np.ndarray) -> Evaluations:
-        """Components rows and flight summaries of ``genomes``."""
+    def evaluate(self, resources: EvalResources, genomes: np.ndarray,
+                 team: np.ndarray | None = None) -> Evaluations:
+        """Components rows and flight summaries of ``genomes``.
+
+        ``team``: the other UAVs' team map; the rows' information is then what each path adds
+        to it (team-aware, SPEC §11), and so is the summaries' collected share per DR.
+        """
         order = self.uav_task.dr_order
         rows, summaries = [], []
         for g in genomes:
             ev, traj = resources.objective.evaluate_flight(
-                self.uav_task, self.commands(resources, g), self.weights)
+                self.uav_task, self.commands(resources, g), self.weights, base_coverage=team)
             rows.append(evaluation_row(ev, order))
             summaries.append(summarize(ev, traj, resources.arrays,
                                        resources.objective.sample_dt_s))
@@ -157,6 +166,37 @@ class FinalPathTask:
         self.layout.airspeed(g)[:] = self.uav_task.start_airspeed_fps
         self.layout.altitude(g)[:] = self.uav_task.start[2]
         self.evaluate(resources, g)
+
+
+@dataclass(frozen=True, eq=False)
+class SurveyTask:
+    """Planning task of one UAV's survey grid (SPEC §11).
+
+    Parameters
+    ----------
+    final : FinalPathTask
+        The UAV's final-stage task: the survey plan is one of its genomes, flown and scored
+        by it.
+    area : planning.paths.survey.SurveyArea
+        The scenario's regions, keep-out area and detour graph.
+    turn : planning.paths.final.kinematics.TurnModel
+        The aircraft's measured turning.
+    settings : planning.paths.survey.SurveySettings
+    """
+
+    final: FinalPathTask
+    area: object
+    turn: object
+    settings: object
+
+    @property
+    def uav_id(self) -> str:
+        """The UAV."""
+        return self.final.uav_task.uav_id
+
+    def plan(self, resources: EvalResources):
+        """The survey grid, flown and scored (:func:`planning.paths.survey.plan_survey`)."""
+        return plan_survey(self.final, self.area, self.turn, resources, self.settings)
 
 
 def refine_seed_task(task: SeedPathTask, resources: EvalResources) -> SeedPathTask:

@@ -38,6 +38,7 @@ __all__ = [
     "FinalSettings",
     "IslandSettings",
     "MtspSettings",
+    "Origin",
     "PlannerSettings",
     "Region",
     "Regions",
@@ -46,6 +47,7 @@ __all__ = [
     "ScenarioError",
     "SeedPathSettings",
     "SensorSpec",
+    "SurveySettings",
     "TerrainSpec",
     "Uav",
     "WeightSettings",
@@ -176,20 +178,28 @@ def _yaml(name: str, **extra) -> dict:
 class Roi:
     """Region of interest ``[0, width] x [0, height]`` in (east, north), in square cells.
 
+    ``edge_margin_ft``: paths keep this far inside the ROI's edge (the strip along it counts
+    as outside, SPEC §5), except near their own start and final points, which may lie on the
+    edge (:data:`planning.world.arrays.EDGE_EXEMPT_MARGINS` margins around them).
+
     Raises
     ------
     ScenarioError
         If a size is not finite and positive, the grid has more than :data:`MAX_ROI_CELLS`
-        cells, or the sides are not whole multiples of ``cell_ft``.
+        cells, the sides are not whole multiples of ``cell_ft``, or the edge margin is
+        negative or leaves less than half of either side.
     """
 
     width_ft: float
     height_ft: float
     cell_ft: float = 20.0
+    edge_margin_ft: float = 100.0
 
     def __post_init__(self):
         p = _Problems.finite(self)
         p.positive(self, "width_ft", "height_ft", "cell_ft")
+        p.check(self.edge_margin_ft >= 0, "edge_margin_ft",
+                f"must be >= 0, got {self.edge_margin_ft:g}")
         if p:
             p.raise_if_any()
         cells = (self.width_ft / self.cell_ft) * (self.height_ft / self.cell_ft)
@@ -211,6 +221,8 @@ class Roi:
                 name,
                 f"must be at least two cells of {self.cell_ft:g} ft, got {getattr(self, name):g}",
             )
+        p.check(4 * self.edge_margin_ft <= min(self.width_ft, self.height_ft), "edge_margin_ft",
+                f"{self.edge_margin_ft:g} ft leaves less than half of the ROI's shorter side")
         p.raise_if_any()
 
     @property
@@ -459,6 +471,9 @@ class Region:
 class Regions:
     """Desired and forbidden regions, in file order (their index is their raster label).
 
+    ``fr_margin_ft``: paths keep this far from every FR (SPEC §5, [13/14]): the objective,
+    the operators, the survey and the summary treat each FR grown by it as forbidden.
+
     Raises
     ------
     ScenarioError
@@ -468,9 +483,12 @@ class Regions:
 
     desired: tuple[Region, ...] = ()
     forbidden: tuple[Region, ...] = ()
+    fr_margin_ft: float = 100.0
 
     def __post_init__(self):
         p = _Problems()
+        p.check(math.isfinite(self.fr_margin_ft) and self.fr_margin_ft >= 0, "fr_margin_ft",
+                f"must be a finite number >= 0, got {self.fr_margin_ft}")
         p.check(len(self.desired) > 0, "desired", "at least one desired region is needed")
         n_dr, n_fr = len(self.desired), len(self.forbidden)
         p.check(
@@ -546,6 +564,34 @@ class Uav:
         return math.ceil(self.mission_time_s)
 
 
+@dataclass(frozen=True)
+class Origin:
+    """Where the ROI lies on the Earth (SPEC §12): its ``(0, 0)`` corner on WGS84.
+
+    The ROI's ``(east, north)`` plane is the local East-North-Up tangent plane at the corner
+    (:mod:`planning.world.geo`); altitudes above the terrain datum are above mean sea level
+    plus ``alt_amsl_ft``.
+
+    Raises
+    ------
+    ScenarioError
+        If a number is not finite, the latitude is outside [-85, 85] deg (the tangent plane
+        degenerates toward the poles) or the longitude outside [-180, 180] deg.
+    """
+
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_ft: float = 0.0
+
+    def __post_init__(self):
+        p = _Problems.finite(self)
+        p.check(-85.0 <= self.lat_deg <= 85.0, "lat_deg",
+                f"must be in [-85, 85] deg, got {self.lat_deg:g}")
+        p.check(-180.0 <= self.lon_deg <= 180.0, "lon_deg",
+                f"must be in [-180, 180] deg, got {self.lon_deg:g}")
+        p.raise_if_any()
+
+
 # --------------------------------------------------------------------------- planner
 
 
@@ -619,10 +665,14 @@ class FinalSettings:
     """Final GA settings (§5.5, SPEC §7).
 
     ``operators`` names the proposed operators the "proposed" operation applies (PFFR, CALT,
-    ATES, SRDR, PTDR, PTDR2, RIDR, PTFP; any order, applied in the pseudo-code's). Classical
-    crossover and mutation are always in the operation list (§5.5.7 line 10); their names may
-    be listed too. An empty list means classical operators only. Names are checked against
-    the operator table when the scenario is loaded (:mod:`scenarios.validate`).
+    ATES, SRDR, PTDR, PTDR2, RIDR, PTFP; any order, applied in the pseudo-code's) and the
+    information operators of the "information" operation (cut_loops, sweep_new_area,
+    fly_fast, descend_imaged; beyond the paper, SPEC §11). Classical crossover and mutation
+    are always in the operation list (§5.5.7 line 10); their names may be listed too. An
+    empty list means classical operators only. Names are checked against the operator table
+    when the scenario is loaded (:mod:`scenarios.validate`). ``team_aware`` (beyond the
+    paper, SPEC §11): each UAV's information counts only what it adds to the team map of the
+    other UAVs' best plans, refreshed every epoch (the UAVs' epochs then run in step).
 
     Raises
     ------
@@ -636,6 +686,7 @@ class FinalSettings:
     max_generations: int = 200
     same_result_limit: int = 20
     operator_repeats: int = 3
+    team_aware: bool = True
     operators: tuple[str, ...] = (
         "PFFR",
         "CALT",
@@ -645,6 +696,10 @@ class FinalSettings:
         "PTDR2",
         "RIDR",
         "PTFP",
+        "cut_loops",
+        "sweep_new_area",
+        "fly_fast",
+        "descend_imaged",
         "crossover",
         "mutation",
     )
@@ -691,12 +746,26 @@ class IslandSettings:
         )
         p.raise_if_any()
 
+    @property
+    def senders(self) -> int:
+        """Islands whose migrants one island receives: 1 on a ring, all others when full."""
+        if self.per_uav < 2:
+            return 0
+        return 1 if self.topology == "ring" else self.per_uav - 1
+
+    @property
+    def immigrants(self) -> int:
+        """Individuals one island receives per migration (``migrants`` from each sender)."""
+        return self.migrants * self.senders
+
 
 @dataclass(frozen=True)
 class WeightSettings:
     """Initial objective weights and their adaptation (§3, SPEC §5).
 
-    ``final_point=None`` is the paper's "auto": the mean DR area (§3.3).
+    ``final_point=None`` is the paper's "auto": the mean DR area (§3.3). ``final_slack_ft``
+    (beyond the paper): the final-point distance that costs nothing, so that within the
+    tolerance of a good plan the GA does not trade information for an end closer still.
 
     Raises
     ------
@@ -711,6 +780,7 @@ class WeightSettings:
     energy: float = 0.01
     adapt_every: int = 10
     adapt_factor: float = 1.5
+    final_slack_ft: float = 150.0
 
     def __post_init__(self):
         p = _Problems.finite(self)
@@ -724,6 +794,53 @@ class WeightSettings:
         )
         _check_ge(p, self, 1, "adapt_every")
         p.check(self.adapt_factor >= 1, "adapt_factor", f"must be >= 1, got {self.adapt_factor}")
+        p.check(self.final_slack_ft >= 0, "final_slack_ft",
+                f"must be >= 0, got {self.final_slack_ft}")
+        p.raise_if_any()
+
+
+@dataclass(frozen=True)
+class SurveySettings:
+    """How the survey grid is made (SPEC §11, :mod:`planning.paths.survey`).
+
+    Parameters
+    ----------
+    overlap : float
+        Lanes overlap by this share of the swath (tracking errors leave no gaps), in [0, 0.5).
+    speed_fractions : tuple of float
+        Candidate survey airspeeds as fractions of the commandable range (1 = its top).
+    agl_factors : tuple of float
+        Candidate AGLs as multiples (>= 1) of the AGL at which a full grid just fits (never
+        below the lowest legal one).
+    lead_turns : tuple of float
+        Candidate turnaround distances (lanes begin and end this far outside the DR, so the
+        aircraft is straight on them), in turn radii at the survey airspeed, >= 0.
+    reserve_s : float
+        Seconds kept free at the end of the mission (the capture of the final point).
+
+    Raises
+    ------
+    ScenarioError
+        On an overlap outside [0, 0.5), no candidates, a fraction outside [0, 1], a factor
+        below 1, a negative turnaround distance or a negative reserve.
+    """
+
+    overlap: float = 0.05
+    speed_fractions: tuple[float, ...] = (1.0, 0.6)
+    agl_factors: tuple[float, ...] = (1.0, 1.25)
+    lead_turns: tuple[float, ...] = (0.0, 1.0)
+    reserve_s: float = 10.0
+
+    def __post_init__(self):
+        p = _Problems.finite(self)
+        p.check(0.0 <= self.overlap < 0.5, "overlap", f"must be in [0, 0.5), got {self.overlap}")
+        p.check(bool(self.speed_fractions) and all(0.0 <= f <= 1.0 for f in self.speed_fractions),
+                "speed_fractions", "must be one or more fractions in [0, 1]")
+        p.check(bool(self.agl_factors) and all(f >= 1.0 for f in self.agl_factors),
+                "agl_factors", "must be one or more factors >= 1")
+        p.check(bool(self.lead_turns) and all(f >= 0.0 for f in self.lead_turns), "lead_turns",
+                "must be one or more distances >= 0")
+        p.check(self.reserve_s >= 0, "reserve_s", f"must be >= 0, got {self.reserve_s}")
         p.raise_if_any()
 
 
@@ -744,6 +861,7 @@ class PlannerSettings:
     final: FinalSettings = FinalSettings()
     islands: IslandSettings = IslandSettings()
     weights: WeightSettings = WeightSettings()
+    survey: SurveySettings = SurveySettings()
 
     def __post_init__(self):
         p = _Problems.finite(self)
@@ -753,7 +871,42 @@ class PlannerSettings:
             "distance_method",
             f"unknown method {self.distance_method!r} (visibility or pattern-search)",
         )
+        _check_counts(p, self)
         p.raise_if_any()
+
+
+def _check_counts(p: _Problems, planner: PlannerSettings) -> None:
+    """The counts that only make sense against a count of another section.
+
+    Immigrants replace an island's worst individuals and must leave its elites alone:
+    ``islands.immigrants <= population - elites`` in each GA stage (``elites < population``
+    is the stage's own check). Weight adaptation and migration must happen at least once in
+    the longer GA stage: ``weights.adapt_every <= max_generations`` and, when islands exchange
+    migrants, ``islands.migration_interval < max_generations`` (a UAV's islands migrate after
+    an epoch only if it goes on).
+    """
+    isl = planner.islands
+    stages = (("seed_path", planner.seed_path), ("final", planner.final))
+    for name, st in stages:
+        room = st.population - st.elites
+        if isl.immigrants <= room or st.elites >= st.population:
+            continue
+        who = (f"{isl.migrants} from each of {isl.senders} islands (topology full): "
+               f"{isl.immigrants} immigrants" if isl.senders > 1
+               else f"{isl.migrants} immigrants")
+        p.append(f"islands.migrants: {who} would replace more individuals of an island than "
+                 f"{name}.population - {name}.elites = {st.population} - {st.elites} = {room} "
+                 "(immigrants replace the worst, never the elites)")
+    longest, gens = max(((st.max_generations, n) for n, st in stages), key=lambda x: x[0])
+    p.check(planner.weights.adapt_every <= longest, "weights.adapt_every",
+            f"must be <= the longer stage's max_generations ({gens}.max_generations = "
+            f"{longest}), got {planner.weights.adapt_every}: the weights would never adapt "
+            "(adapt_factor: 1 keeps them fixed)")
+    if isl.immigrants > 0:
+        p.check(isl.migration_interval < longest, "islands.migration_interval",
+                f"must be < the longer stage's max_generations ({gens}.max_generations = "
+                f"{longest}), got {isl.migration_interval}: islands would never exchange "
+                "migrants (migrants: 0 keeps them apart)")
 
 
 # --------------------------------------------------------------------------- scenario
@@ -782,6 +935,7 @@ class Scenario:
     sensor: SensorSpec = SensorSpec()
     wind: WindSpec = WindSpec()
     planner: PlannerSettings = PlannerSettings()
+    origin: Origin | None = None
     version: int = 1
     source_path: Path | None = field(default=None, compare=False, metadata={"internal": True})
     sha256: str | None = field(default=None, compare=False, metadata={"internal": True})
@@ -891,9 +1045,17 @@ class Scenario:
                     p.append(f"{path}: ({e:g}, {n:g}) is outside the ROI")
                     continue
                 regions = self.regions.all()
-                for k in _regions_holding(regions, boxes, (e, n)):
+                held = _regions_holding(regions, boxes, (e, n))
+                for k in held:
                     kind, _, r = regions[k]
                     p.append(f"{path}: inside {kind} region {r.id}")
+                margin = self.regions.fr_margin_ft
+                for r in self.regions.forbidden:
+                    if margin > 0 and not any(regions[k][2] is r for k in held):
+                        d = geometry.distance_to_polygon((e, n), r.polygon)
+                        if d < margin:
+                            p.append(f"{path}: {d:.0f} ft from forbidden region {r.id}, inside "
+                                     f"its margin (regions.fr_margin_ft = {margin:g} ft)")
             p.check(
                 lo <= u.start_airspeed_fps <= hi,
                 f"uavs[{i}].start_airspeed_fps",

@@ -22,12 +22,13 @@ from planning.objective.weights import Weights
 from planning.paths.final.chromosome import FinalLayout
 from planning.paths.final.detours import DetourGraph, build_detour_graph
 from planning.paths.final.kinematics import KinState, TurnModel, calibrate_turn_model
-from planning.paths.final.registry import PROPOSED_ORDER
+from planning.paths.final.registry import INFORMATION, PROPOSED_ORDER
 from planning.paths.final.summary import KIND_DR, FlightSummary
 from planning.world.arrays import ScenarioArrays
 from planning.world.terrain import Terrain
 
-__all__ = ["CRITICAL_MARGIN_FT", "FinalProblem", "build_problem", "clearance_margin_ft"]
+__all__ = ["CRITICAL_MARGIN_FT", "FinalProblem", "build_problem", "clearance_margin_ft",
+           "detour_margin_ft", "principal_frame"]
 
 #: ATES's critical level: this far above the minimum AGL (§5.5.5).
 CRITICAL_MARGIN_FT = 150.0
@@ -40,6 +41,17 @@ def clearance_margin_ft(turn: TurnModel, cell_ft: float, speed_fps: float) -> fl
     radius at the planning speed covers the corners of FR polygons with a margin.
     """
     return max(4.0 * cell_ft, 0.5 * turn.turn_radius_ft(speed_fps))
+
+
+def detour_margin_ft(turn: TurnModel, arrays: ScenarioArrays, speed_fps: float) -> float:
+    """How far planned stretches keep from the FRs' polygons and the ROI's edge.
+
+    The scenario's margins (``regions.fr_margin_ft``, ``roi.edge_margin_ft``: the objective
+    counts those strips as forbidden, [13/14]) plus the :func:`clearance_margin_ft` a pursuit
+    needs on top.
+    """
+    return (max(arrays.fr_margin_ft, arrays.edge_margin_ft)
+            + clearance_margin_ft(turn, arrays.cell_ft, speed_fps))
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,8 +75,25 @@ class FinalProblem:
         Successive applications of the proposed operators, each re-simulated (§5.5.7).
     fr_diagonal_ft : numpy.ndarray
         ``(F,)`` bounding-box diagonal of each FR (PFFR's b, §5.5.2).
+    flight_model : planning.flight.autopilot.ClosedLoopModel
+        The 6-DOF and its autopilot (the information operators fly their re-plans with it).
+    survey_area : planning.paths.routes.SurveyArea
+        The regions as the route engine sees them (keep-out area, detours).
+    survey_settings : planning.world.scenario.SurveySettings
+        Lane overlap and the like, shared with the survey grid.
+    information : tuple of str
+        The information operators in use (:data:`~planning.paths.final.registry.INFORMATION`).
+    team_coverage : numpy.ndarray or None
+        ``(M,)`` the team map of the other UAVs' best plans (team-aware information); None
+        for a UAV on its own.
     dr_cells : tuple of numpy.ndarray
         ``dr_cells[k]`` the ``(C_k, 2)`` cell centres (east, north) of DR ``k`` (derived).
+    dr_cell_ids : tuple of numpy.ndarray
+        ``dr_cell_ids[k]`` the ``(C_k,)`` indices of those cells in the compact DR-cell map
+        (derived).
+    dr_frames : tuple of tuple
+        ``dr_frames[k]`` the centre and principal axes of DR ``k``'s cells (derived; RIDR's
+        lanes run along the first axis).
     """
 
     layout: FinalLayout
@@ -77,13 +106,25 @@ class FinalProblem:
     proposed: tuple[str, ...]
     operator_repeats: int
     fr_diagonal_ft: np.ndarray
+    flight_model: object = field(default=None, repr=False)
+    survey_area: object = field(default=None, repr=False)
+    survey_settings: object = None
+    information: tuple[str, ...] = ()
+    team_coverage: np.ndarray | None = field(default=None, repr=False)
     dr_cells: tuple[np.ndarray, ...] = field(default=(), repr=False)
+    dr_cell_ids: tuple[np.ndarray, ...] = field(default=(), repr=False)
+    dr_frames: tuple = field(default=(), repr=False)
     terrain: Terrain = field(init=False, repr=False)
 
     def __post_init__(self):
         object.__setattr__(self, "terrain", Terrain(self.arrays.heights_ft, self.arrays.cell_ft))
         if not self.dr_cells:
-            object.__setattr__(self, "dr_cells", _dr_cells(self.arrays))
+            cells, ids = _dr_cells(self.arrays)
+            object.__setattr__(self, "dr_cells", cells)
+            object.__setattr__(self, "dr_cell_ids", ids)
+        if not self.dr_frames:
+            object.__setattr__(self, "dr_frames", tuple(principal_frame(c)
+                                                        for c in self.dr_cells))
 
     def __getstate__(self):
         state = self.__dict__.copy()
@@ -121,13 +162,22 @@ class FinalProblem:
         return self.turn.turn_radius_ft(self.cruise_fps if speed_fps is None else speed_fps)
 
 
-def _dr_cells(arrays: ScenarioArrays) -> tuple[np.ndarray, ...]:
-    """Cell centres of every DR, ``(C_k, 2)`` each."""
-    cells = []
+def _dr_cells(arrays: ScenarioArrays) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """Cell centres ``(C_k, 2)`` of every DR and their compact DR-cell map indices."""
+    cells, ids = [], []
     for k in range(arrays.n_dr):
         ii, jj = np.nonzero(arrays.dr_labels == k)
         cells.append(np.stack([(jj + 0.5) * arrays.cell_ft, (ii + 0.5) * arrays.cell_ft], axis=1))
-    return tuple(cells)
+        ids.append(arrays.dr_cell_index[ii, jj].astype(np.int64))
+    return tuple(cells), tuple(ids)
+
+
+def principal_frame(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centre and rotation (rows: long axis, short axis) of a set of points."""
+    centre = cells.mean(axis=0)
+    cov = np.cov((cells - centre).T) if len(cells) > 2 else np.eye(2)
+    _vals, vecs = np.linalg.eigh(cov)
+    return centre, vecs[:, ::-1].T  # long axis first
 
 
 def _schedule(summary: FlightSummary, arrays: ScenarioArrays, order) -> np.ndarray:
@@ -150,7 +200,8 @@ def _schedule(summary: FlightSummary, arrays: ScenarioArrays, order) -> np.ndarr
 
 def build_problem(*, layout: FinalLayout, task: UavTask, arrays: ScenarioArrays,
                   forbidden, flight_model, seed_summary: FlightSummary, base_weights: Weights,
-                  proposed, operator_repeats: int) -> FinalProblem:
+                  proposed, operator_repeats: int, turn: TurnModel | None = None,
+                  desired=None, survey_settings=None) -> FinalProblem:
     """Build one UAV's :class:`FinalProblem`.
 
     Parameters
@@ -168,15 +219,34 @@ def build_problem(*, layout: FinalLayout, task: UavTask, arrays: ScenarioArrays,
     proposed : sequence of str
         Proposed operators in use (any order; kept in the pseudo-code's).
     operator_repeats : int
+    turn : TurnModel, optional
+        The calibrated kinematic model, if the caller has it already (else calibrated here).
+    desired : sequence of array_like, optional
+        The DR polygons (scenario order): with them the information operators named in
+        ``proposed`` are in use (they need the regions' geometry).
+    survey_settings : planning.world.scenario.SurveySettings, optional
+        The route engine's settings (default ones if omitted).
     """
     lo, hi = layout.airspeed_fps
-    turn = calibrate_turn_model(flight_model, (lo, 0.5 * (lo + hi), hi))
-    margin = clearance_margin_ft(turn, arrays.cell_ft, 0.5 * (lo + hi))
+    if turn is None:
+        turn = calibrate_turn_model(flight_model, (lo, 0.5 * (lo + hi), hi))
+    margin = detour_margin_ft(turn, arrays, 0.5 * (lo + hi))
     polys = [np.asarray(p, dtype=np.float64) for p in forbidden]
     detours = build_detour_graph(polys, layout.roi_ft, margin, arrays.cell_ft)
     diag = np.array([float(np.hypot(*(p.max(axis=0) - p.min(axis=0)))) for p in polys])
     chosen = tuple(name for name in PROPOSED_ORDER if name in set(proposed))
+    information, area = (), None
+    if desired is not None:
+        from planning.paths.routes import build_survey_area
+        from planning.world.scenario import SurveySettings
+
+        information = tuple(name for name in INFORMATION if name in set(proposed))
+        area = build_survey_area(desired, polys, layout.roi_ft, margin, arrays.cell_ft,
+                                 detours=detours)
+        survey_settings = survey_settings or SurveySettings()
     return FinalProblem(layout=layout, task=task, arrays=arrays, turn=turn, detours=detours,
                         schedule_s=_schedule(seed_summary, arrays, task.dr_order),
                         base_weights=base_weights, proposed=chosen,
-                        operator_repeats=int(operator_repeats), fr_diagonal_ft=diag)
+                        operator_repeats=int(operator_repeats), fr_diagonal_ft=diag,
+                        flight_model=flight_model, survey_area=area,
+                        survey_settings=survey_settings, information=information)

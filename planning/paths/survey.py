@@ -1,0 +1,201 @@
+"""The survey grid: what an operator flies without this planner, as a planner (SPEC §11).
+
+A ground station's survey grid: fly to each assigned DR in the mTSP order, mow it in
+parallel lanes, go on to the next, then fly to the final point. :func:`plan_survey` builds it
+for one UAV from the geometry alone, flies it with the project's 6-DOF and scores it with the
+project's objective, so it is a plan like any other — the baseline the final GA must beat,
+and a member of the final GA's initial population.
+
+How the grid is made:
+
+- lanes along each DR's longest extent (:func:`planning.paths.lanes.sweep_direction`), spaced
+  by the outer footprint's width at the survey AGL less :attr:`SurveySettings.overlap`
+  (``2 agl tan(a_3 / 2)``, SPEC §5), inside the DR and outside the keep-out area (FRs grown by
+  the margin, the ROI's edge strip), ends pulled back so the turn beyond them stays clear;
+- flown in skip order, consecutive lanes at least one turn diameter apart where the grid
+  allows (:func:`~planning.paths.lanes.skip_order`): the turn radius is the one measured on
+  the 6-DOF (the calibrated turn model);
+- FR-free transits between DRs and to the final point (the visibility graph around the FRs
+  grown by the margin, :mod:`planning.paths.final.detours`), the grid's entry corner and
+  direction chosen for the shortest transits;
+- the route flown by the 6-DOF route follower (:mod:`planning.flight.guidance`): lanes and
+  transits at the survey airspeed, terrain-following at the survey AGL, the last leg at the
+  final point's altitude with *time to go*, so the path ends on the final point at the end
+  of the mission; where that leg is shorter than the time left, the aircraft first circles
+  near the final point (loiter loops);
+- time budget: when the grid does not fit, whole lanes are dropped fairly across the DRs
+  (always from the DR keeping the largest share of its lanes, its outermost lane; every DR
+  keeps one); when time is left, denser passes (lanes half a spacing between the first
+  pass's) are added while they fit; the survey AGL itself is chosen so that a full grid just
+  fits (higher: fewer lanes, the same information per second, SPEC §11);
+- speed and height per UAV by the information they give: every candidate (airspeed × AGL,
+  :class:`~planning.world.scenario.SurveySettings`, the scenario's ``planner.survey``) is
+  flown and scored; the plan is the best feasible one (the reference rule's tolerances), by
+  information.
+
+The result's genome is a final-stage genome (heading per 1 s, airspeed and altitude per 5 s),
+flown and scored like any other path. The grid's geometry, its fit to the time and its flight
+are the route engine's (:mod:`planning.paths.routes`), which the final stage's information
+operators also use.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planning.objective.reference import feasible_rows, reference_best
+from planning.objective.rows import ROW, ROW_COLUMNS, evaluation_row, score_rows
+from planning.objective.task import UavTask
+from planning.paths.final.kinematics import TurnModel
+from planning.paths.routes import (
+    RouteContext,
+    RouteSpec,
+    RouteStart,
+    SurveyArea,
+    build_survey_area,
+    fit_grids,
+    fits_full_grid,
+    lanes_flown,
+    plan_genome,
+    route_of,
+)
+from planning.world.scenario import SurveySettings
+
+__all__ = ["SurveyArea", "SurveyPlan", "SurveySettings", "build_survey_area", "plan_survey",
+           "survey_context"]
+
+_BISECTIONS = 7  # of the AGL at which a full grid just fits
+
+
+@dataclass(frozen=True, eq=False)
+class SurveyPlan:
+    """One UAV's survey grid, flown and scored.
+
+    Attributes
+    ----------
+    uav_id : str
+    genome : numpy.ndarray
+        The final-stage genome (float32).
+    row : numpy.ndarray
+        Its components row (:func:`planning.objective.rows.evaluation_row`).
+    airspeed_fps, agl_ft, spacing_ft : float
+        The chosen survey airspeed, AGL and lane spacing.
+    lanes_kept, lanes_total : tuple of int
+        Per assigned DR (visiting order): lanes flown (both passes) and lanes of a full first
+        pass.
+    loops : int
+        Loiter loops before the final point.
+    route_ft : numpy.ndarray
+        ``(k, 2)`` the route's waypoints.
+    candidates : tuple of dict
+        Every candidate tried: its settings, information and the tolerances' figures.
+    """
+
+    uav_id: str
+    genome: np.ndarray
+    row: np.ndarray
+    airspeed_fps: float
+    agl_ft: float
+    spacing_ft: float
+    lanes_kept: tuple[int, ...]
+    lanes_total: tuple[int, ...]
+    loops: int
+    route_ft: np.ndarray
+    candidates: tuple[dict, ...]
+
+
+def survey_context(final_task, area: SurveyArea, turn: TurnModel, resources,
+                   settings: SurveySettings, start: RouteStart | None = None) -> RouteContext:
+    """The route engine's context of one UAV (from the mission's start by default)."""
+    task = final_task.uav_task
+    start = start or RouteStart(0, np.asarray(task.start[:2], dtype=np.float64))
+    return RouteContext(task, final_task.layout, area, turn, resources.flight_model,
+                        resources.arrays, resources.terrain, settings, start)
+
+
+def _agl_for_full_grid(ctx: RouteContext, speed: float, lead: float) -> float:
+    """The lowest AGL at which a full first-pass grid fits the time (bisection)."""
+    lo_agl, hi_agl = ctx.agl_min, max(ctx.agl_min * 8.0, 4000.0)
+    drs = ctx.task.dr_order
+    if fits_full_grid(ctx, drs, RouteSpec(speed, lo_agl, lead)):
+        return lo_agl
+    if not fits_full_grid(ctx, drs, RouteSpec(speed, hi_agl, lead)):
+        return hi_agl
+    for _ in range(_BISECTIONS):
+        mid = math.sqrt(lo_agl * hi_agl)
+        lo_agl, hi_agl = ((lo_agl, mid) if fits_full_grid(ctx, drs, RouteSpec(speed, mid, lead))
+                          else (mid, hi_agl))
+    return hi_agl
+
+
+def plan_survey(final_task, area: SurveyArea, turn: TurnModel, resources,
+                settings: SurveySettings | None = None) -> SurveyPlan:
+    """The survey grid of one UAV, flown and scored (module docstring).
+
+    Parameters
+    ----------
+    final_task : planning.paths.tasks.FinalPathTask
+        The UAV's final-stage task: its ``uav_task`` (start, final point, mission time,
+        assigned DRs in visiting order), ``layout`` (the plan is one of its genomes) and
+        ``weights`` (the scenario's base weights); its ``fly`` scores a candidate.
+    area : SurveyArea
+    turn : TurnModel
+        The aircraft's measured turning (``planning.paths.final.kinematics``).
+    resources : planning.paths.tasks.EvalResources
+        Scenario arrays, terrain, flight model and objective evaluator of this process.
+    settings : SurveySettings, optional
+
+    Returns
+    -------
+    SurveyPlan
+    """
+    settings = settings or SurveySettings()
+    task, layout, weights = final_task.uav_task, final_task.layout, final_task.weights
+    ctx = survey_context(final_task, area, turn, resources, settings)
+    lo, hi = layout.airspeed_fps
+    tried = []
+    for frac, lead in itertools.product(settings.speed_fractions, settings.lead_turns):
+        speed = lo + frac * (hi - lo)
+        full = _agl_for_full_grid(ctx, speed, lead)
+        agls = sorted({max(ctx.agl_min, full * f) for f in settings.agl_factors}
+                      | {ctx.agl_min})
+        for agl in agls:
+            spec = RouteSpec(speed, agl, lead)
+            grids, loops = fit_grids(ctx, task.dr_order, spec,
+                                     densify=agl <= ctx.agl_min + 1e-6)
+            route, points = route_of(ctx, grids, spec, loops)
+            genome = plan_genome(ctx, route)
+            ev = final_task.fly(resources, genome)
+            tried.append((spec, grids, loops, points, genome, evaluation_row(ev, task.dr_order)))
+    rows = np.stack([t[5] for t in tried])
+    ok = feasible_rows(rows, task.tolerances, task.min_agl_ft)
+    info = rows[:, ROW["info"]]
+    best = int(np.argmax(np.where(ok, info, -np.inf))) if ok.any() else reference_best(
+        ok, score_rows(rows, weights))
+    spec, grids, loops, points, genome, row = tried[best]
+    kept, total = lanes_flown(grids)
+    return SurveyPlan(
+        uav_id=task.uav_id, genome=genome, row=row, airspeed_fps=spec.speed, agl_ft=spec.agl,
+        spacing_ft=ctx.spacing(spec.agl), lanes_kept=kept, lanes_total=total, loops=loops,
+        route_ft=points,
+        candidates=tuple(_candidate_record(ctx, c, loops_, r, f, task)
+                         for (c, _g, loops_, _p, _genome, r), f in zip(tried, ok, strict=True)))
+
+
+def _candidate_record(ctx: RouteContext, spec: RouteSpec, loops: int, row: np.ndarray,
+                      feasible: bool, task: UavTask) -> dict:
+    """What a candidate gave: its settings, information and the tolerances' figures."""
+    return {"airspeed_fps": spec.speed, "agl_ft": spec.agl, "spacing_ft": ctx.spacing(spec.agl),
+            "lead_turns": spec.lead, "loops": loops, "info": float(row[ROW["info"]]),
+            "feasible": bool(feasible),
+            "forbidden_s": float(row[ROW["forbidden_s"]]),
+            "outside_roi_s": float(row[ROW["outside_roi_s"]]),
+            "final_horizontal_ft": float(row[ROW["final_horizontal_ft"]]),
+            "final_alt_error_ft": float(row[ROW["final_alt_error_ft"]]),
+            "min_agl_ft": float(row[ROW["min_agl_ft"]]),
+            "visited": int(np.sum(row[len(ROW_COLUMNS):] > 0.5)),
+            "assigned": len(task.dr_order)}
