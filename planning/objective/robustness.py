@@ -7,16 +7,13 @@ realisations into, per UAV and for the team, the share of draws that keep every 
 a good plan (SPEC §7, :func:`planning.objective.reference.feasible_rows`; for the team: every
 UAV in the same draw), the 5th-percentile information, and the worst FR clearance.
 
-FR clearance (:func:`fr_clearance_ft`) is the smallest signed horizontal distance from the
-flown ground track (every sample) to the boundary of any forbidden region: positive outside
-all of them, negative inside one (how deep the track went).
+FR clearance is the summary's (:func:`planning.objective.clearance.fr_clearance_ft`, on the
+exact polygons): the least horizontal distance of the flown ground track to any forbidden
+region, or minus the deepest incursion when it enters one.
 """
 
 from __future__ import annotations
 
-import math
-
-import numba
 import numpy as np
 
 from planning.objective.evaluation import Evaluation
@@ -24,7 +21,7 @@ from planning.objective.reference import feasible_rows
 from planning.objective.rows import evaluation_row
 from planning.objective.task import UavTask
 
-__all__ = ["METRICS", "draw_row", "fr_clearance_ft", "summarize_draws"]
+__all__ = ["METRICS", "draw_row", "summarize_draws"]
 
 #: Per-UAV figures of one draw, in row order (then the same for the team). The first five are
 #: 1/0 flags: every tolerance kept, and each on its own: 0 s inside FRs and outside the ROI,
@@ -34,82 +31,6 @@ METRICS = ("ok", "fr_free", "final_ok", "dr_visited", "agl_ok", "info", "fr_clea
            "final_error_ft", "final_alt_error_ft", "min_agl_ft")
 _FLAGS = METRICS[:5]
 _M = {m: i for i, m in enumerate(METRICS)}
-
-
-@numba.njit(cache=True, nogil=True)
-def _min_clearance(east, north, vx, vy, start, boxes):
-    """Smallest signed distance from the points to the polygons (negative inside one).
-
-    Polygon ``k`` has vertices ``vx/vy[start[k]:start[k + 1]]``; ``boxes[k]`` is its bounding
-    box ``(e_lo, n_lo, e_hi, n_hi)``. A polygon whose box is farther from a point than the
-    best clearance found so far cannot lower it and is skipped.
-    """
-    best = np.inf
-    n_poly = start.shape[0] - 1
-    for i in range(east.shape[0]):
-        px = east[i]
-        py = north[i]
-        for k in range(n_poly):
-            dx = max(boxes[k, 0] - px, 0.0, px - boxes[k, 2])
-            dy = max(boxes[k, 1] - py, 0.0, py - boxes[k, 3])
-            if best >= 0.0 and dx * dx + dy * dy >= best * best:
-                continue
-            d2 = np.inf
-            inside = False
-            a = start[k]
-            b = start[k + 1]
-            jx = vx[b - 1]
-            jy = vy[b - 1]
-            for j in range(a, b):
-                ix = vx[j]
-                iy = vy[j]
-                ex = ix - jx
-                ey = iy - jy
-                ll = ex * ex + ey * ey
-                t = 0.0
-                if ll > 0.0:
-                    t = ((px - jx) * ex + (py - jy) * ey) / ll
-                    t = min(max(t, 0.0), 1.0)
-                gx = jx + t * ex - px
-                gy = jy + t * ey - py
-                g2 = gx * gx + gy * gy
-                if g2 < d2:
-                    d2 = g2
-                if (iy > py) != (jy > py) and px < (jx - ix) * (py - iy) / (jy - iy) + ix:
-                    inside = not inside
-                jx = ix
-                jy = iy
-            d = -math.sqrt(d2) if inside else math.sqrt(d2)
-            if d < best:
-                best = d
-    return best
-
-
-def fr_clearance_ft(east_ft, north_ft, forbidden) -> float:
-    """Smallest signed distance [ft] from the track to any FR boundary (module docstring).
-
-    Parameters
-    ----------
-    east_ft, north_ft : array_like
-        ``(n,)`` ground track.
-    forbidden : sequence of numpy.ndarray
-        FR polygons, ``(k, 2)`` (east, north) each.
-
-    Returns
-    -------
-    float
-        ``inf`` without FRs or samples.
-    """
-    polys = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in forbidden]
-    if not polys:
-        return math.inf
-    start = np.cumsum([0] + [len(p) for p in polys]).astype(np.int64)
-    v = np.concatenate(polys)
-    boxes = np.array([np.r_[p.min(axis=0), p.max(axis=0)] for p in polys])
-    return float(_min_clearance(np.ascontiguousarray(east_ft, dtype=np.float64),
-                                np.ascontiguousarray(north_ft, dtype=np.float64),
-                                np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1]),
-                                start, boxes))
 
 
 def _uav_figures(ev: Evaluation, task: UavTask, min_agl_ft: float, clearance: float) -> list:
@@ -136,7 +57,7 @@ def draw_row(evaluations, tasks, clearances, team_info: float, min_agl_ft: float
         Each UAV's flight in this draw.
     tasks : sequence of UavTask
     clearances : sequence of float
-        Each flight's :func:`fr_clearance_ft`.
+        Each flight's FR clearance (:func:`planning.objective.clearance.fr_clearance_ft`).
     team_info : float
         Team information of the draw (shared coverage counted once).
     min_agl_ft : float

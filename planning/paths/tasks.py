@@ -275,7 +275,8 @@ class RobustnessTask:
     def fly_draw(self, resources: EvalResources, draw: int) -> np.ndarray:
         """One draw's row (:func:`planning.objective.robustness.draw_row`)."""
         from planning.flight.simulator import DEFAULT_STEPS_PER_SECOND
-        from planning.objective.robustness import draw_row, fr_clearance_ft
+        from planning.objective.clearance import fr_clearance_ft
+        from planning.objective.robustness import draw_row
         from planning.objective.team import combine_team
 
         evals, clearances = [], []
@@ -301,7 +302,7 @@ class RobustnessTask:
     def warm_up(self, resources: EvalResources) -> None:
         """Compile (or load) the kernels with one short flight of the first UAV."""
         from planning.flight.simulator import DEFAULT_STEPS_PER_SECOND
-        from planning.objective.robustness import fr_clearance_ft
+        from planning.objective.clearance import fr_clearance_ft
 
         task, cmd = self.uav_tasks[0], self.commands[0]
         short = Commands(cmd.heading_cmd_rad[:5], cmd.airspeed_cmd_fps[:1], cmd.alt_cmd_ft[:1])

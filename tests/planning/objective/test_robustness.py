@@ -1,52 +1,15 @@
-"""Robustness figures (SPEC §13): FR clearance, a draw's row, the summary, the re-flight task."""
+"""Robustness figures (SPEC §13): a draw's row, the summary, the re-flight task."""
 
-import math
 
 import numpy as np
 import pytest
 
-from planning.assignment.distances import _boundary_distance
 from planning.flight.wind import Wind
 from planning.objective import Weights
-from planning.objective.robustness import METRICS, fr_clearance_ft, summarize_draws
+from planning.objective.clearance import fr_clearance_ft
+from planning.objective.robustness import METRICS, summarize_draws
 from planning.objective.task import Commands, UavTask
 from planning.paths.tasks import RobustnessTask, build_resources
-from planning.world.geometry import points_in_polygon
-
-SQUARE = np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [0.0, 100.0]])
-
-
-def test_fr_clearance_is_the_signed_distance_to_the_nearest_fr():
-    assert fr_clearance_ft([150.0], [50.0], [SQUARE]) == pytest.approx(50.0)
-    assert fr_clearance_ft([50.0], [40.0], [SQUARE]) == pytest.approx(-40.0)  # inside: depth
-    assert fr_clearance_ft([110.0], [110.0], [SQUARE]) == pytest.approx(math.sqrt(200.0))
-    assert fr_clearance_ft([150.0, 104.0], [50.0, 50.0], [SQUARE]) == pytest.approx(4.0)
-    far = SQUARE + 1000.0
-    assert fr_clearance_ft([150.0], [50.0], [far, SQUARE]) == pytest.approx(50.0)
-    assert fr_clearance_ft([1.0], [2.0], []) == math.inf
-
-
-def test_fr_clearance_matches_brute_force():
-    rng = np.random.default_rng(3)
-    polys = []
-    for c in rng.uniform(1000, 9000, (6, 2)):
-        k = int(rng.integers(5, 11))
-        ang = (np.arange(k) + rng.uniform(0.1, 0.9, k)) * 2 * np.pi / k
-        r = rng.uniform(300, 900, k)
-        polys.append(np.column_stack([c[0] + r * np.sin(ang), c[1] + r * np.cos(ang)]))
-    pts = rng.uniform(0, 10000, (4000, 2))
-    best = np.inf
-    for p in polys:
-        d = _boundary_distance(pts, p, np.roll(p, -1, axis=0) - p)
-        inside = points_in_polygon(pts[:, 0], pts[:, 1], p)
-        best = min(best, float(np.min(np.where(inside, -d, d))))
-    assert fr_clearance_ft(pts[:, 0], pts[:, 1], polys) == pytest.approx(best, abs=1e-9)
-    for sub in (pts[:10], pts[2000:2100]):  # and on short tracks (other pruning paths)
-        ref = min(float(np.min(np.where(points_in_polygon(sub[:, 0], sub[:, 1], p),
-                                        -_boundary_distance(sub, p, np.roll(p, -1, 0) - p),
-                                        _boundary_distance(sub, p, np.roll(p, -1, 0) - p))))
-                  for p in polys)
-        assert fr_clearance_ft(sub[:, 0], sub[:, 1], polys) == pytest.approx(ref, abs=1e-9)
 
 
 def test_summarize_draws_shares_percentiles_and_worst():
