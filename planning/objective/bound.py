@@ -3,10 +3,11 @@
 Over DR area not yet imaged, a UAV collects ``ci_per_ft`` information per foot flown
 (``2 Σ_k w_k (tan(a_k/2) − tan(a_{k−1}/2))``, independent of altitude), so at most
 ``ci_per_ft · V_max`` per second; and no DR cell is worth more than ``cell_area · w_1 /
-min_agl``. The UAV must also get from its start through its assigned DRs to its final point,
+min_agl`` (every DR cell counts: a UAV's information includes any DR it images, assigned
+or not). The UAV must also get from its start through its assigned DRs to its final point,
 which takes at least ``tour / V_max`` seconds in which it images nothing new; so
 
-    bound = min( T_over · ci_per_ft · V_max ,  Σ_{assigned DR cells} cell_area · w_1 / min_agl ),
+    bound = min( T_over · ci_per_ft · V_max ,  Σ_{DR cells} cell_area · w_1 / min_agl ),
     T_over = mission_time − tour / V_max.
 
 ``tour`` here is the shortest polyline from the start through a point of each assigned DR's
@@ -107,9 +108,9 @@ def info_bound(arrays: ScenarioArrays, task, dr_polygons: Sequence[np.ndarray],
     v_max_fps : float
         Top of the commandable airspeed range.
     """
-    cap = float(arrays.dr_areas_ft2[list(task.dr_order)].sum()) * arrays.ring_weights[0] / max(
-        arrays.min_agl_ft, 1.0)
-    return float(min(time_bound(arrays, task, dr_polygons, v_max_fps), cap))
+    # every DR cell, not only the assigned ones: a UAV's information counts each DR it images
+    # (the final stage lets it image a team-mate's DR where that pays), so only all cells cap it
+    return float(min(time_bound(arrays, task, dr_polygons, v_max_fps), arrays.max_info))
 
 
 def team_info_bound(arrays: ScenarioArrays, tasks, dr_polygons: Sequence[np.ndarray],

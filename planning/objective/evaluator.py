@@ -24,7 +24,9 @@ __all__ = ["Evaluator", "default_model", "default_weights", "evaluate", "fly"]
 
 def default_weights(arrays: ScenarioArrays) -> Weights:
     """The spec's initial weights (SPEC §3 defaults, final point "auto") for ``arrays``."""
-    return Weights(final_point=arrays.mean_dr_area_ft2, final_unit=arrays.final_unit)
+    from planning.world.scenario import WeightSettings
+
+    return Weights.from_settings(WeightSettings(), arrays)
 
 
 def default_model(arrays: ScenarioArrays):
