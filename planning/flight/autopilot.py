@@ -38,6 +38,12 @@ limit, and as an actuator it pushes further into saturation goes past that limit
 ``-K[k, j] * e_j``). All limiters and gates are smooth (``sat(e, L) = e / sqrt(1 + (e/L)^2)``,
 C1 fades) rather than hard switches.
 
+In wind the lateral loop is a course loop: the simulator turns each course command into the
+heading that makes it good in the mean wind (the wind-triangle crab angle,
+:func:`planning.flight.wind._heading_for_course`, zero in still air), and the control law is
+fed the velocity relative to the air (:func:`_control_step_wind`). A still-air flight runs the
+functions without ``_wind``, today's.
+
 The simulator runs it as a sampled-data (digital) autopilot at the integration rate
 (``planning.flight.simulator.DEFAULT_STEPS_PER_SECOND``): :func:`_control_step` once at the start of
 every step, its outputs and the controller-state rates held over the step
@@ -87,6 +93,8 @@ from planning.flight.dynamics import (
     _eom,
     _eom_call,
     _eom_held,
+    _eom_held_wind,
+    _relative_velocity,
 )
 from planning.flight.trim import TrimPoint, trim_envelope, trim_grid
 
@@ -200,7 +208,18 @@ def _control(x, chi_c, P, A, S, delta, zdot):
     """Autopilot outputs ``delta[0:4]`` (saturated) and integrator rates ``zdot[0:3]``.
 
     ``x`` is the closed-loop state (aircraft, integrators, references), ``chi_c`` the heading
-    command [rad]; ``S`` is the schedule table flattened row-major (any indexable).
+    command [rad]; ``S`` is the schedule table flattened row-major (any indexable). Still air:
+    the body velocities of ``x`` are the air-relative ones.
+    """
+    _control_rel(x, x[X_U], x[X_V], x[X_W], chi_c, P, A, S, delta, zdot)
+
+
+@njit(inline="always")
+def _control_rel(x, u, v, w, chi_c, P, A, S, delta, zdot):
+    """:func:`_control` given the body velocity relative to the air ``(u, v, w)``.
+
+    The trims and gains are air-relative (designed in still air), so in wind the autopilot
+    is fed the relative velocity (what its air-data sensors measure).
     """
     # Gain schedule on the airspeed reference: linear interpolation between grid rows.
     ng = int(A[A_NG])
@@ -211,9 +230,6 @@ def _control(x, chi_c, P, A, S, delta, zdot):
     o0 = i * N_SCHED
     o1 = o0 + N_SCHED
 
-    u = x[X_U]
-    v = x[X_V]
-    w = x[X_W]
     va = math.sqrt(u * u + v * v + w * w)
 
     # Longitudinal errors: du, dw, q, dtheta, dh (clamped), int dh, int dVa.
@@ -324,7 +340,24 @@ def _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot):
     [m/s], altitude ``h_c`` [m].
     """
     _control(x, chi_c, P, A, S, delta, zdot)
-    # Rate-limited first-order reference filters for altitude and airspeed.
+    _reference_rates(x, v_c, h_c, A, zdot)
+
+
+@njit(inline="always")
+def _control_step_wind(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot):
+    """:func:`_control_step` in wind: the control law on the velocity relative to the air.
+
+    ``wind`` is the wind vector of :mod:`planning.flight.wind`; ``chi_c`` the heading the
+    simulator made of the course command (the crab angle).
+    """
+    u, v, w = _relative_velocity(x, wind)
+    _control_rel(x, u, v, w, chi_c, P, A, S, delta, zdot)
+    _reference_rates(x, v_c, h_c, A, zdot)
+
+
+@njit(inline="always")
+def _reference_rates(x, v_c, h_c, A, zdot):
+    """Rate-limited first-order reference filters for altitude and airspeed, ``zdot[3:5]``."""
     zdot[3] = _soft_clip(A[A_KH] * (h_c - x[R_H]), A[A_CLIMB])
     zdot[4] = _soft_clip(A[A_KV] * (v_c - x[R_V]), A[A_ACC])
 
@@ -342,12 +375,29 @@ def _held_rhs(x, delta, zdot, hold, P, fm, out):
     Writes all 17 rates into ``out``; returns ``(va, alpha, beta)``.
     """
     va, alpha, beta = _eom_held(x, delta, P, hold, fm, out)
+    _controller_rates(zdot, out)
+    return va, alpha, beta
+
+
+@njit(inline="always")
+def _held_rhs_wind(x, delta, zdot, hold, P, wind, fm, out):
+    """:func:`_held_rhs` in wind: ``wind`` is the wind vector (mean wind, the step's gust).
+
+    Returns ``(va, alpha, beta)`` of the relative wind.
+    """
+    va, alpha, beta = _eom_held_wind(x, delta, P, hold, wind, fm, out)
+    _controller_rates(zdot, out)
+    return va, alpha, beta
+
+
+@njit(inline="always")
+def _controller_rates(zdot, out):
+    """The held rates of the integrators and reference filters into ``out``."""
     out[Z_PSI] = zdot[0]
     out[Z_H] = zdot[1]
     out[Z_V] = zdot[2]
     out[R_H] = zdot[3]
     out[R_V] = zdot[4]
-    return va, alpha, beta
 
 
 @njit(inline="always")
@@ -385,6 +435,18 @@ def _held_rhs_call(x, delta, zdot, hold, P, fm, out):
 def _control_step_call(x, chi_c, v_c, h_c, P, A, S, delta, zdot):
     """:func:`_control_step` behind a real call (not inlined), for code off the hot path."""
     _control_step(x, chi_c, v_c, h_c, P, A, S, delta, zdot)
+
+
+@njit(error_model="numpy")
+def _held_rhs_wind_call(x, delta, zdot, hold, P, wind, fm, out):
+    """:func:`_held_rhs_wind` behind a real call (not inlined), for code off the hot path."""
+    return _held_rhs_wind(x, delta, zdot, hold, P, wind, fm, out)
+
+
+@njit(error_model="numpy")
+def _control_step_wind_call(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot):
+    """:func:`_control_step_wind` behind a real call (not inlined), for code off the hot path."""
+    _control_step_wind(x, chi_c, v_c, h_c, P, A, S, wind, delta, zdot)
 
 
 @njit(error_model="numpy")

@@ -50,8 +50,10 @@ from planning.flight.simulator import (
     _method_id,
     _steps,
     _workspace,
+    flight_wind,
     initial_state,
 )
+from planning.flight.wind import W_ON, Wind
 from planning.world.terrain import bilinear_height
 
 __all__ = ["CLIMB_SHARE", "LEAD_S", "LOITER_TURNS", "LOOKAHEAD_S", "TERRAIN_AHEAD_S", "Route",
@@ -177,22 +179,32 @@ def _terrain_floor(heights, cell_ft, x, y, cum, seg, s, reach, east, north, clim
     return top
 
 
-@njit(cache=True, error_model="numpy")
-def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights, cell_ft,
-               v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft, loiter_ft, P, A,
-               S, n_sub, sample_every, method, h_floor, stop_at_end, t0, cmd0, out, chi_out,
-               v_out, h_out, vertex_s):
-    """Kernel of :func:`fly_route`; returns ``(rows, status, arrived)``.
+@njit(inline="always")
+def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise, n_sub,
+           sample_every, method, outs):
+    """Kernel body of :func:`fly_route`; returns ``(rows, status, arrived)``.
+
+    ``path`` is ``(x, y, cum, seg_v, seg_alt, seg_agl, h_floor)``, ``limits`` ``(arrive_s,
+    cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft, loiter_ft)``,
+    ``start`` ``(stop_at_end, t0, cmd0)``, ``outs`` ``(out, chi_out, v_out, h_out,
+    vertex_s)`` (grouped: an inlined call takes few arguments).
 
     Every second: position and course of the aircraft, forward-only projection, carrot,
     heading command (continuous, rounded to float32); every 5 s the segment's airspeed (or
     time to go) and altitude (terrain ahead + AGL, or the segment's altitude, whichever is
     higher), rounded to float32 in feet as the genome holds them; then one second of the
-    simulator's closed loop. The flight starts at second ``t0`` (a multiple of 5) of a
-    mission: its samples carry the mission's time, and time to go counts from there; ``cmd0``
-    is the heading command before it (continuity).
+    simulator's closed loop (in the wind ``wind0``, gusts from ``noise``; the course commands
+    are made good in the mean wind by the simulator's course loop). The flight starts at
+    second ``t0`` (a multiple of 5) of a mission: its samples carry the mission's time, and
+    time to go counts from there; ``cmd0`` is the heading command before it (continuity).
     """
+    x, y, cum, seg_v, seg_alt, seg_agl, h_floor = path
+    (arrive_s, cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft,
+     loiter_ft) = limits
+    stop_at_end, t0, cmd0 = start
+    out, chi_out, v_out, h_out, vertex_s = outs
     state = x0.copy()
+    wind = wind0.copy()
     work, clock = _workspace(x0.shape[0])
     clock[1] = t0 * n_sub
     if t0 > 0:  # the energy of the first step counts from the state's own (no jump from 0)
@@ -238,8 +250,8 @@ def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
                     for q in range(last + 1, v_out.shape[0]):
                         v_out[q] = v_out[last]
                         h_out[q] = h_out[last]
-                    rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, n_sub,
-                                           sample_every, out, clock, work)
+                    rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, wind, windy,
+                                           noise, n_sub, sample_every, out, clock, work)
                     return rows, status, arrived
         if arrived:  # circle the last waypoint: carrot ahead on the circle, clockwise
             cx0 = x[nv - 1]
@@ -278,17 +290,41 @@ def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
             h_out[k // 5] = h_ft
             v_c = v_ft * M_PER_FT
             h_c = h_ft * M_PER_FT
-        if _fly_second(state, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, method, out,
-                       clock, work):
+        if _fly_second(state, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft,
+                       n_sub, sample_every, method, out, clock, work):
             for q in range(k + 1, n_sec):
                 chi_out[q] = cmd
             for q in range(k // 5 + 1, v_out.shape[0]):
                 v_out[q] = v_out[k // 5]
                 h_out[q] = h_out[k // 5]
             return int(clock[0]), 1, arrived
-    rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, n_sub, sample_every, out, clock,
-                           work)
+    rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub,
+                           sample_every, out, clock, work)
     return rows, status, arrived
+
+
+@njit(cache=True, error_model="numpy")
+def _fly_route(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights, cell_ft,
+               v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft, loiter_ft, P, A,
+               S, wind0, noise, n_sub, sample_every, method, h_floor, stop_at_end, t0, cmd0,
+               out, chi_out, v_out, h_out, vertex_s):
+    """:func:`_route` in still air (the simulator's still-air step)."""
+    return _route(x0, (x, y, cum, seg_v, seg_alt, seg_agl, h_floor), n_sec, heights,
+                  (arrive_s, cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb,
+                   capture_ft, loiter_ft), (stop_at_end, t0, cmd0), P, A, S, wind0, False,
+                  noise, n_sub, sample_every, method, (out, chi_out, v_out, h_out, vertex_s))
+
+
+@njit(cache=True, error_model="numpy")
+def _fly_route_wind(x0, x, y, cum, seg_v, seg_alt, seg_agl, arrive_s, n_sec, heights,
+                    cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft,
+                    loiter_ft, P, A, S, wind0, noise, n_sub, sample_every, method, h_floor,
+                    stop_at_end, t0, cmd0, out, chi_out, v_out, h_out, vertex_s):
+    """:func:`_route` in wind (compiled on first use)."""
+    return _route(x0, (x, y, cum, seg_v, seg_alt, seg_agl, h_floor), n_sec, heights,
+                  (arrive_s, cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb,
+                   capture_ft, loiter_ft), (stop_at_end, t0, cmd0), P, A, S, wind0, True,
+                  noise, n_sub, sample_every, method, (out, chi_out, v_out, h_out, vertex_s))
 
 
 def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft: float,
@@ -302,7 +338,8 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
               state: np.ndarray | None = None, t0_s: int = 0,
               heading_cmd0_rad: float | None = None, sample_dt_s: float = 0.1,
               steps_per_second: int = DEFAULT_STEPS_PER_SECOND,
-              method: str = DEFAULT_METHOD) -> RouteFlight:
+              method: str = DEFAULT_METHOD, wind: Wind | None = None,
+              gust_noise: np.ndarray | None = None) -> RouteFlight:
     """Fly ``route`` from trimmed level flight for ``duration_s`` seconds (module docstring).
 
     Parameters
@@ -347,6 +384,10 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
         continue it without a jump of 2π.
     sample_dt_s, steps_per_second, method
         As :func:`~planning.flight.simulator.simulate`.
+    wind, gust_noise : optional
+        As :func:`~planning.flight.simulator.simulate` (the gusts' height above ground over
+        ``heights_ft``; gusts only for a flight from the start). A continued flight's
+        ``state`` must come from the same mean wind.
 
     Returns
     -------
@@ -373,9 +414,12 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
     t0 = int(t0_s)
     if t0 < 0 or t0 % _COMMAND_PERIOD_S:
         raise ValueError(f"t0_s: must be a multiple of {_COMMAND_PERIOD_S} s, got {t0_s}")
+    if wind is not None and wind.gusty and (state is not None or t0 > 0):
+        raise ValueError("fly_route: gusts only from the start (a continued flight would need "
+                         "its turbulence's state)")
     if state is None:
         x0 = initial_state(model, east_ft=east_ft, north_ft=north_ft, alt_ft=alt_ft,
-                           heading_rad=heading_rad, airspeed_fps=airspeed_fps)
+                           heading_rad=heading_rad, airspeed_fps=airspeed_fps, wind=wind)
     else:
         x0 = np.ascontiguousarray(state, dtype=np.float64).copy()
     cmd0 = float(x0[X_PSI]) if heading_cmd0_rad is None else float(heading_cmd0_rad)
@@ -392,19 +436,29 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
     v_out = np.empty(n5)
     h_out = np.empty(n5)
     vertex_s = np.empty(len(pts))
-    heights = np.ascontiguousarray(heights_ft, dtype=np.float64)
+    w, noise, heights, cell = flight_wind(wind, gust_noise, _Grid(heights_ft, float(cell_ft)),
+                                          n_sec, steps_per_second)
     floor = (np.full(0, -np.inf) if alt_floor_ft is None
              else np.nan_to_num(np.asarray(alt_floor_ft, dtype=np.float64), nan=-np.inf))
-    rows, status, arrived = _fly_route(
+    kernel = _fly_route if w[W_ON] == 0.0 else _fly_route_wind
+    rows, status, arrived = kernel(
         x0, np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), cum,
         route.airspeed_fps, route.alt_ft, route.agl_ft, float(route.arrive_s), n_sec, heights,
-        float(cell_ft), float(lo), float(hi), float(lookahead_s), float(lead_s),
+        cell, float(lo), float(hi), float(lookahead_s), float(lead_s),
         float(terrain_ahead_s), _climb_fps(model), capture, float(loiter), model.p, model.ap,
-        model.schedule_flat, int(steps_per_second), int(every), _method_id(method), floor,
-        bool(stop_at_end), t0, cmd0, out, chi, v_out, h_out, vertex_s)
+        model.schedule_flat, w, noise, int(steps_per_second), int(every), _method_id(method),
+        floor, bool(stop_at_end), t0, cmd0, out, chi, v_out, h_out, vertex_s)
     traj = Trajectory(out[:rows], COLUMNS, int(status), 1.0 / steps_per_second)
     return RouteFlight(chi, v_out, h_out, traj, vertex_s, bool(arrived))
 
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """Terrain heights and cell size in the shape :func:`flight_wind` reads."""
+
+    heights_ft: np.ndarray
+    cell_ft: float
 
 
 def _climb_fps(model: ClosedLoopModel) -> float:

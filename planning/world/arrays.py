@@ -114,6 +114,8 @@ class ScenarioArrays:
         How far the FR raster grows each FR ([13/14]; the FR cells may then cover DR cells).
     edge_margin_ft : float
         Width of the strip along the ROI's edge that counts as outside (SPEC §5, [13/14]).
+    wind_east_fps, wind_north_fps : float
+        Mean wind (scenario key ``wind``, SPEC §13): every path is flown in it.
 
     Raises
     ------
@@ -158,6 +160,8 @@ class ScenarioArrays:
     crash_rate: float
     fr_margin_ft: float = 0.0
     edge_margin_ft: float = 0.0
+    wind_east_fps: float = 0.0
+    wind_north_fps: float = 0.0
 
     def __post_init__(self):
         shape = self.heights_ft.shape
@@ -170,6 +174,8 @@ class ScenarioArrays:
             raise ValueError("cell_ft must be > 0 and min_agl_ft >= 0")
         if not 0 < self.propulsive_efficiency <= 1 or not self.weight_lbf > 0:
             raise ValueError("weight_lbf must be > 0 and propulsive_efficiency in (0, 1]")
+        if not (math.isfinite(self.wind_east_fps) and math.isfinite(self.wind_north_fps)):
+            raise ValueError("wind_east_fps and wind_north_fps must be finite")
         self._freeze()
 
     def _freeze(self) -> None:
@@ -249,6 +255,7 @@ class ScenarioArrays:
         name: str = "grids",
         fr_margin_ft: float = 0.0,
         edge_margin_ft: float = 0.0,
+        wind_fps: tuple[float, float] = (0.0, 0.0),
     ) -> ScenarioArrays:
         """Build from raw grids; region figures not given are derived from the labels.
 
@@ -278,6 +285,8 @@ class ScenarioArrays:
             The margin ``fr_labels`` grew the FRs by (> 0: FR cells may cover DR cells).
         edge_margin_ft : float
             The ROI's edge strip that counts as outside.
+        wind_fps : (float, float)
+            Mean wind ``(east, north)`` the paths are flown in (default still air).
 
         Returns
         -------
@@ -388,6 +397,8 @@ class ScenarioArrays:
             crash_rate=100.0 * ci_rate,
             fr_margin_ft=float(fr_margin_ft),
             edge_margin_ft=float(edge_margin_ft),
+            wind_east_fps=float(wind_fps[0]),
+            wind_north_fps=float(wind_fps[1]),
         )
 
     def describe(self) -> dict:
@@ -451,4 +462,5 @@ def build_scenario_arrays(scenario) -> ScenarioArrays:
         name=scenario.name,
         fr_margin_ft=scenario.regions.fr_margin_ft,
         edge_margin_ft=scenario.roi.edge_margin_ft,
+        wind_fps=(scenario.wind.east_fps, scenario.wind.north_fps),
     )
