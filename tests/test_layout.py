@@ -5,7 +5,11 @@
 - `planning/` is one subpackage per part of the paper, each with its public names in its
   `__init__`;
 - no import circle anywhere in `planning/`: every `import` statement counts, at module level,
-  inside functions and under `TYPE_CHECKING` alike.
+  inside functions and under `TYPE_CHECKING` alike;
+- no module imports the `__init__` of its own package (or of a package above it): inside a
+  package, names come from the module that defines them (`from planning.world.geometry import
+  ...`, not `from planning.world import geometry`), so a package's `__init__` is only ever the
+  public face for code outside it and can never be half-initialised when a sibling needs it.
 """
 
 import ast
@@ -16,6 +20,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SUBPACKAGES = ("world", "flight", "objective", "assignment", "paths")
+PACKAGES = ("planning", "orchestrator", "workers", "results", "scenarios")
 
 
 def _imports(path: Path) -> set[str]:
@@ -141,3 +146,43 @@ def test_no_public_name_shadows_a_submodule():
         pkg = importlib.import_module(f"planning.{sub}")
         modules = {p.stem for p in (ROOT / "planning" / sub).glob("*.py")}
         assert not modules & set(pkg.__all__), sub
+
+
+def _own_init_imports(path: Path) -> list[str]:
+    """``import`` statements of ``path`` that load the ``__init__`` of its own package or of a
+    package above it (``from pkg import x`` or ``import pkg``, ``pkg`` an enclosing package)."""
+    parts = path.relative_to(ROOT).parent.parts
+    enclosing = {".".join(parts[:i]) for i in range(1, len(parts) + 1)}
+    if path.name == "__init__.py":
+        enclosing.discard(".".join(parts))  # a package's face imports from its own modules
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module in enclosing:
+            out.append(f"{path.relative_to(ROOT)}:{node.lineno}: from {node.module} import "
+                       + ", ".join(a.name for a in node.names))
+        elif isinstance(node, ast.Import):
+            out += [f"{path.relative_to(ROOT)}:{node.lineno}: import {a.name}"
+                    for a in node.names if a.name in enclosing]
+        elif isinstance(node, ast.ImportFrom) and node.level > 0 and not node.module:
+            out.append(f"{path.relative_to(ROOT)}:{node.lineno}: from {'.' * node.level} import")
+    return out
+
+
+def test_no_module_imports_its_own_packages_init():
+    offenders = [line for pkg in PACKAGES for p in sorted((ROOT / pkg).rglob("*.py"))
+                 for line in _own_init_imports(p)]
+    assert offenders == []
+
+
+def test_the_own_init_finder_finds_one(tmp_path, monkeypatch):
+    pkg = tmp_path / "planning" / "world"
+    pkg.mkdir(parents=True)
+    (pkg / "scenario.py").write_text(
+        "from planning.world import geometry\nimport planning\n"
+        "from planning.world.geometry import area\nimport numpy\n")
+    (pkg / "__init__.py").write_text("from planning.world.scenario import Scenario\n")
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    assert _own_init_imports(pkg / "scenario.py") == [
+        "planning/world/scenario.py:1: from planning.world import geometry",
+        "planning/world/scenario.py:2: import planning"]
+    assert _own_init_imports(pkg / "__init__.py") == []

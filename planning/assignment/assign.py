@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from planning.assignment import distances, mtsp
+from planning.assignment.distances import distance_matrix
+from planning.assignment.mtsp import MtspResult, rescored, settings_from_scenario, solve_mtsp
 from planning.assignment.problem import (
     InfeasibleAssignmentError,
     MtspProblem,
@@ -41,7 +42,7 @@ class Assignment:
 
     table: object
     problem: MtspProblem
-    result: mtsp.MtspResult
+    result: MtspResult
     workload: str
     distances_s: float
     mtsp_s: float
@@ -69,17 +70,17 @@ def assign(scenario, rng_factory) -> Assignment:
     t0 = time.perf_counter()
     pts, ids = scenario_points(scenario)
     forbidden = [r.polygon for r in scenario.regions.forbidden]
-    table = distances.distance_matrix(pts, ids, forbidden, scenario.planner.distance_method)
+    table = distance_matrix(pts, ids, forbidden, scenario.planner.distance_method)
     t1 = time.perf_counter()
     problem = problem_from_scenario(scenario, table)
     check_feasibility(problem)
     # no wall-clock limit: it would make the assignment depend on the machine's speed
-    settings = mtsp.settings_from_scenario(scenario)
+    settings = settings_from_scenario(scenario)
     try:
         workload = with_service(problem, service_lengths(scenario))
-        result = mtsp.rescored(mtsp.solve_mtsp(workload, settings, rng_factory()), problem)
+        result = rescored(solve_mtsp(workload, settings, rng_factory()), problem)
         kind = "imaging"
     except InfeasibleAssignmentError:
-        result = mtsp.solve_mtsp(problem, settings, rng_factory())
+        result = solve_mtsp(problem, settings, rng_factory())
         kind = "distance"
     return Assignment(table, problem, result, kind, t1 - t0, time.perf_counter() - t1)

@@ -85,8 +85,8 @@ def read_plan(run_dir) -> RunPlan:
         If the folder is not a run directory, the run has no plan yet (no ``final`` or
         ``survey`` paths), or its scenario copy no longer loads.
     """
-    import results
     from planning.world.scenario import ScenarioError
+    from results.loader import load
     from results.runinfo import read_run_json
     from scenarios.loader import load_scenario
 
@@ -103,9 +103,9 @@ def read_plan(run_dir) -> RunPlan:
         raise ExportError(f"{source}: the run's scenario does not load: "
                           + "; ".join(exc.problems[:3])) from None
     try:
-        paths = results.load(run_dir, "paths")
-        summary = results.load(run_dir, "summary")
-        assignment = results.load(run_dir, "assignment")
+        paths = load(run_dir, "paths")
+        summary = load(run_dir, "summary")
+        assignment = load(run_dir, "assignment")
     except FileNotFoundError as exc:
         raise ExportError(f"{run_dir}: the run has no plan to export yet ({exc})") from None
     present = set(paths["stage"].astype(str))

@@ -130,7 +130,7 @@ def build(run_dir, out=None) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
-    from results.report import html
+    from results.report.html import Section, render_page
     from results.report.plotting import save_png
     from results.report.tables import run_facts_html
     from results.writer import atomic_write_bytes
@@ -157,20 +157,20 @@ def build(run_dir, out=None) -> Path:
                 png.unlink(missing_ok=True)  # no stale figure from an earlier report
             if part.key not in ("changes", *_OPTIONAL):  # said above, or optional
                 notes.append(f"{part.title}: not shown, {why}.")
-            sections.append(html.Section(part.key, part.title, part.caption, skipped=why))
+            sections.append(Section(part.key, part.title, part.caption, skipped=why))
         elif part.kind == "table":
-            sections.append(html.Section(part.key, part.title, part.caption,
+            sections.append(Section(part.key, part.title, part.caption,
                                          table_html=result))
         else:
             fig, note = result
             save_png(fig, png)
-            sections.append(html.Section(part.key, part.title, part.caption, png=png,
+            sections.append(Section(part.key, part.title, part.caption, png=png,
                                          note=note))
-    sections.append(html.Section("run", "Run", "", table_html=run_facts_html(data)))
+    sections.append(Section("run", "Run", "", table_html=run_facts_html(data)))
     meta = (f"{data.run_dir} · status {status} · seed {data.info.get('seed', '?')} · "
             f"budget {data.info.get('budget') or 'file settings'} · stages with paths: "
             f"{', '.join(stages) or 'none'} · built in {time.perf_counter() - t0:.1f} s")
-    page = html.render_page(f"uavplan report: {data.name}", meta, list(dict.fromkeys(notes)),
+    page = render_page(f"uavplan report: {data.name}", meta, list(dict.fromkeys(notes)),
                             sections)
     path = out / "report.html"
     atomic_write_bytes(path, page.encode("utf-8"))
