@@ -97,7 +97,7 @@ class EpochCheckpoint:
     ----------
     epoch : int
         The epoch that was completed (its table parts are on disk).
-    states : list of planning.paths.ga.IslandState
+    states : list of planning.ga.engine.IslandState
         The islands' states after that epoch's migration.
     stopped : bool
         Whether the UAV met its stopping rule (no further epoch).
@@ -114,7 +114,7 @@ class EpochCheckpoint:
     stopped: bool
 
     def __post_init__(self):
-        from planning.paths.ga import IslandState
+        from planning.ga.engine import IslandState
 
         if type(self.epoch) is not int or self.epoch < 0:
             raise ValueError(f"epoch must be an int >= 0, got {self.epoch!r}")
@@ -135,10 +135,10 @@ def checkpoint_types() -> TypeRegistry:
     """
     from planning.assignment.distances import DistanceTable
     from planning.assignment.mtsp import GenerationStats, MtspResult, UavAssignment
+    from planning.ga.engine import IslandState
     from planning.objective.task import Tolerances, UavTask
     from planning.objective.weights import Weights
     from planning.paths.final.summary import FlightSummary
-    from planning.paths.ga import IslandState
     from planning.paths.seed_path import SeedLayout
     from planning.paths.tasks import SeedPathTask
 

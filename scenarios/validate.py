@@ -15,11 +15,12 @@ __all__ = ["check_environment", "flight_envelope_fps"]
 
 def _operator_problems(scenario: Scenario) -> list[str]:
     """Unknown names in ``planner.final.operators``, each with the known ones."""
-    from planning.paths.final.registry import KNOWN
+    from planning.ga.registry import FINAL_KNOWN, OPERATORS
 
-    known = ", ".join(KNOWN)
+    known = ", ".join(FINAL_KNOWN)
     return [f"planner.final.operators[{i}]: unknown operator {name!r} (known: {known})"
-            for i, name in enumerate(scenario.planner.final.operators) if name not in KNOWN]
+            for i, name in enumerate(scenario.planner.final.operators)
+            if name not in OPERATORS or OPERATORS.label(name) not in FINAL_KNOWN]
 
 
 def flight_envelope_fps(model: str) -> tuple[float, float] | None:

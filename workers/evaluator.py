@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from planning.paths.ga import Evaluations
+from planning.ga.engine import Evaluations
 from planning.paths.tasks import EvalResources, build_resources, refine_seed_task
 
 __all__ = ["Evaluator", "LocalPool", "PoolClient", "TaskHandle", "actor_id",

@@ -1,8 +1,8 @@
 """Island actors: light coordinators that hold one GA population and its random stream (SPEC §8).
 
-An :class:`IslandRunner` owns one :class:`planning.paths.ga.IslandState` and runs whole epochs
+An :class:`IslandRunner` owns one :class:`planning.ga.engine.IslandState` and runs whole epochs
 of ``migration_interval`` generations: it breeds children with its own Generator (cheap, on the
-island; the stage's *breeder*, :data:`planning.paths.ga.Breeder`) and sends them to the
+island; the stage's *breeder*, :data:`planning.ga.engine.Breeder`) and sends them to the
 evaluator pool (:class:`workers.evaluator.PoolClient`), where the simulation and objective
 run. The final stage's breeder sends a proposed child back to the pool after each application
 of its operators (§5.5.7). Islands request no CPU (``num_cpus=0``): they sleep in
@@ -11,7 +11,7 @@ of its operators (§5.5.7). Islands request no CPU (``num_cpus=0``): they sleep 
 The class is plain Python (usable in-process, as the tests and a serial runner do);
 :func:`island_actor_class` wraps it as a Ray actor lazily, so importing this module does not
 import Ray. The controller (the driver) restores an island by handing it an
-:class:`~planning.paths.ga.IslandState` (Ray's "controller restores the actor" pattern).
+:class:`~planning.ga.engine.IslandState` (Ray's "controller restores the actor" pattern).
 """
 
 from __future__ import annotations
@@ -22,8 +22,7 @@ from typing import Any
 
 import numpy as np
 
-import planning.paths  # noqa: F401  (registers every stage's operators in this process)
-from planning.paths import ga
+from planning.ga import engine as ga
 
 __all__ = ["EpochReport", "IslandRunner", "island_actor_class"]
 
@@ -39,10 +38,10 @@ class EpochReport:
     generation : int
         Last evaluated generation.
     records : list of dict
-        One :func:`planning.paths.ga.generation_record` per generation run in the epoch, with
+        One :func:`planning.ga.engine.generation_record` per generation run in the epoch, with
         ``wall_s`` (seconds since the island started) added.
     elites : list of dict
-        :func:`planning.paths.ga.elite_rows` (best ``n_elites_rows``) of every generation run.
+        :func:`planning.ga.engine.elite_rows` (best ``n_elites_rows``) of every generation run.
     stopped : bool
         Whether the island met its stopping rule (SameResult limit or max generations).
     best_fitness : float
@@ -83,11 +82,11 @@ class IslandRunner:
 
     Parameters
     ----------
-    state : planning.paths.ga.IslandState
+    state : planning.ga.engine.IslandState
         Initial (or restored) state.
-    params : planning.paths.ga.GaParams
+    params : planning.ga.engine.GaParams
         GA parameters of the stage.
-    model : planning.paths.ga.FitnessModel
+    model : planning.ga.engine.FitnessModel
         Scores components under the island's weights and adapts them.
     problem : object
         The operators' ``problem`` (a :class:`planning.paths.seed_path.SeedLayout` for the seed
@@ -100,7 +99,7 @@ class IslandRunner:
         Weight adaptation period in generations (``None`` = never).
     n_elites_rows : int
         Elites written per generation to the ``elites`` table.
-    breeder : planning.paths.ga.Breeder
+    breeder : planning.ga.engine.Breeder
         How the stage breeds and evaluates children (default: classical, one evaluation).
     """
 
@@ -201,7 +200,7 @@ class IslandRunner:
     def immigrate(self, *arrivals: ga.Migrants) -> int:
         """Let ``arrivals`` replace the worst individuals; return how many came in.
 
-        Each sender's :class:`~planning.paths.ga.Migrants` is a separate argument so that Ray
+        Each sender's :class:`~planning.ga.engine.Migrants` is a separate argument so that Ray
         resolves their ObjectRefs (it does not look inside containers).
         """
         return ga.immigrate(self.state, self.model, list(arrivals))

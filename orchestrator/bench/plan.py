@@ -219,7 +219,7 @@ def classical_generations(evaluations: int, population: int, elites: int, island
     Each island evaluates its initial population once, then per generation the children that
     replace all but the survivors: ``population - elites``, or one fewer when the island's
     best under the reference rule is not among the elites and survives too
-    (:func:`planning.paths.ga.survivors`). The lower bound ``population - elites - 1`` is
+    (:func:`planning.ga.engine.survivors`). The lower bound ``population - elites - 1`` is
     used, so the count is reached whatever survives.
 
     Parameters

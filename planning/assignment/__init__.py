@@ -18,7 +18,7 @@ from planning.assignment.mtsp import (
     settings_from_scenario,
     solve_mtsp,
 )
-from planning.assignment.operators import OPERATORS, local_search
+from planning.assignment.operators import local_search
 from planning.assignment.problem import (
     InfeasibleAssignmentError,
     MtspProblem,
@@ -30,7 +30,6 @@ from planning.assignment.problem import (
 )
 
 __all__ = [
-    "OPERATORS",
     "DistanceTable",
     "GenerationStats",
     "InfeasibleAssignmentError",

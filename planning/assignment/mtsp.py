@@ -18,8 +18,9 @@ import numpy as np
 
 from planning.assignment.chromosome import decode, encode
 from planning.assignment.kernels import _local_search_kernel
-from planning.assignment.operators import OPERATORS, local_search, random_chromosome
+from planning.assignment.operators import local_search, random_chromosome
 from planning.assignment.problem import InfeasibleAssignmentError, MtspProblem, check_feasibility
+from planning.ga.registry import KIND_MTSP, OPERATORS
 
 __all__ = [
     "GenerationStats",
@@ -51,7 +52,7 @@ class MtspGaParams:
         Wall-clock cap. With a cap the result may depend on the machine's speed; without
         one, the same seed gives the same result.
     operators : tuple of str
-        Names in :data:`planning.assignment.operators.OPERATORS`.
+        Names (or aliases) of ``mtsp`` operators of :data:`planning.ga.registry.OPERATORS`.
     max_operator_chain : int
         Each offspring is its parent after 1..this many random operator applications.
     local_search_fraction : float
@@ -68,7 +69,7 @@ class MtspGaParams:
     max_generations: int = 2000
     same_result_limit: int = 200
     time_limit_s: float | None = None
-    operators: tuple[str, ...] = tuple(OPERATORS)
+    operators: tuple[str, ...] = tuple(s.name for s in OPERATORS.of_kind(KIND_MTSP))
     max_operator_chain: int = 3
     local_search_fraction: float = 0.3
 
@@ -79,9 +80,11 @@ class MtspGaParams:
             raise ValueError("max_generations and same_result_limit must be >= 1")
         if self.time_limit_s is not None and not self.time_limit_s > 0:
             raise ValueError("time_limit_s must be positive")
-        unknown = [n for n in self.operators if n not in OPERATORS]
+        unknown = [n for n in self.operators
+                   if n not in OPERATORS or OPERATORS[n].kind != KIND_MTSP]
         if unknown or not self.operators:
-            raise ValueError(f"unknown mTSP operators {unknown}; known: {sorted(OPERATORS)}")
+            raise ValueError(f"unknown mTSP operators {unknown}; "
+                             f"known: {OPERATORS.keys(KIND_MTSP)}")
         if self.max_operator_chain < 1:
             raise ValueError("max_operator_chain must be >= 1")
         if not 0.0 <= self.local_search_fraction <= 1.0:
@@ -199,7 +202,7 @@ def _offspring(pop: _Population, problem: MtspProblem, settings: MtspGaParams,
     for _ in range(settings.population):
         child = _tournament(pop, rng)
         for _ in range(int(rng.integers(1, settings.max_operator_chain + 1))):
-            op = OPERATORS[settings.operators[int(rng.integers(len(settings.operators)))]]
+            op = OPERATORS[settings.operators[int(rng.integers(len(settings.operators)))]].func
             child = op(child, problem, rng)
         kids.append(child)
     return kids

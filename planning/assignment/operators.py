@@ -1,7 +1,8 @@
 """The paper's mTSP operators (§5.3.4–5.3.7) and our local search, by name.
 
 Each paper operator is a plain function ``(chromosome, problem, rng) -> chromosome`` that
-returns a new array; :data:`OPERATORS` maps their names to them. The count bounds
+returns a new array; they are rows of the one operator table
+(:data:`planning.ga.registry.OPERATORS`, kind ``mtsp``). The count bounds
 ``min_drs``/``max_drs`` are constraints of the problem, which the operators keep (they never
 move a DR out of a UAV at its minimum or into one at its maximum). :func:`local_search` is
 our memetic step (:mod:`planning.assignment.kernels`).
@@ -18,7 +19,6 @@ from planning.assignment.kernels import _evolve_order_kernel, _local_search_kern
 from planning.assignment.problem import MtspProblem
 
 __all__ = [
-    "OPERATORS",
     "Operator",
     "change_dr_count",
     "change_sequence",
@@ -121,12 +121,6 @@ def tsp_subpaths(chromosome: np.ndarray, problem: MtspProblem, rng: np.random.Ge
     return problem.from_routes(routes, lens)
 
 
-OPERATORS: dict[str, Operator] = {
-    "change_dr_count": change_dr_count,
-    "change_sequence": change_sequence,
-    "swap_drs": swap_drs,
-    "tsp_subpaths": tsp_subpaths,
-}
 
 
 

@@ -1,6 +1,6 @@
 """The objective as the GA engine sees it: score rows, adapt weights, rank by reference.
 
-:class:`ObjectiveFitness` implements :class:`planning.paths.ga.FitnessModel` for the
+:class:`ObjectiveFitness` implements :class:`planning.ga.engine.FitnessModel` for the
 objective of SPEC §5 on components rows (:mod:`planning.objective.rows`): the fitness under an
 island's current weights, the adaptation of those weights (:func:`adapt_weights`), and the
 reference rule (:mod:`planning.objective.reference`) under the scenario's base weights.
@@ -36,7 +36,7 @@ class ObjectiveFitness:
         The scenario's initial weights: the reference rule scores every path under them.
     feasible_first : bool
         Rank an island's population feasible first (the reference rule's first key), then by
-        fitness (:func:`planning.paths.ga.rank_order`): the final stage, whose output must meet
+        fitness (:func:`planning.ga.engine.rank_order`): the final stage, whose output must meet
         the tolerances of a good plan. ``False`` (the seed stage): by fitness alone.
     """
 

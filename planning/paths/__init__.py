@@ -1,24 +1,16 @@
-"""Path optimization (paper §5.4, §5.5): the GA engine, its stages and their tasks.
+"""Path optimization (paper §5.4, §5.5): the two stages and their tasks.
 
-- :mod:`~planning.paths.ga` — the generational GA engine shared by both stages: operators by
-  name, elitism, SameResult, adaptive weights, migration, picklable island state;
 - :mod:`~planning.paths.seed_path` — the SEED_PATH stage (§5.4): chromosome, population,
   operators, decoding;
-- :mod:`~planning.paths.tasks` — what an evaluator runs: decode, fly, score.
+- :mod:`~planning.paths.final` — the final stage (§5.5): its chromosome, kinematic model,
+  detours, operators and breeder;
+- :mod:`~planning.paths.tasks` — what an evaluator runs: decode, fly, score;
+- :mod:`~planning.paths.survey`, :mod:`~planning.paths.lanes`, :mod:`~planning.paths.routes`
+  — the survey grid to beat (SPEC §11).
+
+The GA engine both stages run on, and the one operator table, are :mod:`planning.ga`.
 """
 
-from planning.paths.ga import (
-    OPERATORS,
-    Evaluations,
-    FitnessModel,
-    GaParams,
-    IslandState,
-    Migrants,
-    Operation,
-    OperatorSpec,
-    Parent,
-    register_operator,
-)
 from planning.paths.seed_path import (
     SeedLayout,
     build_layout,
@@ -29,23 +21,13 @@ from planning.paths.seed_path import (
 from planning.paths.tasks import EvalResources, SeedPathTask, build_resources, refine_seed_task
 
 __all__ = [
-    "OPERATORS",
     "EvalResources",
-    "Evaluations",
-    "FitnessModel",
-    "GaParams",
-    "IslandState",
-    "Migrants",
-    "Operation",
-    "OperatorSpec",
-    "Parent",
     "SeedLayout",
     "SeedPathTask",
     "build_layout",
     "build_resources",
     "initial_population",
     "refine_seed_task",
-    "register_operator",
     "route_legs",
     "seed_operations",
 ]

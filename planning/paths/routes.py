@@ -32,6 +32,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon, box
 
+from planning.flight.commands import COMMAND_PERIOD_S, TERRAIN_MARGIN_FT
 from planning.flight.guidance import (
     LEAD_S,
     LOOKAHEAD_S,
@@ -45,7 +46,6 @@ from planning.paths.final.chromosome import FinalLayout, decode, repair
 from planning.paths.final.detours import DetourGraph, build_detour_graph
 from planning.paths.final.kinematics import KinState, TurnModel, steer
 from planning.paths.lanes import Lane, lane_lines, lane_pattern, skip_order, sweep_direction
-from planning.paths.seed_path import COMMAND_PERIOD_S, TERRAIN_MARGIN_FT
 from planning.world.arrays import ScenarioArrays
 from planning.world.scenario import SurveySettings
 

@@ -23,7 +23,7 @@ Decoding
     they do not change within 5 s, §5.2) and clipped to the aircraft envelope and, when the
     terrain is given, to at least terrain + ``min_agl_ft`` under the dead-reckoned track.
 
-Operators (registered in :data:`planning.paths.ga.OPERATORS`)
+Operators (rows of the one operator table, :data:`planning.ga.registry.OPERATORS`)
     ``seed_crossover`` (§5.4.2, Fig. 15): two children exchange whole main blocks or, at the
     finer level, parts of blocks; ``seed_mutation`` (§5.4.3): each gene mutates with the
     mutation rate — heading values by ±U(pi/10, pi/5), airspeed by U(-20, 20) ft/s, altitude
@@ -41,7 +41,15 @@ from itertools import pairwise
 
 import numpy as np
 
-from planning.paths.ga import GENOME_DTYPE, Operation, Parent, register_operator
+from planning.flight.commands import (
+    AIRSPEED_MUTATION_FPS,
+    ALTITUDE_MUTATION_FT,
+    COMMAND_PERIOD_S,
+    TERRAIN_MARGIN_FT,
+    clear_terrain,
+)
+from planning.flight.commands import clip_roi as _clip_roi
+from planning.ga.engine import GENOME_DTYPE, Operation, Parent
 
 __all__ = [
     "BLOCKS",
@@ -52,7 +60,6 @@ __all__ = [
     "SeedCommands",
     "SeedLayout",
     "build_layout",
-    "clear_terrain",
     "decode",
     "filter_5s",
     "initial_population",
@@ -71,12 +78,8 @@ MIN_SPLIT_S = 8.0  # pieces shorter than this many seconds of flight are not div
 FRACTION_MAX = 0.5  # turn-start fractions are kept in [0, FRACTION_MAX]
 MIN_LOITER_S = 12.0  # a DR's share of spare mission time below this is not flown as laps
 MIN_SIDE_S = 3.0  # shortest side of a loiter lap
-COMMAND_PERIOD_S = 5  # airspeed and altitude commands every 5 s (§5.2)
 HEADING_MUTATION = (math.pi / 10, math.pi / 5)  # §5.4.3
-AIRSPEED_MUTATION_FPS = 20.0
-ALTITUDE_MUTATION_FT = 200.0
 FRACTION_MUTATION = 0.1
-TERRAIN_MARGIN_FT = 100.0  # extra clearance over the dead-reckoned track when clipping
 
 
 # --------------------------------------------------------------------------- layout
@@ -354,10 +357,6 @@ def _loiter_plan(slack_s: float, dr_areas_ft2, v_fps: float) -> dict[int, tuple[
     return plan
 
 
-def _clip_roi(east, north, roi_ft):
-    return np.clip(east, 0.0, roi_ft[0]), np.clip(north, 0.0, roi_ft[1])
-
-
 def _apportion(weights: np.ndarray, leg: np.ndarray, leg_steps: np.ndarray) -> np.ndarray:
     """Integer steps per sub-path, proportional to ``weights`` within each leg.
 
@@ -480,7 +479,6 @@ def initial_population(layout: SeedLayout, size: int, rng: np.random.Generator,
 # --------------------------------------------------------------------------- operators
 
 
-@register_operator("seed_crossover", arity=2)
 def seed_crossover(parents: Sequence[Parent], problem: SeedLayout,
                    rng: np.random.Generator) -> list[np.ndarray]:
     """Crossover of main blocks or of their parts (§5.4.2, Fig. 15).
@@ -505,7 +503,6 @@ def seed_crossover(parents: Sequence[Parent], problem: SeedLayout,
     return [normalize(a, problem), normalize(b, problem)]
 
 
-@register_operator("seed_mutation", arity=1)
 def seed_mutation(parents: Sequence[Parent], problem: SeedLayout,
                   rng: np.random.Generator) -> list[np.ndarray]:
     """Classical mutation of the seed-path stage at ``problem.mutation_rate`` (§5.4.3)."""
@@ -639,40 +636,3 @@ def decode(genome: np.ndarray, layout: SeedLayout, terrain=None) -> SeedCommands
                             layout.min_agl_ft)
     return SeedCommands(heading, airspeed, alt)
 
-
-def clear_terrain(heading: np.ndarray, airspeed: np.ndarray, alt: np.ndarray, start,
-                  roi_ft: tuple[float, float], terrain, min_agl_ft: float,
-                  margin_ft: float = TERRAIN_MARGIN_FT) -> np.ndarray:
-    """Raise 5 s altitude commands to clear the terrain under the dead-reckoned track.
-
-    Each command becomes at least ``min_agl_ft + margin_ft`` above the highest terrain under
-    the track of its own window and the next one (the altitude loop needs time to climb);
-    the track is dead-reckoned from ``start`` with the heading per second and the airspeed per
-    5 s. Both stages' decoders end with this, so no decoded command flies into the ground.
-
-    Parameters
-    ----------
-    heading : numpy.ndarray
-        ``(N,)`` heading command per second.
-    airspeed, alt : numpy.ndarray
-        ``(ceil(N / 5),)`` airspeed and altitude commands.
-    start : sequence of float
-        ``(east, north, ...)`` start position.
-    roi_ft : tuple of float
-        ``(width, height)``: terrain look-ups are clamped to the ROI.
-    terrain : planning.world.terrain.Terrain
-    min_agl_ft, margin_ft : float
-
-    Returns
-    -------
-    numpy.ndarray
-        The raised altitude commands (a new array).
-    """
-    n = len(heading)
-    v = np.repeat(airspeed, COMMAND_PERIOD_S)[:n]
-    east = start[0] + np.cumsum(v * np.sin(heading))
-    north = start[1] + np.cumsum(v * np.cos(heading))
-    ground = np.asarray(terrain.height_at(*_clip_roi(east, north, roi_ft)))
-    window = np.maximum.reduceat(ground, np.arange(0, n, COMMAND_PERIOD_S))
-    ahead = np.maximum(window, np.append(window[1:], window[-1:]))
-    return np.maximum(alt, ahead + min_agl_ft + margin_ft)

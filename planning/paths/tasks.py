@@ -22,9 +22,11 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from planning.ga.engine import Evaluations
 from planning.objective.evaluation import Evaluation
 from planning.objective.evaluator import Evaluator as ObjectiveEvaluator
 from planning.objective.rows import evaluation_row
@@ -32,13 +34,16 @@ from planning.objective.task import Commands, UavTask
 from planning.objective.weights import Weights
 from planning.paths.final import chromosome as final_chromosome
 from planning.paths.final.summary import summarize
-from planning.paths.ga import Evaluations
 from planning.paths.seed_path import SeedLayout, decode, refine_plan
 from planning.paths.survey import plan_survey
 from planning.world.arrays import ScenarioArrays
 from planning.world.terrain import Terrain
 
-__all__ = ["EvalResources", "FinalPathTask", "RobustnessTask", "SeedPathTask", "SurveyTask",
+if TYPE_CHECKING:
+    from planning.flight.autopilot import ClosedLoopModel
+
+__all__ = ["EvalResources", "FinalPathTask", "PathTask", "RobustnessTask", "SeedPathTask",
+           "SurveyTask",
            "build_resources",
            "refine_seed_task"]
 
@@ -61,7 +66,7 @@ class EvalResources:
 
     arrays: ScenarioArrays
     terrain: Terrain
-    flight_model: object
+    flight_model: ClosedLoopModel
     objective: ObjectiveEvaluator
 
 
@@ -75,27 +80,29 @@ def build_resources(arrays: ScenarioArrays) -> EvalResources:
 
 
 @dataclass(frozen=True, eq=False)
-class SeedPathTask:
-    """Evaluation task of the seed-path stage for one UAV.
+class PathTask:
+    """What an evaluator runs for one UAV in a GA stage: decode, fly, score.
+
+    The stages' common base: a stage supplies its layout, :meth:`commands`, :meth:`evaluate`
+    and :meth:`warm_up`; :meth:`fly` is shared.
 
     Parameters
     ----------
-    layout : SeedLayout
-        Chromosome layout (decoding).
+    layout : SeedLayout or planning.paths.final.chromosome.FinalLayout
+        Genome layout (decoding).
     uav_task : UavTask
         Start, final point, DR order.
     weights : Weights
         Any weights: the objective needs some, but only the components are returned.
     """
 
-    layout: SeedLayout
+    layout: SeedLayout | final_chromosome.FinalLayout
     uav_task: UavTask
     weights: Weights
 
     def commands(self, resources: EvalResources, genome: np.ndarray) -> Commands:
         """Decode ``genome`` into autopilot commands."""
-        c = decode(genome, self.layout, resources.terrain)
-        return Commands(c.heading_cmd_rad, c.airspeed_cmd_fps, c.alt_cmd_ft)
+        raise NotImplementedError
 
     def fly(self, resources: EvalResources, genome: np.ndarray, *,
             keep: bool = False) -> Evaluation:
@@ -103,6 +110,26 @@ class SeedPathTask:
         return resources.objective.evaluate(self.uav_task, self.commands(resources, genome),
                                             self.weights, keep_trajectory=keep,
                                             keep_coverage=keep)
+
+    def evaluate(self, resources: EvalResources, genomes: np.ndarray) -> Evaluations:
+        """Components rows of ``genomes`` (and, where the stage needs them, summaries)."""
+        raise NotImplementedError
+
+    def warm_up(self, resources: EvalResources) -> None:
+        """Compile (or load) the simulator and objective kernels with one flight."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True, eq=False)
+class SeedPathTask(PathTask):
+    """Evaluation task of the seed-path stage for one UAV (fields: :class:`PathTask`)."""
+
+    layout: SeedLayout
+
+    def commands(self, resources: EvalResources, genome: np.ndarray) -> Commands:
+        """Decode ``genome`` into autopilot commands."""
+        c = decode(genome, self.layout, resources.terrain)
+        return Commands(c.heading_cmd_rad, c.airspeed_cmd_fps, c.alt_cmd_ft)
 
     def evaluate(self, resources: EvalResources, genomes: np.ndarray) -> Evaluations:
         """Components rows ``(K, len(ROW_COLUMNS) + #assigned DRs)`` of ``genomes``."""
@@ -116,32 +143,14 @@ class SeedPathTask:
 
 
 @dataclass(frozen=True, eq=False)
-class FinalPathTask:
-    """Evaluation task of the final stage for one UAV.
-
-    Parameters
-    ----------
-    layout : planning.paths.final.chromosome.FinalLayout
-        Genome layout (decoding).
-    uav_task : UavTask
-    weights : Weights
-        Any weights: only the components are returned.
-    """
+class FinalPathTask(PathTask):
+    """Evaluation task of the final stage for one UAV (fields: :class:`PathTask`)."""
 
     layout: final_chromosome.FinalLayout
-    uav_task: UavTask
-    weights: Weights
 
     def commands(self, resources: EvalResources, genome: np.ndarray) -> Commands:
         """Decode ``genome`` into autopilot commands."""
         return final_chromosome.decode(genome, self.layout, resources.terrain)
-
-    def fly(self, resources: EvalResources, genome: np.ndarray, *,
-            keep: bool = False) -> Evaluation:
-        """Simulate and score one genome; ``keep`` keeps trajectory and coverage."""
-        return resources.objective.evaluate(self.uav_task, self.commands(resources, genome),
-                                            self.weights, keep_trajectory=keep,
-                                            keep_coverage=keep)
 
     def evaluate(self, resources: EvalResources, genomes: np.ndarray,
                  team: np.ndarray | None = None) -> Evaluations:

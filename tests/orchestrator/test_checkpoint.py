@@ -18,7 +18,7 @@ from orchestrator.checkpoint import (
 )
 from orchestrator.resume import resume_command
 from orchestrator.run import EXIT_BAD_INPUT
-from planning.paths import ga
+from planning.ga import engine as ga
 from results.writer import ResultsWriter
 from scenarios import shipped
 

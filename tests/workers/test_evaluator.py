@@ -12,13 +12,14 @@ from workers.evaluator import Evaluator, LocalPool, _chunks
 
 @pytest.fixture(scope="module")
 def tiny():
-    from orchestrator.driver import RunOptions, _seed_setups, prepare
+    from orchestrator.driver import RunOptions, prepare
+    from orchestrator.setups import seed_setups
     from planning.world.arrays import build_scenario_arrays
 
     prep = prepare(RunOptions("scenarios/tiny.yaml", budget="quick"))
     arrays = build_scenario_arrays(prep.scenario)
     res = build_resources(arrays)
-    setups = _seed_setups(prep.scenario, prep.table, prep.mtsp, arrays, res.terrain)
+    setups = seed_setups(prep.scenario, prep.table, prep.mtsp, arrays, res.terrain)
     inputs = [(s.problem, s.task, s.weights0, s.model) for s in setups]
     return prep.scenario, arrays, res, inputs
 

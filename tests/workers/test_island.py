@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from workers_helpers import PARAMS, SyntheticModel, SyntheticTask, make_state
 
-from planning.paths import ga
+from planning.ga import engine as ga
 from workers.evaluator import Evaluator, LocalPool, PoolClient, TaskHandle
 from workers.island import EpochReport, IslandRunner
 

@@ -1,7 +1,8 @@
 import numpy as np
 
 import planning.paths.seed_path  # noqa: F401  (registers the seed operators)
-from planning.paths import ga
+from planning.ga import engine as ga
+from planning.ga.registry import KIND_ENGINE, OPERATORS, OperatorSpec
 
 
 class SyntheticTask:
@@ -38,16 +39,18 @@ class SyntheticModel:
                 "energy": 0.0}
 
 
-@ga.register_operator("test_w_blend", arity=2)
 def _blend(parents, problem, rng):
     a, b = parents[0].genome, parents[1].genome
     t = rng.random()
     return [t * a + (1 - t) * b, (1 - t) * a + t * b]
 
 
-@ga.register_operator("test_w_jitter", arity=1)
 def _jitter(parents, problem, rng):
     return [parents[0].genome + rng.normal(0, 0.1, parents[0].genome.shape)]
+
+
+OPERATORS.register(OperatorSpec("test_w_blend", KIND_ENGINE, _blend, arity=2))
+OPERATORS.register(OperatorSpec("test_w_jitter", KIND_ENGINE, _jitter))
 
 
 PARAMS = ga.GaParams(population=10, elites=3, max_generations=12, same_result_limit=50,

@@ -9,23 +9,18 @@
 - :mod:`~planning.paths.final.problem` — what the operators read besides the parent;
 - :mod:`~planning.paths.final.splice` — replace a stretch, rejoining the parent in place and
   in time;
-- :mod:`~planning.paths.final.registry` — the proposed operators by name;
 - :mod:`~planning.paths.final.operators` — PFFR, PTDR, PTDR2, SRDR, ATES, CALT, RIDR, PTFP,
-  crossover and mutation;
+  the information operators, crossover and mutation (rows of the one operator table,
+  :data:`planning.ga.registry.OPERATORS`);
 - :mod:`~planning.paths.final.breeder` — the main loop of the paper's pseudo-code.
 """
 
 from planning.paths.final.breeder import defects, final_breeder, propose
 from planning.paths.final.chromosome import FinalLayout, initial_population, seed_genome
 from planning.paths.final.problem import FinalProblem, build_problem
-from planning.paths.final.registry import CLASSICAL, KNOWN, PROPOSED, PROPOSED_ORDER
 from planning.paths.final.summary import FlightSummary, summarize
 
 __all__ = [
-    "CLASSICAL",
-    "KNOWN",
-    "PROPOSED",
-    "PROPOSED_ORDER",
     "FinalLayout",
     "FinalProblem",
     "FlightSummary",

@@ -1,7 +1,7 @@
 """The final stage's main loop (§5.5.7, SPEC §7): proposed operators, re-simulated between uses.
 
 One generation of the paper's pseudo-code (lines 24-49), as a
-:data:`planning.paths.ga.Breeder`: until the new generation is full, a path is drawn from
+:data:`planning.ga.engine.Breeder`: until the new generation is full, a path is drawn from
 the present population at random (line 25) and an operation at random among {proposed
 operators, crossover, mutation} (line 26; without proposed operators in use, the two classical
 ones). "Proposed" applies the proposed operators in the pseudo-code's order (lines 28-43,
@@ -21,7 +21,7 @@ within a round it is applied only where nothing else is changed after it, and no
 changed after it. Operator use is counted per name: an *application* is a child an
 operator changed, *improved* a child that beat what the operator started from (its parent,
 or its previous version) after re-simulation, under the island's ranking (its weights, and
-feasible first when the model ranks so, :func:`planning.paths.ga.better`); "the best of its
+feasible first when the model ranks so, :func:`planning.ga.engine.better`); "the best of its
 versions" is by the same ranking.
 """
 
@@ -31,6 +31,8 @@ import math
 
 import numpy as np
 
+from planning.ga.engine import GENOME_DTYPE, Brood, Evaluations, IslandState, better
+from planning.ga.registry import KIND_INFORMATION, OPERATORS
 from planning.objective.rows import ROW
 from planning.paths.final.operators.altitude import ates, calt, critical_stretch
 from planning.paths.final.operators.classical import crossover, mutation
@@ -38,23 +40,13 @@ from planning.paths.final.operators.common import incursions
 from planning.paths.final.operators.finish import ptfp
 from planning.paths.final.operators.pull import ptdr, ptdr2, srdr, wandering
 from planning.paths.final.operators.push import pffr
-from planning.paths.final.operators.replan import (
-    cut_loops,
-    descend_imaged,
-    fly_fast,
-    sweep_new_area,
-)
 from planning.paths.final.operators.sweep import ridr
 from planning.paths.final.problem import FinalProblem
 from planning.paths.final.summary import KIND_DR, FlightSummary
-from planning.paths.ga import GENOME_DTYPE, Brood, Evaluations, IslandState, better
 
 __all__ = ["defects", "final_breeder", "inform", "propose"]
 
 _GAP_S = 5  # heading stretches of one round keep this far apart
-#: The information operators by name (beyond the paper, SPEC §11).
-_INFORMATION = {"cut_loops": cut_loops, "sweep_new_area": sweep_new_area, "fly_fast": fly_fast,
-                "descend_imaged": descend_imaged}
 
 
 def defects(summary: FlightSummary, row: np.ndarray, problem: FinalProblem) -> bool:
@@ -159,7 +151,7 @@ def inform(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
     for k in rng.permutation(len(problem.information)):
         name = problem.information[int(k)]
         try:
-            child = _INFORMATION[name](genome, summary, problem, rng)
+            child = OPERATORS.get(name, KIND_INFORMATION).func(genome, summary, problem, rng)
         except (ArithmeticError, IndexError, ValueError):
             failed.append(name)
             continue

@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planning.flight.commands import COMMAND_PERIOD_S, TERRAIN_MARGIN_FT, clear_terrain
+from planning.ga.engine import GENOME_DTYPE
 from planning.objective.task import Commands
-from planning.paths.ga import GENOME_DTYPE
-from planning.paths.seed_path import COMMAND_PERIOD_S, TERRAIN_MARGIN_FT, clear_terrain
 
 __all__ = [
     "HEADING_KINK",

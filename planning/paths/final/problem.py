@@ -17,12 +17,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planning.ga.registry import INFORMATION, OPERATORS, PROPOSED_ORDER
 from planning.objective.task import UavTask
 from planning.objective.weights import Weights
 from planning.paths.final.chromosome import FinalLayout
 from planning.paths.final.detours import DetourGraph, build_detour_graph
 from planning.paths.final.kinematics import KinState, TurnModel, calibrate_turn_model
-from planning.paths.final.registry import INFORMATION, PROPOSED_ORDER
 from planning.paths.final.summary import KIND_DR, FlightSummary
 from planning.world.arrays import ScenarioArrays
 from planning.world.terrain import Terrain
@@ -82,7 +82,7 @@ class FinalProblem:
     survey_settings : planning.world.scenario.SurveySettings
         Lane overlap and the like, shared with the survey grid.
     information : tuple of str
-        The information operators in use (:data:`~planning.paths.final.registry.INFORMATION`).
+        The information operators in use (:data:`~planning.ga.registry.INFORMATION`).
     team_coverage : numpy.ndarray or None
         ``(M,)`` the team map of the other UAVs' best plans (team-aware information); None
         for a UAV on its own.
@@ -234,13 +234,14 @@ def build_problem(*, layout: FinalLayout, task: UavTask, arrays: ScenarioArrays,
     polys = [np.asarray(p, dtype=np.float64) for p in forbidden]
     detours = build_detour_graph(polys, layout.roi_ft, margin, arrays.cell_ft)
     diag = np.array([float(np.hypot(*(p.max(axis=0) - p.min(axis=0)))) for p in polys])
-    chosen = tuple(name for name in PROPOSED_ORDER if name in set(proposed))
+    use = {OPERATORS.label(name) for name in proposed if name in OPERATORS}  # names or aliases
+    chosen = tuple(name for name in PROPOSED_ORDER if name in use)
     information, area = (), None
     if desired is not None:
         from planning.paths.routes import build_survey_area
         from planning.world.scenario import SurveySettings
 
-        information = tuple(name for name in INFORMATION if name in set(proposed))
+        information = tuple(name for name in INFORMATION if name in use)
         area = build_survey_area(desired, polys, layout.roi_ft, margin, arrays.cell_ft,
                                  detours=detours)
         survey_settings = survey_settings or SurveySettings()

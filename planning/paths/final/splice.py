@@ -18,11 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planning.flight.commands import COMMAND_PERIOD_S
 from planning.paths.final.chromosome import continuous
 from planning.paths.final.kinematics import Steering, steer
 from planning.paths.final.problem import FinalProblem
 from planning.paths.final.summary import FlightSummary
-from planning.paths.seed_path import COMMAND_PERIOD_S
 
 __all__ = ["LEAD_IN", "Splice", "splice", "write_speed"]
 

@@ -8,7 +8,6 @@ from hypothesis import strategies as st
 from planning.assignment.chromosome import decode, encode, is_valid
 from planning.assignment.kernels import _local_search_kernel
 from planning.assignment.operators import (
-    OPERATORS,
     change_dr_count,
     change_sequence,
     local_search,
@@ -17,6 +16,7 @@ from planning.assignment.operators import (
     tsp_subpaths,
 )
 from planning.assignment.problem import MtspProblem
+from planning.ga.registry import KIND_MTSP, OPERATORS
 
 FIG5 = np.array([1, 12, 5, 6, 10, 1, 8, 7, 4, 1, 11, 3, 9, 2])
 
@@ -94,13 +94,13 @@ def test_decode_rejects_a_missing_start_label():
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(problem=problems(), seed=st.integers(0, 2**32 - 1),
-       name=st.sampled_from(sorted(OPERATORS)))
+       name=st.sampled_from(OPERATORS.keys(KIND_MTSP)))
 def test_every_operator_keeps_a_valid_chromosome(problem, seed, name):
     rng = np.random.default_rng(seed)
     parent = random_chromosome(problem, rng)
     assert is_valid(parent, problem.n_drs, problem.n_uavs) and counts_ok(parent, problem)
     before = parent.copy()
-    child = OPERATORS[name](parent, problem, rng)
+    child = OPERATORS[name].func(parent, problem, rng)
     assert is_valid(child, problem.n_drs, problem.n_uavs)
     assert counts_ok(child, problem)
     np.testing.assert_array_equal(parent, before)  # operators do not mutate their input

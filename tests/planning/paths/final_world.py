@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from planning.flight.autopilot import closed_loop_model
+from planning.ga.registry import PROPOSED_ORDER
 from planning.objective import Tolerances, UavTask, Weights
 from planning.paths.final import FinalLayout, build_problem
-from planning.paths.final.registry import PROPOSED_ORDER
 from planning.paths.tasks import FinalPathTask, build_resources
 from planning.world.arrays import ScenarioArrays
 

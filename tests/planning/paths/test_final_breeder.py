@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from final_world import make_world
 
+from planning.ga import engine as ga
 from planning.objective import ObjectiveFitness
 from planning.objective.rows import ROW
-from planning.paths import ga
 from planning.paths.final import defects, final_breeder, initial_population, propose
 from planning.world.scenario import WeightSettings
 

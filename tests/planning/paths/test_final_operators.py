@@ -6,11 +6,18 @@ import numpy as np
 import pytest
 from final_world import make_world
 
+from planning.ga.registry import (
+    FINAL_KNOWN,
+    INFORMATION,
+    KIND_INFORMATION,
+    KIND_PROPOSED,
+    OPERATORS,
+    PROPOSED_ORDER,
+)
 from planning.objective.rows import ROW
 from planning.paths.final.chromosome import continuous, repair
 from planning.paths.final.operators import ates, calt, pffr, ptdr, ptdr2, ptfp, ridr
 from planning.paths.final.operators.push import push_steps
-from planning.paths.final.registry import INFORMATION, KNOWN, PROPOSED, PROPOSED_ORDER
 from planning.paths.final.summary import KIND_DR, KIND_FR, KIND_OUT
 
 
@@ -23,8 +30,22 @@ def test_registry_holds_the_eight_proposed_and_the_information_operators():
     assert set(PROPOSED_ORDER) == {"PFFR", "CALT", "ATES", "SRDR", "PTDR", "PTDR2", "RIDR",
                                    "PTFP"}
     assert set(INFORMATION) == {"cut_loops", "sweep_new_area", "fly_fast", "descend_imaged"}
-    assert set(PROPOSED) == set(PROPOSED_ORDER) | set(INFORMATION)
-    assert set(KNOWN) == set(PROPOSED_ORDER) | set(INFORMATION) | {"crossover", "mutation"}
+    assert [s.label for s in OPERATORS.of_kind(KIND_PROPOSED, KIND_INFORMATION)] == [
+        *PROPOSED_ORDER, *INFORMATION]
+    assert set(FINAL_KNOWN) == set(PROPOSED_ORDER) | set(INFORMATION) | {"crossover", "mutation"}
+
+
+def test_descriptive_names_and_acronyms_resolve_to_one_operator():
+    assert OPERATORS.get("push_from_fr") is OPERATORS.get("PFFR")
+    assert OPERATORS.get("push_from_fr").func is pffr
+    assert OPERATORS.label("roam_in_dr") == "RIDR" and OPERATORS.label("cut_loops") == "cut_loops"
+    assert OPERATORS.get("final_crossover").label == "crossover"
+    assert {s.name for s in OPERATORS.of_kind(KIND_PROPOSED)} == {
+        "push_from_fr", "change_altitude", "ascend_to_escape", "steer_to_next_dr", "pull_to_dr",
+        "turn_to_next_dr", "roam_in_dr", "pull_to_final_point"}
+    assert OPERATORS.get("cut_loops", KIND_INFORMATION).func.__name__ == "cut_loops"
+    with pytest.raises(KeyError, match="unknown operator 'PFFR'"):
+        OPERATORS.get("PFFR", KIND_INFORMATION)
 
 
 def test_summary_segments_of_a_path_straight_through_the_fr(world):
@@ -194,7 +215,7 @@ def test_operators_keep_commands_inside_the_envelope_and_above_the_terrain(world
         problem = world.problem(summ)
         ground = world.arrays.heights_ft.max()
         for name in PROPOSED_ORDER:
-            child = PROPOSED[name](genome, summ, problem, rng)
+            child = OPERATORS[name].func(genome, summ, problem, rng)
             v = world.layout.airspeed(child)
             a = world.layout.altitude(child)
             assert v.min() >= lo - 1e-3 and v.max() <= hi + 1e-3, name

@@ -4,7 +4,8 @@ import pickle
 import numpy as np
 import pytest
 
-from planning.paths import ga
+from planning.ga import engine as ga
+from planning.ga.registry import KIND_ENGINE, OPERATORS, OperatorSpec
 
 TARGET = np.linspace(-1, 1, 8)
 
@@ -12,16 +13,18 @@ TARGET = np.linspace(-1, 1, 8)
 # ---- a cheap synthetic problem (test-only): maximize -|g - target|^2 --------------------
 
 
-@ga.register_operator("test_blend", arity=2)
 def _blend(parents, problem, rng):
     a, b = parents[0].genome, parents[1].genome
     t = rng.random()
     return [t * a + (1 - t) * b, (1 - t) * a + t * b]
 
 
-@ga.register_operator("test_jitter", arity=1)
 def _jitter(parents, problem, rng):
     return [parents[0].genome + rng.normal(0, problem["sigma"], parents[0].genome.shape)]
+
+
+OPERATORS.register(OperatorSpec("test_blend", KIND_ENGINE, _blend, arity=2))
+OPERATORS.register(OperatorSpec("test_jitter", KIND_ENGINE, _jitter))
 
 
 class Model:
@@ -188,11 +191,18 @@ def test_pickle_roundtrip_of_exchanged_types():
 
 
 def test_registry_and_params_validation():
-    assert ga.get_operator("test_blend").arity == 2
+    assert OPERATORS.get("test_blend").arity == 2
     with pytest.raises(KeyError, match="unknown operator"):
-        ga.get_operator("nope")
-    with pytest.raises(ValueError):
-        ga.register_operator("test_blend", 2)(lambda p, q, r: [])
+        OPERATORS.get("nope")
+    with pytest.raises(ValueError, match="already registered"):
+        OPERATORS.register(OperatorSpec("test_blend", KIND_ENGINE, lambda p, q, r: [], arity=2))
+    with pytest.raises(ValueError, match="unknown operator 'nope'"):
+        ga.GaParams(10, 3, 5, 5, (ga.Operation(("nope",)),))
+    with pytest.raises(ValueError, match="unknown operator 'PFFR'"):  # not an engine operator
+        ga.GaParams(10, 3, 5, 5, (ga.Operation(("PFFR",)),))
+    with pytest.raises(ValueError, match="at least one operation"):
+        ga.breed(ga.new_state("seed", "U", 0, np.zeros((4, 2)), 1.0, np.random.default_rng(0)),
+                 ga.GaParams(4, 1, 5, 5, ()), None)
     with pytest.raises(ValueError, match="must come first"):
         ga.GaParams(10, 3, 5, 5, (ga.Operation(("test_jitter", "test_blend")),))
     with pytest.raises(ValueError, match="elites"):

@@ -6,7 +6,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from planning.paths import ga, seed_path
+from planning.ga import engine as ga
+from planning.ga.registry import OPERATORS
+from planning.paths import seed_path
 from planning.paths.seed_path import build_layout, decode, filter_5s, normalize
 
 AIRCRAFT = SimpleNamespace(airspeed_fps=(55.0, 95.0), min_agl_ft=300.0)
@@ -161,7 +163,7 @@ def test_layout_pickles(layout):
 def test_seed_operations_registered():
     ops = seed_path.seed_operations()
     ga.GaParams(10, 3, 5, 5, ops)
-    assert ga.get_operator("seed_crossover").arity == 2
+    assert OPERATORS.get("seed_crossover").arity == 2
 
 
 def test_loiter_fills_mission_time():

@@ -9,8 +9,9 @@
   paper): cut_loops, sweep_new_area, fly_fast, descend_imaged;
 - :mod:`~planning.paths.final.operators.classical` — crossover and mutation.
 
-Importing this package registers every proposed operator in
-:data:`planning.paths.final.registry.PROPOSED`.
+Importing it registers nothing: the operators are rows of the one operator table,
+:data:`planning.ga.registry.OPERATORS` (descriptive names, the paper's acronyms as
+aliases).
 """
 
 from planning.paths.final.operators.altitude import ates, calt

@@ -27,14 +27,13 @@ import math
 
 import numpy as np
 
+from planning.flight.commands import COMMAND_PERIOD_S
 from planning.objective.information import collect_information
 from planning.paths.final.chromosome import repair
 from planning.paths.final.operators.common import incursions, unchanged
 from planning.paths.final.problem import FinalProblem
-from planning.paths.final.registry import register
 from planning.paths.final.splice import splice
 from planning.paths.final.summary import KIND_DR, KIND_FR, FlightSummary
-from planning.paths.seed_path import COMMAND_PERIOD_S
 
 __all__ = ["SETTLE_S", "altitude_gain", "ates", "calt", "critical_stretch"]
 
@@ -76,7 +75,6 @@ def critical_stretch(summary: FlightSummary, problem: FinalProblem) -> tuple[int
     return int(low[0]), int(end)
 
 
-@register("ATES")
 def ates(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
          rng: np.random.Generator) -> np.ndarray:
     """Climb ahead of terrain the path skims (or turn away), module docstring."""
@@ -232,7 +230,6 @@ def _calt_final(genome, summary, problem) -> np.ndarray:
     return repair(g, layout, summary, problem.terrain)
 
 
-@register("CALT")
 def calt(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
          rng: np.random.Generator, focus: str | None = None, dr: int | None = None
          ) -> np.ndarray:

@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from planning.paths.final.chromosome import FinalLayout, kink, repair
-from planning.paths.ga import register_operator
-from planning.paths.seed_path import (
+from planning.flight.commands import (
     AIRSPEED_MUTATION_FPS,
     ALTITUDE_MUTATION_FT,
     COMMAND_PERIOD_S,
 )
+from planning.paths.final.chromosome import FinalLayout, kink, repair
 
 __all__ = ["crossover", "final_crossover", "final_mutation", "mutation"]
 
@@ -57,13 +56,11 @@ def mutation(genome: np.ndarray, layout: FinalLayout, rng: np.random.Generator) 
     return repair(g, layout)
 
 
-@register_operator("final_crossover", arity=2)
 def final_crossover(parents, problem, rng):
     """:func:`crossover` as a GA-engine operator (``problem`` a FinalProblem)."""
     return list(crossover(parents[0].genome, parents[1].genome, problem.layout, rng))
 
 
-@register_operator("final_mutation", arity=1)
 def final_mutation(parents, problem, rng):
     """:func:`mutation` as a GA-engine operator (``problem`` a FinalProblem)."""
     return [mutation(parents[0].genome, problem.layout, rng)]

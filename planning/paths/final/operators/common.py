@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 
+from planning.ga.engine import GENOME_DTYPE
 from planning.paths.final.problem import FinalProblem
 from planning.paths.final.summary import KIND_DR, KIND_FR, KIND_OUT, FlightSummary
-from planning.paths.ga import GENOME_DTYPE
 
 __all__ = ["bearing", "incursions", "last_visit_exit", "unchanged", "visit_window"]
 

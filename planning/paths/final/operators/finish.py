@@ -21,7 +21,6 @@ import numpy as np
 from planning.paths.final.chromosome import repair
 from planning.paths.final.operators.common import bearing, last_visit_exit, unchanged
 from planning.paths.final.problem import FinalProblem
-from planning.paths.final.registry import register
 from planning.paths.final.splice import splice
 from planning.paths.final.summary import FlightSummary
 
@@ -75,7 +74,6 @@ def _dogleg(problem: FinalProblem, a, b, length_ft: float) -> np.ndarray | None:
     return None
 
 
-@register("PTFP")
 def ptfp(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
          rng: np.random.Generator) -> np.ndarray:
     """Re-aim the last part of the path at the final point, arriving at the end (docstring)."""

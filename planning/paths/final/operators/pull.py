@@ -41,7 +41,6 @@ from planning.paths.final.chromosome import continuous, repair
 from planning.paths.final.kinematics import fly
 from planning.paths.final.operators.common import bearing, unchanged, visit_window
 from planning.paths.final.problem import FinalProblem
-from planning.paths.final.registry import register
 from planning.paths.final.splice import splice
 from planning.paths.final.summary import KIND_DR, FlightSummary
 
@@ -69,7 +68,6 @@ def _rejoin(summary: FlightSummary, problem: FinalProblem, t: int, hi: int) -> i
     return -1
 
 
-@register("PTDR")
 def ptdr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
          rng: np.random.Generator, target: int | None = None) -> np.ndarray:
     """Pull the path through one assigned DR it misses (module docstring).
@@ -113,7 +111,6 @@ def ptdr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
     return repair(cut.genome, problem.layout, summary, problem.terrain)
 
 
-@register("PTDR2")
 def ptdr2(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
           rng: np.random.Generator, target: int | None = None) -> np.ndarray:
     """Turn the first headings after leaving a DR toward the next DR (module docstring).
@@ -213,7 +210,6 @@ def wandering(summary: FlightSummary, problem: FinalProblem) -> tuple[int, int] 
     return None
 
 
-@register("SRDR")
 def srdr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
          rng: np.random.Generator) -> np.ndarray:
     """Replace a wandering stretch by a direct course to the next DR (module docstring)."""

@@ -25,7 +25,6 @@ import numpy as np
 from planning.paths.final.chromosome import continuous, repair
 from planning.paths.final.operators.common import bearing, incursions, unchanged
 from planning.paths.final.problem import FinalProblem
-from planning.paths.final.registry import register
 from planning.paths.final.splice import splice
 from planning.paths.final.summary import KIND_FR, FlightSummary
 
@@ -64,7 +63,6 @@ def _pick(segments: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return segments[int(rng.choice(len(segments), p=w / w.sum()))]
 
 
-@register("PFFR")
 def pffr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
          rng: np.random.Generator) -> np.ndarray:
     """Push the path out of one FR (or back into the ROI) it enters (module docstring)."""

@@ -26,12 +26,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from planning.flight.commands import COMMAND_PERIOD_S
 from planning.flight.simulator import FT_PER_M, state_after
 from planning.objective.information import collect_information
 from planning.paths.final.chromosome import decode
 from planning.paths.final.operators.common import unchanged
 from planning.paths.final.problem import FinalProblem
-from planning.paths.final.registry import register
 from planning.paths.final.summary import KIND_DR, FlightSummary
 from planning.paths.routes import (
     RouteContext,
@@ -41,7 +41,6 @@ from planning.paths.routes import (
     plan_genome,
     route_of,
 )
-from planning.paths.seed_path import COMMAND_PERIOD_S
 
 __all__ = ["cut_loops", "descend_imaged", "fly_fast", "replan_rest", "sweep_new_area"]
 
@@ -180,7 +179,6 @@ def _spec(summary: FlightSummary, problem: FinalProblem, rng: np.random.Generato
     return RouteSpec(speed, agl, float(rng.choice((0.0, 0.0, 1.0))))
 
 
-@register("cut_loops")
 def cut_loops(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
               rng: np.random.Generator) -> np.ndarray:
     """Re-plan from the first loop in open country (module docstring)."""
@@ -201,7 +199,6 @@ def cut_loops(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
                        rng)
 
 
-@register("sweep_new_area")
 def sweep_new_area(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
                    rng: np.random.Generator) -> np.ndarray:
     """Re-plan from the entry into a DR that still has area to gain, lanes over it first."""
@@ -215,7 +212,6 @@ def sweep_new_area(genome: np.ndarray, summary: FlightSummary, problem: FinalPro
                        first=k)
 
 
-@register("fly_fast")
 def fly_fast(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
              rng: np.random.Generator) -> np.ndarray:
     """Re-plan from a DR entry flown below the top airspeed, at the top airspeed."""
@@ -230,7 +226,6 @@ def fly_fast(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
                        first=k)
 
 
-@register("descend_imaged")
 def descend_imaged(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
                    rng: np.random.Generator) -> np.ndarray:
     """From the exit of an imaged DR, the rest lower and denser where time allows."""

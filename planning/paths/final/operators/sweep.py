@@ -26,7 +26,6 @@ from planning.paths.final.chromosome import repair
 from planning.paths.final.kinematics import steer
 from planning.paths.final.operators.common import unchanged
 from planning.paths.final.problem import FinalProblem, principal_frame
-from planning.paths.final.registry import register
 from planning.paths.final.splice import splice
 from planning.paths.final.summary import KIND_DR, FlightSummary
 
@@ -86,7 +85,6 @@ def _uncovered(summary: FlightSummary, problem: FinalProblem, k: int, t0: int,
     return cov[problem.dr_cell_ids[k]] <= 0.0
 
 
-@register("RIDR")
 def ridr(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
          rng: np.random.Generator, target: int | None = None) -> np.ndarray:
     """Sweep one assigned DR the path enters with lanes (module docstring).

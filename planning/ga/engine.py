@@ -9,7 +9,8 @@ The engine knows nothing about paths, Ray or files. A stage supplies
       operator(parents: Sequence[Parent], problem, rng: numpy.random.Generator)
           -> list[numpy.ndarray]
 
-  registered by name in :data:`OPERATORS` with :func:`register_operator`; a stage's
+  looked up by name in the one operator table, :data:`planning.ga.registry.OPERATORS`
+  (kind ``engine``); a stage's
   *operations* are pipelines of operator names with a selection weight (``(("seed_crossover",
   "seed_mutation"), 1.0)``): the first operator takes ``arity`` parents chosen in proportion to
   fitness, every later one is applied to each child in turn;
@@ -43,10 +44,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from planning.ga.registry import KIND_ENGINE, OPERATORS
 from planning.objective.reference import reference_best, reference_order
 
 __all__ = [
-    "OPERATORS",
+    "GENOME_DTYPE",
     "Breeder",
     "Brood",
     "Evaluations",
@@ -55,7 +57,6 @@ __all__ = [
     "IslandState",
     "Migrants",
     "Operation",
-    "OperatorSpec",
     "Parent",
     "advance",
     "better",
@@ -65,12 +66,10 @@ __all__ = [
     "emigrants",
     "evaluate_initial",
     "generation_record",
-    "get_operator",
     "immigrate",
     "new_state",
     "rank_order",
     "reference_index",
-    "register_operator",
     "roulette",
     "run_generations",
     "same_result",
@@ -111,55 +110,6 @@ Operator = Callable[[Sequence[Parent], Any, np.random.Generator], list[np.ndarra
 
 
 @dataclass(frozen=True)
-class OperatorSpec:
-    """A registered operator: its function and how many parents it takes."""
-
-    name: str
-    func: Operator
-    arity: int
-
-
-#: The operator table: every operator of every stage, by name.
-OPERATORS: dict[str, OperatorSpec] = {}
-
-
-def register_operator(name: str, arity: int = 1) -> Callable[[Operator], Operator]:
-    """Register the decorated function in :data:`OPERATORS` under ``name``.
-
-    Raises
-    ------
-    ValueError
-        If ``name`` is taken by another function or ``arity < 1``.
-    """
-    if arity < 1:
-        raise ValueError(f"operator {name!r}: arity must be >= 1, got {arity}")
-
-    def decorate(func: Operator) -> Operator:
-        old = OPERATORS.get(name)
-        if old is not None and old.func.__qualname__ != func.__qualname__:
-            raise ValueError(f"operator name {name!r} already registered by {old.func!r}")
-        OPERATORS[name] = OperatorSpec(name, func, arity)
-        return func
-
-    return decorate
-
-
-def get_operator(name: str) -> OperatorSpec:
-    """Return the registered operator ``name``.
-
-    Raises
-    ------
-    KeyError
-        If no operator has that name (the message lists the known ones).
-    """
-    try:
-        return OPERATORS[name]
-    except KeyError:
-        known = ", ".join(sorted(OPERATORS))
-        raise KeyError(f"unknown operator {name!r}; known: {known}") from None
-
-
-@dataclass(frozen=True)
 class Operation:
     """A pipeline of operator names chosen with probability proportional to ``weight``."""
 
@@ -185,13 +135,16 @@ class GaParams:
     same_result_limit : int
         Stop when the best has not improved for this many generations (SameResult).
     operations : tuple of Operation
-        The stage's operation list (§5.5.7 line 10).
+        The operation list of :func:`breed` (the classical breeder, §5.5.7 line 10); empty
+        for a stage whose breeder chooses its own operators (the final stage's
+        :func:`planning.paths.final.breeder.final_breeder`).
 
     Raises
     ------
     ValueError
-        If a count is out of range, there is no operation, a weight is not positive or an
-        operation names an unregistered operator or starts with a later one of arity > 1.
+        If a count is out of range, a weight is not positive or an operation names an
+        operator that is not an ``engine`` operator of the table, or starts with a later one
+        of arity > 1.
     """
 
     population: int
@@ -208,17 +161,18 @@ class GaParams:
             problems.append(f"elites must be in [0, population), got {self.elites}")
         if self.max_generations < 0 or self.same_result_limit < 1:
             problems.append("max_generations must be >= 0 and same_result_limit >= 1")
-        if not self.operations:
-            problems.append("at least one operation is needed")
         for op in self.operations:
             if not op.operators or op.weight <= 0:
                 problems.append(f"operation {op}: needs operators and a positive weight")
                 continue
             for k, name in enumerate(op.operators):
-                if name not in OPERATORS:
-                    problems.append(f"unknown operator {name!r}")
-                elif k > 0 and OPERATORS[name].arity != 1:
-                    problems.append(f"{name!r} (arity {OPERATORS[name].arity}) must come first")
+                try:
+                    spec = OPERATORS.get(name, KIND_ENGINE)
+                except KeyError as exc:
+                    problems.append(exc.args[0])
+                    continue
+                if k > 0 and spec.arity != 1:
+                    problems.append(f"{name!r} (arity {spec.arity}) must come first")
         if problems:
             raise ValueError("; ".join(problems))
 
@@ -511,7 +465,14 @@ def breed(state: IslandState, params: GaParams, problem: Any,
     defaults to ``population - elites``; :func:`step` passes
     ``population - len(survivors(...))``. If ``lineage`` is a list, one
     ``(operator names, best parent fitness)`` pair per child is appended to it.
+
+    Raises
+    ------
+    ValueError
+        If ``params`` has no operation.
     """
+    if not params.operations:
+        raise ValueError("the classical breeder needs at least one operation")
     rng = state.rng()
     if n_children is None:
         n_children = params.population - params.elites
@@ -520,12 +481,12 @@ def breed(state: IslandState, params: GaParams, problem: Any,
     children: list[np.ndarray] = []
     while len(children) < n_children:
         op = params.operations[rng.choice(len(params.operations), p=weights)]
-        first = OPERATORS[op.operators[0]]
+        first = OPERATORS.get(op.operators[0])
         idx = roulette(state.fitness, first.arity, rng)
         parents = [_parent(state, i) for i in idx]
         brood = list(first.func(parents, problem, rng))
         for name in op.operators[1:]:
-            later = OPERATORS[name]
+            later = OPERATORS.get(name)
             brood = [out for g in brood for out in later.func([Parent(g)], problem, rng)]
         children.extend(np.asarray(g, dtype=GENOME_DTYPE) for g in brood)
         if lineage is not None:
