@@ -35,7 +35,7 @@ class Replay:
     ----------
     scenario : planning.world.scenario.Scenario
         After the run's budget preset and seed.
-    prepared : orchestrator.driver.Prepared
+    prepared : orchestrator.options.Prepared
         Distances and the mTSP assignment.
     arrays : planning.world.arrays.ScenarioArrays
     resources : planning.paths.tasks.EvalResources
@@ -96,13 +96,9 @@ def replay(source, *, budget: str | None = None, seed: int | None = None) -> Rep
     -------
     Replay
     """
-    from orchestrator.driver import (
-        RunOptions,
-        _final_setups,
-        _seed_setup,
-        _seed_setups,
-        prepare,
-    )
+    from orchestrator.options import RunOptions
+    from orchestrator.prepare import prepare
+    from orchestrator.setups import final_setups, seed_setup, seed_setups
     from planning.objective import Weights
     from planning.paths.tasks import build_resources, refine_seed_task
     from planning.world.arrays import build_scenario_arrays
@@ -120,11 +116,11 @@ def replay(source, *, budget: str | None = None, seed: int | None = None) -> Rep
     resources = build_resources(arrays)
     weights0 = Weights.from_settings(scenario.planner.weights, arrays)
     population = scenario.planner.seed_path.population
-    seeds = [_seed_setup(refine_seed_task(s.task, resources), s.model, weights0, population)
-             for s in _seed_setups(scenario, prep.table, prep.mtsp, arrays, resources.terrain)]
+    seeds = [seed_setup(refine_seed_task(s.task, resources), s.model, weights0, population)
+             for s in seed_setups(scenario, prep.table, prep.mtsp, arrays, resources.terrain)]
     plans = {s.uav_id: {"genome": s.task.layout.plan} for s in seeds}
     flights = [s.task.fly(resources, s.task.layout.plan, keep=True) for s in seeds]
-    finals, problems = _final_setups(scenario, arrays, seeds, plans, flights, weights0,
+    finals, problems = final_setups(scenario, arrays, seeds, plans, flights, weights0,
                                      resources.terrain)
     return Replay(scenario, prep, arrays, resources, weights0, seeds, finals, problems,
                   run_dir)

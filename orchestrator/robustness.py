@@ -83,16 +83,9 @@ def load_plan(run_dir) -> Plan:
     """
     import results
     from orchestrator.checkpoint import Checkpoint, CheckpointError
-    from orchestrator.driver import (
-        STAGE_FINAL,
-        STAGE_SEED,
-        RunOptions,
-        _final_tasks,
-        _seed_setup,
-        _seed_setups,
-        _Terrain,
-        configure,
-    )
+    from orchestrator.options import STAGE_FINAL, STAGE_SEED, RunOptions
+    from orchestrator.prepare import configure
+    from orchestrator.setups import DecoderTerrain, final_tasks, seed_setup, seed_setups
     from planning.objective import Weights
     from planning.world.arrays import build_scenario_arrays
     from planning.world.terrain import Terrain
@@ -137,18 +130,18 @@ def load_plan(run_dir) -> Plan:
     arrays = build_scenario_arrays(scenario)
     terrain = Terrain(arrays.heights_ft, arrays.cell_ft)
     weights0 = Weights.from_settings(scenario.planner.weights, arrays)
-    setups = _seed_setups(scenario, table, mtsp, arrays, terrain)
+    setups = seed_setups(scenario, table, mtsp, arrays, terrain)
     refined = ckpt.load_setups(STAGE_SEED)
     if refined is not None:  # the plans the run re-aimed (layouts are the same either way)
-        setups = [_seed_setup(t, s.model, weights0, 1) for t, s in zip(refined, setups,
+        setups = [seed_setup(t, s.model, weights0, 1) for t, s in zip(refined, setups,
                                                                       strict=True)]
     tasks, commands = [], []
-    for final in _final_tasks(scenario, setups, weights0):
+    for final in final_tasks(scenario, setups, weights0):
         uav = final.uav_task
         if uav.uav_id not in genomes:
             raise RobustnessError(f"{run_dir}: no {stage} plan of {uav.uav_id}")
         tasks.append(uav)
-        commands.append(final.commands(_Terrain(terrain), genomes[uav.uav_id]))
+        commands.append(final.commands(DecoderTerrain(terrain), genomes[uav.uav_id]))
     return Plan(run_dir, info, scenario, arrays, tasks, commands, weights0)
 
 
@@ -259,8 +252,8 @@ def _format(rows: list[dict]) -> str:
 
 def robustness_command(args) -> int:
     """Run ``uavplan robustness`` with parsed arguments (or an argv list); the exit code."""
-    from orchestrator.driver import _RaySession
     from orchestrator.progress import Progress
+    from orchestrator.session import RaySession
     from results.writer import ResultsWriter
 
     if isinstance(args, list):
@@ -279,7 +272,7 @@ def robustness_command(args) -> int:
 
         # compile (or load) the kernels in wind here once, so the evaluators only load them
         progress.log(f"robustness: kernels ready in {warm_kernels(wind=True)['total_s']:.1f} s")
-        with _RaySession(args.address, args.cpus) as session:
+        with RaySession(args.address, args.cpus) as session:
             import ray
 
             from workers.evaluator import PoolClient, evaluator_actor_class

@@ -18,19 +18,27 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from orchestrator.recovery import MAX_RETRIES, get_owned, is_fault, retry_lost
 from orchestrator.streams import migration_sources
+from orchestrator.tables import elite_rows as elites_of
+from orchestrator.tables import generation_rows, operator_rows
+from planning.ga import engine as ga
 from planning.objective.reference import reference_best
 from planning.objective.rows import ROW, ROW_COLUMNS
-from planning.paths import ga
-from results.schemas import COMPONENTS, WEIGHTS
 from workers.evaluator import actor_id
 
-__all__ = ["UavSetup", "UavStage", "best_of", "run_stage", "start_stage"]
+if TYPE_CHECKING:
+    from planning.objective.fitness import ObjectiveFitness
+    from planning.objective.weights import Weights
+    from planning.paths.final.problem import FinalProblem
+    from planning.paths.seed_path import SeedLayout
+    from planning.paths.tasks import PathTask
+
+__all__ = ["UavSetup", "UavStage", "best_of", "run_stage", "run_to_end", "start_stage"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,9 +48,9 @@ class UavSetup:
     Parameters
     ----------
     uav_id : str
-    task : object
-        The evaluation task (:mod:`planning.paths.tasks`); put in the object store once.
-    problem : object
+    task : planning.paths.tasks.PathTask
+        The evaluation task (seed or final stage); put in the object store once.
+    problem : planning.paths.seed_path.SeedLayout or planning.paths.final.problem.FinalProblem
         The operators' ``problem``.
     model : planning.objective.fitness.ObjectiveFitness
         Scores rows, adapts weights, ranks by the reference rule.
@@ -58,10 +66,10 @@ class UavSetup:
     """
 
     uav_id: str
-    task: Any
-    problem: Any
-    model: Any
-    weights0: Any
+    task: PathTask
+    problem: SeedLayout | FinalProblem
+    model: ObjectiveFitness
+    weights0: Weights
     population: Callable[[np.random.Generator], np.ndarray]
     n_assigned: int
     references: dict = field(default_factory=dict)
@@ -167,40 +175,6 @@ def _replace_island(u: UavStage, i: int, island_cls, faults) -> None:
                    actor=actor_id(h))
     ray.kill(h, no_restart=True)
     u.islands[i] = island_cls.remote()
-
-
-def _generation_rows(stage: str, uav_id: str, records: list[dict]) -> list[dict]:
-    rows = []
-    for r in records:
-        row = {"stage": stage, "uav_id": uav_id, "island": r["island"],
-               "generation": r["generation"], "best_fitness": r["best_fitness"],
-               "mean_fitness": r["mean_fitness"], "std_fitness": r["std_fitness"],
-               "worst_fitness": r["worst_fitness"], "best_fitness_ref": r["best_fitness_ref"],
-               "best_feasible": r["best_feasible"], "evaluations": r["evaluations"],
-               "immigrants": r["immigrants"], "crashed_terrain": r["crashed_terrain"],
-               "diverged": r["diverged"], "wall_s": r["wall_s"]}
-        row.update({c: float(r["components"][k]) for k, c in enumerate(COMPONENTS)})
-        row.update({"w_" + w: float(r["weights"][w]) for w in WEIGHTS})
-        rows.append(row)
-    return rows
-
-
-def _elite_rows(stage: str, uav_id: str, elites: list[dict]) -> list[dict]:
-    rows = []
-    for e in elites:
-        row = {"stage": stage, "uav_id": uav_id, "island": e["island"],
-               "generation": e["generation"], "rank": e["rank"], "fitness": e["fitness"],
-               "genome": np.asarray(e["genome"], dtype=np.float32)}
-        row.update({c: float(e["components"][k]) for k, c in enumerate(COMPONENTS)})
-        rows.append(row)
-    return rows
-
-
-def _operator_rows(stage: str, uav_id: str, records: list[dict]) -> list[dict]:
-    return [{"stage": stage, "uav_id": uav_id, "island": r["island"],
-             "generation": r["generation"], "operator": name, "applications": int(n),
-             "improved": int(better)}
-            for r in records for name, (n, better) in sorted(r.get("operators", {}).items())]
 
 
 def _progress_row(u: UavStage, rep) -> dict:
@@ -362,9 +336,9 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                 continue
             rows, elite_rows, op_rows, shown = [], [], [], []
             for rep in reports:
-                rows += _generation_rows(stage, uav_id, rep.records)
-                elite_rows += _elite_rows(stage, uav_id, rep.elites)
-                op_rows += _operator_rows(stage, uav_id, rep.records)
+                rows += generation_rows(stage, uav_id, rep.records)
+                elite_rows += elites_of(stage, uav_id, rep.elites)
+                op_rows += operator_rows(stage, uav_id, rep.records)
                 busy += rep.eval_s
                 cpu += rep.eval_cpu_s
                 evals += rep.evaluations
@@ -436,3 +410,89 @@ def best_of(u: UavStage) -> dict:
             "fitness_ref": float(keys[k][1][0]), "feasible": bool(keys[k][0][0]),
             "genome": s.genomes[i].copy(), "components": s.components[i].copy(),
             "weights": s.weights, "generation": s.generation}
+
+
+def run_to_end(stage, ctx, reuse=None) -> tuple[dict, list, list]:
+    """Start (or load) a stage's islands, run them to the end, pick each UAV's best.
+
+    ``stage`` is an :class:`orchestrator.setups.Stage`, ``ctx`` the session's
+    :class:`orchestrator.session.StageContext`. A stage the checkpoint says finished is not
+    run again (its best paths come from there); on a resume the others continue from each
+    UAV's newest usable epoch checkpoint. Returns ``(best, task refs, island handles per
+    UAV)``; the islands keep running, for the next stage to load (``reuse``).
+    """
+    import ray
+
+    from orchestrator.checkpoint import common_epoch, resume_point
+    from orchestrator.streams import stage_streams
+
+    name, setups, params = stage.name, stage.setups, stage.params
+    problem_refs = None if stage.problems is None else [ray.put(p) for p in stage.problems]
+    cfg = ctx.prep.scenario.planner
+    task_refs = [ray.put(s.task) for s in setups]
+    done = ctx.checkpoint.load_done(name) if ctx.resume else None
+    if done is not None:
+        best, stats = done
+        ctx.info["runtime"][name] = {**stats, "resumed": "stage already done"}
+        ctx.progress and ctx.progress.log(f"{name}: done before the resume")
+        return best, task_refs, reuse
+    restored = None
+    if ctx.resume:
+        restored = {}
+        lockstep = stage.team_aware and len(setups) > 1  # the UAVs resume from one epoch
+        at_most = (common_epoch(ctx.checkpoint, name, [s.uav_id for s in setups])
+                   if lockstep else None)
+        for s in setups:
+            point = resume_point(ctx.checkpoint, name, s.uav_id, at_most)
+            if point.checkpoint is not None:
+                restored[s.uav_id] = point.checkpoint
+            ctx.faults.add("resumed", stage=name, uav=s.uav_id,
+                           epoch=None if point.checkpoint is None else point.checkpoint.epoch,
+                           parts_removed=len(point.removed), skipped=point.skipped)
+    t0 = time.perf_counter()
+    streams = stage_streams(cfg.seed, stage.stream, len(setups), cfg.islands.per_uav)
+    uavs = start_stage(name, setups, params, cfg, ctx.evaluators.client(), task_refs, streams,
+                       ctx.island_cls, stage.breeder, problem_refs, reuse, restored,
+                       ctx.faults)
+    ray.get([h.ping.remote() for u in uavs for h in u.islands])
+    ctx.info["timings"][f"{name}_islands_s"] = time.perf_counter() - t0
+    ctx.progress and ctx.progress.log(
+        f"{name}: {len(uavs)} UAVs x {cfg.islands.per_uav} islands, population "
+        f"{params.population}, up to {params.max_generations} generations")
+    team_maps = None
+    if stage.team_aware and len(setups) > 1:
+        def team_maps(stages):
+            return _team_maps(stages, ctx.evaluators, task_refs, ctx.faults)
+
+    stats = run_stage(name, uavs, cfg.islands, ctx.writer, ctx.progress, ctx.evaluators,
+                      checkpoint=ctx.checkpoint, faults=ctx.faults,
+                      island_cls=ctx.island_cls, injector=ctx.injector, team_maps=team_maps)
+    ctx.progress and ctx.progress.close()
+    ctx.info["timings"][f"{name}_s"] = stats["wall_s"]
+    ctx.info["runtime"][name] = stats
+    best = {u.uav_id: best_of(u) for u in uavs}
+    ctx.checkpoint.save_done(name, best, stats)
+    return best, task_refs, [u.islands for u in uavs]
+
+
+def _team_maps(uavs: list[UavStage], evaluators, task_refs, faults=None) -> list:
+    """Per UAV: the team map of the other UAVs' best plans now (team-aware, SPEC §11).
+
+    A UAV's best plan is its reference best over its islands' states (:func:`best_of`), or,
+    before its first generation, its first starting path; each is flown once on the
+    evaluators for its DR-cell map, and UAV ``j``'s team map is the cell-wise best of the
+    others'.
+    """
+    genomes = [best_of(u)["genome"] if u.states[0].generation >= 0 else u.states[0].genomes[0]
+               for u in uavs]
+
+    def launch(j):
+        handles = evaluators.handles
+        return handles[j % len(handles)].coverage.remote(task_refs[j], genomes[j])
+
+    maps = retry_lost(range(len(uavs)), launch, lambda failed: evaluators.check(faults))
+    out = []
+    for j in range(len(uavs)):
+        others = [maps[i] for i in range(len(uavs)) if i != j]
+        out.append(np.maximum.reduce(others) if others else None)
+    return out

@@ -2,10 +2,8 @@
 
 Each UAV's survey grid (:mod:`planning.paths.survey`) is planned on an evaluator actor — every
 candidate is flown by the 6-DOF and scored there — all UAVs at once. With ``--planner survey``
-the plans are the run's result and this module also makes the rows of the GA tables the run
-would otherwise have (one ``generations`` and one ``elites`` row per UAV, generation 0), so
-that a survey run holds the same tables as a GA run; with ``--planner ga`` each plan joins
-its UAV's final-stage population.
+the plans are the run's result (their GA-table rows: :func:`orchestrator.tables.survey_ga_rows`);
+with ``--planner ga`` each plan joins its UAV's final-stage population.
 """
 
 from __future__ import annotations
@@ -13,12 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from planning.objective.reference import reference_scores
-from planning.objective.rows import crash_counts
 from planning.paths.survey import SurveyPlan
 from planning.paths.tasks import FinalPathTask, SurveyTask
-from results.schemas import COMPONENTS, WEIGHTS
 
-__all__ = ["STAGE_SURVEY", "plan_surveys", "survey_ga_rows", "survey_picks"]
+__all__ = ["STAGE_SURVEY", "plan_surveys", "survey_picks"]
 
 STAGE_SURVEY = "survey"
 
@@ -58,29 +54,3 @@ def survey_picks(plans: list[SurveyPlan], weights0, tolerances,
                          "fitness_ref": float(ref[0]), "feasible": bool(ok[0]),
                          "genome": np.asarray(p.genome), "components": row, "generation": 0}
     return out
-
-
-def survey_ga_rows(plans: list[SurveyPlan], picks: dict[str, dict], weights0,
-                   wall_s: float) -> tuple[list[dict], list[dict]]:
-    """``generations`` and ``elites`` rows of a survey-only run: generation 0, one per UAV.
-
-    The plan is the one individual: best, mean and worst fitness are its fitness under the
-    base weights (``picks``, :func:`survey_picks`); ``evaluations`` the candidates flown for
-    it; ``wall_s`` the stage's time.
-    """
-    gens, elites = [], []
-    for plan in plans:
-        pick = picks[plan.uav_id]
-        f = pick["fitness_ref"]
-        row = pick["components"]
-        comps = {c: float(row[k]) for k, c in enumerate(COMPONENTS)}
-        gens.append({"stage": STAGE_SURVEY, "uav_id": plan.uav_id, "island": 0,
-                     "generation": 0, "best_fitness": f, "mean_fitness": f, "std_fitness": 0.0,
-                     "worst_fitness": f, "best_fitness_ref": f, "best_feasible": pick["feasible"],
-                     "evaluations": len(plan.candidates), "immigrants": 0,
-                     **crash_counts(row[None]), "wall_s": float(wall_s), **comps,
-                     **{"w_" + w: float(getattr(weights0, w)) for w in WEIGHTS}})
-        elites.append({"stage": STAGE_SURVEY, "uav_id": plan.uav_id, "island": 0,
-                       "generation": 0, "rank": 0, "fitness": f, **comps,
-                       "genome": np.asarray(plan.genome, dtype=np.float32)})
-    return gens, elites

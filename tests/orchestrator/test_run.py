@@ -142,7 +142,7 @@ def test_invalid_scenario_exits_2_before_ray_and_writes_nothing(tmp_path, monkey
     def no_ray(*a, **k):
         raise AssertionError("Ray must not start for a bad scenario")
 
-    monkeypatch.setattr(driver._RaySession, "__enter__", no_ray)
+    monkeypatch.setattr(driver.RaySession, "__enter__", no_ray)
     out = tmp_path / "run"
     assert run_command([str(bad), "--out", str(out)]) == EXIT_BAD_INPUT
     assert not out.exists()
@@ -164,7 +164,7 @@ def test_numpy_only_in_planning():
     import subprocess
     import sys
 
-    code = ("import sys, planning.paths.ga, planning.paths.seed_path; "
+    code = ("import sys, planning.ga.engine, planning.paths.seed_path; "
             "sys.exit(1 if 'ray' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
     assert np.__name__ == "numpy"
@@ -173,12 +173,12 @@ def test_numpy_only_in_planning():
 def test_a_run_directory_is_claimed_by_one_run_only(tmp_path):
     from types import SimpleNamespace
 
-    from orchestrator.driver import _create_run_dir, _default_run_dir
+    from orchestrator.rundir import create_run_dir, default_run_dir
 
     prep = SimpleNamespace(options=SimpleNamespace(out=str(tmp_path / "r")),
                            scenario=SimpleNamespace(name="tiny"))
-    assert _create_run_dir(prep) == tmp_path / "r"
+    assert create_run_dir(prep) == tmp_path / "r"
     with pytest.raises(FileExistsError, match="is in use: another run is writing there"):
-        _create_run_dir(prep)  # a second run on the same --out, before run.json exists
-    names = {_default_run_dir(prep.scenario).name for _ in range(20)}
+        create_run_dir(prep)  # a second run on the same --out, before run.json exists
+    names = {default_run_dir(prep.scenario).name for _ in range(20)}
     assert len(names) == 20  # same second, different folders

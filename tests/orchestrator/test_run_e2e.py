@@ -104,7 +104,8 @@ def test_reference_best_never_gets_worse(run2):
 
 
 def test_best_elite_reflown_gives_recorded_components(run2, small_scenario):
-    from orchestrator.driver import RunOptions, _seed_setups, prepare
+    from orchestrator.driver import RunOptions, prepare
+    from orchestrator.setups import seed_setups
     from planning.paths.tasks import build_resources, refine_seed_task
     from planning.world.arrays import build_scenario_arrays
 
@@ -113,7 +114,7 @@ def test_best_elite_reflown_gives_recorded_components(run2, small_scenario):
     prep = prepare(RunOptions(small_scenario))
     arrays = build_scenario_arrays(prep.scenario)
     res = build_resources(arrays)
-    for s in _seed_setups(prep.scenario, prep.table, prep.mtsp, arrays, res.terrain):
+    for s in seed_setups(prep.scenario, prep.table, prep.mtsp, arrays, res.terrain):
         task = refine_seed_task(s.task, res)
         e = el[(el.uav_id == s.uav_id) & (el["rank"] == 0)]
         e = e[e.generation == e.generation.max()].iloc[0]

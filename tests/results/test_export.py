@@ -46,7 +46,7 @@ def _one_uav(text: str) -> str:
 
 def make_hand_run(folder: Path, source: str = "tiny-dem", stage: str = "final") -> Path:
     """A run directory whose final path is a flown route (module docstring)."""
-    from orchestrator.plan_tables import path_columns, summary_rows
+    from orchestrator.tables import path_columns, summary_rows
     from planning.flight.guidance import Route, fly_route
     from planning.objective import Weights
     from planning.objective.evaluator import default_model

@@ -1,0 +1,125 @@
+"""A run's directory and its ``run.json`` (SPEC §9): claimed once, kept current, closed.
+
+:func:`open_run` claims a new directory (or reopens a resumed one) and writes ``run.json``
+with status ``running``; :func:`write_inputs` copies the scenario beside the tables;
+:func:`close_run` records the end — ``done`` with the result, or ``failed`` with the error —
+so ``run.json`` always says how the run went, whatever stopped it.
+"""
+
+from __future__ import annotations
+
+import secrets
+import time
+from pathlib import Path
+
+from orchestrator.options import Prepared
+from orchestrator.streams import STREAMS_NOTE
+from results.runinfo import read_run_json, utc_now, versions, write_run_json
+from results.writer import atomic_write_bytes
+
+__all__ = ["close_run", "create_run_dir", "default_run_dir", "open_run", "run_info",
+           "write_inputs"]
+
+
+def default_run_dir(scenario) -> Path:
+    """``runs/<name>-<UTC time>-<8 hex>``: two runs started in the same second differ."""
+    stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
+    return Path("runs") / f"{scenario.name}-{stamp}-{secrets.token_hex(4)}"
+
+
+def create_run_dir(prep: Prepared) -> Path:
+    """Claim a run directory: its ``tables/`` folder is made by this run or the run is refused.
+
+    ``mkdir`` is atomic, so of two runs started on the same ``--out`` at once (two jobs on one
+    cluster, two terminals) exactly one gets it; the other stops before writing anything.
+
+    Raises
+    ------
+    FileExistsError
+        If the directory holds a run (``run.json``) or another run is writing there.
+    """
+    out = Path(prep.options.out) if prep.options.out else default_run_dir(prep.scenario)
+    if (out / "run.json").exists():
+        raise FileExistsError(f"{out} already holds a run (run.json); choose another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        (out / "tables").mkdir()
+    except FileExistsError:
+        raise FileExistsError(
+            f"{out} is in use: another run is writing there, or one stopped before it wrote "
+            "run.json; choose another --out (or delete the folder)") from None
+    (out / "checkpoint").mkdir(exist_ok=True)
+    return out
+
+
+def run_info(prep: Prepared, run_dir: Path) -> dict:
+    """A new run's ``run.json``: what it is (scenario, seed, settings, versions), ``running``."""
+    sc = prep.scenario
+    return {
+        "scenario": {"name": sc.name, "sha256": sc.sha256,
+                     "source": str(sc.source_path) if sc.source_path else None},
+        "seed": sc.planner.seed,
+        "budget": prep.options.budget,
+        "planner": prep.options.planner,
+        "settings": sc.to_dict()["planner"],
+        "assignment_workload": prep.workload,
+        "shared_drs": prep.shares,
+        "versions": versions(),
+        "status": "running",
+        "created_utc": utc_now(),
+        "finished_utc": None,
+        "timings": dict(prep.timings),
+        "runtime": {},
+        "streams": STREAMS_NOTE,
+        "run_dir": str(run_dir),
+    }
+
+
+def open_run(prep: Prepared, run_dir: Path | None = None, *,
+             resume: bool = False) -> tuple[Path, dict]:
+    """Claim a new run directory (or reopen ``run_dir`` to resume it); ``(run_dir, info)``.
+
+    ``run.json`` is written at once with status ``running`` (a resume keeps what was there and
+    appends its start time to ``resumed_utc``).
+
+    Raises
+    ------
+    FileExistsError
+        From :func:`create_run_dir`.
+    """
+    if resume:
+        info = read_run_json(run_dir)
+        info.update(status="running", finished_utc=None, error=None)
+        info.setdefault("resumed_utc", []).append(utc_now())
+        info["timings"].update(prep.timings)
+    else:
+        run_dir = create_run_dir(prep)
+        info = run_info(prep, run_dir)
+    write_run_json(run_dir, info)
+    return run_dir, info
+
+
+def write_inputs(run_dir: Path, scenario) -> None:
+    """The scenario as given (with the files it names) and as resolved, beside the tables."""
+    import yaml
+
+    from planning.world.files import copy_named_files
+
+    if scenario.source_path is not None and Path(scenario.source_path).is_file():
+        src = Path(scenario.source_path)
+        atomic_write_bytes(run_dir / "scenario.yaml", src.read_bytes())
+        copy_named_files(scenario.base_dir, scenario.to_dict(), run_dir)
+    resolved = yaml.safe_dump(scenario.to_dict(), sort_keys=False)
+    atomic_write_bytes(run_dir / "scenario.resolved.yaml", resolved.encode())
+
+
+def close_run(run_dir: Path, info: dict, faults, error: BaseException | None = None) -> None:
+    """Write the end into ``run.json``: ``done``, or ``failed`` with ``error``."""
+    info["faults"] = faults.events
+    if error is None:
+        info["status"] = "done"
+    else:
+        info["status"] = "failed"
+        info["error"] = f"{type(error).__name__}: {error}"
+    info["finished_utc"] = utc_now()
+    write_run_json(run_dir, info)
