@@ -232,67 +232,70 @@ def _control_rel(x, u, v, w, chi_c, P, A, S, delta, zdot):
 
     va = math.sqrt(u * u + v * v + w * w)
 
-    # Longitudinal errors: du, dw, q, dtheta, dh (clamped), int dh, int dVa.
+    # Longitudinal state error x_lon = (du, dw, q, dtheta, dh (clamped), int dh, int dVa) and
+    # the scheduled LQR gains: row k_elev of K_lon (elevator) and row k_thr (throttle), each
+    # interpolated between grid rows o0 and o1; delta = trim - K x_lon.
     eh_max = A[A_EH]
     eh_raw = -x[X_PD] - x[R_H]
     eh = _soft_clip(eh_raw, eh_max)
-    e0 = u - (f0 * S[o0 + S_U] + f1 * S[o1 + S_U])
-    e1 = w - (f0 * S[o0 + S_W] + f1 * S[o1 + S_W])
-    e2 = x[X_Q]
-    e3 = x[X_THETA] - (f0 * S[o0 + S_THETA] + f1 * S[o1 + S_THETA])
-    e5 = x[Z_H]
-    e6 = x[Z_V]
-    ke = o0 + S_KLON
-    kt = ke + 7
-    ke1 = o1 + S_KLON
-    kt1 = ke1 + 7
+    err_u = u - (f0 * S[o0 + S_U] + f1 * S[o1 + S_U])
+    err_w = w - (f0 * S[o0 + S_W] + f1 * S[o1 + S_W])
+    err_q = x[X_Q]
+    err_theta = x[X_THETA] - (f0 * S[o0 + S_THETA] + f1 * S[o1 + S_THETA])
+    int_h = x[Z_H]
+    int_va = x[Z_V]
+    k_elev = o0 + S_KLON
+    k_thr = k_elev + 7
+    k_elev1 = o1 + S_KLON
+    k_thr1 = k_elev1 + 7
     de_u = (f0 * S[o0 + S_DE] + f1 * S[o1 + S_DE]) - (
-        (f0 * S[ke] + f1 * S[ke1]) * e0
-        + (f0 * S[ke + 1] + f1 * S[ke1 + 1]) * e1
-        + (f0 * S[ke + 2] + f1 * S[ke1 + 2]) * e2
-        + (f0 * S[ke + 3] + f1 * S[ke1 + 3]) * e3
-        + (f0 * S[ke + 4] + f1 * S[ke1 + 4]) * eh
-        + (f0 * S[ke + 5] + f1 * S[ke1 + 5]) * e5
-        + (f0 * S[ke + 6] + f1 * S[ke1 + 6]) * e6
+        (f0 * S[k_elev] + f1 * S[k_elev1]) * err_u
+        + (f0 * S[k_elev + 1] + f1 * S[k_elev1 + 1]) * err_w
+        + (f0 * S[k_elev + 2] + f1 * S[k_elev1 + 2]) * err_q
+        + (f0 * S[k_elev + 3] + f1 * S[k_elev1 + 3]) * err_theta
+        + (f0 * S[k_elev + 4] + f1 * S[k_elev1 + 4]) * eh
+        + (f0 * S[k_elev + 5] + f1 * S[k_elev1 + 5]) * int_h
+        + (f0 * S[k_elev + 6] + f1 * S[k_elev1 + 6]) * int_va
     )
     dt_u = (f0 * S[o0 + S_DT] + f1 * S[o1 + S_DT]) - (
-        (f0 * S[kt] + f1 * S[kt1]) * e0
-        + (f0 * S[kt + 1] + f1 * S[kt1 + 1]) * e1
-        + (f0 * S[kt + 2] + f1 * S[kt1 + 2]) * e2
-        + (f0 * S[kt + 3] + f1 * S[kt1 + 3]) * e3
-        + (f0 * S[kt + 4] + f1 * S[kt1 + 4]) * eh
-        + (f0 * S[kt + 5] + f1 * S[kt1 + 5]) * e5
-        + (f0 * S[kt + 6] + f1 * S[kt1 + 6]) * e6
+        (f0 * S[k_thr] + f1 * S[k_thr1]) * err_u
+        + (f0 * S[k_thr + 1] + f1 * S[k_thr1 + 1]) * err_w
+        + (f0 * S[k_thr + 2] + f1 * S[k_thr1 + 2]) * err_q
+        + (f0 * S[k_thr + 3] + f1 * S[k_thr1 + 3]) * err_theta
+        + (f0 * S[k_thr + 4] + f1 * S[k_thr1 + 4]) * eh
+        + (f0 * S[k_thr + 5] + f1 * S[k_thr1 + 5]) * int_h
+        + (f0 * S[k_thr + 6] + f1 * S[k_thr1 + 6]) * int_va
     )
 
-    # Lateral errors: v, p, r, dphi, dpsi (wrapped, clamped), int dpsi.
+    # Lateral state error x_lat = (v, p, r, dphi, dpsi (wrapped, clamped), int dpsi) and
+    # the gains: row k_ail of K_lat (aileron) and row k_rud (rudder).
     epsi_max = A[A_EPSI]
     epsi_raw = _wrap_pi(x[X_PSI] - chi_c)
     epsi = _soft_clip(epsi_raw, epsi_max)
-    l0 = v - (f0 * S[o0 + S_V] + f1 * S[o1 + S_V])
-    l1 = x[X_P]
-    l2 = x[X_R]
-    l3 = x[X_PHI] - (f0 * S[o0 + S_PHI] + f1 * S[o1 + S_PHI])
-    l5 = x[Z_PSI]
-    ka = o0 + S_KLAT
-    kr = ka + 6
-    ka1 = o1 + S_KLAT
-    kr1 = ka1 + 6
+    err_v = v - (f0 * S[o0 + S_V] + f1 * S[o1 + S_V])
+    err_p = x[X_P]
+    err_r = x[X_R]
+    err_phi = x[X_PHI] - (f0 * S[o0 + S_PHI] + f1 * S[o1 + S_PHI])
+    int_psi = x[Z_PSI]
+    k_ail = o0 + S_KLAT
+    k_rud = k_ail + 6
+    k_ail1 = o1 + S_KLAT
+    k_rud1 = k_ail1 + 6
     da_u = (f0 * S[o0 + S_DA] + f1 * S[o1 + S_DA]) - (
-        (f0 * S[ka] + f1 * S[ka1]) * l0
-        + (f0 * S[ka + 1] + f1 * S[ka1 + 1]) * l1
-        + (f0 * S[ka + 2] + f1 * S[ka1 + 2]) * l2
-        + (f0 * S[ka + 3] + f1 * S[ka1 + 3]) * l3
-        + (f0 * S[ka + 4] + f1 * S[ka1 + 4]) * epsi
-        + (f0 * S[ka + 5] + f1 * S[ka1 + 5]) * l5
+        (f0 * S[k_ail] + f1 * S[k_ail1]) * err_v
+        + (f0 * S[k_ail + 1] + f1 * S[k_ail1 + 1]) * err_p
+        + (f0 * S[k_ail + 2] + f1 * S[k_ail1 + 2]) * err_r
+        + (f0 * S[k_ail + 3] + f1 * S[k_ail1 + 3]) * err_phi
+        + (f0 * S[k_ail + 4] + f1 * S[k_ail1 + 4]) * epsi
+        + (f0 * S[k_ail + 5] + f1 * S[k_ail1 + 5]) * int_psi
     )
     dr_u = (f0 * S[o0 + S_DR] + f1 * S[o1 + S_DR]) - (
-        (f0 * S[kr] + f1 * S[kr1]) * l0
-        + (f0 * S[kr + 1] + f1 * S[kr1 + 1]) * l1
-        + (f0 * S[kr + 2] + f1 * S[kr1 + 2]) * l2
-        + (f0 * S[kr + 3] + f1 * S[kr1 + 3]) * l3
-        + (f0 * S[kr + 4] + f1 * S[kr1 + 4]) * epsi
-        + (f0 * S[kr + 5] + f1 * S[kr1 + 5]) * l5
+        (f0 * S[k_rud] + f1 * S[k_rud1]) * err_v
+        + (f0 * S[k_rud + 1] + f1 * S[k_rud1 + 1]) * err_p
+        + (f0 * S[k_rud + 2] + f1 * S[k_rud1 + 2]) * err_r
+        + (f0 * S[k_rud + 3] + f1 * S[k_rud1 + 3]) * err_phi
+        + (f0 * S[k_rud + 4] + f1 * S[k_rud1 + 4]) * epsi
+        + (f0 * S[k_rud + 5] + f1 * S[k_rud1 + 5]) * int_psi
     )
 
     # Saturation.
@@ -313,18 +316,18 @@ def _control_rel(x, u, v, w, chi_c, P, A, S, delta, zdot):
     ev = _soft_clip(va - x[R_V], A[A_EV])
     # heading
     zp = epsi_raw * _fade(epsi_raw, epsi_max)
-    ga = -(f0 * S[ka + 5] + f1 * S[ka1 + 5]) * zp
-    gr = -(f0 * S[kr + 5] + f1 * S[kr1 + 5]) * zp
+    ga = -(f0 * S[k_ail + 5] + f1 * S[k_ail1 + 5]) * zp
+    gr = -(f0 * S[k_rud + 5] + f1 * S[k_rud1 + 5]) * zp
     zp *= _push_gate(da_u, -da_max, da_max, ga) * _push_gate(dr_u, -dr_max, dr_max, gr)
     # altitude
     zh = eh_raw * _fade(eh_raw, eh_max)
-    ge = -(f0 * S[ke + 5] + f1 * S[ke1 + 5]) * zh
-    gt = -(f0 * S[kt + 5] + f1 * S[kt1 + 5]) * zh
+    ge = -(f0 * S[k_elev + 5] + f1 * S[k_elev1 + 5]) * zh
+    gt = -(f0 * S[k_thr + 5] + f1 * S[k_thr1 + 5]) * zh
     zh *= _push_gate(de_u, -de_max, de_max, ge) * _push_gate(dt_u, t_lo, t_hi, gt)
     # airspeed
     zv = ev
-    ge = -(f0 * S[ke + 6] + f1 * S[ke1 + 6]) * zv
-    gt = -(f0 * S[kt + 6] + f1 * S[kt1 + 6]) * zv
+    ge = -(f0 * S[k_elev + 6] + f1 * S[k_elev1 + 6]) * zv
+    gt = -(f0 * S[k_thr + 6] + f1 * S[k_thr1 + 6]) * zv
     zv *= _push_gate(de_u, -de_max, de_max, ge) * _push_gate(dt_u, t_lo, t_hi, gt)
     zdot[0] = zp
     zdot[1] = zh

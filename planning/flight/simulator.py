@@ -683,7 +683,7 @@ class Trajectory:
 
     @property
     def energy_ft_lbf(self) -> float:
-        """Total dissipated energy (SPEC §3.4) at the last sample."""
+        """Total dissipated energy (§3.4, SPEC §5) at the last sample."""
         return float(self.data[-1, _COL["energy_ft_lbf"]]) if len(self.data) else 0.0
 
     def __getitem__(self, name: str) -> np.ndarray:

@@ -45,6 +45,7 @@ least once per second (:func:`planning.objective.information.footprint_samples`)
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -78,20 +79,123 @@ def _cells_beyond(x, size, cell_ft):
     return 0.0
 
 
+class _KernelScene(NamedTuple):
+    """What :func:`_objective_kernel` reads of the scenario (one per evaluation, no copies).
+
+    Rasters (``heights``, ``dr_labels``, ``fr_labels``, cell maps and row spans of the
+    :class:`~planning.world.arrays.ScenarioArrays`), per-region geometry (boxes, centres,
+    areas, equivalent radii, the FR penalty base), the footprint rings (``tan_half``,
+    ``ring_w``), ``min_agl`` [ft], the force scale, the aircraft's weight [lbf] and
+    propulsive efficiency, ``g`` [ft/s^2] and the ROI edge margin ``edge_m`` [ft].
+    """
+
+    heights: np.ndarray
+    cell_ft: float
+    dr_labels: np.ndarray
+    fr_labels: np.ndarray
+    cell_index: np.ndarray
+    cell_region: np.ndarray
+    row_lo: np.ndarray
+    row_hi: np.ndarray
+    dr_boxes: np.ndarray
+    dr_centers: np.ndarray
+    dr_areas: np.ndarray
+    dr_radius: np.ndarray
+    fr_centers: np.ndarray
+    fr_areas: np.ndarray
+    fr_radius: np.ndarray
+    fr_base: np.ndarray
+    tan_half: np.ndarray
+    ring_w: np.ndarray
+    min_agl: float
+    force_scale: float
+    weight_lbf: float
+    efficiency: float
+    g: float
+    edge_m: float
+
+
+class _KernelMission(NamedTuple):
+    """What :func:`_objective_kernel` reads of the UAV's task.
+
+    ``info_dt`` [s] between footprints, ``visit_s`` [s] inside a DR that make a visit, the
+    assigned DR ``order``, the final point (``final_e``, ``final_n``, ``final_alt``) [ft], the
+    repulsion range (in equivalent radii) and the ROI-edge ``exempt`` discs of start and end.
+    """
+
+    info_dt: float
+    visit_s: float
+    order: np.ndarray
+    final_e: float
+    final_n: float
+    final_alt: float
+    repel_range: float
+    exempt: np.ndarray
+
+
+class _KernelWork(NamedTuple):
+    """What :func:`_objective_kernel` fills in place.
+
+    The coverage map and its counts, the visited flags, seconds inside each DR, information
+    per DR and the scalars ``out``.
+    """
+
+    coverage: np.ndarray
+    counts: np.ndarray
+    visited: np.ndarray
+    inside_s: np.ndarray
+    dr_info: np.ndarray
+    out: np.ndarray
+
+
 @numba.njit(cache=True, nogil=True)
-def _objective_kernel(data, col, energy_mode, heights, cell_ft, dr_labels, fr_labels,
-                      cell_index, cell_region, row_lo, row_hi, dr_boxes, dr_centers, dr_areas,
-                      dr_radius, fr_centers, fr_areas, fr_radius, fr_base, tan_half, ring_w,
-                      min_agl, info_dt, visit_s, order, final_e, final_n, final_alt,
-                      force_scale, repel_range, weight_lbf, efficiency, g, edge_m, exempt,
-                      coverage, counts, visited, inside_s, dr_info, out):
+def _objective_kernel(data, col, energy_mode, scene, mission, work):
     """One pass over the trajectory: CI map, forces, FR/ROI penalty, clearance, energy, end.
 
     ``data`` is ``(n, ncols)``; ``col`` gives the columns of t, east, north, alt, heading and
-    (``energy_mode`` 0) cumulative energy or (mode 1) airspeed for §3.4. Writes the scalars
-    into ``out`` (layout ``_O_*``); ``coverage``, ``counts``, ``visited``, ``inside_s`` and
-    ``dr_info`` are filled in place.
+    (``energy_mode`` 0) cumulative energy or (mode 1) airspeed for §3.4. ``scene``
+    (:class:`_KernelScene`) and ``mission`` (:class:`_KernelMission`) are read; ``work``
+    (:class:`_KernelWork`) is written: the scalars into ``out`` (layout ``_O_*``), and
+    ``coverage``, ``counts``, ``visited``, ``inside_s`` and ``dr_info`` in place.
     """
+    heights = scene.heights
+    cell_ft = scene.cell_ft
+    dr_labels = scene.dr_labels
+    fr_labels = scene.fr_labels
+    cell_index = scene.cell_index
+    cell_region = scene.cell_region
+    row_lo = scene.row_lo
+    row_hi = scene.row_hi
+    dr_boxes = scene.dr_boxes
+    dr_centers = scene.dr_centers
+    dr_areas = scene.dr_areas
+    dr_radius = scene.dr_radius
+    fr_centers = scene.fr_centers
+    fr_areas = scene.fr_areas
+    fr_radius = scene.fr_radius
+    fr_base = scene.fr_base
+    tan_half = scene.tan_half
+    ring_w = scene.ring_w
+    min_agl = scene.min_agl
+    force_scale = scene.force_scale
+    weight_lbf = scene.weight_lbf
+    efficiency = scene.efficiency
+    g = scene.g
+    edge_m = scene.edge_m
+    info_dt = mission.info_dt
+    visit_s = mission.visit_s
+    order = mission.order
+    final_e = mission.final_e
+    final_n = mission.final_n
+    final_alt = mission.final_alt
+    repel_range = mission.repel_range
+    exempt = mission.exempt
+    coverage = work.coverage
+    counts = work.counts
+    visited = work.visited
+    inside_s = work.inside_s
+    dr_info = work.dr_info
+    out = work.out
     c_t = col[0]
     c_e = col[1]
     c_n = col[2]
@@ -413,16 +517,17 @@ def objective_from_trajectory(arrays: ScenarioArrays, task: UavTask, weights: We
     if order.size and order.max() >= arrays.n_dr:
         raise ValueError(f"dr_order {task.dr_order} refers to a DR beyond the {arrays.n_dr} DRs")
     fe, fn, fa = task.final
-    _objective_kernel(
-        data, col, mode, arrays.heights_ft, arrays.cell_ft, arrays.dr_labels, arrays.fr_labels,
+    scene = _KernelScene(
+        arrays.heights_ft, arrays.cell_ft, arrays.dr_labels, arrays.fr_labels,
         arrays.dr_cell_index, arrays.dr_cell_region, arrays.dr_row_lo, arrays.dr_row_hi,
         arrays.dr_boxes, arrays.dr_centers, arrays.dr_areas_ft2, arrays.dr_radius_ft,
         arrays.fr_centers, arrays.fr_areas_ft2, arrays.fr_radius_ft, arrays.fr_penalty_base,
-        arrays.tan_half, arrays.ring_weights, arrays.min_agl_ft, float(info_dt_s), VISIT_S,
-        order, fe, fn, fa, arrays.force_scale, REPEL_RANGE, arrays.weight_lbf,
-        arrays.propulsive_efficiency, G_FPS2, float(arrays.edge_margin_ft),
-        _edge_exemptions(arrays, task), coverage, counts, visited, inside_s, dr_info, out,
-    )
+        arrays.tan_half, arrays.ring_weights, arrays.min_agl_ft, arrays.force_scale,
+        arrays.weight_lbf, arrays.propulsive_efficiency, G_FPS2, float(arrays.edge_margin_ft))
+    mission = _KernelMission(float(info_dt_s), VISIT_S, order, fe, fn, fa, REPEL_RANGE,
+                             _edge_exemptions(arrays, task))
+    _objective_kernel(data, col, mode, scene, mission,
+                      _KernelWork(coverage, counts, visited, inside_s, dr_info, out))
     if base_coverage is not None:  # CI = what the path adds to the team's map
         base_info = np.bincount(arrays.dr_cell_region, weights=base_coverage,
                                 minlength=arrays.n_dr) * arrays.cell_area_ft2

@@ -24,7 +24,17 @@ from typing import Literal
 
 import numpy as np
 
-from planning.world import geometry
+from planning.world.geometry import (
+    EdgePairBudget,
+    TooIntricateError,
+    as_polygon,
+    distance_to_polygon,
+    point_in_polygon,
+    polygon_area,
+    polygon_centroid,
+    polygons_overlap,
+    self_intersections,
+)
 
 __all__ = [
     "EDGE_PAIRS_PER_VERTEX",
@@ -418,7 +428,7 @@ class Region:
                 [f"polygon: {n:,} vertices, more than the limit of {MAX_POLYGON_VERTICES:,}"]
             )
         p = _Problems()
-        poly = geometry.as_polygon(self.polygon)
+        poly = as_polygon(self.polygon)
         poly.setflags(write=False)
         object.__setattr__(self, "polygon", poly)
         p.check(bool(self.id), "id", "must not be empty")
@@ -433,10 +443,10 @@ class Region:
 
     @staticmethod
     def _check_simple(p: _Problems, poly: np.ndarray) -> None:
-        budget = geometry.EdgePairBudget(EDGE_PAIRS_PER_VERTEX * len(poly))
+        budget = EdgePairBudget(EDGE_PAIRS_PER_VERTEX * len(poly))
         try:
-            crossings = geometry.self_intersections(poly, budget=budget)
-        except geometry.TooIntricateError as exc:
+            crossings = self_intersections(poly, budget=budget)
+        except TooIntricateError as exc:
             p.append(f"polygon: too intricate to check for crossings ({exc}); simplify it")
             return
         p.check(
@@ -446,7 +456,7 @@ class Region:
         )
         if not crossings:
             with np.errstate(over="ignore", invalid="ignore"):  # absurd coordinates: NaN area
-                area = geometry.polygon_area(poly)
+                area = polygon_area(poly)
             p.check(area > 0 or math.isnan(area), "polygon", "has zero area")
 
     def __eq__(self, other):
@@ -459,12 +469,12 @@ class Region:
     @cached_property
     def center(self) -> np.ndarray:
         """Area centroid ``(east, north)`` in ft."""
-        return geometry.polygon_centroid(self.polygon)
+        return polygon_centroid(self.polygon)
 
     @cached_property
     def area_ft2(self) -> float:
         """Polygon area in ft² (the rasterized area is in :mod:`planning.world.regions`)."""
-        return geometry.polygon_area(self.polygon)
+        return polygon_area(self.polygon)
 
 
 @dataclass(frozen=True)
@@ -1007,14 +1017,14 @@ class Scenario:
         """Test the pairs of regions whose bounding boxes meet, in file order, for overlap."""
         lo, hi = boxes[:, :2], boxes[:, 2:]
         apart = (lo[:, None] > hi[None]).any(axis=2) | (lo[None] > hi[:, None]).any(axis=2)
-        budget = geometry.EdgePairBudget(
+        budget = EdgePairBudget(
             EDGE_PAIRS_PER_VERTEX * sum(len(r.polygon) for _, _, r in regions)
         )
         for a, b in zip(*np.nonzero(np.triu(~apart, k=1)), strict=True):
             (ka, ia, ra), (kb, ib, rb) = regions[a], regions[b]
             try:
-                overlap = geometry.polygons_overlap(ra.polygon, rb.polygon, budget=budget)
-            except geometry.TooIntricateError as exc:
+                overlap = polygons_overlap(ra.polygon, rb.polygon, budget=budget)
+            except TooIntricateError as exc:
                 p.append(f"regions: too intricate to check for overlaps ({exc}); simplify them")
                 return
             p.check(
@@ -1052,7 +1062,7 @@ class Scenario:
                 margin = self.regions.fr_margin_ft
                 for r in self.regions.forbidden:
                     if margin > 0 and not any(regions[k][2] is r for k in held):
-                        d = geometry.distance_to_polygon((e, n), r.polygon)
+                        d = distance_to_polygon((e, n), r.polygon)
                         if d < margin:
                             p.append(f"{path}: {d:.0f} ft from forbidden region {r.id}, inside "
                                      f"its margin (regions.fr_margin_ft = {margin:g} ft)")
@@ -1123,7 +1133,7 @@ def _regions_holding(regions: list, boxes: np.ndarray, point, first: int = 0) ->
     return [
         first + int(k)
         for k in np.flatnonzero(near)
-        if geometry.point_in_polygon(pt, regions[first + k][2].polygon)
+        if point_in_polygon(pt, regions[first + k][2].polygon)
     ]
 
 
