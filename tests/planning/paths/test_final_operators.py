@@ -17,6 +17,7 @@ from planning.ga.registry import (
 from planning.objective.rows import ROW
 from planning.paths.final.chromosome import continuous, repair
 from planning.paths.final.operators import ates, calt, pffr, ptdr, ptdr2, ptfp, ridr
+from planning.paths.final.operators.pull import srdr, wandering
 from planning.paths.final.operators.push import push_steps
 from planning.paths.final.summary import KIND_DR, KIND_FR, KIND_OUT
 
@@ -181,6 +182,36 @@ def test_srdr_and_ridr_do_nothing_where_they_do_not_apply(world):
     rng = np.random.default_rng(6)
     assert np.array_equal(ridr(genome, summ, problem, rng), genome)  # no DR entered
     assert np.array_equal(ptdr2(genome, summ, problem, rng), genome) is False  # DR1 missed
+    # the straight path is the seed path here: it is where it is due, nothing wanders
+    assert wandering(summ, problem) is None
+    assert np.array_equal(srdr(genome, summ, problem, rng), genome)
+    # a path that visits its DR does not wander either
+    w = make_world(start=(1000.0, 9300.0, 1000.0), final=(15000.0, 9300.0, 1000.0))
+    through = w.genome(math.pi / 2)
+    _row, summ_t = w.fly(through)
+    assert summ_t.dr_visited[0]
+    assert np.array_equal(srdr(through, summ_t, w.problem(summ_t), rng), through)
+
+
+def test_srdr_steers_a_wandering_path_back_to_its_dr():
+    # the seed path flies east through DR1 (due at ~75 s); this one turns south-east after
+    # 20 s, away from DR1, and would never reach it in time: SRDR re-aims it at DR1
+    w = make_world(start=(1000.0, 9300.0, 1000.0), final=(15000.0, 9300.0, 1000.0))
+    seed = w.genome(math.pi / 2)
+    _row, seed_summ = w.fly(seed)
+    problem = w.problem(seed_summ)
+    h = np.full(w.layout.n_steps, math.pi / 2)
+    h[20:] = 2.4
+    away = w.genome(h)
+    _row, summ = w.fly(away)
+    assert not summ.dr_visited[0] and wandering(summ, problem) is not None
+    child = srdr(away, summ, problem, np.random.default_rng(4))
+    assert not np.array_equal(child, away)
+    _row2, summ2 = w.fly(child)
+    centre = w.arrays.dr_centers[0]
+    miss = [float(np.hypot(*(s.track() - centre).T).min()) for s in (summ, summ2)]
+    assert miss[1] < 0.5 * miss[0]
+    assert summ2.dr_visited[0]
 
 
 def test_ridr_sweeps_the_dr_the_path_loiters_over():
@@ -204,23 +235,46 @@ def test_ridr_sweeps_the_dr_the_path_loiters_over():
     assert row2[ROW["forbidden_s"]] == 0.0 and row2[ROW["outside_roi_s"]] == 0.0
 
 
-def test_operators_keep_commands_inside_the_envelope_and_above_the_terrain(world):
+@pytest.mark.parametrize("skip_repair", [False, True])
+def test_operators_repair_what_they_change_into_the_envelope(world, monkeypatch, skip_repair):
+    # parents outside the envelope (airspeed beyond 55..95 ft/s, altitude below the 300 ft
+    # floor in places): every child an operator changed must be brought back inside by
+    # `repair`; with `repair` skipped the same children are not (so this test can fail)
+    import planning.paths.final.operators as ops
+
+    if skip_repair:
+        for name in ("altitude", "finish", "pull", "push", "sweep", "classical"):
+            module = getattr(ops, name)
+            monkeypatch.setattr(module, "repair", lambda g, layout, *a, **k: np.asarray(
+                g, dtype=np.float32), raising=True)
     rng = np.random.default_rng(7)
     lo, hi = world.layout.airspeed_fps
+    floor = world.arrays.heights_ft.max() + world.layout.min_agl_ft
+    checked = bad = 0
     for trial in range(6):
         heading = math.pi / 2 + 0.3 * np.sin(np.arange(world.layout.n_steps) / (7.0 + trial))
         genome = world.genome(heading, speed=float(rng.uniform(55, 95)),
                               alt=float(rng.uniform(350, 2000)))
         _row, summ = world.fly(genome)
         problem = world.problem(summ)
-        ground = world.arrays.heights_ft.max()
+        parent = genome.copy()  # the flown path, its commands then pushed out of the envelope
+        world.layout.airspeed(parent)[::2] = 110.0 if trial % 2 else 40.0
+        world.layout.altitude(parent)[1::3] = 150.0
         for name in PROPOSED_ORDER:
-            child = OPERATORS[name].func(genome, summ, problem, rng)
+            child = OPERATORS[name].func(parent, summ, problem, rng)
+            assert child.dtype == np.float32 and child.shape == genome.shape
+            if np.array_equal(child, parent):
+                continue  # the operator did not apply
             v = world.layout.airspeed(child)
             a = world.layout.altitude(child)
-            assert v.min() >= lo - 1e-3 and v.max() <= hi + 1e-3, name
-            assert a.min() >= ground + world.layout.min_agl_ft - 1e-3, name
-            assert child.dtype == np.float32 and child.shape == genome.shape
+            checked += 1
+            ok = (v.min() >= lo - 1e-3 and v.max() <= hi + 1e-3
+                  and a.min() >= floor - 1e-3)
+            bad += not ok
+            if not skip_repair:
+                assert ok, name
+    assert checked >= 6
+    assert (bad > 0) == skip_repair
 
 
 def test_repair_and_continuity():
