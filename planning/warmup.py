@@ -89,7 +89,7 @@ def warm_kernels(wind: bool = False) -> dict[str, float]:
     t2 = time.perf_counter()
     _warm_final_operators(arrays)
     t3 = time.perf_counter()
-    _warm_route_follower(model, arrays)
+    _warm_route_follower(model, arrays, wind)
     t4 = time.perf_counter()
     out = {"flight_objective_s": t1 - t0, "terrain_s": t2 - t1, "final_operators_s": t3 - t2,
            "route_follower_s": t4 - t3, "total_s": t4 - t0}
@@ -98,15 +98,31 @@ def warm_kernels(wind: bool = False) -> dict[str, float]:
     return out
 
 
-def _warm_route_follower(model, arrays) -> None:
-    """The 6-DOF route follower of the survey grid (:mod:`planning.flight.guidance`)."""
+def _warm_route_follower(model, arrays, wind: bool) -> None:
+    """The 6-DOF route follower and the state it continues from (:func:`state_after`).
+
+    The survey grid flies routes from the start; the information operators of the final
+    stage (:mod:`planning.paths.final.operators.replan`) continue a parent's flight from its
+    state at a second (``state_after``) in every island process, so both kernels — still air,
+    and in a mean wind for scenarios with one — must be in the cache before the islands start.
+    """
     from planning.flight.guidance import Route, fly_route
+    from planning.flight.simulator import state_after
+    from planning.flight.wind import Wind
 
     route = Route(np.array([[100.0, 100.0], [600.0, 600.0]]), np.array([np.nan]),
                   np.array([900.0]), np.array([np.nan]), arrive_s=10.0)
-    fly_route(model, route, east_ft=100.0, north_ft=100.0, alt_ft=900.0, heading_rad=0.8,
-              airspeed_fps=70.0, duration_s=12, heights_ft=arrays.heights_ft,
-              cell_ft=arrays.cell_ft, loiter_radius_ft=500.0, alt_floor_ft=np.full(3, 850.0))
+    for mean in (None, Wind(5.0, -3.0, "none")) if wind else (None,):
+        state = state_after(model, east_ft=100.0, north_ft=100.0, alt_ft=900.0,
+                            heading_rad=0.8, airspeed_fps=70.0, heading_cmd_rad=np.full(12, 0.8),
+                            airspeed_cmd_fps=np.full(3, 70.0), alt_cmd_ft=np.full(3, 900.0),
+                            t_s=5, wind=mean)
+        for start in (None, state):
+            fly_route(model, route, east_ft=100.0, north_ft=100.0, alt_ft=900.0,
+                      heading_rad=0.8, airspeed_fps=70.0, duration_s=12,
+                      heights_ft=arrays.heights_ft, cell_ft=arrays.cell_ft,
+                      loiter_radius_ft=500.0, alt_floor_ft=np.full(3, 850.0), state=start,
+                      t0_s=0 if start is None else 5, wind=mean)
 
 
 def _warm_final_operators(arrays) -> None:
