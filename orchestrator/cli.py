@@ -115,6 +115,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 _BENCHES = {
     "sim": "orchestrator.bench.sim",
     "eval": "orchestrator.bench.eval",
+    "children": "orchestrator.bench.children",
     "faults": "orchestrator.bench.faults",
     "mtsp": "orchestrator.bench.mtsp",
     "operators": "orchestrator.bench.operators",
