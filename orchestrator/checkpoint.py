@@ -142,11 +142,13 @@ def checkpoint_types() -> TypeRegistry:
     from planning.paths.seed_path import SeedLayout
     from planning.paths.tasks import SeedPathTask
 
-    return TypeRegistry([
+    types = TypeRegistry([
         EpochCheckpoint, IslandState, Weights, FlightSummary,  # epochs
         DistanceTable, MtspResult, UavAssignment, GenerationStats,  # prepared
         SeedPathTask, SeedLayout, UavTask, Tolerances,  # the seed stage's setups
     ])
+    types.alias("planning.paths.ga.IslandState", IslandState)  # before planning/ga/ [12/14]
+    return types
 
 
 class Checkpoint:

@@ -82,8 +82,24 @@ class TypeRegistry:
         return self._by_class.get(cls)
 
     def lookup(self, name) -> type | None:
-        """The allowed class of that name, or ``None``."""
+        """The allowed class of that name (or of a former name), or ``None``."""
         return self._by_name.get(name) if isinstance(name, str) else None
+
+    def alias(self, old_name: str, cls: type) -> None:
+        """Read ``old_name`` as the allowed class ``cls`` (a class that moved).
+
+        Writing keeps ``cls``'s own name.
+
+        Raises
+        ------
+        TypeError
+            If ``cls`` is not allowed or ``old_name`` names another class.
+        """
+        if cls not in self._by_class:
+            raise TypeError(f"{cls!r} is not allowed")
+        if self._by_name.get(old_name, cls) is not cls:
+            raise TypeError(f"{old_name} names another class")
+        self._by_name[old_name] = cls
 
     def __contains__(self, cls) -> bool:
         return cls in self._by_class

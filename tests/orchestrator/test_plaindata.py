@@ -191,3 +191,27 @@ def test_pools_must_be_declared_stored_and_one_dimensional():
         read_pools(buf.getvalue(), ["<f8"])
     with pytest.raises(PlainDataError, match=r"not an \.npz"):
         read_pools(b"garbage", ["<f8"])
+
+
+def test_a_moved_class_is_read_under_its_former_name_and_written_under_its_own():
+    types = TypeRegistry([Inner])
+    types.alias("old.place.Inner", Inner)
+    tree, pools = encode(Inner(np.arange(3.0), "y"), types)
+    assert tree["object"] == f"{__name__}.Inner"  # written under its own name
+    old = {**tree, "object": "old.place.Inner"}
+    back = decode(old, pools, types)
+    assert isinstance(back, Inner) and back.label == "y"
+    np.testing.assert_array_equal(back.values, np.arange(3.0))
+    with pytest.raises(TypeError, match="not allowed"):
+        types.alias("old.place.Outer", Outer)  # Outer is not in this allow-list
+    both = TypeRegistry([Inner, Outer])
+    both.alias("old.place.Inner", Inner)
+    with pytest.raises(TypeError, match="names another class"):
+        both.alias("old.place.Inner", Outer)
+
+
+def test_checkpoints_of_the_engine_before_it_moved_still_load():
+    from orchestrator.checkpoint import checkpoint_types
+    from planning.ga.engine import IslandState
+
+    assert checkpoint_types().lookup("planning.paths.ga.IslandState") is IslandState
