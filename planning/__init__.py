@@ -7,8 +7,10 @@
 - :mod:`planning.objective` — collected information, objective terms, weights, the reference
   rule (§3);
 - :mod:`planning.assignment` — FR-aware distances and the mTSP with its operators (§5.3);
-- :mod:`planning.paths` — the GA engine, the seed-path and final stages, their operators
-  (§5.4, §5.5).
+- :mod:`planning.ga` — the GA engine of both path stages and the one operator table of all
+  three GAs (§5.3.7, §5.4, §5.5.7);
+- :mod:`planning.paths` — the seed-path and final stages, their operators, the survey grid
+  (§5.4, §5.5, SPEC §11).
 
 Importing the package first points numba's on-disk cache of every kernel here at one folder
 per content fingerprint (:mod:`planning._jitcache`), so kernels compile once per machine.

@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SUBPACKAGES = ("world", "flight", "objective", "assignment", "paths")
+SUBPACKAGES = ("world", "flight", "objective", "assignment", "ga", "paths")
 PACKAGES = ("planning", "orchestrator", "workers", "results", "scenarios")
 
 

@@ -25,9 +25,18 @@ collected area over *all* the UAV's assigned DRs (a sweep rejoins the parent whe
 kinematic model predicts; the re-simulated path after it is shifted by the model's error,
 which can cost coverage of the DRs that follow).
 
+Every operator is also judged by the rule that picks the plan (SPEC §5): the re-simulated
+child is *better by the reference rule* (``reference_improved``, ``reference_fraction``) when
+it ranks above its parent — feasible first (no crash, 0 s in FRs or outside the ROI, the end
+within tolerance, no clearance violation), then higher fitness under the scenario's base
+weights. Each child is made by its operator alone (one application, no other operator in
+between), so a gain or loss is that operator's: the table says what each one does to the
+plan, not only to its own target.
+
 An application that leaves the genome unchanged (the operator found nothing it could do)
-counts as not improving. The JSON gives per operator the situations, the applications that
-changed the genome, the improved fraction (target >= 0.70) and the mean target change;
+counts as not improving, by either measure. The JSON gives per operator the situations, the
+applications that changed the genome, the improved fraction (target >= 0.70), the mean target
+change and the reference-rule count;
 ``situations_per_operator`` is the minimum asked for (default 50).
 """
 
@@ -204,6 +213,16 @@ def _also(name: str, before: _Situation, row, summary, problem) -> bool | None:
     return None
 
 
+def _reference_better(child_row, parent_row, problem) -> bool:
+    """Whether the child ranks above its parent under the reference rule (SPEC §5)."""
+    from planning.ga.engine import better
+    from planning.objective.reference import reference_scores
+
+    ok, ref = reference_scores(np.stack([parent_row, child_row]), problem.base_weights,
+                               problem.task.tolerances, problem.task.min_agl_ft)
+    return better(float(ref[1]), bool(ok[1]), float(ref[0]), bool(ok[0]), True)
+
+
 def _apply(name: str, aim, s: _Situation, problem, rng):
     from planning.paths.final.operators import ates, calt, pffr, ptdr, ptdr2, ptfp, ridr, srdr
 
@@ -260,7 +279,7 @@ def run(scenarios=_SCENARIOS, per_operator: int = 50, seed: int = 0,
                 cases[name].append((rp, setup, problem, s, aim))
     out_cases = {}
     for name, items in cases.items():
-        improved, also, changed, deltas, op_ms = 0, 0, 0, [], []
+        improved, also, changed, deltas, op_ms, ref_better = 0, 0, 0, [], [], 0
         for k, (rp, setup, problem, s, aim) in enumerate(items):
             r = np.random.default_rng([seed, k, len(name)])
             t = time.perf_counter()
@@ -273,6 +292,7 @@ def run(scenarios=_SCENARIOS, per_operator: int = 50, seed: int = 0,
             ok, d = _measure(name, aim, s, ev.components[0], ev.summaries[0], problem)
             improved += int(ok)
             also += int(bool(_also(name, s, ev.components[0], ev.summaries[0], problem)))
+            ref_better += int(_reference_better(ev.components[0], s.row, problem))
             deltas.append(d)
         n = len(items)
         out_cases[name] = {
@@ -280,6 +300,8 @@ def run(scenarios=_SCENARIOS, per_operator: int = 50, seed: int = 0,
             "improved_fraction": improved / n if n else None,
             "meets_target": bool(n and improved / n >= _TARGET),
             "mean_change": float(np.nanmean(deltas)) if deltas else None,
+            "reference_improved": ref_better,
+            "reference_fraction": ref_better / n if n else None,
             "operator_ms_median": float(np.median(op_ms)) if op_ms else None,
         }
         if name in _ALSO:
@@ -288,7 +310,10 @@ def run(scenarios=_SCENARIOS, per_operator: int = 50, seed: int = 0,
     calt = [out_cases[c] for c in _CASES if c.startswith("CALT")]
     n_calt = sum(c["situations"] for c in calt)
     out_cases["CALT"] = {"situations": n_calt, "improved": sum(c["improved"] for c in calt),
-                         "changed": sum(c["changed"] for c in calt)}
+                         "changed": sum(c["changed"] for c in calt),
+                         "reference_improved": sum(c["reference_improved"] for c in calt)}
+    out_cases["CALT"]["reference_fraction"] = (out_cases["CALT"]["reference_improved"] / n_calt
+                                               if n_calt else None)
     out_cases["CALT"]["improved_fraction"] = (out_cases["CALT"]["improved"] / n_calt
                                               if n_calt else None)
     out_cases["CALT"]["meets_target"] = bool(

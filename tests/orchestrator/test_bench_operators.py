@@ -18,11 +18,15 @@ def test_every_operator_gets_its_situations_and_counts_add_up():
         assert c["situations"] >= c["changed"] >= c["improved"] >= 0
         assert c["improved_fraction"] == c["improved"] / c["situations"]
         assert c["meets_target"] == (c["improved_fraction"] >= out["target_improved_fraction"])
+        assert c["changed"] >= c["reference_improved"] >= 0  # by the rule that picks the plan
+        assert c["reference_fraction"] == c["reference_improved"] / c["situations"]
     assert ops["CALT"]["situations"] == sum(ops[f"CALT:{f}"]["situations"]
                                             for f in ("fr", "dr", "final"))
     for name in ("PFFR", "RIDR"):  # the stricter second count
         assert 0 <= ops[name]["also_improved"] <= ops[name]["changed"]
     assert "also_improved" not in ops["PTDR"]
+    assert ops["CALT"]["reference_improved"] == sum(ops[f"CALT:{f}"]["reference_improved"]
+                                                    for f in ("fr", "dr", "final"))
     assert out["flights"] <= 60
     json.dumps(out)  # printable as JSON
 
