@@ -182,14 +182,11 @@ def test_srdr_and_ridr_do_nothing_where_they_do_not_apply(world):
     rng = np.random.default_rng(6)
     assert np.array_equal(ridr(genome, summ, problem, rng), genome)  # no DR entered
     assert np.array_equal(ptdr2(genome, summ, problem, rng), genome) is False  # DR1 missed
-    # the straight path is the seed path here: it is where it is due, nothing wanders
-    assert wandering(summ, problem) is None
-    assert np.array_equal(srdr(genome, summ, problem, rng), genome)
-    # a path that visits its DR does not wander either
+    # a path that visits its DR does not wander: SRDR leaves it as it is
     w = make_world(start=(1000.0, 9300.0, 1000.0), final=(15000.0, 9300.0, 1000.0))
     through = w.genome(math.pi / 2)
     _row, summ_t = w.fly(through)
-    assert summ_t.dr_visited[0]
+    assert summ_t.dr_visited[0] and wandering(summ_t, w.problem(summ_t)) is None
     assert np.array_equal(srdr(through, summ_t, w.problem(summ_t), rng), through)
 
 

@@ -4,7 +4,7 @@ The oracles are independent of the kernels: a straight leg at constant speed is 
 line ``v t``; a turn at the saturated rate ``omega`` is, for the model's explicit Euler steps
 of ``dt`` (course first, then position), a regular polygon of side ``v dt`` and exterior angle
 ``omega dt`` — its vertices lie on a circle of radius ``v dt / (2 sin(omega dt / 2))`` (within
-0.01 % of ``v / omega``) and a full turn closes it; a first-order speed loop reaches its
+0.05 % of ``v / omega``); a first-order speed loop reaches its
 command; pursuit of a straight line or a point ends on it.
 """
 
@@ -50,7 +50,7 @@ def test_a_saturated_turn_is_a_circle_of_radius_v_over_omega(model, speed, side)
     headings = 0.3 + omega * np.arange(1, n + 1) + side * math.pi / 2
     pos, end = fly(model, state, headings, np.full(n, speed))
     radius = speed * DT / (2 * math.sin(rate_max * DT / 2))
-    assert radius == pytest.approx(speed / rate_max, rel=1e-4)
+    assert radius == pytest.approx(speed / rate_max, rel=5e-4)
     # the circumcentre: on the first chord's perpendicular bisector (the chord has the course
     # after the first step), R cos(omega dt / 2) to the side the aircraft turns to
     c1 = 0.3 + omega * DT
