@@ -26,7 +26,7 @@ def plan_assignment(scenario, rng: np.random.Generator | None = None):
     scenario : planning.world.scenario.Scenario
         A validated scenario.
     rng : numpy.random.Generator, optional
-        The mTSP's stream; default the run's (``orchestrator.driver.mtsp_stream``) from
+        The mTSP's stream; default the run's (``orchestrator.streams.mtsp_stream``) from
         ``planner.seed``, so ``assign`` and ``run`` agree.
 
     Returns
@@ -47,7 +47,7 @@ def plan_assignment(scenario, rng: np.random.Generator | None = None):
 
     scenario, _shares = split_large_drs(scenario)
     if rng is None:
-        from orchestrator.driver import mtsp_stream
+        from orchestrator.streams import mtsp_stream
 
         def factory():
             return mtsp_stream(scenario.planner.seed)
