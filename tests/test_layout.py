@@ -186,3 +186,11 @@ def test_the_own_init_finder_finds_one(tmp_path, monkeypatch):
         "planning/world/scenario.py:1: from planning.world import geometry",
         "planning/world/scenario.py:2: import planning"]
     assert _own_init_imports(pkg / "__init__.py") == []
+
+
+def test_test_files_have_unique_basenames():
+    # tests/ has no __init__.py files: pytest imports each test file by its basename, so a
+    # second file of the same name in another folder is refused at collection (the whole
+    # suite stops there)
+    names = [p.name for p in (ROOT / "tests").rglob("test_*.py")]
+    assert sorted({n for n in names if names.count(n) > 1}) == []
