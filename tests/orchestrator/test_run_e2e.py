@@ -45,7 +45,7 @@ def run1(ray_session, small_scenario, tmp_path_factory):
 
 def test_every_table_with_documented_columns(run2):
     for name, spec in TABLES.items():
-        if name in LATER_TABLES:  # written by later commands (tests/orchestrator/test_robustness)
+        if name in LATER_TABLES:  # written by later commands (tests/orchestrator/test_robustness_command.py)
             continue
         df = results.load(run2, name)
         assert list(df.columns) == spec.schema.names, name
@@ -180,8 +180,11 @@ def test_the_final_plan_is_never_below_the_survey_by_the_reference_rule(run2):
 
 def test_planner_survey_writes_the_tables_of_a_ga_run(survey_run, run2):
     tables = sorted(p.name for p in (survey_run / "tables").iterdir())
-    assert tables == sorted(p.name for p in (run2 / "tables").iterdir()) == sorted(TABLES)
+    run_tables = sorted(set(TABLES) - set(LATER_TABLES))  # robustness: a later command's
+    assert tables == sorted(p.name for p in (run2 / "tables").iterdir()) == run_tables
     for name, spec in TABLES.items():
+        if name in LATER_TABLES:
+            continue
         assert list(results.load(survey_run, name).columns) == spec.schema.names, name
     summary = results.load(survey_run, "summary")
     assert set(summary.stage) == {"survey"}
