@@ -45,7 +45,7 @@ def run1(ray_session, small_scenario, tmp_path_factory):
 
 def test_every_table_with_documented_columns(run2):
     for name, spec in TABLES.items():
-        if name in LATER_TABLES:  # written by later commands (tests/orchestrator/test_robustness_command.py)
+        if name in LATER_TABLES:  # written by later commands (test_robustness_command.py)
             continue
         df = results.load(run2, name)
         assert list(df.columns) == spec.schema.names, name
