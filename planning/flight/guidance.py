@@ -18,9 +18,11 @@ following, or an absolute altitude (the final point's), or both. The terrain flo
 :data:`CLIMB_SHARE` of the altitude loop's climb rate: a hill ahead is met at the AGL
 because the climb starts early enough (``_terrain_floor``). A segment's airspeed is its own,
 or, where it is NaN, *time to go*: the length left to the end of the route over the time left to
-``arrive_s`` (clipped to the commandable range), so the route ends on time. After the last
-waypoint the aircraft circles it (radius :data:`LOITER_TURNS` of its tightest turn) until
-the flight ends.
+``arrive_s`` (clipped to the commandable range), so the route ends on time; in a mean wind
+that length over time is a ground speed, and the airspeed command is the one that makes it
+good along the commanded course (``|g c - w|``, the wind triangle solved for the air speed).
+After the last waypoint the aircraft circles it (radius :data:`LOITER_TURNS` of its tightest
+turn) until the flight ends.
 
 Used by the survey-grid planner (:mod:`planning.paths.survey`) and by the exported mission's
 check, which re-flies a ground station's waypoint list.
@@ -53,7 +55,7 @@ from planning.flight.simulator import (
     flight_wind,
     initial_state,
 )
-from planning.flight.wind import W_ON, Wind
+from planning.flight.wind import W_E, W_N, W_ON, Wind
 from planning.world.terrain import bilinear_height
 
 __all__ = ["CLIMB_SHARE", "LEAD_S", "LOITER_TURNS", "LOOKAHEAD_S", "TERRAIN_AHEAD_S", "Route",
@@ -272,6 +274,9 @@ def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise
             if math.isnan(v):  # time to go: the rest of the route in the time left
                 left = arrive_s - (t0 + k)
                 v = v_hi if left <= 1.0 else (total - s_proj) / left
+                if windy and left > 1.0:  # that is a ground speed: the airspeed making it good
+                    v = math.hypot(v * math.sin(cmd) - wind0[W_E] * FT_PER_M,
+                                   v * math.cos(cmd) - wind0[W_N] * FT_PER_M)
             v = min(max(v, v_lo), v_hi)
             alt = seg_alt[j]
             agl = seg_agl[j]

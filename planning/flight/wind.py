@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-__all__ = ["GUST_LEVELS", "N_NOISE", "N_WIND", "Wind"]
+__all__ = ["GUST_LEVELS", "N_NOISE", "N_WIND", "Wind", "ground_speed"]
 
 M_PER_FT = 0.3048
 FT_PER_M = 1.0 / M_PER_FT
@@ -117,6 +117,51 @@ def _heading_for_course(chi_c, va, wind):
     return chi - math.asin(s)
 
 
+def ground_speed(airspeed_fps, east_fps: float, north_fps: float, dir_east, dir_north):
+    """Ground speed along a course at an airspeed in a mean wind (the wind triangle).
+
+    Along the unit course ``c = (dir_east, dir_north) / |.|`` with air speed ``V`` and wind
+    ``w``: ``w·c + sqrt(V² − |w × c|²)`` — the aircraft crabs into the cross wind and makes
+    good the rest. 0 where the cross wind is as fast as the aircraft or the head wind faster;
+    ``V`` itself for a zero direction, and exactly ``V`` in still air.
+
+    Parameters
+    ----------
+    airspeed_fps : float or array_like
+        ``V``.
+    east_fps, north_fps : float
+        Mean wind (the direction the air moves toward).
+    dir_east, dir_north : float or array_like
+        Course direction (any length; broadcast with ``airspeed_fps``).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        A float for scalar input.
+
+    Examples
+    --------
+    >>> ground_speed(70.0, 20.0, 0.0, 1.0, 0.0), ground_speed(70.0, 20.0, 0.0, -1.0, 0.0)
+    (90.0, 50.0)
+    >>> round(float(ground_speed(70.0, 20.0, 0.0, 0.0, 1.0)), 3)
+    67.082
+    """
+    v = np.asarray(airspeed_fps, dtype=np.float64)
+    de = np.asarray(dir_east, dtype=np.float64)
+    dn = np.asarray(dir_north, dtype=np.float64)
+    if east_fps == 0.0 and north_fps == 0.0:
+        out = np.broadcast_to(v, np.broadcast_shapes(v.shape, de.shape, dn.shape)).copy()
+    else:
+        norm = np.hypot(de, dn)
+        safe = np.where(norm > 0.0, norm, 1.0)
+        along = (east_fps * de + north_fps * dn) / safe
+        across = (east_fps * dn - north_fps * de) / safe
+        rest = np.sqrt(np.maximum(v * v - across * across, 0.0))
+        out = np.where(norm > 0.0,
+                       np.where(np.abs(across) >= v, 0.0, np.maximum(0.0, along + rest)), v)
+    return float(out) if out.ndim == 0 else out
+
+
 @dataclass(frozen=True)
 class Wind:
     """The wind a flight meets: a constant mean wind and a gust level.
@@ -164,6 +209,10 @@ class Wind:
     def speed_fps(self) -> float:
         """Mean wind speed."""
         return math.hypot(self.east_fps, self.north_fps)
+
+    def ground_speed_fps(self, airspeed_fps, dir_east, dir_north):
+        """Ground speed along a course in the mean wind (:func:`ground_speed`)."""
+        return ground_speed(airspeed_fps, self.east_fps, self.north_fps, dir_east, dir_north)
 
     def mean(self) -> Wind:
         """The same mean wind without gusts (what the planner plans for)."""

@@ -14,6 +14,11 @@ which takes at least ``tour / V_max`` seconds in which it images nothing new; so
 convex hull, in the assigned order, to the final point, FRs ignored: it is no longer than the
 FR-free tour of SPEC §11, so the bound stays an upper bound (``docs/decisions.md``). The team
 bound is the smaller of the sum of the UAVs' time bounds and the cap of every DR cell.
+
+In a mean wind ``w`` (SPEC §13) the aircraft moves over the ground at up to ``V_max + |w|``
+(flying downwind), so ``V_max`` above is that top ground speed: the footprint sweeps ground
+at the ground speed and the tour is flown at no more than it, so the bound stays an upper
+bound; in still air it is ``V_max`` itself.
 """
 
 from __future__ import annotations
@@ -87,11 +92,16 @@ def touring_length(start, polygons: Sequence[np.ndarray], final) -> float:
 
 def time_bound(arrays: ScenarioArrays, task, dr_polygons: Sequence[np.ndarray],
                v_max_fps: float) -> float:
-    """``T_over · ci_per_ft · V_max``: the most a UAV can image in the time it has."""
+    """``T_over · ci_per_ft · V_max``: the most a UAV can image in the time it has.
+
+    ``V_max`` is the top ground speed: ``v_max_fps`` (the top airspeed) plus the mean wind's
+    speed.
+    """
+    v_top = v_max_fps + math.hypot(arrays.wind_east_fps, arrays.wind_north_fps)
     order = list(task.dr_order)
     tour = touring_length(task.start, [dr_polygons[k] for k in order], task.final)
-    t_over = max(0.0, task.mission_time_s - tour / v_max_fps)
-    return float(t_over * arrays.ci_per_ft * v_max_fps)
+    t_over = max(0.0, task.mission_time_s - tour / v_top)
+    return float(t_over * arrays.ci_per_ft * v_top)
 
 
 def info_bound(arrays: ScenarioArrays, task, dr_polygons: Sequence[np.ndarray],
@@ -106,7 +116,7 @@ def info_bound(arrays: ScenarioArrays, task, dr_polygons: Sequence[np.ndarray],
     dr_polygons : sequence of numpy.ndarray
         Every DR's polygon, scenario order.
     v_max_fps : float
-        Top of the commandable airspeed range.
+        Top of the commandable airspeed range (the scenario's mean wind is added to it).
     """
     # every DR cell, not only the assigned ones: a UAV's information counts each DR it images
     # (the final stage lets it image a team-mate's DR where that pays), so only all cells cap it

@@ -40,6 +40,7 @@ from planning.flight.guidance import (
     _climb_fps,
     fly_route,
 )
+from planning.flight.wind import Wind, ground_speed
 from planning.objective.task import UavTask
 from planning.paths.final.chromosome import FinalLayout, decode, repair
 from planning.paths.final.detours import DetourGraph, build_detour_graph
@@ -195,6 +196,25 @@ class RouteContext:
         """``tan`` of the outer ring's half angle."""
         return float(self.arrays.tan_half[-1])
 
+    @property
+    def wind(self) -> Wind:
+        """The scenario's mean wind: routes are flown, timed and fitted in it."""
+        return Wind(self.arrays.wind_east_fps, self.arrays.wind_north_fps)
+
+    @property
+    def wind_fps(self) -> tuple[float, float]:
+        """The mean wind ``(east, north)`` [ft/s]."""
+        return (self.arrays.wind_east_fps, self.arrays.wind_north_fps)
+
+    @property
+    def still(self) -> bool:
+        """True in still air (every figure is today's, bit for bit)."""
+        return self.arrays.wind_east_fps == 0.0 and self.arrays.wind_north_fps == 0.0
+
+    def lane_s(self, lane: Lane, d: np.ndarray, speed: float) -> float:
+        """Seconds of one lane and the U-turn after it, over the ground (:func:`_lane_s`)."""
+        return _lane_s(self, lane.length_ft, len(lane.pieces), d, speed)
+
     def radius(self, speed: float) -> float:
         """Tightest turn radius at an airspeed (measured on the 6-DOF)."""
         return self.turn.turn_radius_ft(speed)
@@ -231,6 +251,7 @@ class _Grid:
     """One DR's lanes at one spacing, and which of them are flown."""
 
     k: int  # DR index (scenario order)
+    d: np.ndarray  # unit lane direction (east, north)
     lanes: list[Lane]  # first pass, across-track order
     extra: list[Lane]  # denser pass (between the first pass's lanes)
     keep: list[bool]
@@ -264,11 +285,14 @@ def _grid(ctx: RouteContext, k: int, spec: RouteSpec) -> _Grid:
     lead = spec.lead * radius
     best = None
     d0 = sweep_direction(poly)
-    for d in (d0, np.array([-d0[1], d0[0]])):
+    for d in _directions(ctx, d0):
         first = lane_lines(poly, d, spacing, keep_out=area.keep_out, turn_reach_ft=reach,
                            lead_ft=lead)
         covered = sum(ln.length_ft for ln in first) * spacing
-        time = sum(ln.length_ft + math.pi * radius * len(ln.pieces) for ln in first)
+        if ctx.still:  # lane and turn lengths at one speed
+            time = sum(ln.length_ft + math.pi * radius * len(ln.pieces) for ln in first)
+        else:  # seconds over the ground, as feet at the airspeed
+            time = spec.speed * sum(ctx.lane_s(ln, d, spec.speed) for ln in first)
         key = (covered, covered / max(time, 1.0))
         if best is None or _better_cover(key, best[0]):
             best = (key, d, first)
@@ -281,7 +305,48 @@ def _grid(ctx: RouteContext, k: int, spec: RouteSpec) -> _Grid:
     if ctx.start.covered is not None:
         first = _trim_to_new(ctx, first, d, spacing, spec.agl)
         extra = _trim_to_new(ctx, extra, d, spacing, spec.agl)
-    return _Grid(k, first, extra, [True] * len(first), [False] * len(extra))
+    return _Grid(k, d, first, extra, [True] * len(first), [False] * len(extra))
+
+
+def _directions(ctx: RouteContext, d0: np.ndarray) -> list[np.ndarray]:
+    """Candidate lane directions: along the DR's longest extent and across it.
+
+    In a mean wind also along the wind and across it, where those differ from the first two
+    by 5° or more.
+    """
+    out = [d0, np.array([-d0[1], d0[0]])]
+    if not ctx.still:
+        w = np.asarray(ctx.wind_fps, dtype=np.float64)
+        dw = w / np.hypot(*w)
+        for d in (dw, np.array([-dw[1], dw[0]])):
+            if all(abs(float(d @ c)) < math.cos(math.radians(5.0)) for c in out):
+                out.append(d)
+    return out
+
+
+def _lane_s(ctx: RouteContext, length_ft: float, pieces: int, d: np.ndarray,
+            speed: float) -> float:
+    """Seconds of a lane flown either way along ``d`` and of its U-turns, in the mean wind.
+
+    Lanes alternate direction, so a lane takes its length over the mean of the two ground
+    speeds' inverses (the wind triangle, :func:`planning.flight.wind.ground_speed`). A U-turn
+    takes ``π r / V`` through the air, during which the air carries the aircraft ``w_along π
+    r / V`` along the lanes: beyond the downwind end (flown back against the wind) or back
+    over the upwind one (a shorter way on); half of each, per turn. In still air: ``(length +
+    π r · pieces) / V``.
+    """
+    r = ctx.radius(speed)
+    turn = math.pi * r / speed
+    if ctx.still:
+        return (length_ft + math.pi * r * pieces) / speed
+    e, n = ctx.wind_fps
+    up, down = (ground_speed(speed, e, n, *d), ground_speed(speed, e, n, *(-d)))
+    slow, fast = min(up, down), max(up, down)
+    if slow <= 0.0:
+        return math.inf
+    drift = abs(e * d[0] + n * d[1]) * turn
+    lane = 0.5 * length_ft * (1.0 / up + 1.0 / down)
+    return lane + pieces * (turn + 0.5 * drift * (1.0 / slow - 1.0 / fast))
 
 
 def _better_cover(a, b) -> bool:
@@ -467,7 +532,7 @@ def _fly(ctx: RouteContext, route: Route, duration: int, floor=None,
                      heights_ft=arr.heights_ft, cell_ft=arr.cell_ft, airspeed_range_fps=(lo, hi),
                      loiter_radius_ft=LOITER_RADIUS_TURNS * ctx.radius(hi), alt_floor_ft=floor,
                      stop_at_end=stop_at_end, state=start.state, t0_s=start.t0,
-                     heading_cmd0_rad=cmd0)
+                     heading_cmd0_rad=cmd0, wind=ctx.wind)
 
 
 def _assemble(ctx: RouteContext, flight: RouteFlight) -> np.ndarray:
@@ -525,7 +590,7 @@ def _route_time(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec,
             ctx.task.start_heading_rad)
         run = steer(ctx.turn, KinState(float(st.position[0]), float(st.position[1]), course,
                                        0.0, spec.speed), points, spec.speed, span,
-                    lookahead_s=LOOKAHEAD_S, lead_s=LEAD_S)
+                    lookahead_s=LOOKAHEAD_S, lead_s=LEAD_S, wind_fps=ctx.wind_fps)
         reach = np.searchsorted(run.progress, run.vertex_s - 1e-6)
         end = t0 + (run.seconds if run.arrived else math.inf)
         leg = t0 + float(reach[i_final]) if reach[i_final] < len(run.progress) else math.inf
@@ -543,15 +608,18 @@ def _climb_s(ctx: RouteContext, spec: RouteSpec) -> float:
     return max(0.0, ctx.task.final[2] - low) / _climb_fps(ctx.flight_model)
 
 
-def _drop_fairly(grids: list[_Grid], seconds: float, speed: float, radius: float) -> bool:
-    """Drop whole lanes worth ``seconds`` of flight, fairly across DRs; False if none left."""
+def _drop_fairly(ctx: RouteContext, grids: list[_Grid], seconds: float, speed: float) -> bool:
+    """Drop whole lanes worth ``seconds`` of flight, fairly across DRs; False if none left.
+
+    A lane is worth its seconds over the ground, its U-turn included (:func:`_lane_s`).
+    """
     saved = 0.0
     while saved < seconds:
         extra = [(g, i) for g in grids for i, k in enumerate(g.keep_extra) if k]
         if extra:  # a denser pass goes before any lane of the first
             g, i = max(extra, key=lambda gi: (sum(gi[0].keep_extra), -gi[0].k))
             g.keep_extra[i] = False
-            saved += (g.extra[i].length_ft + math.pi * radius) / speed
+            saved += _lane_s(ctx, g.extra[i].length_ft, 1, g.d, speed)
             continue
         open_ = [g for g in grids if sum(g.keep) > 1]
         if not open_:
@@ -561,11 +629,11 @@ def _drop_fairly(grids: list[_Grid], seconds: float, speed: float, radius: float
         # outermost lane, from the side with more lanes left
         i = kept[-1] if len(kept) % 2 == 0 else kept[0]
         g.keep[i] = False
-        saved += (g.lanes[i].length_ft + math.pi * radius) / speed
+        saved += _lane_s(ctx, g.lanes[i].length_ft, 1, g.d, speed)
     return True
 
 
-def _add_passes(grids: list[_Grid], seconds: float, speed: float, radius: float) -> float:
+def _add_passes(ctx: RouteContext, grids: list[_Grid], seconds: float, speed: float) -> float:
     """Add denser-pass lanes worth at most ``seconds``, fairly; the seconds used."""
     used = 0.0
     while True:
@@ -574,7 +642,7 @@ def _add_passes(grids: list[_Grid], seconds: float, speed: float, radius: float)
             return used
         g = min(todo, key=lambda g: (sum(g.keep_extra) / max(1, len(g.extra)), g.k))
         i = g.keep_extra.index(False)
-        cost = (g.extra[i].length_ft + math.pi * radius) / speed
+        cost = _lane_s(ctx, g.extra[i].length_ft, 1, g.d, speed)
         if used + cost > seconds:
             return used
         g.keep_extra[i] = True
@@ -598,10 +666,10 @@ def fit_grids(ctx: RouteContext, drs, spec: RouteSpec, *, densify: bool,
         end, leg = _route_time(ctx, grids, spec, kinematic)
         need = max(end, leg + _climb_s(ctx, spec))
         if need > budget:
-            if not _drop_fairly(grids, need - budget, spec.speed, radius):
+            if not _drop_fairly(ctx, grids, need - budget, spec.speed):
                 break
         elif densify and budget - need > 60.0 and _add_passes(
-                grids, budget - need - 20.0, spec.speed, radius) > 0:
+                ctx, grids, budget - need - 20.0, spec.speed) > 0:
             continue
         else:
             break

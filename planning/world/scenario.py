@@ -385,16 +385,11 @@ class WindSpec:
         """Ground speed along the direction ``(east, north)`` at ``airspeed_fps`` (wind triangle).
 
         ``airspeed_fps`` itself in still air or for a zero direction; 0 if the cross wind is
-        as fast as the aircraft.
+        as fast as the aircraft (:func:`planning.flight.wind.ground_speed`).
         """
-        norm = math.hypot(east, north)
-        if norm == 0.0 or (self.east_fps == 0.0 and self.north_fps == 0.0):
-            return airspeed_fps
-        along = (self.east_fps * east + self.north_fps * north) / norm
-        across = (self.east_fps * north - self.north_fps * east) / norm
-        if abs(across) >= airspeed_fps:
-            return 0.0
-        return max(0.0, along + math.sqrt(airspeed_fps**2 - across**2))
+        from planning.flight.wind import ground_speed
+
+        return ground_speed(airspeed_fps, self.east_fps, self.north_fps, east, north)
 
 
 @dataclass(frozen=True, eq=False)

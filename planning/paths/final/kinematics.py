@@ -14,6 +14,12 @@ the heading loop to step and ramp responses of the simulator at three airspeeds)
 aircraft file gives another model without code changes. On the Aerosonde the fit tracks the
 simulator's heading within about 2° rms over 40 s responses.
 
+In a mean wind the model flies as the 6-DOF's course loop does (:mod:`planning.flight.wind`):
+the commands are courses, each turned into the heading that makes it good in the wind (the
+wind-triangle crab), the heading loop above turns through the air, and the track is the air
+track plus the wind × t; the state's course is the course over the ground. In still air it
+is the plain model, bit for bit.
+
 :func:`steer` closes a pursuit guidance law around that model: every second the heading
 command points from the predicted position at a carrot :data:`LOOKAHEAD_S` seconds of flight
 ahead along a polyline; the result is the per-second heading commands and the predicted track.
@@ -164,8 +170,12 @@ def _turn_params(speeds, gain, rate_max, tau, v):
 
 @numba.njit(cache=True, nogil=True)
 def _integrate(east, north, course, rate, speed, heading_cmd, speed_cmd, gain, rate_max, lag,
-               speed_gain, accel):
-    """One second of the model under constant commands and parameters; the new state."""
+               speed_gain, accel, wind_e=0.0, wind_n=0.0):
+    """One second of the model under constant commands and parameters; the new state.
+
+    ``course`` is the heading through the air; the position moves with the air mass (the
+    wind ``(wind_e, wind_n)`` ft/s added to the air velocity; still air by default).
+    """
     for _ in range(_STEPS):
         want = _min(rate_max, _max(-rate_max, gain * _wrap(heading_cmd - course)))
         rate += (want - rate) * lag
@@ -173,21 +183,57 @@ def _integrate(east, north, course, rate, speed, heading_cmd, speed_cmd, gain, r
         course += rate * _DT
         east += speed * math.sin(course) * _DT
         north += speed * math.cos(course) * _DT
+        east += wind_e * _DT
+        north += wind_n * _DT
     return east, north, course, rate, speed
 
 
 @numba.njit(cache=True, nogil=True)
+def _heading_of(course, speed, wind_e, wind_n):
+    """Heading that makes good ``course`` at ``speed`` in the wind (the 6-DOF's course loop).
+
+    ``course - asin(w_perp / V)``, ``w_perp`` the wind across the course to the right,
+    clamped as :func:`planning.flight.wind._heading_for_course` does; ``course`` itself in
+    still air.
+    """
+    if wind_e == 0.0 and wind_n == 0.0:
+        return course
+    s = (-wind_n * math.sin(course) + wind_e * math.cos(course)) / _max(speed, 1.0)
+    return course - math.asin(_min(1.0, _max(-1.0, s)))
+
+
+@numba.njit(cache=True, nogil=True)
+def _course_of(heading, speed, wind_e, wind_n):
+    """Course over the ground at ``heading`` and ``speed`` in the wind (near ``heading``)."""
+    if wind_e == 0.0 and wind_n == 0.0:
+        return heading
+    chi = math.atan2(speed * math.sin(heading) + wind_e, speed * math.cos(heading) + wind_n)
+    return heading + _wrap(chi - heading)
+
+
+@numba.njit(cache=True, nogil=True)
 def _advance(east, north, course, rate, speed, heading_cmd, speed_cmd, speeds, gain, rate_max,
-             tau, speed_gain, accel):
-    """One second with the turn model at the current airspeed (held over the second)."""
+             tau, speed_gain, accel, wind_e, wind_n):
+    """One second with the turn model at the current airspeed (held over the second).
+
+    ``course`` and ``heading_cmd`` are courses over the ground, as the 6-DOF's course loop
+    takes them: the command becomes the heading that makes it good in the mean wind (at the
+    current airspeed, once per second), the heading loop turns through the air, the track is
+    the air track plus the wind; the course returned is the new ground course. In still air
+    heading and course are one and this is the plain model, bit for bit.
+    """
     g, r, t = _turn_params(speeds, gain, rate_max, tau, speed)
-    return _integrate(east, north, course, rate, speed, heading_cmd, speed_cmd, g, r,
-                      _min(1.0, _DT / t), speed_gain, accel)
+    psi = _heading_of(course, speed, wind_e, wind_n)
+    psi_c = _heading_of(heading_cmd, speed, wind_e, wind_n)
+    east, north, psi, rate, speed = _integrate(east, north, psi, rate, speed, psi_c, speed_cmd,
+                                               g, r, _min(1.0, _DT / t), speed_gain, accel,
+                                               wind_e, wind_n)
+    return east, north, _course_of(psi, speed, wind_e, wind_n), rate, speed
 
 
 @numba.njit(cache=True, nogil=True)
 def _fly(east, north, course, rate, speed, headings, speed_cmds, speeds, gain, rate_max, tau,
-         speed_gain, accel):
+         speed_gain, accel, wind_e, wind_n):
     """Kernel of :func:`fly`: ``(positions (m + 1, 2), east, north, course, rate, speed)``."""
     m = headings.shape[0]
     out = np.empty((m + 1, 2))
@@ -196,7 +242,7 @@ def _fly(east, north, course, rate, speed, headings, speed_cmds, speeds, gain, r
     for k in range(m):
         east, north, course, rate, speed = _advance(
             east, north, course, rate, speed, headings[k], speed_cmds[k], speeds, gain,
-            rate_max, tau, speed_gain, accel)
+            rate_max, tau, speed_gain, accel, wind_e, wind_n)
         out[k + 1, 0] = east
         out[k + 1, 1] = north
     return out, east, north, course, rate, speed
@@ -204,7 +250,7 @@ def _fly(east, north, course, rate, speed, headings, speed_cmds, speeds, gain, r
 
 @numba.njit(cache=True, nogil=True)
 def _steer(poly, east, north, course, rate, speed, speed_cmds, max_s, has_capture, capture_ft,
-           lookahead_s, lead_s, speeds, gain, rate_max, tau, speed_gain, accel):
+           lookahead_s, lead_s, speeds, gain, rate_max, tau, speed_gain, accel, wind_e, wind_n):
     """Kernel of :func:`steer`.
 
     Returns
@@ -272,7 +318,7 @@ def _steer(poly, east, north, course, rate, speed, speed_cmds, max_s, has_captur
             break
         east, north, course, rate, speed = _advance(
             east, north, course, rate, speed, cmd, speed_cmds[min(k, n_speeds - 1)], speeds,
-            gain, rate_max, tau, speed_gain, accel)
+            gain, rate_max, tau, speed_gain, accel, wind_e, wind_n)
         pts[n_heads, 0] = east
         pts[n_heads, 1] = north
     return (heads, pts, progress, cum, n_heads, n_prog, arrived, status,
@@ -305,7 +351,8 @@ def _f64(a) -> np.ndarray:
     return out if out.flags.writeable else out.copy()
 
 
-def fly(model: TurnModel, state: KinState, headings, speeds) -> tuple[np.ndarray, KinState]:
+def fly(model: TurnModel, state: KinState, headings, speeds, *,
+        wind_fps: tuple[float, float] = (0.0, 0.0)) -> tuple[np.ndarray, KinState]:
     """Predict the track of per-second ``headings`` and ``speeds`` from ``state``.
 
     Parameters
@@ -317,6 +364,9 @@ def fly(model: TurnModel, state: KinState, headings, speeds) -> tuple[np.ndarray
         ``(m,)`` heading command per second [rad].
     speeds : array_like
         ``(m,)`` airspeed command per second [ft/s].
+    wind_fps : tuple of float
+        Mean wind ``(east, north)``: the commands are courses made good in it, the track
+        drifts with it (:func:`_advance`). Still air by default.
 
     Returns
     -------
@@ -340,8 +390,16 @@ def fly(model: TurnModel, state: KinState, headings, speeds) -> tuple[np.ndarray
         raise ValueError(f"fly: {len(h)} headings but {len(v)} speeds")
     out, east, north, course, rate, speed = _fly(
         float(state.east), float(state.north), float(state.course), float(state.rate),
-        float(state.speed), h, v, *model._kernel_args())
+        float(state.speed), h, v, *model._kernel_args(), *_wind_args(wind_fps))
     return out, KinState(east, north, course, rate, speed)
+
+
+def _wind_args(wind_fps) -> tuple[float, float]:
+    """``(east, north)`` wind as the kernels take it (plain floats, finite)."""
+    e, n = (float(x) for x in wind_fps)
+    if not (math.isfinite(e) and math.isfinite(n)):
+        raise ValueError(f"wind_fps: must be finite, got {wind_fps!r}")
+    return e, n
 
 
 @dataclass(frozen=True)
@@ -389,7 +447,7 @@ class Steering:
 
 def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
           capture_ft: float | None = None, *, lookahead_s: float = LOOKAHEAD_S,
-          lead_s: float = 0.0) -> Steering:
+          lead_s: float = 0.0, wind_fps: tuple[float, float] = (0.0, 0.0)) -> Steering:
     """Pursue ``polyline`` from ``state`` for at most ``max_s`` seconds.
 
     Every second the track is projected on the polyline, forward only: from the segment of
@@ -423,6 +481,9 @@ def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
         Project and aim from the position this many seconds of flight ahead on the course
         (0: from the predicted position itself); with the 6-DOF route follower's values it
         predicts that follower (:mod:`planning.flight.guidance`).
+    wind_fps : tuple of float
+        Mean wind ``(east, north)``: the heading commands are courses made good in it and
+        the track drifts with it, as the 6-DOF's course loop flies them (:func:`fly`).
 
     Returns
     -------
@@ -445,7 +506,7 @@ def steer(model: TurnModel, state: KinState, polyline, speeds, max_s: int,
         poly, float(state.east), float(state.north), float(state.course), float(state.rate),
         float(state.speed), speed_cmds, int(max_s), has_capture,
         float(capture_ft) if has_capture else 0.0, float(lookahead_s), float(lead_s),
-        *model._kernel_args())
+        *model._kernel_args(), *_wind_args(wind_fps))
     if status:
         raise IndexError("steer: no airspeed command (empty speeds)")
     miss = math.hypot(float(poly[-1, 0]) - east, float(poly[-1, 1]) - north)

@@ -157,6 +157,11 @@ class FinalProblem:
         return KinState(float(summary.east[t]), float(summary.north[t]),
                         float(summary.course[t]), rate, float(summary.airspeed[t]))
 
+    @property
+    def wind_fps(self) -> tuple[float, float]:
+        """The scenario's mean wind ``(east, north)`` (the kinematic predictions drift in it)."""
+        return (self.arrays.wind_east_fps, self.arrays.wind_north_fps)
+
     def turn_radius_ft(self, speed_fps: float | None = None) -> float:
         """Tightest turn radius (the paper's r_min) at an airspeed (default cruise)."""
         return self.turn.turn_radius_ft(self.cruise_fps if speed_fps is None else speed_fps)

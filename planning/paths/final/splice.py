@@ -198,17 +198,18 @@ def _plan(summary, problem, t0, via, rejoin, arrive_s, speed_fps):
     budget = 3 * (n - t0)  # planning may run past the end; only [t0, n) is written
     if speed_fps is not None:
         speed = float(speed_fps)
-        st = steer(problem.turn, start, poly, speed, budget)
+        st = steer(problem.turn, start, poly, speed, budget, wind_fps=problem.wind_fps)
     else:
         speed = float(min(max(start.speed, lo), hi))
-        st = steer(problem.turn, start, poly, speed, budget)
+        st = steer(problem.turn, start, poly, speed, budget, wind_fps=problem.wind_fps)
         if arrive is not None and st.arrived and st.seconds > 0:
             for _ in range(2):  # time matching: scale the speed to the predicted length
                 want = max(1, arrive - t0)
                 new = float(min(max(speed * st.seconds / want, lo), hi))
                 if abs(new - speed) < 0.5:
                     break
-                trial = steer(problem.turn, start, poly, new, budget)
+                trial = steer(problem.turn, start, poly, new, budget,
+                              wind_fps=problem.wind_fps)
                 if not trial.arrived:  # too fast to follow the turns: keep the slower one
                     break
                 speed, st = new, trial

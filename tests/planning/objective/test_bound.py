@@ -1,10 +1,14 @@
 """The information bound (SPEC §11): its tour, its time side and its cap."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from planning.objective import Tolerances, UavTask
+from planning.objective import Tolerances, UavTask, Weights
 from planning.objective.bound import info_bound, team_info_bound, time_bound, touring_length
+from planning.objective.evaluator import Evaluator
+from planning.objective.task import Commands
 from planning.world.arrays import ScenarioArrays
 
 SQUARE_A = np.array([[0.0, 0.0], [200.0, 0.0], [200.0, 200.0], [0.0, 200.0]])
@@ -55,3 +59,34 @@ def test_cap_counts_every_dr_cell_not_only_the_assigned_ones(arrays):
     total = sum(time_bound(arrays, x, [SQUARE_A, SQUARE_B], 100.0) for x in both)
     assert team_info_bound(arrays, both, [SQUARE_A, SQUARE_B], 100.0) == pytest.approx(
         min(total, cap))
+
+
+def test_in_a_mean_wind_the_time_side_counts_the_top_ground_speed(arrays):
+    t = task((0,), 100.0)
+    windy = replace(arrays, wind_east_fps=16.0, wind_north_fps=12.0)  # |w| = 20 ft/s
+    tour = touring_length(t.start, [SQUARE_A], t.final)
+    expected = (100.0 - tour / 120.0) * arrays.ci_per_ft * 120.0
+    assert time_bound(windy, t, [SQUARE_A, SQUARE_B], 100.0) == pytest.approx(expected)
+    # still air: V_max itself, bit for bit
+    assert time_bound(replace(arrays, wind_east_fps=0.0), t, [SQUARE_A, SQUARE_B], 100.0) == (
+        time_bound(arrays, t, [SQUARE_A, SQUARE_B], 100.0))
+
+
+def test_a_downwind_flight_images_faster_than_the_still_air_rate_but_within_the_wind_bound():
+    # a DR strip 10,000 x 2,000 ft; the UAV flies east along it at the top airspeed, 95 ft/s,
+    # with 20 ft/s of wind from the west: 115 ft/s over the ground
+    labels = np.full((120, 600), -1, dtype=np.int32)
+    labels[10:110, 0:600] = 0
+    still = ScenarioArrays.from_grids(heights_ft=np.zeros((120, 600)), cell_ft=20.0,
+                                      dr_labels=labels)
+    windy = replace(still, wind_east_fps=20.0)
+    n = 60
+    uav = UavTask("U", (200.0, 1200.0, 800.0), np.pi / 2, 95.0, (9000.0, 1200.0, 800.0), n, (0,),
+                  tolerances=Tolerances(200.0, 100.0))
+    cmd = Commands(np.full(n, np.pi / 2), np.full(n // 5, 95.0), np.full(n // 5, 800.0))
+    w = Weights(final_point=still.mean_dr_area_ft2, final_unit=still.final_unit)
+    info = Evaluator(windy).evaluate(uav, cmd, w).components.info
+    rate_still, rate_wind = still.ci_per_ft * 95.0, still.ci_per_ft * 115.0
+    assert info > 1.1 * rate_still * n  # the still-air rate would not bound it
+    assert info <= rate_wind * n
+    assert info == pytest.approx(rate_wind * n, rel=0.05)

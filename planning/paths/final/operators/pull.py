@@ -178,7 +178,8 @@ def ptdr2(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
 
 def _nearest(problem: FinalProblem, start, headings, speeds, centre) -> float:
     """Closest approach to ``centre`` of the predicted track of ``headings``."""
-    track, _ = fly(problem.turn, start, headings, speeds[:len(headings)])
+    track, _ = fly(problem.turn, start, headings, speeds[:len(headings)],
+                   wind_fps=problem.wind_fps)
     return float(np.hypot(*(track - centre).T).min())
 
 

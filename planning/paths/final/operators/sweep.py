@@ -155,7 +155,8 @@ def _fitting(problem: FinalProblem, summary: FlightSummary, t0: int, t1: int,
     cruise = problem.cruise_fps
     end = summary.position(t1)
     poly = np.vstack([summary.position(t0), via])
-    st = steer(problem.turn, problem.state_at(summary, t0), poly, cruise, 3 * (t1 - t0))
+    st = steer(problem.turn, problem.state_at(summary, t0), poly, cruise, 3 * (t1 - t0),
+               wind_fps=problem.wind_fps)
     cum = st.vertex_s
     budget = _TURN_ALLOWANCE * (t1 - t0)
     for t in range(len(st.progress) - 1, -1, -1):
