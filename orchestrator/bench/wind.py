@@ -1,4 +1,4 @@
-"""``uavplan bench wind {zero,psd,cost,reference}``: the measurements of wind (SPEC §13).
+"""``uavplan bench wind {zero,psd,cost,drift,robustness,reference}``: wind's figures (SPEC §13).
 
 Each prints one JSON object.
 
@@ -21,6 +21,20 @@ Each prints one JSON object.
     in still air, in a mean wind, and in that wind with gusts (the white noise drawn per
     evaluation, as ``uavplan robustness`` does), timed interleaved in this run;
     ``gust_over_still`` is the headline ratio (target <= 1.3).
+``drift``
+    A constant wind moves an uncommanded glide by wind × t: the same air-relative start and
+    fixed inputs (throttle cut, surfaces at trim) flown for 60 s in still air and in a mean
+    wind; ``max_error_ft`` is the largest distance between the windy track and the still
+    one moved by wind × t (target 1 ft).
+``robustness``
+    On paper-s1 with 20 ft/s from the west: the plan made for the wind
+    (``scenarios/paper-s1-wind.yaml``) and the plan made for still air
+    (``scenarios/paper-s1.yaml``) flown in that wind, each re-flown under ``--draws`` light
+    gust realisations (``uavplan robustness``); both plans made with ``--budget quick``
+    unless ``--wind-run``/``--still-run`` give finished runs. Per UAV and team: the share of
+    draws keeping every tolerance (and each on its own), the 5th-percentile information and
+    the worst FR clearance; ``team_share_gap`` is the wind plan's team share less the
+    still-air plan's (target: the wind plan >= 0.95, the still-air plan below).
 ``reference``
     The kernel against ``solve_ivp`` (DOP853, rtol 1e-9) on the same sampled-data loop over
     a 600 s manoeuvring flight in a mean wind with moderate gusts (the same noise): the
@@ -45,7 +59,7 @@ import numpy as np
 
 from orchestrator.bench.machine import load_average
 
-__all__ = ["compare_runs", "main"]
+__all__ = ["compare_runs", "glide_drift", "main"]
 
 _ROOT = Path(__file__).resolve().parents[2]
 #: Columns wind added to the tables, and what each must hold in still air.
@@ -264,6 +278,126 @@ def bench_cost(args) -> dict:
     }
 
 
+def glide_drift(model, wind, *, seconds: int = 60, steps_per_second: int = 20) -> dict:
+    """An uncommanded glide in still air and in ``wind`` from the same air-relative start.
+
+    Open loop (fixed inputs: throttle cut, surfaces at their trim; held-input Runge-Kutta
+    steps of the simulator's own kernels, run as Python twins). Returns the tracks' largest
+    distance from "the still-air track moved by wind × t" (``max_error_ft``) and the glide's
+    sink (it must really glide).
+    """
+    from planning.flight import simulator as sim
+    from planning.flight.autopilot import _held_rhs, _held_rhs_wind
+    from planning.flight.dynamics import N_HOLD, X_PD, X_PE, X_PN, _step_expansion, python_twin
+    from planning.flight.trim import trim_level
+    from planning.flight.wind import W_ON, Wind, _body_wind
+
+    ft = 0.3048
+    x0 = sim.initial_state(model, east_ft=0.0, north_ft=0.0, alt_ft=2500.0, heading_rad=0.4,
+                           airspeed_fps=75.0)
+    delta = trim_level(model.params, 75.0 * ft, 2500.0 * ft).delta.copy()
+    delta[0] = 0.0
+
+    def glide(x_start, w):
+        rk = python_twin(sim._rk_stages)
+        windy = bool(w[W_ON] != 0.0)
+        held = python_twin(_held_rhs_wind if windy else _held_rhs)
+        expand = python_twin(_step_expansion)
+        x = x_start.copy()
+        xt, kk, acc, dy = (np.empty(x.size) for _ in range(4))
+        zdot, hold, fm = np.zeros(5), np.empty(N_HOLD), np.empty(6)
+        track = [x[[X_PN, X_PE, X_PD]].copy()]
+        for _ in range(seconds * steps_per_second):
+            expand(x, model.p, hold)
+            if windy:
+                held(x, delta, zdot, hold, model.p, w, fm, kk)
+            else:
+                held(x, delta, zdot, hold, model.p, fm, kk)
+            rk(x, xt, kk, dy, acc, 1.0 / steps_per_second, 2, model.p, delta, zdot, hold, w,
+               windy, fm)
+            track.append(x[[X_PN, X_PE, X_PD]].copy())
+        return np.array(track)
+
+    still = glide(x0, Wind().state())
+    ws = wind.state()
+    xw = x0.copy()  # the same velocity through the air: over the ground, plus the wind
+    phi, th, psi = x0[6], x0[7], x0[8]
+    uw, vw, ww = python_twin(_body_wind)(ws, math.sin(phi), math.cos(phi), math.sin(th),
+                                         math.cos(th), math.sin(psi), math.cos(psi))
+    xw[3:6] += (uw, vw, ww)
+    windy = glide(xw, ws)
+    t = np.arange(len(still)) / steps_per_second
+    shift = (windy - still) / ft
+    err = np.hypot(shift[:, 0] - wind.north_fps * t, shift[:, 1] - wind.east_fps * t)
+    return {"seconds": seconds, "wind_fps": [wind.east_fps, wind.north_fps],
+            "moved_ft": float(np.hypot(*shift[-1, :2])),
+            "max_error_ft": float(err.max()), "max_down_error_ft": float(np.abs(shift[:, 2]).max()),
+            "sink_ft": float((still[-1, 2] - still[0, 2]) / ft)}
+
+
+def bench_drift(args) -> dict:
+    """``drift``: a constant wind moves an uncommanded glide by wind × t."""
+    from planning.flight.autopilot import closed_loop_model
+    from planning.flight.wind import Wind
+
+    t0 = time.perf_counter()
+    out = glide_drift(closed_loop_model("aerosonde"), Wind(args.wind[0], args.wind[1]),
+                      seconds=args.seconds)
+    return {"benchmark": "wind-drift", **out, "bound_ft": 1.0,
+            "meets": out["max_error_ft"] < 1.0, "wall_s": round(time.perf_counter() - t0, 1),
+            "load_average_1min": load_average()}
+
+
+def _robustness_study(src: Path, run: Path, draws: int, wind, cpus: int, cache: Path) -> dict:
+    """``uavplan robustness RUN --draws N --gusts light --wind E N``; its rows by UAV."""
+    import results
+
+    env = dict(os.environ, UAVPLAN_CACHE=str(cache))
+    cmd = [sys.executable, "-m", "orchestrator", "robustness", str(run), "--draws", str(draws),
+           "--gusts", "light", "--wind", str(wind[0]), str(wind[1]), "--cpus", str(cpus),
+           "--quiet"]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, cwd=src, env=env, check=True, stdout=subprocess.DEVNULL)
+    wall = time.perf_counter() - t0
+    df = results.load(run, "robustness")
+    df = df[(df["gusts"] == "light") & (df["draws"] == draws)
+            & (df["wind_east_fps"] == wind[0]) & (df["wind_north_fps"] == wind[1])]
+    keep = ("share_ok", "share_fr_free", "share_final_ok", "share_dr_visited", "share_agl_ok",
+            "info_p05", "fr_clearance_min_ft", "final_error_p95_ft")
+    rows = {r["uav_id"]: {k: float(r[k]) for k in keep if k in r}
+            for r in df.to_dict("records")}
+    return {"run": str(run), "study_s": round(wall, 1),
+            "plan_wind_fps": [float(df["plan_wind_east_fps"].iloc[0]),
+                              float(df["plan_wind_north_fps"].iloc[0])], "uavs": rows}
+
+
+def bench_robustness(args) -> dict:
+    """``robustness``: the plan made for the wind against a still-air plan, in gusts."""
+    work = Path(args.work or tempfile.mkdtemp(prefix="uavplan-wind-robustness-"))
+    work.mkdir(parents=True, exist_ok=True)
+    cache = Path(os.environ.get("UAVPLAN_CACHE", Path.home() / ".cache" / "uavplan"))
+    figures: dict = {"benchmark": "wind-robustness", "draws": args.draws, "gusts": "light",
+                     "wind_fps": list(args.wind), "budget": args.budget}
+    runs = {}
+    for name, scenario, given in (("wind_plan", args.wind_scenario, args.wind_run),
+                                  ("still_plan", args.still_scenario, args.still_run)):
+        if given:
+            runs[name] = Path(given)
+        else:
+            runs[name] = work / name
+            figures[f"{name}_s"] = round(_run_planner(_ROOT, scenario, args.budget, runs[name],
+                                                      args.cpus, cache, False), 1)
+    for name, run in runs.items():
+        figures[name] = _robustness_study(_ROOT, run, args.draws, args.wind, args.cpus, cache)
+    wind_ok = figures["wind_plan"]["uavs"]["team"]["share_ok"]
+    still_ok = figures["still_plan"]["uavs"]["team"]["share_ok"]
+    figures.update(team_share_wind_plan=wind_ok, team_share_still_plan=still_ok,
+                   team_share_gap=round(wind_ok - still_ok, 4), target=0.95,
+                   meets=bool(wind_ok >= 0.95 and still_ok < 0.95),
+                   load_average_1min=load_average())
+    return figures
+
+
 def bench_reference(args) -> dict:
     """``reference``: the kernel vs solve_ivp in wind and moderate gusts over 600 s."""
     from planning.flight import simulator as sim
@@ -316,6 +450,23 @@ def main(argv=None) -> int:
     p.add_argument("--repeats", type=int, default=30)
     p.add_argument("--no-pin", action="store_true")
     p.set_defaults(fn=bench_cost)
+    p = sub.add_parser("drift", help="a constant wind moves an uncommanded glide by w t")
+    p.add_argument("--seconds", type=int, default=60)
+    p.add_argument("--wind", type=float, nargs=2, default=(20.0, -8.0))
+    p.set_defaults(fn=bench_drift)
+    p = sub.add_parser("robustness",
+                       help="the plan made for the wind vs a still-air plan, in light gusts")
+    p.add_argument("--wind-scenario", default="scenarios/paper-s1-wind.yaml")
+    p.add_argument("--still-scenario", default="scenarios/paper-s1.yaml")
+    p.add_argument("--wind-run", help="a finished run of the wind scenario (skip making it)")
+    p.add_argument("--still-run", help="a finished run of the still-air scenario")
+    p.add_argument("--wind", type=float, nargs=2, default=(20.0, 0.0),
+                   help="mean wind both plans are re-flown in")
+    p.add_argument("--draws", type=int, default=200)
+    p.add_argument("--budget", default="quick")
+    p.add_argument("--cpus", type=int, default=2)
+    p.add_argument("--work", help="folder for the runs it makes")
+    p.set_defaults(fn=bench_robustness)
     p = sub.add_parser("reference", help="the kernel against solve_ivp in wind and gusts")
     p.add_argument("--seconds", type=int, default=600)
     p.add_argument("--wind", type=float, nargs=2, default=(18.0, -9.0))

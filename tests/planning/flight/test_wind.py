@@ -7,19 +7,17 @@ import pytest
 
 from planning.flight import dryden
 from planning.flight import simulator as sim
-from planning.flight.autopilot import _held_rhs, _held_rhs_wind, closed_loop_model
+from planning.flight.autopilot import closed_loop_model
 from planning.flight.dynamics import (
     N_HOLD,
-    X_PD,
     X_PE,
-    X_PN,
     X_PSI,
     _eom_held,
     _eom_held_wind,
     _step_expansion,
     python_twin,
 )
-from planning.flight.wind import N_NOISE, W_ON, Wind, _body_wind, _heading_for_course
+from planning.flight.wind import N_NOISE, W_ON, Wind, _heading_for_course
 
 FT = 0.3048
 
@@ -82,55 +80,16 @@ def test_heading_for_course_is_the_wind_triangle():
     assert crab(0.0, 10.0 * FT, w) == pytest.approx(-math.pi / 2)  # too slow: into the wind
 
 
-def _glide(x0, wind, p, delta, seconds=60, sps=20):
-    """Open loop: fixed inputs, held-input RK3 steps."""
-    rk = python_twin(sim._rk_stages)
-    windy = bool(wind[W_ON] != 0.0)
-    held = python_twin(_held_rhs_wind if windy else _held_rhs)
-    expand = python_twin(_step_expansion)
-    x = x0.copy()
-    nx = x.size
-    xt, kk, acc, dy = (np.empty(nx) for _ in range(4))
-    zdot, hold, fm = np.zeros(5), np.empty(N_HOLD), np.empty(6)
-    track = [x[[X_PN, X_PE, X_PD]].copy()]
-    for _ in range(seconds * sps):
-        expand(x, p, hold)
-        if windy:
-            held(x, delta, zdot, hold, p, wind, fm, kk)
-        else:
-            held(x, delta, zdot, hold, p, fm, kk)
-        rk(x, xt, kk, dy, acc, 1.0 / sps, 2, p, delta, zdot, hold, wind, windy, fm)
-        track.append(x[[X_PN, X_PE, X_PD]].copy())
-    return np.array(track)
-
-
 def test_constant_wind_moves_an_uncommanded_glide_by_wind_times_t(model):
     """The body moves with the air mass: same air-relative start, displaced by w t (< 1 ft)."""
-    from planning.flight.trim import trim_level
+    from orchestrator.bench.wind import glide_drift
 
-    x0 = sim.initial_state(model, east_ft=0.0, north_ft=0.0, alt_ft=2500.0, heading_rad=0.4,
-                           airspeed_fps=75.0)
-    delta = trim_level(model.params, 75.0 * FT, 2500.0 * FT).delta.copy()
-    delta[0] = 0.0  # throttle cut, surfaces at their trim: the aircraft glides on its own
-    still = _glide(x0, Wind().state(), model.p, delta)
-    w = Wind(east_fps=20.0, north_fps=-8.0)
-    ws = w.state()
-    xw = x0.copy()  # the same velocity through the air: over the ground, plus the wind
-    phi, th, psi = x0[6], x0[7], x0[8]
-    uw, vw, ww = python_twin(_body_wind)(ws, math.sin(phi), math.cos(phi), math.sin(th),
-                                         math.cos(th), math.sin(psi), math.cos(psi))
-    xw[3] += uw
-    xw[4] += vw
-    xw[5] += ww
-    windy = _glide(xw, ws, model.p, delta)
-    t = np.arange(len(still)) / 20.0
-    shift = (windy - still) / FT  # ft
-    err = np.hypot(shift[:, 0] - w.north_fps * t, shift[:, 1] - w.east_fps * t)
-    assert err.max() < 1.0
-    assert err.max() < 0.01  # measured 2e-4 ft: the integration error of the rotating wind
-    np.testing.assert_allclose(shift[:, 2], 0.0, atol=0.01)
-    sink = (still[-1, 2] - still[0, 2]) / FT
-    assert sink > 100.0  # it really glides (the windmilling propeller drags: steeply)
+    out = glide_drift(model, Wind(east_fps=20.0, north_fps=-8.0))
+    assert out["max_error_ft"] < 1.0
+    assert out["max_error_ft"] < 0.01  # measured 2e-4 ft: the integration error of the wind
+    assert out["max_down_error_ft"] < 0.01
+    assert out["moved_ft"] == pytest.approx(60.0 * math.hypot(20.0, 8.0), abs=0.01)
+    assert out["sink_ft"] > 100.0  # it really glides (the windmilling propeller drags)
 
 
 def test_course_loop_makes_good_the_course_in_a_cross_wind(model):
