@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from planning.flight.simulator import FT_PER_M, state_after
+from planning.flight.wind import Wind
 from planning.objective.information import collect_information
 from planning.paths.final.chromosome import decode
 from planning.paths.final.operators.common import unchanged
@@ -152,7 +153,8 @@ def replan_rest(genome: np.ndarray, summary: FlightSummary, problem: FinalProble
     state = state_after(problem.flight_model, east_ft=e, north_ft=n, alt_ft=a,
                         heading_rad=task.start_heading_rad,
                         airspeed_fps=task.start_airspeed_fps, heading_cmd_rad=c.heading_cmd_rad,
-                        airspeed_cmd_fps=c.airspeed_cmd_fps, alt_cmd_ft=c.alt_cmd_ft, t_s=t0)
+                        airspeed_cmd_fps=c.airspeed_cmd_fps, alt_cmd_ft=c.alt_cmd_ft, t_s=t0,
+                        wind=Wind(*problem.wind_fps))  # as the evaluator flew the parent
     from planning.flight.dynamics import X_PE, X_PN
 
     position = np.array([state[X_PE], state[X_PN]]) * FT_PER_M
