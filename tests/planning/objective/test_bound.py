@@ -80,13 +80,15 @@ def test_a_downwind_flight_images_faster_than_the_still_air_rate_but_within_the_
     still = ScenarioArrays.from_grids(heights_ft=np.zeros((120, 600)), cell_ft=20.0,
                                       dr_labels=labels)
     windy = replace(still, wind_east_fps=20.0)
-    n = 60
-    uav = UavTask("U", (200.0, 1200.0, 800.0), np.pi / 2, 95.0, (9000.0, 1200.0, 800.0), n, (0,),
-                  tolerances=Tolerances(200.0, 100.0))
-    cmd = Commands(np.full(n, np.pi / 2), np.full(n // 5, 95.0), np.full(n // 5, 800.0))
     w = Weights(final_point=still.mean_dr_area_ft2, final_unit=still.final_unit)
-    info = Evaluator(windy).evaluate(uav, cmd, w).components.info
-    rate_still, rate_wind = still.ci_per_ft * 95.0, still.ci_per_ft * 115.0
-    assert info > 1.1 * rate_still * n  # the still-air rate would not bound it
-    assert info <= rate_wind * n
-    assert info == pytest.approx(rate_wind * n, rel=0.05)
+
+    def info(n):
+        uav = UavTask("U", (200.0, 1200.0, 800.0), np.pi / 2, 95.0, (9000.0, 1200.0, 800.0), n,
+                      (0,), tolerances=Tolerances(200.0, 100.0))
+        cmd = Commands(np.full(n, np.pi / 2), np.full(n // 5, 95.0), np.full(n // 5, 800.0))
+        return Evaluator(windy).evaluate(uav, cmd, w).components.info
+
+    rate = (info(80) - info(40)) / 40.0  # the footprints at the ends cancel
+    assert rate > 1.1 * still.ci_per_ft * 95.0  # the still-air rate would not bound it
+    assert rate <= 1.01 * still.ci_per_ft * 115.0  # the top ground speed's does
+    assert rate == pytest.approx(still.ci_per_ft * 115.0, rel=0.03)
