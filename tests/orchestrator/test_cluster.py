@@ -54,7 +54,10 @@ def test_job_survives_the_loss_of_a_node(ray_session, tmp_path):
             info = results.read_run_json(out)
             assert info["runtime"]["nodes"] == ["127.0.0.1"]  # loopback only, two nodes
             assert info["runtime"]["evaluators"] == 2
-            assert any(e["event"] == "evaluator_lost" for e in info["faults"])
+            # the second node's evaluator died either serving (lost, replaced) or, on a cold
+            # numba cache, still warming up (its start failed): the run went on without it
+            lost = {"evaluator_lost", "evaluator_start_failed"}
+            assert any(e["event"] in lost for e in info["faults"]), info["faults"]
         finally:
             if worker is not None:
                 worker.stop()
