@@ -300,8 +300,8 @@ def _gust_second(x, wind, heights, cell_ft, dt):
 
 
 @njit(inline="always")
-def _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft, n_sub,
-                sample_every, method, out, clock, work):
+def _second_body(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft, n_sub,
+                 sample_every, method, out, clock, work):
     """One second of the sampled-data closed loop under held commands, in place.
 
     The loop body of :func:`_run`, shared with the route follower of
@@ -311,9 +311,10 @@ def _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_f
     ``chi_c`` itself in still air). ``wind`` is the wind vector (updated in place: the Dryden
     filters advance one step per step on ``noise[step]``, :mod:`planning.flight.dryden`);
     ``heights``/``cell_ft`` the terrain the turbulence's height above ground is taken over.
-    ``windy`` must be a constant at the call site (:func:`_run`, :func:`_run_wind`, and the
-    route follower's two kernels): False compiles to the still-air step of before wind existed
-    (the wind code is folded away), True to the step in wind.
+    ``windy`` must be a constant at the call site (:func:`_second_still`,
+    :func:`_second_wind`, the compiled units every flight kernel calls): False compiles to the
+    still-air step of before wind existed (the wind code is folded away), True to the step in
+    wind.
     ``clock`` is ``[row, step, countdown, energy, e_prev]`` (float64, updated in place);
     ``work`` the scratch arrays ``(xt, kk, acc, dy, delta, zdot, hold, fm)``. Returns True
     when the flight left the envelope (the sample before is written).
@@ -380,11 +381,11 @@ def _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_f
 
 
 @njit(inline="always")
-def _finish(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub, sample_every, out, clock,
-            work):
+def _finish_body(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub, sample_every, out,
+                 clock, work):
     """The last sample after the final step; ``(rows_written, status)`` of the flight.
 
-    ``windy`` a constant at the call site, as for :func:`_fly_second`.
+    ``windy`` a constant at the call site, as for :func:`_second_body`.
     """
     _xt, kk, _acc, _dy, delta, zdot, hold, fm = work
     dt = 1.0 / n_sub
@@ -414,6 +415,76 @@ def _finish(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub, sample_every
                       chi_c, v_c, h_c, energy, P, wind, windy)
         row += 1
     return row, status
+
+
+# The compiled units of a flight. Every flight kernel (the replay of a genome, the state after
+# a second, the route follower; each in still air and in wind) calls these instead of inlining
+# the step body, so numba types and lowers the 6-DOF step twice (still air, wind), not once per
+# kernel: on a cold cache that is most of the compile time. One call per second of flight; the
+# floating-point operations are those of the inlined body (tables bit for bit).
+@njit(cache=True, error_model="numpy")
+def _second_still(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
+                  sample_every, method, out, clock, work):
+    """:func:`_second_body` in still air."""
+    return _second_body(x, chi_c, v_c, h_c, P, A, S, wind, False, noise, heights, cell_ft,
+                        n_sub, sample_every, method, out, clock, work)
+
+
+@njit(cache=True, error_model="numpy")
+def _second_wind(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
+                 sample_every, method, out, clock, work):
+    """:func:`_second_body` in wind (compiled on first use)."""
+    return _second_body(x, chi_c, v_c, h_c, P, A, S, wind, True, noise, heights, cell_ft,
+                        n_sub, sample_every, method, out, clock, work)
+
+
+@njit(inline="always")
+def _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft, n_sub,
+                sample_every, method, out, clock, work):
+    """One second of flight (:func:`_second_body`): the still-air or the wind unit.
+
+    ``windy`` a constant at the call site: the other branch is pruned, so a still-air kernel
+    never compiles the wind unit. The scalars are passed as float64/int64 whatever the caller
+    holds (the route follower's float32 heading gene, :func:`_after`'s literal sample period),
+    so that every kernel calls one compiled signature of each unit (a float32 ``chi_c`` enters
+    the body's arithmetic only against float64 values: the same results).
+    """
+    chi_c = np.float64(chi_c)
+    sample_every = int(sample_every)
+    if windy:
+        return _second_wind(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
+                            sample_every, method, out, clock, work)
+    return _second_still(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
+                         sample_every, method, out, clock, work)
+
+
+@njit(cache=True, error_model="numpy")
+def _finish_still(x, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every, out, clock,
+                  work):
+    """:func:`_finish_body` in still air."""
+    return _finish_body(x, chi_c, v_c, h_c, P, A, S, wind, False, noise, n_sub, sample_every,
+                        out, clock, work)
+
+
+@njit(cache=True, error_model="numpy")
+def _finish_wind(x, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every, out, clock,
+                 work):
+    """:func:`_finish_body` in wind."""
+    return _finish_body(x, chi_c, v_c, h_c, P, A, S, wind, True, noise, n_sub, sample_every,
+                        out, clock, work)
+
+
+@njit(inline="always")
+def _finish(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub, sample_every, out, clock,
+            work):
+    """The flight's last sample (:func:`_finish_body`); ``windy`` as for :func:`_fly_second`."""
+    chi_c = np.float64(chi_c)
+    sample_every = int(sample_every)
+    if windy:
+        return _finish_wind(x, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every, out,
+                            clock, work)
+    return _finish_still(x, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every, out,
+                         clock, work)
 
 
 @njit(inline="always")

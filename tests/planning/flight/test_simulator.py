@@ -7,7 +7,6 @@ import pytest
 from planning.flight import simulator as sim
 from planning.flight.autopilot import S_KLAT, S_KLON, closed_loop_model
 from planning.flight.dynamics import python_twin
-from planning.flight.wind import N_NOISE, Wind
 
 G_LBF = 11.0 * 9.80665 / 4.4482216152605  # Aerosonde weight in lbf
 CONTRACT_COLUMNS = (
@@ -146,7 +145,7 @@ def test_numba_and_python_kernels_agree(model):
     n = 2 * sps + 1
     out_nb = np.zeros((n, sim.N_COL))
     out_py = np.zeros((n, sim.N_COL))
-    still = (Wind().state(), np.empty((0, N_NOISE)), np.zeros((2, 2)), 1.0)
+    still = sim.flight_wind(None, None, None, 2, sps)  # the arguments (and types) of a run
     args = (model.p, model.ap, model.schedule_flat, *still, sps, 1)
     for method in range(len(sim.METHODS)):
         r_nb = sim._run(x0, chi, v, h, *args, method, out_nb)
