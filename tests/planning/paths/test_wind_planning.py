@@ -151,4 +151,5 @@ def test_a_survey_in_wind_arrives_when_planned_and_meets_the_tolerances(windy, t
     arrival = float(tr["t_s"][np.flatnonzero(near)[-1]])
     assert ev.final_horizontal_ft <= 200.0
     assert arrival == pytest.approx(task.mission_time_s, rel=0.03)
-    assert np.all(tr["wind_east_fps"] == 20.0)
+    # the mean wind at every sample (stored in m/s, so 20 ft/s to the last bits of a round trip)
+    np.testing.assert_allclose(tr["wind_east_fps"], 20.0, rtol=1e-12)
