@@ -8,7 +8,6 @@ so ``~/.ray/auth_token`` plays no part.
 
 import json
 import os
-import re
 import secrets
 import shutil
 import signal
@@ -199,16 +198,12 @@ class Cluster:
                              f"{timeout_s} s")
 
     def status(self, job: str, timeout_s: float) -> str:
-        """Wait for the job to end (``ray job status``); its final status."""
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < timeout_s:
-            got = ray_cli(self.env, "job", "status", "--address", self.address, job)
-            ended = re.search(rf"Job '{job}' (succeeded|failed|stopped)",
-                              got.stdout + got.stderr, re.IGNORECASE)
-            if ended:
-                return ended.group(1).upper()
-            time.sleep(2)
-        raise AssertionError(f"job {job} still running after {timeout_s} s")
+        """Wait for the job to end; its final status (``SUCCEEDED``, ``FAILED``, ``STOPPED``).
+
+        Polled on the jobs REST API, as :meth:`wait`: a ``ray job status`` process every few
+        seconds would cost the 2-CPU machine a Python start each, beside the job it waits on.
+        """
+        return self.wait([job], timeout_s)[job]["status"]
 
     def logs(self, job: str) -> str:
         """The job's output."""
