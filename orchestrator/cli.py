@@ -117,6 +117,7 @@ _BENCHES = {
     "eval": "orchestrator.bench.eval",
     "children": "orchestrator.bench.children",
     "faults": "orchestrator.bench.faults",
+    "load": "orchestrator.bench.load",
     "mtsp": "orchestrator.bench.mtsp",
     "operators": "orchestrator.bench.operators",
     "plan": "orchestrator.bench.plan",

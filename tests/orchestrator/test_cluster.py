@@ -14,10 +14,10 @@ import sys
 from pathlib import Path
 
 import pytest
-from loopback_cluster import Cluster, Node, wait_for, working_dir
 from run_compare import assert_same_run
 
 import results
+from orchestrator.bench.cluster import Cluster, Node, wait_for, working_dir
 from orchestrator.run import EXIT_OK, run_command
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]

@@ -1,8 +1,9 @@
-"""A loopback Ray cluster owned by a test, and ``ray job submit`` on it (tests only).
+"""A loopback Ray cluster owned by a test or a benchmark, and ``ray job submit`` on it.
 
-Every process is the test's own, in its own process group, bound to 127.0.0.1 (Ray's
+Used by the cluster and load tests and by ``uavplan bench load``. Every process is the
+caller's own, in its own process group, bound to 127.0.0.1 (Ray's
 single-machine mode) with ports of its own (other Ray instances on the machine hold Ray's
-defaults) and token authentication with a token of the test's own, passed to every process,
+defaults) and token authentication with a token of its own, passed to every process,
 so ``~/.ray/auth_token`` plays no part.
 """
 
@@ -19,12 +20,12 @@ import time
 import urllib.request
 from pathlib import Path
 
+from orchestrator.bench.machine import PACKAGES, ROOT
 from scenarios import small_tiny
 
-ROOT = Path(__file__).resolve().parents[2]
 RAY = str(Path(sys.executable).with_name("ray"))
 
-__all__ = ["ROOT", "Cluster", "Node", "free_port", "ray_cli", "wait_for", "working_dir"]
+__all__ = ["Cluster", "Node", "free_port", "ray_cli", "wait_for", "working_dir"]
 
 
 def free_port() -> int:
@@ -42,7 +43,7 @@ def working_dir(tmp: Path, scenarios: dict[str, dict]) -> Path:
     """
     wd = tmp / "wd"
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
-    for name in ("orchestrator", "workers", "planning", "scenarios", "results"):
+    for name in PACKAGES:
         shutil.copytree(ROOT / name, wd / name, ignore=ignore)
     shutil.copy(ROOT / "pyproject.toml", wd)
     for name, kwargs in scenarios.items():
