@@ -11,6 +11,9 @@ share these from here.
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 
 __all__ = [
@@ -18,6 +21,7 @@ __all__ = [
     "ALTITUDE_MUTATION_FT",
     "COMMAND_PERIOD_S",
     "TERRAIN_MARGIN_FT",
+    "FlightEnvelope",
     "clear_terrain",
     "clip_roi",
 ]
@@ -26,6 +30,49 @@ COMMAND_PERIOD_S = 5  # airspeed and altitude commands every 5 s (§5.2)
 AIRSPEED_MUTATION_FPS = 20.0  # airspeed mutation U(-20, 20) ft/s (§5.4.3)
 ALTITUDE_MUTATION_FT = 200.0  # altitude mutation U(-200, 200) ft (§5.4.3)
 TERRAIN_MARGIN_FT = 100.0  # extra clearance over the dead-reckoned track when clipping
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class FlightEnvelope:
+    """What one UAV's genomes may command: the fields both stages' layouts share.
+
+    :class:`planning.paths.seed_path.SeedLayout` and
+    :class:`planning.paths.final.chromosome.FinalLayout` extend it with their chromosome's
+    shape (keyword-only fields).
+
+    Parameters
+    ----------
+    uav_id : str
+        The UAV.
+    start : tuple of float
+        ``(east_ft, north_ft, alt_ft)`` start position.
+    start_heading_rad, start_airspeed_fps : float
+        Initial state.
+    final : tuple of float
+        ``(east_ft, north_ft, alt_ft)`` final point.
+    airspeed_fps : tuple of float
+        Commandable airspeed range ``(lo, hi)``.
+    min_alt_ft : float
+        Lowest altitude command (terrain minimum + minimum AGL).
+    min_agl_ft : float
+        Terrain clearance the decoders keep under the dead-reckoned track.
+    roi_ft : tuple of float
+        ``(width_ft, height_ft)`` of the region of interest (terrain look-ups stay inside).
+    mutation_rate : float
+        Per-gene (seed stage) or per-5 s-block (final stage) mutation probability (5 %,
+        §5.4.3).
+    """
+
+    uav_id: str
+    start: tuple[float, float, float]
+    start_heading_rad: float
+    start_airspeed_fps: float
+    final: tuple[float, float, float]
+    airspeed_fps: tuple[float, float]
+    min_alt_ft: float
+    min_agl_ft: float
+    roi_ft: tuple[float, float] = (math.inf, math.inf)
+    mutation_rate: float = 0.05
 
 
 def clip_roi(east, north, roi_ft: tuple[float, float]):

@@ -37,6 +37,7 @@ import numpy as np
 from numba import njit
 
 from planning.flight.autopilot import ClosedLoopModel
+from planning.flight.commands import COMMAND_PERIOD_S
 from planning.flight.dynamics import X_PE, X_PN, X_PSI
 from planning.flight.pursuit import _point_at, _project, _wrap
 from planning.flight.simulator import (
@@ -71,7 +72,6 @@ TERRAIN_AHEAD_S = 60.0
 CLIMB_SHARE = 0.8
 #: After the last waypoint the aircraft circles it at this many tightest-turn radii.
 LOITER_TURNS = 1.2
-_COMMAND_PERIOD_S = 5
 
 
 @dataclass(frozen=True, eq=False)
@@ -246,7 +246,7 @@ def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise
                 arrived = True
                 vertex_s[nv - 1] = t0 + k
                 if stop_at_end and k > 0:  # timing a route: the rest repeats the last commands
-                    last = (k - 1) // 5
+                    last = (k - 1) // COMMAND_PERIOD_S
                     for q in range(k, n_sec):
                         chi_out[q] = cmd
                     for q in range(last + 1, v_out.shape[0]):
@@ -268,7 +268,7 @@ def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise
         cmd = np.float32(cmd + _wrap(bearing - cmd))
         chi_out[k] = cmd
         chi_c = cmd
-        if k % 5 == 0:
+        if k % COMMAND_PERIOD_S == 0:
             j = min(seg, nv - 2)
             v = seg_v[j]
             if math.isnan(v):  # time to go: the rest of the route in the time left
@@ -286,22 +286,23 @@ def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise
                                          terrain_s * speed, east, north, climb / speed)
             if not math.isnan(alt) and alt > h:
                 h = alt
-            b = k // 5
+            b = k // COMMAND_PERIOD_S
             if b < h_floor.shape[0] and h_floor[b] > h:
                 h = h_floor[b]
             v_ft = np.float32(v)
             h_ft = np.float32(h)
-            v_out[k // 5] = v_ft
-            h_out[k // 5] = h_ft
+            v_out[b] = v_ft
+            h_out[b] = h_ft
             v_c = v_ft * M_PER_FT
             h_c = h_ft * M_PER_FT
         if _fly_second(state, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft,
                        n_sub, sample_every, method, out, clock, work):
             for q in range(k + 1, n_sec):
                 chi_out[q] = cmd
-            for q in range(k // 5 + 1, v_out.shape[0]):
-                v_out[q] = v_out[k // 5]
-                h_out[q] = h_out[k // 5]
+            b = k // COMMAND_PERIOD_S
+            for q in range(b + 1, v_out.shape[0]):
+                v_out[q] = v_out[b]
+                h_out[q] = h_out[b]
             return int(clock[0]), 1, arrived
     rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub,
                            sample_every, out, clock, work)
@@ -417,8 +418,8 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
                          f"[{env_lo:.2f}, {env_hi:.2f}] ft/s")
     every = _steps(model, steps_per_second, sample_dt_s)
     t0 = int(t0_s)
-    if t0 < 0 or t0 % _COMMAND_PERIOD_S:
-        raise ValueError(f"t0_s: must be a multiple of {_COMMAND_PERIOD_S} s, got {t0_s}")
+    if t0 < 0 or t0 % COMMAND_PERIOD_S:
+        raise ValueError(f"t0_s: must be a multiple of {COMMAND_PERIOD_S} s, got {t0_s}")
     if wind is not None and wind.gusty and (state is not None or t0 > 0):
         raise ValueError("fly_route: gusts only from the start (a continued flight would need "
                          "its turbulence's state)")
@@ -437,7 +438,7 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
     n_rows = n_sec * steps_per_second // every + 1
     out = np.empty((n_rows, N_COL))
     chi = np.empty(n_sec)
-    n5 = -(-n_sec // _COMMAND_PERIOD_S)
+    n5 = -(-n_sec // COMMAND_PERIOD_S)
     v_out = np.empty(n5)
     h_out = np.empty(n5)
     vertex_s = np.empty(len(pts))

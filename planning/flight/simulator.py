@@ -67,6 +67,7 @@ from planning.flight.autopilot import (
     _held_rhs_wind,
     _held_rhs_wind_call,
 )
+from planning.flight.commands import COMMAND_PERIOD_S
 from planning.flight.dryden import _dryden_coefficients, _dryden_step, _stationary_start
 from planning.flight.dynamics import (
     I_DA,
@@ -507,8 +508,8 @@ def _fly(x0, chi_cmd, v_cmd, h_cmd, P, A, S, wind0, windy, noise, heights, cell_
     h_c = h_cmd[0]
     for k in range(chi_cmd.shape[0]):
         chi_c = chi_cmd[k]
-        v_c = v_cmd[k // 5]
-        h_c = h_cmd[k // 5]
+        v_c = v_cmd[k // COMMAND_PERIOD_S]
+        h_c = h_cmd[k // COMMAND_PERIOD_S]
         if _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft,
                        n_sub, sample_every, method, out, clock, work):
             return int(clock[0]), 1
@@ -575,7 +576,8 @@ def _after(x0, chi_cmd, v_cmd, h_cmd, P, A, S, wind0, windy, noise, heights, cel
     big = 1 << 62
     for k in range(n_sec):
         clock[0] = 0.0  # the one sample row is overwritten, never grown
-        if _fly_second(x, chi_cmd[k], v_cmd[k // 5], h_cmd[k // 5], P, A, S, wind, windy, noise,
+        b = k // COMMAND_PERIOD_S
+        if _fly_second(x, chi_cmd[k], v_cmd[b], h_cmd[b], P, A, S, wind, windy, noise,
                        heights, cell_ft, n_sub, big, method, out, clock, work):
             return x, 1
     return x, 0
@@ -1233,7 +1235,8 @@ def simulate_reference(
     step = 0
     psi_c = 0.0
     for k in range(chi.size):
-        chi_c, v_c, h_c = float(chi[k]), float(vc[k // 5]), float(hc[k // 5])
+        b = k // COMMAND_PERIOD_S
+        chi_c, v_c, h_c = float(chi[k]), float(vc[b]), float(hc[b])
         psi_c = chi_c if still else heading_py(chi_c, x[R_V], wv)
         if gusty:
             va_g, agl_g = gust_second_py(x, wv, heights, cell, dt)
@@ -1294,7 +1297,8 @@ def _continuous_rhs(model: ClosedLoopModel, chi, vc, hc, python: bool):
         def rhs(t, y):
             k = min(int(t), last)
             out = [0.0] * N_CL
-            loop_py(y.tolist(), chi_l[k], vc_l[k // 5], hc_l[k // 5], P, A, S, delta, zdot,
+            b = k // COMMAND_PERIOD_S
+            loop_py(y.tolist(), chi_l[k], vc_l[b], hc_l[b], P, A, S, delta, zdot,
                     fm, out)
             return out
     else:
@@ -1302,7 +1306,8 @@ def _continuous_rhs(model: ClosedLoopModel, chi, vc, hc, python: bool):
 
         def rhs(t, y):
             k = min(int(t), last)
-            return _rhs_nb(y, chi_l[k], vc_l[k // 5], hc_l[k // 5], P, A, S)
+            b = k // COMMAND_PERIOD_S
+            return _rhs_nb(y, chi_l[k], vc_l[b], hc_l[b], P, A, S)
     return rhs
 
 
@@ -1326,7 +1331,8 @@ def _continuous_rows(model: ClosedLoopModel, t, y, chi, vc, hc) -> np.ndarray:
     for i in range(len(t)):
         ti, yi = float(t[i]), y[i]
         k = min(int(ti), last)
-        chi_c, v_c, h_c = float(chi[k]), float(vc[k // 5]), float(hc[k // 5])
+        b = k // COMMAND_PERIOD_S
+        chi_c, v_c, h_c = float(chi[k]), float(vc[b]), float(hc[b])
         va, alpha, beta = loop_py(yi, chi_c, v_c, h_c, P, A, S, delta, zdot, fm, dx)
         e_now = mass * (g * (-yi[X_PD]) + 0.5 * va * va)
         if e_prev is not None and e_now > e_prev:

@@ -46,6 +46,7 @@ from planning.flight.commands import (
     ALTITUDE_MUTATION_FT,
     COMMAND_PERIOD_S,
     TERRAIN_MARGIN_FT,
+    FlightEnvelope,
     clear_terrain,
 )
 from planning.flight.commands import clip_roi as _clip_roi
@@ -85,53 +86,28 @@ FRACTION_MUTATION = 0.1
 # --------------------------------------------------------------------------- layout
 
 
-@dataclass(frozen=True, eq=False)
-class SeedLayout:
+@dataclass(frozen=True, eq=False, kw_only=True)
+class SeedLayout(FlightEnvelope):
     """The fixed structure of one UAV's seed-path chromosomes (the operators' ``problem``).
+
+    The :class:`~planning.flight.commands.FlightEnvelope` (start, final point, commandable
+    ranges, ROI, mutation rate) and:
 
     Parameters
     ----------
-    uav_id : str
-        The UAV.
     leg : numpy.ndarray
         ``(S,)`` leg index of each sub-path (non-decreasing, legs ``0 .. L-1``).
     leg_steps : numpy.ndarray
         ``(L,)`` total steps (seconds) of each leg, kept constant by normalization.
     plan : numpy.ndarray
         ``(9 S,)`` float32: the straight-leg plan itself (first individual of the population).
-    start : tuple of float
-        ``(east_ft, north_ft, alt_ft)`` initial position.
-    start_heading_rad, start_airspeed_fps : float
-        Initial state.
-    final : tuple of float
-        ``(east_ft, north_ft, alt_ft)`` final point.
-    airspeed_fps : tuple of float
-        Commandable airspeed range ``(lo, hi)``.
-    min_alt_ft : float
-        Lowest altitude value a gene may take.
-    min_agl_ft : float
-        Terrain clearance the decoder keeps under the dead-reckoned track.
-    mutation_rate : float
-        Per-gene mutation probability (5 %, §5.4.3).
-    roi_ft : tuple of float
-        ``(width_ft, height_ft)``, to keep terrain look-ups inside the ROI.
     targets : numpy.ndarray, optional
         ``(S, 2)`` planned end point (east, north) of each sub-path (for :func:`refine_plan`).
     """
 
-    uav_id: str
     leg: np.ndarray
     leg_steps: np.ndarray
     plan: np.ndarray
-    start: tuple[float, float, float]
-    start_heading_rad: float
-    start_airspeed_fps: float
-    final: tuple[float, float, float]
-    airspeed_fps: tuple[float, float]
-    min_alt_ft: float
-    min_agl_ft: float
-    mutation_rate: float = 0.05
-    roi_ft: tuple[float, float] = (math.inf, math.inf)
     targets: np.ndarray | None = None
 
     @property

@@ -20,7 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planning.flight.commands import COMMAND_PERIOD_S, TERRAIN_MARGIN_FT, clear_terrain
+from planning.flight.commands import (
+    COMMAND_PERIOD_S,
+    TERRAIN_MARGIN_FT,
+    FlightEnvelope,
+    clear_terrain,
+)
 from planning.ga.engine import GENOME_DTYPE
 from planning.objective.task import Commands
 
@@ -39,42 +44,20 @@ __all__ = [
 HEADING_KINK = (math.pi / 10, math.pi / 5)
 
 
-@dataclass(frozen=True, eq=False)
-class FinalLayout:
+@dataclass(frozen=True, eq=False, kw_only=True)
+class FinalLayout(FlightEnvelope):
     """Shape and bounds of one UAV's final genomes.
+
+    The :class:`~planning.flight.commands.FlightEnvelope` (start, final point, commandable
+    ranges, ROI, per-5 s-block mutation rate) and:
 
     Parameters
     ----------
-    uav_id : str
     n_steps : int
         ``N``: heading commands, one per second of mission.
-    start : tuple of float
-        ``(east, north, alt)`` start.
-    start_heading_rad, start_airspeed_fps : float
-    final : tuple of float
-        ``(east, north, alt)`` final point.
-    airspeed_fps : tuple of float
-        Commandable airspeed range.
-    min_alt_ft : float
-        Lowest altitude command (terrain minimum + minimum AGL).
-    min_agl_ft : float
-    roi_ft : tuple of float
-        ``(width, height)`` of the region of interest.
-    mutation_rate : float
-        Per-5 s-block probability of the classical mutation.
     """
 
-    uav_id: str
     n_steps: int
-    start: tuple[float, float, float]
-    start_heading_rad: float
-    start_airspeed_fps: float
-    final: tuple[float, float, float]
-    airspeed_fps: tuple[float, float]
-    min_alt_ft: float
-    min_agl_ft: float
-    roi_ft: tuple[float, float]
-    mutation_rate: float = 0.05
 
     @property
     def n_blocks(self) -> int:
