@@ -67,7 +67,7 @@ def format_checks(checks) -> str:
     lines = ["check (re-flown mission vs plan):",
              f"  {'uav':8s} {'wps':>4s} {'FR s':>5s} {'ROI s':>5s} {'final ft':>9s} "
              f"{'alt ft':>7s} {'DRs':>5s} {'min AGL':>8s} {'info':>9s} {'plan':>9s} "
-             f"{'ratio':>6s}  result"]
+             f"{'ratio':>6s} {'FR clr':>7s} {'edge clr':>8s}  result"]
     for c in checks:
         verdict = "pass" if c.passed else ("tolerances missed" if not c.tolerances_met
                                            else "info below 90 %")
@@ -75,5 +75,6 @@ def format_checks(checks) -> str:
             f"  {c.uav_id:8s} {c.waypoints:4d} {c.forbidden_s:5.1f} {c.outside_roi_s:5.1f} "
             f"{c.final_error_ft:9.0f} {c.final_alt_error_ft:7.0f} "
             f"{c.dr_visited:2d}/{c.dr_assigned:<2d} {c.min_agl_ft:8.0f} {c.info:9.1f} "
-            f"{c.plan_info:9.1f} {c.info_ratio:6.3f}  {verdict}")
+            f"{c.plan_info:9.1f} {c.info_ratio:6.3f} {c.fr_clearance_ft:7.0f} "
+            f"{c.edge_clearance_ft:8.0f}  {verdict}")
     return "\n".join(lines)

@@ -12,7 +12,10 @@ ground track actually kept from them, from the polygons themselves:
   them, as the objective does).
 
 A plan meets the margins when ``fr_clearance_ft >= regions.fr_margin_ft`` and
-``edge_clearance_ft >= roi.edge_margin_ft``.
+``edge_clearance_ft >= roi.edge_margin_ft``. :func:`region_seconds` counts the seconds a track
+spends inside the FR polygons and outside the ROI itself (SPEC §7 on the exact regions, not the
+grown raster the planner keeps its margins with): what an exported mission, flown by another
+follower than the plan, is held to.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from shapely.geometry import LineString, Point, Polygon
 
 from planning.world.arrays import EDGE_EXEMPT_MARGINS
 
-__all__ = ["edge_clearance_ft", "fr_clearance_ft"]
+__all__ = ["edge_clearance_ft", "fr_clearance_ft", "region_seconds"]
 
 
 def fr_clearance_ft(east, north, fr_polygons: Sequence[np.ndarray]) -> float:
@@ -58,3 +61,33 @@ def edge_clearance_ft(east, north, roi_ft: tuple[float, float], start, final,
         for p in (start, final):
             keep &= np.hypot(e - p[0], n - p[1]) > r
     return float(d[keep].min()) if keep.any() else float("inf")
+
+
+def region_seconds(east, north, dt_s: float, fr_polygons: Sequence[np.ndarray],
+                   roi_ft: tuple[float, float], start, final,
+                   edge_margin_ft: float) -> tuple[float, float]:
+    """Seconds inside an FR polygon and outside the ROI rectangle, of samples ``dt_s`` apart.
+
+    The samples near the path's start and final points are not counted outside the ROI (the
+    discs of :func:`edge_clearance_ft`: the points may lie on the edge, and an autopilot
+    circles its last waypoint).
+
+    Returns
+    -------
+    tuple of float
+        ``(forbidden_s, outside_roi_s)``.
+    """
+    e = np.asarray(east, dtype=np.float64)
+    n = np.asarray(north, dtype=np.float64)
+    inside = np.zeros(len(e), dtype=bool)
+    if len(fr_polygons) and len(e):
+        union = shapely.union_all([Polygon(np.asarray(q, dtype=np.float64))
+                                   for q in fr_polygons])
+        inside = shapely.contains_xy(union, e, n)
+    w, h = roi_ft
+    out = (e < 0.0) | (n < 0.0) | (e > w) | (n > h)
+    r = EDGE_EXEMPT_MARGINS * float(edge_margin_ft)
+    if r > 0:
+        for q in (start, final):
+            out &= np.hypot(e - q[0], n - q[1]) > r
+    return float(inside.sum()) * dt_s, float(out.sum()) * dt_s

@@ -2,7 +2,8 @@
 
 ``uavplan export --check`` flies each :class:`~results.export.mission.Mission` the way an
 autopilot flies a ground station's mission: :func:`planning.flight.guidance.fly_route`, the
-project's pursuit waypoint follower on the LQR autopilot and the 6-DOF, from the UAV's start
+project's pursuit waypoint follower on the LQR autopilot and the 6-DOF (its carrot and lead
+:data:`MISSION_LOOKAHEAD_S`, :data:`MISSION_LEAD_S`), from the UAV's start
 state, holding each segment's airspeed (the ``DO_CHANGE_SPEED`` items) and its end waypoint's
 altitude, for the mission time; after the last waypoint it circles it (radius
 :data:`~planning.flight.guidance.LOITER_TURNS` tightest turns at the top airspeed, from the
@@ -15,7 +16,12 @@ visited, lowest AGL, and the information collected.
 A mission passes when it meets every tolerance of SPEC §7 (0 s in FRs and outside the ROI,
 final error within 200 ft horizontally and 100 ft in altitude, every assigned DR visited, no
 clearance violation, no crash) and collects at least :data:`INFO_TARGET` of the plan's
-information.
+information. FRs and the ROI are the scenario's own polygons here
+(:func:`planning.objective.clearance.region_seconds`), not the grown raster the planner
+scores with: the planner keeps its paths ``regions.fr_margin_ft`` / ``roi.edge_margin_ft``
+away ([13/14]) so that an autopilot flying the mission may deviate by up to that much. How
+much of the margins the flight kept is reported beside (``fr_clearance_ft``,
+``edge_clearance_ft``, :attr:`MissionCheck.margins_kept`).
 """
 
 from __future__ import annotations
@@ -38,9 +44,18 @@ TIMING_PASSES = 4
 #: Share of a waypoint's lateness the next pass aims earlier by.
 TIMING_GAIN = 0.7
 #: The arrival is timed on the segments of the plan's last this many seconds.
-END_WINDOW_S = 60.0
+END_WINDOW_S = 180.0
 #: Bisection steps of the arrival timing.
 ARRIVAL_STEPS = 10
+#: The check's waypoint follower: carrot and lead seconds (the planner's route follower flies
+#: 3 s / 1 s). A ground station's mission is a polyline of the flown path, turns included; at
+#: 1 s of lead the follower overshoots each turn it meets (a survey plan has hundreds, at up to
+#: the top airspeed) and arrives late: paper-s2 UAV1 (95 ft/s, 445 waypoints) ended 2,240 ft
+#: short of its final point (cross-track 93 ft at the 90th percentile, 251 ft at the 99th); at
+#: 2 s / 2 s it arrives 8 s early (59 ft, 144 ft). Scanned: carrot 1.5–4 s, lead 1–3 s (a
+#: lead scaled with the airspeed was tried and dropped: no better over the nine paper missions).
+MISSION_LOOKAHEAD_S = 2.0
+MISSION_LEAD_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -53,7 +68,7 @@ class MissionCheck:
     waypoints, samples : int
         Waypoints of the mission; samples of the flown path they came from.
     forbidden_s, outside_roi_s : float
-        Seconds in FRs and outside the ROI.
+        Seconds in FRs and outside the ROI (the scenario's polygons, module docstring).
     final_error_ft, final_alt_error_ft : float
         Horizontal and altitude distance from the flight's end to the final point.
     dr_visited, dr_assigned : int
@@ -69,6 +84,11 @@ class MissionCheck:
     plan_dr_visited : int
     min_agl_limit_ft : float
         ``aircraft.min_agl_ft``.
+    fr_clearance_ft, edge_clearance_ft : float
+        Least distance of the flight to the FRs and to the ROI's edge (exact geometry,
+        negative inside an FR / outside the ROI; :mod:`planning.objective.clearance`).
+    fr_margin_ft, edge_margin_ft : float
+        The scenario's margins the plan kept.
     """
 
     uav_id: str
@@ -93,6 +113,16 @@ class MissionCheck:
     min_agl_limit_ft: float
     final_tolerance_ft: float = 200.0
     final_alt_tolerance_ft: float = 100.0
+    fr_clearance_ft: float = math.inf
+    edge_clearance_ft: float = math.inf
+    fr_margin_ft: float = 0.0
+    edge_margin_ft: float = 0.0
+
+    @property
+    def margins_kept(self) -> bool:
+        """The flight kept the planner's FR and edge margins (not a tolerance: reported)."""
+        return (self.fr_clearance_ft >= self.fr_margin_ft
+                and self.edge_clearance_ft >= self.edge_margin_ft)
 
     @property
     def info_ratio(self) -> float:
@@ -116,7 +146,8 @@ class MissionCheck:
     def as_dict(self) -> dict:
         """Plain dict with the derived figures, for JSON."""
         return {**asdict(self), "info_ratio": self.info_ratio,
-                "tolerances_met": self.tolerances_met, "passed": self.passed}
+                "tolerances_met": self.tolerances_met, "margins_kept": self.margins_kept,
+                "passed": self.passed}
 
 
 def check_mission(plan: RunPlan, mission: Mission, *, model=None, weights=None,
@@ -138,6 +169,7 @@ def check_mission(plan: RunPlan, mission: Mission, *, model=None, weights=None,
     -------
     MissionCheck, or (MissionCheck, RouteFlight) with ``keep_flight``
     """
+    from planning.objective.clearance import edge_clearance_ft, fr_clearance_ft, region_seconds
     from planning.objective.kernel import objective_from_trajectory
     from planning.objective.task import task_from_scenario
 
@@ -150,9 +182,16 @@ def check_mission(plan: RunPlan, mission: Mission, *, model=None, weights=None,
     ev = objective_from_trajectory(arrays, task, weights, flight.trajectory)
     row = plan.summary.get(mission.uav_id, {})
     tol = task.tolerances
+    traj = flight.trajectory
+    e, n = traj["east_ft"], traj["north_ft"]
+    frs = [r.polygon for r in scenario.regions.forbidden]
+    roi = (scenario.roi.width_ft, scenario.roi.height_ft)
+    dt = float(traj["t_s"][1] - traj["t_s"][0]) if len(traj) > 1 else 0.0
+    forbidden_s, outside_s = region_seconds(e, n, dt, frs, roi, task.start, task.final,
+                                            arrays.edge_margin_ft)
     result = MissionCheck(
         uav_id=mission.uav_id, waypoints=mission.n_waypoints, samples=mission.n_samples,
-        forbidden_s=ev.forbidden_s, outside_roi_s=ev.outside_roi_s,
+        forbidden_s=forbidden_s, outside_roi_s=outside_s,
         final_error_ft=ev.final_horizontal_ft, final_alt_error_ft=ev.final_alt_error_ft,
         dr_visited=int(sum(bool(ev.dr_visited[k]) for k in task.dr_order)),
         dr_assigned=len(task.dr_order), min_agl_ft=ev.min_agl_ft, crashed=ev.crashed,
@@ -164,7 +203,11 @@ def check_mission(plan: RunPlan, mission: Mission, *, model=None, weights=None,
         plan_final_alt_error_ft=float(row.get("final_alt_error_ft", math.nan)),
         plan_dr_visited=int(row.get("dr_visited", -1)),
         min_agl_limit_ft=float(scenario.aircraft.min_agl_ft),
-        final_tolerance_ft=tol.final_horizontal_ft, final_alt_tolerance_ft=tol.final_alt_ft)
+        final_tolerance_ft=tol.final_horizontal_ft, final_alt_tolerance_ft=tol.final_alt_ft,
+        fr_clearance_ft=fr_clearance_ft(e, n, frs),
+        edge_clearance_ft=edge_clearance_ft(e, n, roi, task.start, task.final,
+                                            arrays.edge_margin_ft),
+        fr_margin_ft=arrays.fr_margin_ft, edge_margin_ft=arrays.edge_margin_ft)
     return (result, flight) if keep_flight else result
 
 
@@ -191,7 +234,8 @@ def fly_mission(plan: RunPlan, mission: Mission, *, model=None):
                      heading_rad=uav.start_heading_rad, airspeed_fps=uav.start_airspeed_fps,
                      duration_s=math.ceil(uav.mission_time_s - 1e-9),
                      heights_ft=arrays.heights_ft, cell_ft=arrays.cell_ft,
-                     airspeed_range_fps=(lo, hi),
+                     airspeed_range_fps=(lo, hi), lookahead_s=MISSION_LOOKAHEAD_S,
+                     lead_s=MISSION_LEAD_S,
                      loiter_radius_ft=LOITER_TURNS * turn.turn_radius_ft(hi))
 
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from planning.objective.clearance import edge_clearance_ft, fr_clearance_ft
+from planning.objective.clearance import edge_clearance_ft, fr_clearance_ft, region_seconds
 from planning.world.geometry import distance_to_polygon, point_in_polygon
 
 FR = np.array([[1000.0, 1000.0], [1400.0, 1000.0], [1400.0, 1400.0], [1000.0, 1400.0]])
@@ -63,3 +63,25 @@ def test_edge_clearance_leaves_out_the_start_and_the_end():
     out = edge_clearance_ft(np.array([2000.0, 2500.0]), np.array([-40.0, 500.0]),
                             (5000.0, 5000.0), (0.0, 4000.0), (0.0, 4000.0), 100.0)
     assert out == pytest.approx(-40.0)  # outside the ROI: negative
+
+
+def test_region_seconds_count_the_exact_fr_and_roi_not_the_margins():
+    dt = 0.1
+    # straight through the FR's middle at 75 ft/s: 400 ft inside it is 5.33 s
+    e, n = _line((0.0, 1200.0), (2500.0, 1200.0), dt=dt)
+    forbidden, outside = region_seconds(e, n, dt, [FR], (3000.0, 3000.0), (0.0, 1200.0),
+                                        (2500.0, 1200.0), 100.0)
+    assert forbidden == pytest.approx(400.0 / 75.0, abs=2 * dt) and outside == 0.0
+    # 50 ft from the FR and the ROI's edge: inside both margins, outside neither region
+    e, n = _line((1450.0, 500.0), (1450.0, 2950.0), dt=dt)
+    assert region_seconds(e, n, dt, [FR], (3000.0, 3000.0), (0.0, 0.0), (0.0, 0.0),
+                          100.0) == (0.0, 0.0)
+    # 150 ft beyond the north edge and back, away from start and final: 4 s at 75 ft/s
+    e, n = _line((1500.0, 2700.0), (1500.0, 3150.0), dt=dt)
+    e, n = np.r_[e, e[::-1]], np.r_[n, n[::-1]]
+    _, outside = region_seconds(e, n, dt, [], (3000.0, 3000.0), (0.0, 0.0), (0.0, 0.0), 100.0)
+    assert outside == pytest.approx(2 * 150.0 / 75.0, abs=2 * dt)
+    # the same near the final point (within its exemption disc) is not counted
+    _, outside = region_seconds(e, n, dt, [], (3000.0, 3000.0), (0.0, 0.0), (1500.0, 3000.0),
+                                100.0)
+    assert outside == 0.0
