@@ -204,6 +204,25 @@ def _push_gate(u_unsat, lo, hi, rate):
 
 
 @njit(inline="always")
+def _scheduled(S, o0, o1, f0, f1, j):
+    """Entry ``j`` of the schedule, interpolated between grid rows at ``o0`` and ``o1``."""
+    return f0 * S[o0 + j] + f1 * S[o1 + j]
+
+
+@njit(inline="always")
+def _gain_row(S, o0, o1, f0, f1, k, err):
+    """A scheduled LQR gain row times the state error: ``sum_i K[k + i] err[i]``.
+
+    ``k`` is the row's first entry in the schedule, ``err`` a tuple; summed left to right (the
+    order of the sum written out, so the floating-point result is that one's).
+    """
+    acc = _scheduled(S, o0, o1, f0, f1, k) * err[0]
+    for i in range(1, len(err)):
+        acc += _scheduled(S, o0, o1, f0, f1, k + i) * err[i]
+    return acc
+
+
+@njit(inline="always")
 def _control(x, chi_c, P, A, S, delta, zdot):
     """Autopilot outputs ``delta[0:4]`` (saturated) and integrator rates ``zdot[0:3]``.
 
@@ -238,65 +257,28 @@ def _control_rel(x, u, v, w, chi_c, P, A, S, delta, zdot):
     eh_max = A[A_EH]
     eh_raw = -x[X_PD] - x[R_H]
     eh = _soft_clip(eh_raw, eh_max)
-    err_u = u - (f0 * S[o0 + S_U] + f1 * S[o1 + S_U])
-    err_w = w - (f0 * S[o0 + S_W] + f1 * S[o1 + S_W])
+    err_u = u - _scheduled(S, o0, o1, f0, f1, S_U)
+    err_w = w - _scheduled(S, o0, o1, f0, f1, S_W)
     err_q = x[X_Q]
-    err_theta = x[X_THETA] - (f0 * S[o0 + S_THETA] + f1 * S[o1 + S_THETA])
-    int_h = x[Z_H]
-    int_va = x[Z_V]
-    k_elev = o0 + S_KLON
+    err_theta = x[X_THETA] - _scheduled(S, o0, o1, f0, f1, S_THETA)
+    err_lon = (err_u, err_w, err_q, err_theta, eh, x[Z_H], x[Z_V])
+    k_elev = S_KLON  # row offsets in the schedule entry
     k_thr = k_elev + 7
-    k_elev1 = o1 + S_KLON
-    k_thr1 = k_elev1 + 7
-    de_u = (f0 * S[o0 + S_DE] + f1 * S[o1 + S_DE]) - (
-        (f0 * S[k_elev] + f1 * S[k_elev1]) * err_u
-        + (f0 * S[k_elev + 1] + f1 * S[k_elev1 + 1]) * err_w
-        + (f0 * S[k_elev + 2] + f1 * S[k_elev1 + 2]) * err_q
-        + (f0 * S[k_elev + 3] + f1 * S[k_elev1 + 3]) * err_theta
-        + (f0 * S[k_elev + 4] + f1 * S[k_elev1 + 4]) * eh
-        + (f0 * S[k_elev + 5] + f1 * S[k_elev1 + 5]) * int_h
-        + (f0 * S[k_elev + 6] + f1 * S[k_elev1 + 6]) * int_va
-    )
-    dt_u = (f0 * S[o0 + S_DT] + f1 * S[o1 + S_DT]) - (
-        (f0 * S[k_thr] + f1 * S[k_thr1]) * err_u
-        + (f0 * S[k_thr + 1] + f1 * S[k_thr1 + 1]) * err_w
-        + (f0 * S[k_thr + 2] + f1 * S[k_thr1 + 2]) * err_q
-        + (f0 * S[k_thr + 3] + f1 * S[k_thr1 + 3]) * err_theta
-        + (f0 * S[k_thr + 4] + f1 * S[k_thr1 + 4]) * eh
-        + (f0 * S[k_thr + 5] + f1 * S[k_thr1 + 5]) * int_h
-        + (f0 * S[k_thr + 6] + f1 * S[k_thr1 + 6]) * int_va
-    )
+    de_u = _scheduled(S, o0, o1, f0, f1, S_DE) - _gain_row(S, o0, o1, f0, f1, k_elev, err_lon)
+    dt_u = _scheduled(S, o0, o1, f0, f1, S_DT) - _gain_row(S, o0, o1, f0, f1, k_thr, err_lon)
 
     # Lateral state error x_lat = (v, p, r, dphi, dpsi (wrapped, clamped), int dpsi) and
     # the gains: row k_ail of K_lat (aileron) and row k_rud (rudder).
     epsi_max = A[A_EPSI]
     epsi_raw = _wrap_pi(x[X_PSI] - chi_c)
     epsi = _soft_clip(epsi_raw, epsi_max)
-    err_v = v - (f0 * S[o0 + S_V] + f1 * S[o1 + S_V])
-    err_p = x[X_P]
-    err_r = x[X_R]
-    err_phi = x[X_PHI] - (f0 * S[o0 + S_PHI] + f1 * S[o1 + S_PHI])
-    int_psi = x[Z_PSI]
-    k_ail = o0 + S_KLAT
+    err_v = v - _scheduled(S, o0, o1, f0, f1, S_V)
+    err_phi = x[X_PHI] - _scheduled(S, o0, o1, f0, f1, S_PHI)
+    err_lat = (err_v, x[X_P], x[X_R], err_phi, epsi, x[Z_PSI])
+    k_ail = S_KLAT
     k_rud = k_ail + 6
-    k_ail1 = o1 + S_KLAT
-    k_rud1 = k_ail1 + 6
-    da_u = (f0 * S[o0 + S_DA] + f1 * S[o1 + S_DA]) - (
-        (f0 * S[k_ail] + f1 * S[k_ail1]) * err_v
-        + (f0 * S[k_ail + 1] + f1 * S[k_ail1 + 1]) * err_p
-        + (f0 * S[k_ail + 2] + f1 * S[k_ail1 + 2]) * err_r
-        + (f0 * S[k_ail + 3] + f1 * S[k_ail1 + 3]) * err_phi
-        + (f0 * S[k_ail + 4] + f1 * S[k_ail1 + 4]) * epsi
-        + (f0 * S[k_ail + 5] + f1 * S[k_ail1 + 5]) * int_psi
-    )
-    dr_u = (f0 * S[o0 + S_DR] + f1 * S[o1 + S_DR]) - (
-        (f0 * S[k_rud] + f1 * S[k_rud1]) * err_v
-        + (f0 * S[k_rud + 1] + f1 * S[k_rud1 + 1]) * err_p
-        + (f0 * S[k_rud + 2] + f1 * S[k_rud1 + 2]) * err_r
-        + (f0 * S[k_rud + 3] + f1 * S[k_rud1 + 3]) * err_phi
-        + (f0 * S[k_rud + 4] + f1 * S[k_rud1 + 4]) * epsi
-        + (f0 * S[k_rud + 5] + f1 * S[k_rud1 + 5]) * int_psi
-    )
+    da_u = _scheduled(S, o0, o1, f0, f1, S_DA) - _gain_row(S, o0, o1, f0, f1, k_ail, err_lat)
+    dr_u = _scheduled(S, o0, o1, f0, f1, S_DR) - _gain_row(S, o0, o1, f0, f1, k_rud, err_lat)
 
     # Saturation.
     de_max = P[P_DE_MAX]
@@ -316,18 +298,18 @@ def _control_rel(x, u, v, w, chi_c, P, A, S, delta, zdot):
     ev = _soft_clip(va - x[R_V], A[A_EV])
     # heading
     zp = epsi_raw * _fade(epsi_raw, epsi_max)
-    ga = -(f0 * S[k_ail + 5] + f1 * S[k_ail1 + 5]) * zp
-    gr = -(f0 * S[k_rud + 5] + f1 * S[k_rud1 + 5]) * zp
+    ga = -_scheduled(S, o0, o1, f0, f1, k_ail + 5) * zp
+    gr = -_scheduled(S, o0, o1, f0, f1, k_rud + 5) * zp
     zp *= _push_gate(da_u, -da_max, da_max, ga) * _push_gate(dr_u, -dr_max, dr_max, gr)
     # altitude
     zh = eh_raw * _fade(eh_raw, eh_max)
-    ge = -(f0 * S[k_elev + 5] + f1 * S[k_elev1 + 5]) * zh
-    gt = -(f0 * S[k_thr + 5] + f1 * S[k_thr1 + 5]) * zh
+    ge = -_scheduled(S, o0, o1, f0, f1, k_elev + 5) * zh
+    gt = -_scheduled(S, o0, o1, f0, f1, k_thr + 5) * zh
     zh *= _push_gate(de_u, -de_max, de_max, ge) * _push_gate(dt_u, t_lo, t_hi, gt)
     # airspeed
     zv = ev
-    ge = -(f0 * S[k_elev + 6] + f1 * S[k_elev1 + 6]) * zv
-    gt = -(f0 * S[k_thr + 6] + f1 * S[k_thr1 + 6]) * zv
+    ge = -_scheduled(S, o0, o1, f0, f1, k_elev + 6) * zv
+    gt = -_scheduled(S, o0, o1, f0, f1, k_thr + 6) * zv
     zv *= _push_gate(de_u, -de_max, de_max, ge) * _push_gate(dt_u, t_lo, t_hi, gt)
     zdot[0] = zp
     zdot[1] = zh

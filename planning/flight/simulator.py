@@ -66,6 +66,7 @@ from planning.flight.autopilot import (
     _held_rhs_call,
     _held_rhs_wind,
     _held_rhs_wind_call,
+    _scheduled,
 )
 from planning.flight.commands import COMMAND_PERIOD_S
 from planning.flight.dryden import _dryden_coefficients, _dryden_step, _stationary_start
@@ -641,13 +642,13 @@ def _initial_state(north, east, h, psi, va, P, A, S, x):
     f0 = 1.0 - f1
     o0 = i * ns
     o1 = o0 + ns
-    u_ = f0 * S[o0 + S_U] + f1 * S[o1 + S_U]
-    v_ = f0 * S[o0 + S_V] + f1 * S[o1 + S_V]
-    w_ = f0 * S[o0 + S_W] + f1 * S[o1 + S_W]
+    u_ = _scheduled(S, o0, o1, f0, f1, S_U)
+    v_ = _scheduled(S, o0, o1, f0, f1, S_V)
+    w_ = _scheduled(S, o0, o1, f0, f1, S_W)
     z[0] = math.atan2(w_, u_)
     z[1] = math.asin(v_ / math.sqrt(u_ * u_ + v_ * v_ + w_ * w_))
     for j in range(4):  # throttle, elevator, aileron, rudder
-        z[2 + j] = f0 * S[o0 + S_DT + j] + f1 * S[o1 + S_DT + j]
+        z[2 + j] = _scheduled(S, o0, o1, f0, f1, S_DT + j)
     z_seed = z.copy()
     res = _trim_newton(va, h, z, P, 20)
     if not (res < 1e-8) or z[0] > 0.4 or abs(z[1]) > 0.3:
