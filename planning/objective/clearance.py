@@ -37,8 +37,7 @@ def fr_clearance_ft(east, north, fr_polygons: Sequence[np.ndarray]) -> float:
     n = np.asarray(north, dtype=np.float64)
     if not len(fr_polygons) or not len(e):
         return float("inf")
-    polys = [Polygon(np.asarray(p, dtype=np.float64)) for p in fr_polygons]
-    union = shapely.union_all(polys)
+    union = _union(fr_polygons)
     inside = shapely.contains_xy(union, e, n)
     if inside.any():
         boundary = union.boundary
@@ -55,12 +54,27 @@ def edge_clearance_ft(east, north, roi_ft: tuple[float, float], start, final,
     n = np.asarray(north, dtype=np.float64)
     w, h = roi_ft
     d = np.minimum(np.minimum(e, w - e), np.minimum(n, h - n))
-    r = EDGE_EXEMPT_MARGINS * float(edge_margin_ft)
+    keep = _away_from_ends(e, n, start, final, edge_margin_ft)
+    return float(d[keep].min()) if keep.any() else float("inf")
+
+
+def _union(fr_polygons: Sequence[np.ndarray]):
+    """The FRs as one shapely geometry."""
+    return shapely.union_all([Polygon(np.asarray(q, dtype=np.float64)) for q in fr_polygons])
+
+
+def _away_from_ends(e, n, start, final, edge_margin_ft: float) -> np.ndarray:
+    """Mask of the samples outside the exemption discs around the start and final points.
+
+    The discs have :data:`EDGE_EXEMPT_MARGINS` edge margins of radius: the points may lie on
+    the ROI's edge.
+    """
     keep = np.ones(len(e), dtype=bool)
+    r = EDGE_EXEMPT_MARGINS * float(edge_margin_ft)
     if r > 0:
         for p in (start, final):
             keep &= np.hypot(e - p[0], n - p[1]) > r
-    return float(d[keep].min()) if keep.any() else float("inf")
+    return keep
 
 
 def region_seconds(east, north, dt_s: float, fr_polygons: Sequence[np.ndarray],
@@ -81,13 +95,8 @@ def region_seconds(east, north, dt_s: float, fr_polygons: Sequence[np.ndarray],
     n = np.asarray(north, dtype=np.float64)
     inside = np.zeros(len(e), dtype=bool)
     if len(fr_polygons) and len(e):
-        union = shapely.union_all([Polygon(np.asarray(q, dtype=np.float64))
-                                   for q in fr_polygons])
-        inside = shapely.contains_xy(union, e, n)
+        inside = shapely.contains_xy(_union(fr_polygons), e, n)
     w, h = roi_ft
     out = (e < 0.0) | (n < 0.0) | (e > w) | (n > h)
-    r = EDGE_EXEMPT_MARGINS * float(edge_margin_ft)
-    if r > 0:
-        for q in (start, final):
-            out &= np.hypot(e - q[0], n - q[1]) > r
+    out &= _away_from_ends(e, n, start, final, edge_margin_ft)
     return float(inside.sum()) * dt_s, float(out.sum()) * dt_s
