@@ -132,13 +132,9 @@ def final_layout(seed: UavSetup, cfg):
     """The final stage's genome layout of a UAV (the seed stage's bounds, §5.5)."""
     from planning.paths.final import FinalLayout
 
-    seed_layout, task = seed.problem, seed.task.uav_task
-    return FinalLayout(
-        uav_id=seed.uav_id, n_steps=seed_layout.n_steps, start=task.start,
-        start_heading_rad=task.start_heading_rad, start_airspeed_fps=task.start_airspeed_fps,
-        final=task.final, airspeed_fps=seed_layout.airspeed_fps,
-        min_alt_ft=seed_layout.min_alt_ft, min_agl_ft=seed_layout.min_agl_ft,
-        roi_ft=seed_layout.roi_ft, mutation_rate=cfg.mutation_rate)
+    seed_layout = seed.problem
+    return FinalLayout(**{**seed_layout.envelope(), "mutation_rate": cfg.mutation_rate},
+                       n_steps=seed_layout.n_steps)
 
 
 def final_tasks(scenario, seed_setups: list[UavSetup], weights0) -> list:

@@ -12,7 +12,7 @@ share these from here.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -73,6 +73,10 @@ class FlightEnvelope:
     min_agl_ft: float
     roi_ft: tuple[float, float] = (math.inf, math.inf)
     mutation_rate: float = 0.05
+
+    def envelope(self) -> dict:
+        """The envelope's fields by name: of a layout, what the other stage's layout builds on."""
+        return {f.name: getattr(self, f.name) for f in fields(FlightEnvelope)}
 
 
 def clip_roi(east, north, roi_ft: tuple[float, float]):
