@@ -102,11 +102,11 @@ def replay(source, *, budget: str | None = None, seed: int | None = None) -> Rep
     from planning.objective import Weights
     from planning.paths.tasks import build_resources, refine_seed_task
     from planning.world.arrays import build_scenario_arrays
-    from results.runinfo import read_run_json
+    from results.runinfo import read_run_json, resolve_run_dir
 
-    path = Path(source)
-    run_dir = None
-    if path.is_dir():
+    path, run_dir = Path(source), None
+    if resolve_run_dir(path).is_dir():  # a run directory (runs/latest pinned); else a file
+        path = resolve_run_dir(path)
         info = read_run_json(path)
         run_dir, budget, seed = path, info.get("budget"), info.get("seed")
         path = path / "scenario.yaml"

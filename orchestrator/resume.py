@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from orchestrator.run import EXIT_BAD_INPUT, execute_and_report
+from results.runinfo import resolve_run_dir
 
 __all__ = ["NotResumable", "add_resume_arguments", "check_resumable", "resume_command"]
 
@@ -34,7 +35,8 @@ class NotResumable(ValueError):
 
 def add_resume_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``resume`` arguments to ``parser``."""
-    parser.add_argument("run_dir", help="run directory of the run to continue")
+    parser.add_argument("run_dir", help="run directory of the run to continue (runs/latest: "
+                                        "the newest run started without --out)")
     parser.add_argument("--address", metavar="ADDR",
                         help="Ray cluster address (default: RAY_ADDRESS, else a local "
                              "instance on 127.0.0.1)")
@@ -55,7 +57,7 @@ def check_resumable(run_dir) -> tuple[dict, Path]:
 
     from orchestrator.checkpoint import Checkpoint, CheckpointError, CheckpointRefused
 
-    run_dir = Path(run_dir)
+    run_dir = resolve_run_dir(run_dir)
     if not (run_dir / "run.json").is_file():
         raise NotResumable(f"{run_dir}: not a run directory (no run.json)")
     try:
@@ -104,6 +106,7 @@ def resume_command(args) -> int:
         parser = argparse.ArgumentParser(prog="uavplan resume")
         add_resume_arguments(parser)
         args = parser.parse_args(args)
+    args.run_dir = str(resolve_run_dir(args.run_dir))  # runs/latest: the run it names now
     try:
         info, scenario_file = check_resumable(args.run_dir)
     except NotResumable as exc:

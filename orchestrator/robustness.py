@@ -89,10 +89,10 @@ def load_plan(run_dir) -> Plan:
     from planning.objective import Weights
     from planning.world.arrays import build_scenario_arrays
     from planning.world.terrain import Terrain
-    from results.runinfo import read_run_json
+    from results.runinfo import read_run_json, resolve_run_dir
     from scenarios.loader import ScenarioError, load_scenario
 
-    run_dir = Path(run_dir)
+    run_dir = resolve_run_dir(run_dir)
     if not (run_dir / "run.json").is_file():
         raise RobustnessError(f"{run_dir}: not a run directory (no run.json)")
     try:

@@ -4,21 +4,39 @@
 with status ``running``; :func:`write_inputs` copies the scenario beside the tables;
 :func:`close_run` records the end — ``done`` with the result, or ``failed`` with the error —
 so ``run.json`` always says how the run went, whatever stopped it.
+
+A run started without ``--out`` gets a directory under ``runs/`` (:func:`default_run_dir`)
+and ``runs/latest`` is pointed at it (:func:`point_latest`) when it starts and again when it
+is resumed, so ``runs/latest`` names the newest such run for every command that takes a run
+directory. Where the platform has no symbolic links (Windows without the privilege to make
+them) ``runs/LATEST`` holds the directory's name instead. Commands read either through
+:func:`results.runinfo.resolve_run_dir` (re-exported here), which also pins the link to the
+directory it names when the command starts.
 """
 
 from __future__ import annotations
 
+import os
 import secrets
+import sys
 import time
 from pathlib import Path
 
 from orchestrator.options import Prepared
 from orchestrator.streams import STREAMS_NOTE
-from results.runinfo import read_run_json, utc_now, versions, write_run_json
+from results.runinfo import (
+    LATEST,
+    LATEST_FILE,
+    read_run_json,
+    resolve_run_dir,
+    utc_now,
+    versions,
+    write_run_json,
+)
 from results.writer import atomic_write_bytes
 
-__all__ = ["close_run", "create_run_dir", "default_run_dir", "open_run", "run_info",
-           "write_inputs"]
+__all__ = ["LATEST", "LATEST_FILE", "close_run", "create_run_dir", "default_run_dir",
+           "open_run", "point_latest", "resolve_run_dir", "run_info", "write_inputs"]
 
 
 def default_run_dir(scenario) -> Path:
@@ -72,6 +90,7 @@ def run_info(prep: Prepared, run_dir: Path) -> dict:
         "runtime": {},
         "streams": STREAMS_NOTE,
         "run_dir": str(run_dir),
+        "default_dir": not prep.options.out,
     }
 
 
@@ -80,7 +99,9 @@ def open_run(prep: Prepared, run_dir: Path | None = None, *,
     """Claim a new run directory (or reopen ``run_dir`` to resume it); ``(run_dir, info)``.
 
     ``run.json`` is written at once with status ``running`` (a resume keeps what was there and
-    appends its start time to ``resumed_utc``).
+    appends its start time to ``resumed_utc``). A run whose directory uavplan chose (no
+    ``--out``: ``default_dir`` in ``run.json``) then becomes ``runs/latest``
+    (:func:`point_latest`), started or resumed.
 
     Raises
     ------
@@ -96,7 +117,62 @@ def open_run(prep: Prepared, run_dir: Path | None = None, *,
         run_dir = create_run_dir(prep)
         info = run_info(prep, run_dir)
     write_run_json(run_dir, info)
+    if info.get("default_dir"):
+        point_latest(run_dir)
     return run_dir, info
+
+
+def point_latest(run_dir) -> Path | None:
+    """Point ``latest`` beside ``run_dir`` (``runs/latest``) at it; the link, or ``None``.
+
+    The link is relative (the directory's name), so the ``runs/`` folder can be moved or
+    copied whole. It is replaced atomically: a new link under a temporary name is renamed
+    over the old one (``rename(2)``), so a reader sees the old run or the new one, never no
+    link. Where symbolic links cannot be made (Windows without the privilege), the
+    directory's name is written to ``LATEST`` beside it instead (atomically too) and that
+    file is returned. A ``latest`` that is not a symbolic link (a folder or file someone
+    made) is left alone with a note on stderr. Never raises over the link: a run does not
+    fail for it.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        The run directory ``latest`` should name.
+
+    Returns
+    -------
+    pathlib.Path or None
+        ``runs/latest``, ``runs/LATEST`` (the stand-in), or ``None`` if neither was written.
+    """
+    run_dir = Path(run_dir).resolve()
+    link = run_dir.parent / LATEST
+    tmp = run_dir.parent / f".{LATEST}.{secrets.token_hex(4)}.tmp"
+    try:
+        os.symlink(run_dir.name, tmp, target_is_directory=True)
+    except (OSError, NotImplementedError):
+        return _write_latest_file(run_dir)
+    try:
+        if os.path.lexists(link) and not link.is_symlink():
+            raise FileExistsError(f"{link} exists and is not a symbolic link; left as it is")
+        os.replace(tmp, link)
+    except OSError as exc:
+        print(f"note: {link} not updated: {exc}", file=sys.stderr)
+        return None
+    finally:
+        if os.path.lexists(tmp):
+            tmp.unlink()
+    return link
+
+
+def _write_latest_file(run_dir: Path) -> Path | None:
+    """The no-symlink stand-in of :func:`point_latest`: ``LATEST`` holding the name."""
+    path = run_dir.parent / LATEST_FILE
+    try:
+        atomic_write_bytes(path, f"{run_dir.name}\n".encode())
+    except OSError as exc:
+        print(f"note: could not record {run_dir} in {path}: {exc}", file=sys.stderr)
+        return None
+    return path
 
 
 def write_inputs(run_dir: Path, scenario) -> None:

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pyarrow as pa
 import pyarrow.dataset as ds
 
+from results.runinfo import resolve_run_dir
 from results.schemas import table_spec
 
 __all__ = ["load", "load_arrow"]
@@ -26,7 +25,7 @@ def load_arrow(run_dir, table: str) -> pa.Table:
         If the run has no such table (yet).
     """
     spec = table_spec(table)
-    folder = Path(run_dir) / "tables" / table
+    folder = resolve_run_dir(run_dir) / "tables" / table
     if not folder.is_dir():
         raise FileNotFoundError(f"{folder}: no table {table!r} in this run")
     partitioning = None
@@ -46,7 +45,7 @@ def load(run_dir, table: str):
     Parameters
     ----------
     run_dir : path-like
-        A run directory (the one ``uavplan run`` printed).
+        A run directory (the one ``uavplan run`` printed, or ``runs/latest``).
     table : str
         One of ``distances``, ``assignment``, ``mtsp_generations``, ``generations``,
         ``elites``, ``paths``, ``summary``.

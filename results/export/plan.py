@@ -87,10 +87,10 @@ def read_plan(run_dir) -> RunPlan:
     """
     from planning.world.scenario import ScenarioError
     from results.loader import load
-    from results.runinfo import read_run_json
+    from results.runinfo import read_run_json, resolve_run_dir
     from scenarios.loader import load_scenario
 
-    run_dir = Path(run_dir)
+    run_dir = resolve_run_dir(run_dir)
     if not (run_dir / "run.json").is_file():
         raise ExportError(f"{run_dir}: not a run directory (no run.json)")
     info = read_run_json(run_dir)

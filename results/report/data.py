@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from results.loader import load
-from results.runinfo import RUN_JSON
+from results.runinfo import RUN_JSON, resolve_run_dir
 from results.schemas import TABLES
 
 __all__ = [
@@ -259,7 +259,7 @@ def load_run(run_dir) -> RunData:
     ReportError
         If the folder does not exist or holds no readable ``run.json``.
     """
-    run_dir = Path(run_dir)
+    run_dir = resolve_run_dir(run_dir)
     data = RunData(run_dir=run_dir, info=_read_info(run_dir))
     _load_world(data)
     for name in TABLES:
