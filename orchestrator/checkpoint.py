@@ -57,7 +57,8 @@ from orchestrator.plaindata import (
 from results.writer import atomic_write_bytes
 
 __all__ = ["CHECKPOINT_DIR", "KEEP_EPOCHS", "Checkpoint", "CheckpointError", "CheckpointRefused",
-           "EpochCheckpoint", "ResumePoint", "checkpoint_types", "common_epoch", "resume_point"]
+           "EpochCheckpoint", "ResumePoint", "checkpoint_types", "common_epoch", "drop_parts",
+           "resume_point"]
 
 CHECKPOINT_DIR = "checkpoint"
 #: Epoch checkpoints kept per UAV and stage: the newest, and one to fall back on when the
@@ -303,6 +304,29 @@ class Checkpoint:
             for suffix in (".json", ".npz"):  # the manifest first: no pair is left half
                 (folder / f"e{old:05d}{suffix}").unlink(missing_ok=True)
 
+    def save_team(self, stage: str, epoch: int, team: dict) -> None:
+        """A team-aware stage's team kept after ``epoch`` (:mod:`orchestrator.teamwork`)."""
+        folder = self.root / stage / "team"
+        folder.mkdir(parents=True, exist_ok=True)
+        self._write(folder / f"e{epoch:05d}", team)  # every epoch kept (genomes only): a
+        # UAV that stopped early takes the team's resume point back to its last epoch
+
+    def load_team(self, stage: str, epoch: int) -> dict | None:
+        """The accepted team saved after ``epoch``, or ``None`` (missing or damaged).
+
+        Raises
+        ------
+        CheckpointRefused
+            A sealed file that is not plain data (as :meth:`load_epoch`).
+        """
+        try:
+            return self._read(self.root / stage / "team" / f"e{epoch:05d}",
+                              ("members", "picks"))
+        except CheckpointRefused:
+            raise
+        except CheckpointError:
+            return None
+
     def epochs(self, stage: str, uav_id: str) -> list[int]:
         """Epochs with a checkpoint manifest for the UAV, oldest first."""
         folder = self._uav_dir(stage, uav_id)
@@ -390,14 +414,15 @@ def _usable(ckpt: Checkpoint, stage: str, uav_id: str, parts, at_most: int | Non
     return None, skipped
 
 
-def common_epoch(ckpt: Checkpoint, stage: str, uav_ids: list[str]) -> int:
-    """The newest epoch from which every UAV of ``stage`` can resume (``-1``: none).
+def common_epoch(ckpt: Checkpoint, stage: str, uav_ids: list[str],
+                 at_most: int | None = None) -> int:
+    """The newest epoch (``<= at_most``) from which every UAV of ``stage`` can resume.
 
-    A team-aware stage runs its UAVs' epochs in step, each epoch under the team map of the
-    others' states after the previous one, so its UAVs resume from one epoch together. Nothing
-    is deleted here.
+    ``-1``: none. A team-aware stage runs its UAVs' epochs in turns, each under the team map
+    of the others' kept plans, so its UAVs resume from one epoch together. Nothing is deleted
+    here.
     """
-    limit = None
+    limit = at_most
     while True:
         epochs = []
         for uav_id in uav_ids:
@@ -408,6 +433,18 @@ def common_epoch(ckpt: Checkpoint, stage: str, uav_ids: list[str]) -> int:
         if low == -1 or all(e == low for e in epochs):
             return low
         limit = low  # some UAV is ahead: every UAV back to the others' epoch, or earlier
+
+
+def drop_parts(ckpt: Checkpoint, stage: str, uav_id: str, after: int) -> list[Path]:
+    """Delete the epoch parts of ``stage``/``uav_id`` of epochs after ``after``; those paths.
+
+    A team-aware stage's ``team`` rows (:mod:`orchestrator.teamwork`) have no checkpoint of
+    their own: they follow the UAVs' common epoch.
+    """
+    removed = [p for e, p in _uav_parts(ckpt.run_dir / "tables", stage, uav_id) if e > after]
+    for p in removed:
+        p.unlink(missing_ok=True)
+    return removed
 
 
 def resume_point(ckpt: Checkpoint, stage: str, uav_id: str,

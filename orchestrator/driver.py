@@ -204,8 +204,8 @@ def _plan(ctx: StageContext, world: _World, refined: list, islands: list):
                                     world.terrain, turn=turn, surveys=surveys,
                                     survey_flights=survey_flights)
     info["timings"]["final_setup_s"] = time.perf_counter() - t2
-    final_best, final_flights, islands = _fly_stage(ctx, final_stage(sc, setups, problems),
-                                                    islands)
+    final = final_stage(sc, setups, problems, world.arrays)
+    final_best, final_flights, islands = _fly_stage(ctx, final, islands)
     plans.append(_Plan(STAGE_FINAL, uav_tasks, final_flights, final_best))
     return plans, islands
 

@@ -9,6 +9,7 @@ run (information bounds, the calibrated turn model, the survey area).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -59,6 +60,8 @@ class Stage:
         them each setup's ``problem`` travels with its islands.
     team_aware : bool
         Whether each UAV's information counts against the others' plans (SPEC §11).
+    coordination : Coordination, optional
+        A team-aware stage's conflict classes (SPEC §15).
     """
 
     name: str
@@ -68,6 +71,22 @@ class Stage:
     breeder: ga.Breeder = ga.classical_breeder
     problems: list | None = None
     team_aware: bool = False
+    coordination: Coordination | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class Coordination:
+    """Who steps with whom in a team-aware stage (:mod:`planning.objective.coordination`).
+
+    Parameters
+    ----------
+    arrays : planning.world.arrays.ScenarioArrays
+    classes : list of list of int
+        UAV indices (scenario order) per class, in turn order.
+    """
+
+    arrays: object
+    classes: list[list[int]]
 
 
 def stage_params(settings, operations: tuple[ga.Operation, ...] = ()) -> ga.GaParams:
@@ -85,13 +104,39 @@ def seed_stage(scenario, setups: list[UavSetup]) -> Stage:
                  stage_params(scenario.planner.seed_path, seed_operations()))
 
 
-def final_stage(scenario, setups: list[UavSetup], problems: list) -> Stage:
-    """The final stage (§5.5.7): its breeder chooses the operators itself (no operations)."""
+def final_stage(scenario, setups: list[UavSetup], problems: list, arrays) -> Stage:
+    """The final stage (§5.5.7): its breeder chooses the operators itself (no operations).
+
+    A team-aware stage steps its UAVs by the conflict classes of :func:`team_coordination`.
+    """
     from planning.paths.final.breeder import final_breeder
 
     cfg = scenario.planner.final
+    coordination = None
+    if cfg.team_aware:
+        coordination = team_coordination(scenario, arrays, [s.task.uav_task for s in setups])
     return Stage(STAGE_FINAL, STREAM_FINAL, setups, stage_params(cfg), final_breeder,
-                 problems, cfg.team_aware)
+                 problems, cfg.team_aware, coordination)
+
+
+def team_coordination(scenario, arrays, uav_tasks) -> Coordination:
+    """The conflict classes of the UAVs: which may reach a common DR cell (SPEC §15).
+
+    Reach at the top airspeed plus the mean wind's speed, grown by the outer view cone at
+    :data:`~planning.objective.coordination.FOOTPRINT_AGL_FACTOR` times the minimum AGL.
+    """
+    from planning.objective.coordination import (
+        FOOTPRINT_AGL_FACTOR,
+        conflict_classes,
+        reach_mask,
+    )
+
+    wind = math.hypot(arrays.wind_east_fps, arrays.wind_north_fps)
+    v = float(arrays.airspeed_range_fps[1]) + wind
+    footprint = float(arrays.tan_half[-1]) * FOOTPRINT_AGL_FACTOR * float(arrays.min_agl_ft)
+    reach = [reach_mask(arrays, t.start, t.final, t.mission_time_s, v, footprint)
+             for t in uav_tasks]
+    return Coordination(arrays, conflict_classes(reach))
 
 
 def seed_setups(scenario, table, mtsp_result, arrays, terrain) -> list[UavSetup]:

@@ -26,9 +26,12 @@ from orchestrator.recovery import MAX_RETRIES, get_owned, is_fault, retry_lost
 from orchestrator.streams import migration_sources
 from orchestrator.tables import elite_rows as elites_of
 from orchestrator.tables import generation_rows, operator_rows
+from orchestrator.teamwork import TeamTurns
 from planning.ga import engine as ga
 from planning.objective.reference import reference_best
 from planning.objective.rows import ROW, ROW_COLUMNS
+from results.runinfo import utc_now
+from results.schemas import TEAM_ID
 from workers.evaluator import actor_id
 
 if TYPE_CHECKING:
@@ -255,32 +258,46 @@ def _recover(u: UavStage, uavs: list[UavStage], evaluators, island_cls, exc, fau
     _restore(u, island_cls, exc, faults)
 
 
-def _share_team(uavs: list[UavStage], team_maps) -> None:
-    """Hand every UAV's islands the team map of the other UAVs' best plans (team-aware)."""
+def _share_team(active: list[UavStage], maps: list) -> None:
+    """Hand each UAV of ``active`` its team map (the other UAVs' best plans, SPEC §11)."""
     import ray
 
     from workers.evaluator import TaskHandle
 
-    maps = team_maps(uavs)
     calls = []
-    for u, m in zip(uavs, maps, strict=True):
-        if u.stopped or m is None:
-            continue
+    for u, m in zip(active, maps, strict=True):
         ref = ray.put(m)
         u.team = (TaskHandle(ref), ref)
         calls += [h.set_team.remote(*u.team) for h in u.islands]
     ray.get(calls)
 
 
+def _start_turn(turns, uavs: list[UavStage], gens: int, stage: str, evaluators,
+                injector) -> dict:
+    """Maps for the next class with a UAV still running, and its epoch launched."""
+    active = turns.next_class(uavs)
+    if not active:
+        return {}
+    _share_team(active, turns.maps(uavs, active))
+    pending = {}
+    for u in active:
+        pending[u.uav_id] = _launch(u, gens)
+        if injector is not None:
+            injector(stage, u, evaluators)
+    return pending
+
+
 def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
               evaluators, *, checkpoint=None, faults=None, island_cls=None,
-              injector=None, team_maps=None) -> dict[str, float]:
+              injector=None, turns=None) -> dict[str, float]:
     """Epoch loop of one GA stage over every UAV (module docstring); runtime figures.
 
-    ``team_maps(uavs) -> [map or None per UAV]``, if given, makes the stage team-aware
-    (SPEC §11): the UAVs run their epochs in step, and before each epoch every UAV's islands
-    get the team map of the other UAVs' best plans at the end of the previous one, so the
-    result stays a function of the seed alone.
+    ``turns`` (:class:`orchestrator.teamwork.TeamTurns`), if given, makes the stage
+    team-aware (SPEC §11, §15): within an epoch the conflict classes run in turn, each UAV of
+    a class under the team map of every other UAV's freshest best plan, so no UAV's gain is
+    undone by a team-mate's move in the same epoch and the result stays a function of the
+    seed alone. A turn's team rows are written (``generations``, ``uav_id = "team"``) before
+    its UAVs' checkpoints, so a resumed run finds no team row without its UAVs' epoch.
 
     ``evaluators`` is the run's :class:`~orchestrator.recovery.EvaluatorSet`. With
     ``checkpoint`` (:class:`~orchestrator.checkpoint.Checkpoint`) every UAV epoch is
@@ -301,13 +318,16 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
     gens_per_epoch = islands_cfg.migration_interval
     latest: dict[tuple[str, int], dict] = {}
     by_id = {u.uav_id: u for u in uavs}
-    lockstep = team_maps is not None
+    lockstep = turns is not None
+    held: list = []  # a turn's (UAV, states) whose checkpoints wait for the team rows
+    turn_reports: dict = {}
     if lockstep:
-        _share_team(uavs, team_maps)
-    pending = {u.uav_id: _launch(u, gens_per_epoch) for u in uavs if not u.stopped}
-    for u in uavs:
-        if injector is not None and u.uav_id in pending:
-            injector(stage, u, evaluators)
+        pending = _start_turn(turns, uavs, gens_per_epoch, stage, evaluators, injector)
+    else:
+        pending = {u.uav_id: _launch(u, gens_per_epoch) for u in uavs if not u.stopped}
+        for u in uavs:
+            if injector is not None and u.uav_id in pending:
+                injector(stage, u, evaluators)
     ready: set = set()
     while pending:
         waiting = [r for refs in pending.values() for r in refs if r not in ready]
@@ -361,19 +381,30 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                 continue
             if checkpoint is not None:  # its cost: fetching the states and writing them
                 checkpoint.seconds += time.perf_counter() - t_ck
-                checkpoint.save_epoch(stage, uav_id, u.epoch, states, u.stopped)
+                if lockstep:
+                    held.append((u, states, u.epoch, u.stopped))
+                else:
+                    checkpoint.save_epoch(stage, uav_id, u.epoch, states, u.stopped)
             u.states, u.epoch, u.retries = states, u.epoch + 1, 0
             if following is not None:
                 pending[uav_id] = following
                 if injector is not None:
                     injector(stage, u, evaluators)
-            if lockstep and not pending:  # every UAV finished the epoch: new maps, next epoch
-                _share_team(uavs, team_maps)
-                for v in uavs:
-                    if not v.stopped:
-                        pending[v.uav_id] = _launch(v, gens_per_epoch)
-                        if injector is not None:
-                            injector(stage, v, evaluators)
+            if lockstep:
+                turn_reports[uav_id] = reports
+            if lockstep and not pending:  # the class's turn is over: team rows, next class
+                turn, epoch = turns.turn, u.epoch - 1
+                writer.write("generations", turns.close_turn(uavs, turn_reports),
+                             part=f"c{turn}-e{epoch:05d}")
+                t_ck = time.perf_counter()
+                if checkpoint is not None:  # the team kept, then the class's epochs
+                    checkpoint.save_team(stage, epoch, turns.saved())
+                for v, st, ep, stopped in held:
+                    checkpoint.save_epoch(stage, v.uav_id, ep, st, stopped)
+                if checkpoint is not None:
+                    checkpoint.seconds += time.perf_counter() - t_ck
+                held, turn_reports = [], {}
+                pending = _start_turn(turns, uavs, gens_per_epoch, stage, evaluators, injector)
             if progress:
                 wall = time.perf_counter() - t0
                 left = sum(v.params.max_generations - max(v.generation, 0)
@@ -389,7 +420,11 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
             "evals_per_s": evals / max(wall, 1e-9),
             "utilization": busy / max(wall * n_evaluators, 1e-9),
             "cpu_utilization": cpu / max(wall * n_evaluators, 1e-9),
-            "checkpoint_s": checkpoint.seconds - ck0 if checkpoint is not None else 0.0}
+            "checkpoint_s": checkpoint.seconds - ck0 if checkpoint is not None else 0.0,
+            "team_serial_s": turns.serial_s if lockstep else 0.0,
+            "team_turns": turns.turns_run if lockstep else 0,
+            "team_turns_rejected": turns.rejected if lockstep else 0,
+            "team_info_mismatch": turns.mismatch if lockstep else 0.0}
 
 
 def best_of(u: UavStage) -> dict:
@@ -423,7 +458,7 @@ def run_to_end(stage, ctx, reuse=None) -> tuple[dict, list, list]:
     """
     import ray
 
-    from orchestrator.checkpoint import common_epoch, resume_point
+    from orchestrator.checkpoint import common_epoch, drop_parts, resume_point
     from orchestrator.streams import stage_streams
 
     name, setups, params = stage.name, stage.setups, stage.params
@@ -436,12 +471,18 @@ def run_to_end(stage, ctx, reuse=None) -> tuple[dict, list, list]:
         ctx.info["runtime"][name] = {**stats, "resumed": "stage already done"}
         ctx.progress and ctx.progress.log(f"{name}: done before the resume")
         return best, task_refs, reuse
-    restored = None
+    restored = team_saved = None
     if ctx.resume:
         restored = {}
         lockstep = stage.team_aware and len(setups) > 1  # the UAVs resume from one epoch
         at_most = (common_epoch(ctx.checkpoint, name, [s.uav_id for s in setups])
                    if lockstep else None)
+        if lockstep:  # back to an epoch whose team kept loads too; later team rows go
+            ids = [s.uav_id for s in setups]
+            while at_most >= 0 and (team_saved := ctx.checkpoint.load_team(name,
+                                                                           at_most)) is None:
+                at_most = common_epoch(ctx.checkpoint, name, ids, at_most - 1)
+            drop_parts(ctx.checkpoint, name, TEAM_ID, at_most)
         for s in setups:
             point = resume_point(ctx.checkpoint, name, s.uav_id, at_most)
             if point.checkpoint is not None:
@@ -459,40 +500,21 @@ def run_to_end(stage, ctx, reuse=None) -> tuple[dict, list, list]:
     ctx.progress and ctx.progress.log(
         f"{name}: {len(uavs)} UAVs x {cfg.islands.per_uav} islands, population "
         f"{params.population}, up to {params.max_generations} generations")
-    team_maps = None
+    turns = None
     if stage.team_aware and len(setups) > 1:
-        def team_maps(stages):
-            return _team_maps(stages, ctx.evaluators, task_refs, ctx.faults)
-
+        turns = TeamTurns(name, stage.coordination.arrays, stage.coordination.classes,
+                          ctx.evaluators, task_refs, setups[0].weights0.as_dict(), ctx.faults)
+        turns.restore(team_saved)
+        ctx.info["team_classes"] = [[setups[j].uav_id for j in c] for c in turns.classes]
+    started = utc_now(timespec="milliseconds")
     stats = run_stage(name, uavs, cfg.islands, ctx.writer, ctx.progress, ctx.evaluators,
                       checkpoint=ctx.checkpoint, faults=ctx.faults,
-                      island_cls=ctx.island_cls, injector=ctx.injector, team_maps=team_maps)
+                      island_cls=ctx.island_cls, injector=ctx.injector, turns=turns)
+    stats["started_utc"] = started  # time to quality: rows' wall_s count from here
     ctx.progress and ctx.progress.close()
     ctx.info["timings"][f"{name}_s"] = stats["wall_s"]
     ctx.info["runtime"][name] = stats
-    best = {u.uav_id: best_of(u) for u in uavs}
+    best = (turns.best_team(uavs, best_of) if turns is not None
+            else {u.uav_id: best_of(u) for u in uavs})
     ctx.checkpoint.save_done(name, best, stats)
     return best, task_refs, [u.islands for u in uavs]
-
-
-def _team_maps(uavs: list[UavStage], evaluators, task_refs, faults=None) -> list:
-    """Per UAV: the team map of the other UAVs' best plans now (team-aware, SPEC §11).
-
-    A UAV's best plan is its reference best over its islands' states (:func:`best_of`), or,
-    before its first generation, its first starting path; each is flown once on the
-    evaluators for its DR-cell map, and UAV ``j``'s team map is the cell-wise best of the
-    others'.
-    """
-    genomes = [best_of(u)["genome"] if u.states[0].generation >= 0 else u.states[0].genomes[0]
-               for u in uavs]
-
-    def launch(j):
-        handles = evaluators.handles
-        return handles[j % len(handles)].coverage.remote(task_refs[j], genomes[j])
-
-    maps = retry_lost(range(len(uavs)), launch, lambda failed: evaluators.check(faults))
-    out = []
-    for j in range(len(uavs)):
-        others = [maps[i] for i in range(len(uavs)) if i != j]
-        out.append(np.maximum.reduce(others) if others else None)
-    return out

@@ -30,7 +30,7 @@ from planning.objective.rows import crash_counts
 from planning.objective.team import combine_team
 from planning.world.arrays import ScenarioArrays
 from planning.world.terrain import Terrain
-from results.schemas import COMPONENTS, PATH_COLUMNS, WEIGHTS
+from results.schemas import COMPONENTS, PATH_COLUMNS, TEAM_ID, WEIGHTS
 
 __all__ = [
     "assignment_rows",
@@ -211,7 +211,7 @@ def summary_rows(stage: str, uav_tasks: Sequence, evals: Sequence[Evaluation],
     team = combine_team(arrays, evals, base_weights)
     assigned = sorted({k for task in uav_tasks for k in task.dr_order})
     rows.append({
-        "stage": stage, "uav_id": "team", "info": team.info,
+        "stage": stage, "uav_id": TEAM_ID, "info": team.info,
         "dr_visited": int(sum(bool(team.dr_visited[k]) for k in assigned)),
         "dr_assigned": sum(r["dr_assigned"] for r in rows),
         "forbidden_s": sum(r["forbidden_s"] for r in rows),

@@ -20,11 +20,16 @@ __all__ = [
     "LATER_TABLES",
     "PATH_COLUMNS",
     "TABLES",
+    "TEAM_ID",
     "WEIGHTS",
     "TableSpec",
     "file_schema",
     "table_spec",
 ]
+
+#: ``uav_id`` of the rows about the whole team (``summary``; ``generations`` of a team-aware
+#: stage, SPEC §15).
+TEAM_ID = "team"
 
 #: Fitness components of one path, in the order of the fitness formula (SPEC §5).
 COMPONENTS: tuple[str, ...] = (

@@ -82,6 +82,13 @@ class Evaluator:
         """The DR-cell map one genome of ``task`` images (a member of a team map)."""
         return task.fly(self.resources, np.asarray(genome), keep=True).coverage
 
+    def member(self, task, genome: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One genome of ``task`` as a team member: its components row and its DR-cell map."""
+        from planning.objective.rows import evaluation_row
+
+        ev = task.fly(self.resources, np.asarray(genome), keep=True)
+        return evaluation_row(ev, task.uav_task.dr_order), ev.coverage
+
     def survey(self, task):
         """The survey grid of ``task`` (:class:`planning.paths.tasks.SurveyTask`)."""
         return task.plan(self.resources)

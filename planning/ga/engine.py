@@ -696,6 +696,7 @@ def generation_record(state: IslandState, model: FitnessModel) -> dict:
         "best_fitness_ref": float(fitness_ref[r]),
         "best_feasible": bool(feasible[r]),
         "ref_components": state.components[r].copy(),
+        "ref_genome": state.genomes[r].copy(),
         "weights": dict(model.weight_values(state.weights)),
         "evaluations": state.evaluations,
         "immigrants": state.immigrants,

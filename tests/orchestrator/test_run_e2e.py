@@ -58,9 +58,16 @@ def test_every_table_with_documented_columns(run2):
     assert not list(run2.rglob("*.tmp"))
 
 
+def _uav_rows(g: pd.DataFrame) -> pd.DataFrame:
+    """The islands' rows (the final stage's team rows aside)."""
+    return g[g.uav_id != "team"]
+
+
 def test_generations_have_no_gaps(run2):
     g = results.load(run2, "generations")
     assert not g.duplicated(["stage", "uav_id", "island", "generation"]).any()
+    assert set(g[g.uav_id == "team"].stage) == {"final"}
+    g = _uav_rows(g)
     for _, grp in g.groupby(["stage", "uav_id", "island"]):
         assert grp.generation.tolist() == list(range(grp.generation.max() + 1))
     assert set(g.uav_id) == {"UAV1", "UAV2"} and set(g.island) == {0, 1}
@@ -80,7 +87,7 @@ def test_elitism_never_lowers_best_under_fixed_weights(run2, small_scenario):
     # the final stage ranks feasible paths first: its best may lose fitness once, when it
     # becomes feasible (then best_feasible, which is the best's own feasibility there, rises)
     interval = results.read_run_json(run2)["settings"]["islands"]["migration_interval"]
-    g = results.load(run2, "generations")
+    g = _uav_rows(results.load(run2, "generations"))
     wcols = [c for c in g.columns if c.startswith("w_")]
     for (stage, _, _), grp in g.groupby(["stage", "uav_id", "island"]):
         grp = grp.sort_values("generation")
@@ -94,13 +101,29 @@ def test_elitism_never_lowers_best_under_fixed_weights(run2, small_scenario):
 
 def test_reference_best_never_gets_worse(run2):
     interval = results.read_run_json(run2)["settings"]["islands"]["migration_interval"]
-    g = results.load(run2, "generations")
+    g = _uav_rows(results.load(run2, "generations"))
     for (stage, _, _), grp in g.groupby(["stage", "uav_id", "island"]):
         grp = grp.sort_values("generation")
         same = _same_objective(stage, grp.generation.to_numpy(), interval)
         keys = list(zip(grp.best_feasible, grp.best_fitness_ref, strict=True))
         assert all(b >= a for (a, b), ok in zip(itertools.pairwise(keys), same, strict=True)
                    if ok), keys
+
+
+def test_the_teams_information_and_reference_never_fall(run2):
+    """SPEC §15: the final stage's team rows, in turn order, never fall in CI or in the
+    reference rule's order; the last one is the team the summary reports."""
+    g = results.load(run2, "generations")
+    t = g[(g.stage == "final") & (g.uav_id == "team")].sort_values("generation")
+    assert len(t) >= 2 and t.generation.is_unique
+    info = t["info"].to_numpy()
+    keys = list(zip(t.best_feasible, t.best_fitness_ref, strict=True))
+    assert np.all(np.diff(info) >= -1e-9 * np.abs(info[1:]))
+    assert all(b >= a for a, b in itertools.pairwise(keys)), keys
+    team = results.load(run2, "summary").query("stage == 'final' and uav_id == 'team'")
+    assert team["info"].iloc[0] == pytest.approx(info[-1], rel=1e-9)
+    runtime = results.read_run_json(run2)["runtime"]["final"]
+    assert runtime["team_turns"] >= 2 and runtime["team_info_mismatch"] < 1e-6 * info[-1]
 
 
 def test_best_elite_reflown_gives_recorded_components(run2, small_scenario):
