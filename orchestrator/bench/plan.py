@@ -68,6 +68,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from orchestrator.bench.machine import ROOT, load_average, snapshot
+from results.schemas import TEAM_ID
 
 __all__ = [
     "QUALITY",
@@ -519,7 +520,8 @@ def read_run(run_dir) -> dict:
                             for st in ("seed", "final")}
     entry["final_settings"] = _settings_final(info)
     entry.update(uavs={}, team={st: None for st in STAGES}, info_ratio=None,
-                 survey_ratio=None, bound_share=None, over_dr_share=None, survey_passed_s=None)
+                 survey_ratio=None, bound_share=None, over_dr_share=None, survey_passed_s=None,
+                 counted_twice={st: None for st in STAGES}, time_to_quality=None)
     if entry["status"] != "done":
         entry.update(meets_tolerances=False, failures=[
             {"uav": None, "tolerance": "run", "value": entry["status"], "limit": "done"}])
@@ -532,6 +534,8 @@ def read_run(run_dir) -> dict:
             "info", "fitness_ref", "info_bound", "over_dr_s", "over_new_dr_s")}
         for uav, fig in figures.items():
             entry["uavs"].setdefault(uav, {})[st] = fig
+        if team and figures:  # the UAVs' own information less the team's (SPEC §15)
+            entry["counted_twice"][st] = sum(f["info"] for f in figures.values()) - team["info"]
     seed_team, survey_team, final_team = (entry["team"][st] for st in STAGES)
     if seed_team and final_team and seed_team["info"] > 0:
         entry["info_ratio"] = final_team["info"] / seed_team["info"]
@@ -546,7 +550,9 @@ def read_run(run_dir) -> dict:
     if plan and missions > 0:
         entry["over_dr_share"] = plan["over_dr_s"] / missions
     if final_team and (run_dir / "tables" / "generations").is_dir():
-        entry["survey_passed_s"] = _passed_start_s(results.load(run_dir, "generations"))
+        gens = results.load(run_dir, "generations")
+        entry["survey_passed_s"] = _passed_start_s(gens)
+        entry["time_to_quality"] = time_to_quality(gens, info, survey_team)
     min_agl = _min_agl(run_dir)
     margins = _margins(run_dir)
     plan_stage = "final" if stages["final"] else "survey"
@@ -560,18 +566,22 @@ def read_run(run_dir) -> dict:
 
 
 def _passed_start_s(gens) -> float | None:
-    """Final-stage seconds until every UAV's reference best beat its generation-0 best.
+    """Final-stage seconds until the plan's reference best beat its generation-0 best.
 
     The final stage starts from the better of the seed path and the survey grid (both are in
-    its initial population), so this is when the GA's plan first passed the survey's on every
-    UAV; ``None`` if some UAV never improved on its start. Reference bests are compared as
-    the reference rule ranks them (feasible first, then ``best_fitness_ref``).
+    its initial population), so this is when the GA's plan first passed the survey's. A
+    team-aware run is judged on its team rows (``uav_id = "team"``, SPEC §15), any other on
+    every UAV (the latest of the UAVs' first passes); ``None`` if it never improved on its
+    start. Reference bests are compared as the reference rule ranks them (feasible first,
+    then ``best_fitness_ref``).
     """
     g = gens[gens["stage"] == "final"]
     if g.empty:
         return None
+    team = g[g["uav_id"] == TEAM_ID]
+    groups = [team] if not team.empty else [grp for _u, grp in g.groupby("uav_id")]
     times = []
-    for _uav, grp in g.groupby("uav_id"):
+    for grp in groups:
         by_gen = grp.groupby("generation").agg(
             feasible=("best_feasible", "max"), ref=("best_fitness_ref", "max"),
             wall=("wall_s", "max")).sort_index()
@@ -582,6 +592,32 @@ def _passed_start_s(gens) -> float | None:
             return None
         times.append(float(later[0]))
     return max(times)
+
+
+def time_to_quality(gens, info: Mapping, survey_team: Mapping | None) -> list | None:
+    """The team's information against the run's wall seconds: ``[[s, info], ...]``.
+
+    The survey's point is where the final stage starts (the survey is planned by then), then
+    one point per team row of the final stage (``uav_id = "team"``: the team kept after each
+    generation, SPEC §15) at the stage's start plus the row's ``wall_s``. Seconds count from
+    the run's ``created_utc``; ``None`` without team rows or the stage's start time.
+    """
+    started = ((info.get("runtime") or {}).get("final") or {}).get("started_utc")
+    created = info.get("created_utc")
+    g = gens[(gens["stage"] == "final") & (gens["uav_id"] == TEAM_ID)]
+    if g.empty or not started or not created:
+        return None
+    from datetime import datetime
+
+    offset = (datetime.fromisoformat(started) - datetime.fromisoformat(created)).total_seconds()
+    points = [[round(offset, 1), float(survey_team["info"])]] if survey_team else []
+    for w, i in zip(g["wall_s"], g["info"], strict=True):
+        point = [round(offset + float(w), 1), float(i)]
+        if points and point[0] == points[-1][0]:
+            points[-1] = point  # rows of one turn share its end time: its last row
+        else:
+            points.append(point)
+    return points
 
 
 def _sort_key(entry: Mapping):
@@ -789,11 +825,13 @@ def _team_row(e: Mapping) -> str:
     """One run's team figures: info by stage, the ratios, the share over DRs, the times."""
     info = " / ".join(_num((e["team"].get(st) or {}).get("info"), 0) for st in STAGES)
     share = e.get("over_dr_share")
+    twice = e.get("counted_twice") or {}
     return (f"| {e['scenario']} | {e['budget']} | {e['seed']} | {e['variant']} | {info} | "
             f"{_num(e.get('survey_ratio'), 2)} | {_num(e.get('bound_share'), 2)} | "
             f"{'–' if share is None else f'{share:.0%}'} | "
             f"{'yes' if e['meets_tolerances'] else 'no'} | {_num(e['wall_s'], 0)} | "
-            f"{_num(e.get('survey_passed_s'), 0)} |")
+            f"{_num(e.get('survey_passed_s'), 0)} | "
+            f"{' / '.join(_num(twice.get(st), 0) for st in ('survey', 'final'))} |")
 
 
 def _ablation_rows(ab: Mapping) -> list[str]:
@@ -829,8 +867,9 @@ def markdown(report: Mapping) -> str:
     """
     lines = ["| scenario | budget | seed | variant | team info: seed / survey / final | "
              "final ÷ survey | info ÷ bound | over DRs (share of mission) | every UAV within "
-             "tolerances | wall (s) | final stage s until it beat its start |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "tolerances | wall (s) | final stage s until it beat its start | counted twice: "
+             "survey / final |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for e in report["runs"]:
         lines.append(_team_row(e))
     lines += ["", "| scenario | budget | seed | variant | UAV | s in FRs | s outside ROI | "

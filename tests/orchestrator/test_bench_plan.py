@@ -341,9 +341,10 @@ def test_markdown(tmp_path):
     text = plan.markdown(plan.collect(tmp_path))
     lines = text.splitlines()
     runs = lines[:lines.index("")]  # one row per run: team info by stage and the ratios
-    assert len(runs) == 2 + 3 and all(line.count("|") == 12 for line in runs)
+    assert len(runs) == 2 + 3 and all(line.count("|") == 13 for line in runs)
     proposed = next(line for line in runs if "| standard | 1 | proposed |" in line)
     assert "| 1500 / 1600 / 1800 | 1.12 | 0.45 | 40% | yes | 61 |" in proposed
+    assert proposed.endswith("| -600 / -800 |")  # counted twice: UAVs' own sum less the team's
     rest = lines[lines.index("") + 1:]
     table = rest[:rest.index("")]
     assert len(table) == 2 + 1 + 2 + 2  # header, rule, failed run, two runs of UAV1 + team
@@ -374,3 +375,21 @@ def test_cli_knows_the_bench():
     from orchestrator import cli
 
     assert cli._BENCHES["plan"] == "orchestrator.bench.plan"
+
+
+def test_time_to_quality_starts_at_the_survey_and_keeps_one_point_per_turn():
+    import pandas as pd
+
+    gens = pd.DataFrame({
+        "stage": ["seed", "final", "final", "final", "final", "final"],
+        "uav_id": ["team", "UAV1", "team", "team", "team", "team"],
+        "wall_s": [5.0, 1.0, 2.0, 2.0, 4.5, 7.25],
+        "info": [100.0, 50.0, 210.0, 220.0, 230.0, 260.0],
+    })
+    info = {"created_utc": "2026-12-23T10:00:00+00:00",
+            "runtime": {"final": {"started_utc": "2026-12-23T10:01:00.500+00:00"}}}
+    points = plan.time_to_quality(gens, info, {"info": 200.0})
+    # the survey at the stage's start, then the team rows; one turn's rows share a time
+    assert points == [[60.5, 200.0], [62.5, 220.0], [65.0, 230.0], [67.8, 260.0]]
+    assert plan.time_to_quality(gens, {"created_utc": info["created_utc"]}, None) is None
+    assert plan.time_to_quality(gens[gens["uav_id"] != "team"], info, None) is None
