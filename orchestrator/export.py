@@ -3,8 +3,14 @@
 Thin command over :func:`results.export.export_run` (SPEC §12): prints the files written and,
 with ``--check``, each UAV's re-flown mission against its plan. Exit status 0 done (and, with
 ``--check``, every mission within the SPEC §7 tolerances with at least 90 % of the plan's
-information; 1 otherwise), 2 bad input (not a run, a format that needs an ``origin`` the
-scenario lacks, the ``geo`` extra missing), 1 failure.
+information; 1 otherwise), 2 bad input (not a run, a format that needs an ``origin`` neither
+the scenario nor ``--origin`` gives, a bad ``--origin``, the ``geo`` extra missing: nothing is
+written), 1 failure.
+
+``--origin LAT,LON[,ALT]`` places the ROI's ``(0, 0)`` corner for this export only, where the
+scenario has no ``origin`` or instead of its one (not for a GeoTIFF terrain, which the run
+flew over around the scenario's origin): it moves the waypoints on the Earth, it does not
+change the plan.
 """
 
 from __future__ import annotations
@@ -19,7 +25,8 @@ def add_export_arguments(p: argparse.ArgumentParser) -> None:
     """The arguments of ``uavplan export``."""
     from results.export import DEFAULT_TOLERANCE_FT, FORMATS
 
-    p.add_argument("run_dir", help="run directory (the one `uavplan run` printed)")
+    p.add_argument("run_dir", help="run directory (the one `uavplan run` printed, or "
+                                   "runs/latest: the newest run started without --out)")
     p.add_argument("--format", required=True, choices=FORMATS, dest="fmt",
                    help="qgc: QGroundControl .plan per UAV; wpl: MAVLink QGC WPL 110 per UAV; "
                         "kml: one KML (tracks, missions, regions); geojson: one FeatureCollection")
@@ -31,6 +38,11 @@ def add_export_arguments(p: argparse.ArgumentParser) -> None:
                    help="waypoint altitudes above mean sea level (default) or above home")
     p.add_argument("--firmware", choices=("ardupilot", "px4", "generic"), default="ardupilot",
                    help="firmwareType of a .plan (default ardupilot)")
+    p.add_argument("--origin", default=None, metavar="LAT,LON[,ALT]",
+                   help="the ROI's (0, 0) corner for this export: latitude and longitude in "
+                        "degrees (WGS84), the terrain datum in ft above mean sea level "
+                        "(default 0); replaces the scenario's origin, if any. A southern or "
+                        "western first number needs '=': --origin=-33.9,151.2")
     p.add_argument("--check", action="store_true",
                    help="re-fly every mission through the 6-DOF and compare it with the plan")
 
@@ -43,14 +55,14 @@ def export_command(args: argparse.Namespace) -> int:
     try:
         result = export_run(args.run_dir, args.fmt, tolerance_ft=args.tolerance_ft,
                             out=args.out, altitude=args.altitude, firmware=args.firmware,
-                            check=args.check)
+                            check=args.check, origin=args.origin)
     except (ExportError, GeoUnavailable) as exc:
         print(f"uavplan export: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
         print(f"uavplan export: {exc}", file=sys.stderr)
         return 1
-    print(f"frame {result.frame}, altitudes {result.altitude}")
+    print(f"frame {result.frame}{_origin_note(result)}, altitudes {result.altitude}")
     for m in result.missions:
         print(f"  {m.uav_id}: {m.n_samples} path samples -> {m.n_waypoints} waypoints "
               f"({m.tolerance_ft:g} ft), {len(m.speed_changes)} speed items")
@@ -60,6 +72,16 @@ def export_command(args: argparse.Namespace) -> int:
         print(format_checks(result.checks))
         return 0 if all(c.passed for c in result.checks) else 1
     return 0
+
+
+def _origin_note(result) -> str:
+    """Where the export placed the ROI and why, for the ``frame`` line; ``""`` if local."""
+    o = result.origin
+    if o is None or result.origin_source is None:
+        return ""
+    source = "the scenario" if result.origin_source == "scenario" else result.origin_source
+    return (f" (ROI (0, 0) at {o.lat_deg:.6f}, {o.lon_deg:.6f}, datum {o.alt_amsl_ft:g} ft "
+            f"AMSL, from {source})")
 
 
 def format_checks(checks) -> str:

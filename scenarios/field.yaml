@@ -8,6 +8,9 @@ roi: {width_ft: 20000, height_ft: 20000, cell_ft: 20}
 terrain: {method: diamond-square, seed: 23, roughness: 0.5, min_ft: 0, max_ft: 600}
 aircraft: {model: aerosonde, airspeed_fps: [55, 95], min_agl_ft: 300}
 sensor: {view_angles_deg: [10, 20, 30], ring_weights: [1.0, 0.6, 0.3]}
+# origin is nominal (the terrain is synthetic): the paper scenarios' place south-west of Ankara,
+# only so that `uavplan export` can write latitudes and longitudes; it does not change the plan.
+origin: {lat_deg: 39.8, lon_deg: 32.7, alt_amsl_ft: 3000}
 regions:
   desired:
     - {id: F1, polygon: [[6500, 7000], [13500, 7000], [13500, 13000], [6500, 13000]]}

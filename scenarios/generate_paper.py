@@ -7,6 +7,11 @@ and the look of the figures: irregular, non-overlapping polygons of varied size 
 20 ft/s wind from the west (the air moving toward the east) and light Dryden gusts (SPEC §13),
 which the paper's planner ignores.
 
+Every file has the same nominal ``origin`` (:data:`NOMINAL_ORIGIN`): the terrain is synthetic,
+so the place is not the paper's (it gives none) and the ROI only needs one for
+``uavplan export --format qgc|kml|geojson``. Only a GeoTIFF terrain and the exports read the
+origin, so it does not change the plan.
+
 Run ``python -m scenarios.generate_paper`` to rewrite the four files beside this module; the
 output is byte-identical for the seeds below.
 """
@@ -26,6 +31,9 @@ SIDE_FT = 20_000.0
 CORNER_CLEARANCE_FT = 2_500.0  # start/final at (0, 0): keep regions away from it
 EDGE_MARGIN_FT = 250.0
 GAP_FT = 350.0
+#: The ROI's (0, 0) corner in every paper scenario: nominal, on the Anatolian plateau
+#: south-west of Ankara (the authors' university, METU), its terrain datum at 3,000 ft AMSL.
+NOMINAL_ORIGIN = "{lat_deg: 39.8, lon_deg: 32.7, alt_amsl_ft: 3000}"
 
 
 @dataclass(frozen=True)
@@ -163,6 +171,11 @@ def render(layout: Layout) -> str:
         "aircraft: {model: aerosonde, airspeed_fps: [55, 95], min_agl_ft: 300}",
         "sensor: {view_angles_deg: [10, 20, 30], ring_weights: [1.0, 0.6, 0.3]}",
         *([f"wind: {layout.wind}"] if layout.wind else []),
+        "# origin is nominal (the terrain is synthetic): it places the ROI south-west of "
+        "Ankara only",
+        "# so that `uavplan export` can write latitudes and longitudes; it does not change "
+        "the plan.",
+        f"origin: {NOMINAL_ORIGIN}",
         "regions:",
         "  desired:",
         *[f"    - {{id: DR{i + 1}, polygon: {_pairs(p)}}}" for i, p in enumerate(desired)],

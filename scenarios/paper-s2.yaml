@@ -6,6 +6,9 @@ roi: {width_ft: 20000, height_ft: 20000, cell_ft: 20}
 terrain: {method: diamond-square, seed: 12, roughness: 0.55, min_ft: 0, max_ft: 1200}
 aircraft: {model: aerosonde, airspeed_fps: [55, 95], min_agl_ft: 300}
 sensor: {view_angles_deg: [10, 20, 30], ring_weights: [1.0, 0.6, 0.3]}
+# origin is nominal (the terrain is synthetic): it places the ROI south-west of Ankara only
+# so that `uavplan export` can write latitudes and longitudes; it does not change the plan.
+origin: {lat_deg: 39.8, lon_deg: 32.7, alt_amsl_ft: 3000}
 regions:
   desired:
     - {id: DR1, polygon: [[9355, 16525], [9794, 16139], [10060, 15319], [9860, 14759], [9651, 14390], [8440, 14402], [8562, 14867], [8273, 15312], [8446, 15832], [8620, 16103]]}

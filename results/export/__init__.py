@@ -15,7 +15,11 @@ format      files (in ``out``)                         written by
 ==========  =========================================  ==========================================
 
 Only ``wpl`` can be written for a scenario without ``origin`` (MAVLink's local ENU frame);
-the others need the ROI on the Earth and raise :class:`ExportError` without it. With
+the others need the ROI on the Earth and raise :class:`ExportError` without it, unless the
+export is given one (``origin=``, ``uavplan export --origin LAT,LON[,ALT]``), which supplies
+or overrides the scenario's for the export only: it places the plan, it does not change it
+(the plan was made on the run's terrain; only a GeoTIFF terrain depends on the origin, and
+such a run refuses a different one). With
 ``check``, every mission is re-flown and scored (:mod:`results.export.check`). Every file is
 written atomically (a temporary file moved into place), so an interrupted export leaves the
 previous files whole.
@@ -34,7 +38,7 @@ from pathlib import Path
 from results.export.plan import ExportError, RunPlan, read_plan
 
 __all__ = ["DEFAULT_TOLERANCE_FT", "FORMATS", "LOCAL_FORMATS", "ExportError", "ExportResult",
-           "RunPlan", "export_run", "read_plan"]
+           "RunPlan", "export_origin", "export_run", "parse_origin", "read_plan"]
 
 FORMATS = ("qgc", "wpl", "kml", "geojson")
 #: Formats that can be written in the plan's local frame (a scenario without ``origin``).
@@ -60,6 +64,10 @@ class ExportResult:
         ``"WGS84"`` or ``"local ENU"``.
     altitude : str
         The altitude frame of the waypoints.
+    origin : planning.world.scenario.Origin or None
+        Where the ROI's ``(0, 0)`` corner was placed (``None`` in the local frame).
+    origin_source : str or None
+        ``"scenario"`` or ``"--origin"``.
     """
 
     files: list = field(default_factory=list)
@@ -67,11 +75,77 @@ class ExportResult:
     checks: list = field(default_factory=list)
     frame: str = "WGS84"
     altitude: str = "amsl"
+    origin: object = None
+    origin_source: str | None = None
+
+
+_ORIGIN_USAGE = ("expected LAT,LON or LAT,LON,ALT: latitude and longitude in degrees on WGS84, "
+                 "the terrain datum's height in feet above mean sea level (default 0)")
+
+
+def parse_origin(text: str) -> tuple[float, ...]:
+    """The numbers of ``--origin LAT,LON[,ALT]`` (range-checked by :func:`export_origin`).
+
+    Raises
+    ------
+    ExportError
+        Naming ``--origin``, unless ``text`` is two or three comma-separated numbers.
+    """
+    parts = [p.strip() for p in str(text).split(",")]
+    try:
+        if len(parts) not in (2, 3):
+            raise ValueError
+        return tuple(float(p) for p in parts)
+    except ValueError:
+        raise ExportError(f"--origin: {_ORIGIN_USAGE}, got {text!r}") from None
+
+
+def export_origin(value):
+    """``value`` (``(lat, lon[, alt])``, an ``LAT,LON[,ALT]`` string or an Origin) as an Origin.
+
+    Checked as the scenario key ``origin`` is (:class:`planning.world.scenario.Origin`):
+    finite numbers, latitude in [-85, 85] deg, longitude in [-180, 180] deg; the altitude
+    defaults to 0 ft.
+
+    Raises
+    ------
+    ExportError
+        Naming ``--origin`` and what is wrong.
+    """
+    from planning.world.scenario import Origin, ScenarioError
+
+    if isinstance(value, Origin):
+        return value
+    numbers = parse_origin(value) if isinstance(value, str) else value
+    try:
+        numbers = tuple(float(v) for v in numbers)
+    except (TypeError, ValueError):
+        raise ExportError(f"--origin: {_ORIGIN_USAGE}, got {value!r}") from None
+    if len(numbers) not in (2, 3):
+        raise ExportError(f"--origin: {_ORIGIN_USAGE}, got {len(numbers)} numbers")
+    try:
+        return Origin(*numbers)
+    except ScenarioError as exc:
+        raise ExportError("--origin: " + "; ".join(exc.problems)) from None
+
+
+def _geotiff_terrain(plan: RunPlan) -> bool:
+    """Whether the run's terrain is a GeoTIFF DEM (placed by the scenario's origin)."""
+    from planning.world.dem import is_geotiff
+    from planning.world.terrain import terrain_file_path
+
+    terrain = plan.scenario.terrain
+    if terrain.method != "file":
+        return False
+    try:
+        return is_geotiff(terrain_file_path(plan.scenario.base_dir, terrain.file))
+    except ValueError:  # a file the run's scenario cannot name: the arrays will say so
+        return False
 
 
 def export_run(run_dir, fmt: str, *, tolerance_ft: float = DEFAULT_TOLERANCE_FT, out=None,
                altitude: str = "amsl", firmware: str = "ardupilot",
-               check: bool = False) -> ExportResult:
+               check: bool = False, origin=None) -> ExportResult:
     """Export the plan of ``run_dir`` in format ``fmt`` (module docstring).
 
     Parameters
@@ -88,6 +162,12 @@ def export_run(run_dir, fmt: str, *, tolerance_ft: float = DEFAULT_TOLERANCE_FT,
         ``firmwareType`` of a ``.plan``.
     check : bool
         Re-fly and score every mission (also written as ``check.json``).
+    origin : optional
+        Where to place the ROI's ``(0, 0)`` corner instead of the scenario's ``origin`` (or
+        where the scenario has none): ``(lat_deg, lon_deg[, alt_amsl_ft])``, the string
+        ``"LAT,LON[,ALT]"`` or an :class:`~planning.world.scenario.Origin`
+        (:func:`export_origin`). The plan and the check are the same with any origin; the
+        waypoints' latitudes, longitudes and altitudes above mean sea level follow it.
 
     Returns
     -------
@@ -96,8 +176,9 @@ def export_run(run_dir, fmt: str, *, tolerance_ft: float = DEFAULT_TOLERANCE_FT,
     Raises
     ------
     ExportError
-        On bad arguments, a folder that is not a finished run, or a format that needs an
-        ``origin`` the scenario lacks.
+        On bad arguments (an ``origin`` out of range included), a folder that is not a
+        finished run, a format that needs an ``origin`` neither the scenario nor ``origin``
+        gives, or an ``origin`` other than the scenario's for a run on a GeoTIFF terrain.
     planning.world.geo.GeoUnavailable
         If the ``geo`` extra is not installed.
     """
@@ -116,15 +197,24 @@ def export_run(run_dir, fmt: str, *, tolerance_ft: float = DEFAULT_TOLERANCE_FT,
         raise ExportError(f"--altitude: one of {', '.join(ALTITUDE_MODES)}, got {altitude!r}")
     if firmware not in FIRMWARE:
         raise ExportError(f"--firmware: one of {', '.join(FIRMWARE)}, got {firmware!r}")
+    override = export_origin(origin) if origin is not None else None
     for module in _NEEDS[fmt]:
         require(module, f"the {fmt} export")
     plan = read_plan(run_dir)
-    origin = plan.scenario.origin
+    origin, source = plan.scenario.origin, "scenario"
+    if override is not None:
+        if origin is not None and override != origin and _geotiff_terrain(plan):
+            raise ExportError(
+                f"--origin: the run's terrain is a GeoTIFF DEM sampled around the scenario's "
+                f"origin ({origin.lat_deg:g}, {origin.lon_deg:g}); the plan flies over that "
+                "ground, so it is exported there only (drop --origin)")
+        origin, source = override, "--origin"
     if origin is None and fmt not in LOCAL_FORMATS:
         raise ExportError(
             f"{fmt}: the run's scenario ({plan.scenario.name}) has no `origin`, so its plan is "
-            f"in a local frame only and {fmt} needs latitudes and longitudes; add `origin: "
-            "{lat_deg, lon_deg, alt_amsl_ft}` (the ROI's (0, 0) corner) to the scenario and "
+            f"in a local frame only and {fmt} needs latitudes and longitudes; give one with "
+            "--origin LAT,LON[,ALT] (the ROI's (0, 0) corner, degrees, degrees, ft above mean "
+            "sea level), or add `origin: {lat_deg, lon_deg, alt_amsl_ft}` to the scenario and "
             f"run it again, or export --format {' / '.join(LOCAL_FORMATS)} (local ENU frame)")
     out_dir = Path(out) if out is not None else plan.run_dir / "export"
     keepout = Keepout(plan.arrays.fr_labels, plan.arrays.cell_ft)
@@ -136,7 +226,8 @@ def export_run(run_dir, fmt: str, *, tolerance_ft: float = DEFAULT_TOLERANCE_FT,
     frame = LocalFrame(origin) if origin is not None else None
     placed = [place(m, frame, plan.terrain, altitude) for m in missions] if frame else None
     result = ExportResult(missions=missions, frame="WGS84" if frame else "local ENU",
-                          altitude=altitude if frame else "up from the terrain datum")
+                          altitude=altitude if frame else "up from the terrain datum",
+                          origin=origin, origin_source=source if frame else None)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -171,6 +262,9 @@ def export_run(run_dir, fmt: str, *, tolerance_ft: float = DEFAULT_TOLERANCE_FT,
         result.checks = check_plan(plan, missions)
         report = {"run_dir": str(plan.run_dir), "stage": plan.stage, "format": fmt,
                   "tolerance_ft": tolerance_ft,
+                  "origin": None if frame is None else {
+                      "lat_deg": origin.lat_deg, "lon_deg": origin.lon_deg,
+                      "alt_amsl_ft": origin.alt_amsl_ft, "source": source},
                   "uavs": [{**c.as_dict(), "speed_items": len(m.speed_changes)}
                            for c, m in zip(result.checks, missions, strict=True)]}
         result.files.append(_write_text(out_dir / "check.json",

@@ -63,7 +63,8 @@ def make_hand_run(folder: Path, source: str = "tiny-dem", stage: str = "final") 
     scenario = load_scenario(folder / "scenario.yaml")
     arrays = build_scenario_arrays(scenario)
     uav = scenario.uavs[0]
-    task = task_from_scenario(scenario, 0, ["DR1"], arrays=arrays)
+    dr = scenario.regions.desired[0].id  # DR1, or field.yaml's F1
+    task = task_from_scenario(scenario, 0, [dr], arrays=arrays)
     model = default_model(arrays)
     flight = fly_route(model, Route(np.array(ROUTE, float), np.nan, 1300.0, np.nan,
                                     arrive_s=MISSION_S + 1.0),
@@ -80,7 +81,7 @@ def make_hand_run(folder: Path, source: str = "tiny-dem", stage: str = "final") 
     # the information bound (SPEC §11) plays no part in the export
     writer.write("summary", summary_rows(stage, [task], [ev], arrays, weights,
                                          ([math.nan], math.nan)), part="0")
-    writer.write("assignment", [{"uav_id": uav.id, "dr_order": ["DR1"], "path_length_ft": 0.0,
+    writer.write("assignment", [{"uav_id": uav.id, "dr_order": [dr], "path_length_ft": 0.0,
                                  "turn_cost": 0.0, "mtsp_generations": 1}], part="0")
     write_run_json(folder, {"scenario": {"name": scenario.name}, "seed": 1, "budget": None,
                             "status": "done", "created_utc": "2026-12-18T12:00:00+00:00"})
@@ -272,6 +273,9 @@ def test_check_reports_the_figures(plan, tmp_path, capsys):
     assert row["info_ratio"] > 0.8
     assert "check (re-flown mission vs plan):" in printed and "UAV1" in printed
     assert status == (0 if row["passed"] else 1)
+    o = plan.scenario.origin
+    assert report["origin"] == {"lat_deg": o.lat_deg, "lon_deg": o.lon_deg,
+                                "alt_amsl_ft": o.alt_amsl_ft, "source": "scenario"}
 
 
 def test_check_scores_the_plan_as_the_planner_did(plan):
@@ -399,3 +403,127 @@ def test_report_map_is_labelled_in_latitude_and_longitude(hand_run, tmp_path):
     local = make_hand_run(tmp_path / "local", source="tiny")
     fig, _ = plan_map(load_run(local))
     assert fig.axes[0].get_xlabel() == "east (ft)"
+
+
+# ------------------------------------------------------------------ --origin, shipped origins
+
+PAPER_SCENARIOS = ("paper-s1", "paper-s2", "paper-s3", "paper-s1-wind", "field")
+NOMINAL = (39.8, 32.7, 3000.0)  # scenarios/generate_paper.py NOMINAL_ORIGIN
+
+
+def _qgc_nav(path: Path) -> list[dict]:
+    """The NAV_WAYPOINT items of a .plan."""
+    doc = json.loads(path.read_text())
+    return [i for i in doc["mission"]["items"] if i["command"] == 16]
+
+
+def test_origin_places_a_local_run_on_the_earth(tmp_path, capsys):
+    from planning.world.scenario import Origin
+
+    run = make_hand_run(tmp_path / "local", source="tiny")
+    out = tmp_path / "qgc"
+    assert main(["export", str(run), "--format", "qgc", "--origin", "36.5, -84.1, 950",
+                 "--out", str(out)]) == 0
+    assert ("frame WGS84 (ROI (0, 0) at 36.500000, -84.100000, datum 950 ft AMSL, from "
+            "--origin), altitudes amsl") in capsys.readouterr().out
+    (m,) = export_run(run, "wpl", out=tmp_path / "local-wpl").missions  # the local plan
+    nav = _qgc_nav(out / "UAV1.plan")
+    frame = LocalFrame(Origin(36.5, -84.1, 950.0))
+    east, north = frame.local([i["params"][5] for i in nav], [i["params"][4] for i in nav])
+    amsl_ft = np.array([i["params"][6] for i in nav]) * FT_PER_M
+    back = np.column_stack([east, north, amsl_ft - 950.0])
+    assert len(nav) == m.n_waypoints and np.abs(back - m.points_ft).max() <= 0.01
+    # the ROI's (0, 0) corner is the origin: the first waypoint (the start at (0, 0))
+    assert (nav[0]["params"][4], nav[0]["params"][5]) == pytest.approx((36.5, -84.1), abs=1e-9)
+
+
+def test_origin_moves_the_waypoints_not_the_plan(tmp_path):
+    run = make_hand_run(tmp_path / "local", source="tiny")
+    a = export_run(run, "geojson", out=tmp_path / "a", origin="10,20")
+    b = export_run(run, "geojson", out=tmp_path / "b", origin=(-33.9, 151.2, 120.0))
+    assert (a.origin.lat_deg, a.origin.lon_deg, a.origin.alt_amsl_ft) == (10.0, 20.0, 0.0)
+    assert (b.origin_source, b.origin.alt_amsl_ft) == ("--origin", 120.0)
+    (ma,), (mb,) = a.missions, b.missions
+    np.testing.assert_array_equal(ma.points_ft, mb.points_ft)
+    line_a, line_b = (next(f for f in json.loads(r.files[0].read_text())["features"]
+                           if f["geometry"]["type"] == "LineString") for r in (a, b))
+    lon_a, lat_a, alt_a = np.array(line_a["geometry"]["coordinates"]).T
+    lon_b, lat_b, alt_b = np.array(line_b["geometry"]["coordinates"]).T
+    assert lat_a.min() > 9.99 and lat_b.max() < -33.89
+    assert lon_a.min() > 19.99 and lon_b.min() > 151.19
+    # the same ENU plan on two tangent planes: heights differ by the datum only
+    np.testing.assert_allclose(alt_b - alt_a, 120.0 * M_PER_FT, atol=1e-9)
+
+
+def test_origin_equal_to_the_scenarios_gives_the_same_files(plan, tmp_path):
+    base = _export(plan.run_dir, "geojson", tmp_path)
+    assert base.origin_source == "scenario" and base.origin == plan.scenario.origin
+    o = plan.scenario.origin
+    same = export_run(plan.run_dir, "geojson", out=tmp_path / "same",
+                      origin=(o.lat_deg, o.lon_deg, o.alt_amsl_ft))
+    assert same.origin == o and same.origin_source == "--origin"
+    assert same.files[0].read_text() == base.files[0].read_text()
+
+
+def test_origin_other_than_a_geotiffs_is_refused(hand_run, tmp_path, capsys):
+    # tiny-dem's terrain is a GeoTIFF sampled around its origin: the plan flew over that ground
+    out = tmp_path / "moved"
+    assert main(["export", str(hand_run), "--format", "qgc", "--origin", "36.6,-84.1446,950",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("uavplan export: --origin: the run's terrain is a GeoTIFF DEM")
+    assert "Traceback" not in err and not out.exists()
+
+
+@pytest.mark.parametrize(("value", "message"), [
+    ("abc", "--origin: expected LAT,LON or LAT,LON,ALT"),
+    ("1,2,3,4", "--origin: expected LAT,LON or LAT,LON,ALT"),
+    ("39.8", "--origin: expected LAT,LON or LAT,LON,ALT"),
+    ("", "--origin: expected LAT,LON or LAT,LON,ALT"),
+    ("91,0", "--origin: lat_deg: must be in [-85, 85] deg, got 91"),
+    ("0,200,0", "--origin: lon_deg: must be in [-180, 180] deg, got 200"),
+    ("nan,0", "--origin: lat_deg: must be a finite number, got nan"),
+    ("0,0,inf", "--origin: alt_amsl_ft: must be a finite number, got inf"),
+])
+def test_bad_origin_exits_2_naming_it_and_writes_nothing(tmp_path, value, message, capsys):
+    run = make_hand_run(tmp_path / "local", source="tiny")
+    assert main(["export", str(run), "--format", "qgc", f"--origin={value}"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"uavplan export: {message}") and "Traceback" not in err
+    assert not (run / "export").exists()
+
+
+def test_a_southern_origin_is_given_with_equals(tmp_path, capsys):
+    run = make_hand_run(tmp_path / "local", source="tiny")
+    assert main(["export", str(run), "--format", "kml", "--origin=-33.9,151.2",
+                 "--out", str(tmp_path / "kml")]) == 0
+    assert "at -33.900000, 151.200000, datum 0 ft AMSL" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("name", PAPER_SCENARIOS)
+def test_every_shipped_paper_scenario_exports_at_its_nominal_origin(name, tmp_path, capsys):
+    """qgc, kml and geojson of a run of each shipped paper scenario (a hand-made one)."""
+    run = make_hand_run(tmp_path / name, source=name)
+    origin = read_plan(run).scenario.origin
+    assert (origin.lat_deg, origin.lon_deg, origin.alt_amsl_ft) == NOMINAL
+    for fmt in ("qgc", "kml", "geojson"):
+        assert main(["export", str(run), "--format", fmt, "--out", str(tmp_path / fmt)]) == 0
+        assert "from the scenario" in capsys.readouterr().out
+    start = _qgc_nav(tmp_path / "qgc" / "UAV1.plan")[0]["params"]
+    east, north = LocalFrame(origin).local(start[5], start[4])
+    uav = read_plan(run).scenario.uavs[0]
+    assert (float(east), float(north)) == pytest.approx(uav.start[:2], abs=0.01)
+    assert start[6] * FT_PER_M == pytest.approx(uav.start[2] + NOMINAL[2], abs=0.01)
+
+
+def test_export_reads_runs_latest(hand_run, tmp_path, monkeypatch, capsys):
+    from orchestrator.rundir import point_latest
+
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    shutil.copytree(hand_run, runs / "tiny-dem-20261223-120000-0a1b2c3d")
+    point_latest(runs / "tiny-dem-20261223-120000-0a1b2c3d")
+    monkeypatch.chdir(tmp_path)
+    assert main(["export", "runs/latest", "--format", "geojson"]) == 0
+    written = runs / "tiny-dem-20261223-120000-0a1b2c3d" / "export" / "tiny-dem.geojson"
+    assert f"wrote {written.resolve()}" in capsys.readouterr().out and written.is_file()

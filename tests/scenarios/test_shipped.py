@@ -71,3 +71,26 @@ def test_to_dict_round_trips(tmp_path):
     s = load_scenario(shipped("paper-s2"))
     again = parse_scenario(yaml.safe_dump(s.to_dict()), source_path=s.source_path)
     assert again == s
+
+
+@pytest.mark.parametrize("name", [*PAPER_COUNTS, "paper-s1-wind", "field"])
+def test_the_nominal_origin_leaves_the_planning_world_as_it_was(name):
+    """The shipped origin places the ROI for exports only: every planning array is the same."""
+    import dataclasses
+
+    import numpy as np
+
+    from planning.world.arrays import build_scenario_arrays
+    from planning.world.scenario import Origin
+
+    s = load_scenario(shipped(name))
+    assert s.origin == Origin(39.8, 32.7, 3000.0)
+    placed = build_scenario_arrays(s)
+    local = build_scenario_arrays(dataclasses.replace(s, origin=None))
+    for f in dataclasses.fields(placed):
+        a, b = getattr(placed, f.name), getattr(local, f.name)
+        if isinstance(a, np.ndarray):
+            assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True), f.name
+        else:
+            assert a == b or (a != a and b != b), f.name
+    assert s.to_dict()["planner"] == dataclasses.replace(s, origin=None).to_dict()["planner"]
