@@ -10,9 +10,13 @@ from pathlib import Path
 
 from scenarios.loader import ScenarioError, load_scenario
 
-__all__ = ["ScenarioError", "load_scenario", "shipped", "shipped_names", "small_tiny"]
+__all__ = ["SHIPPED_EVENTS", "ScenarioError", "load_scenario", "shipped", "shipped_names",
+           "small_tiny"]
 
 _HERE = Path(__file__).resolve().parent
+#: Shipped events files (SPEC §14, :mod:`scenarios.events`), not scenarios: ``shipped`` finds
+#: them, ``shipped_names`` leaves them out.
+SHIPPED_EVENTS = frozenset({"paper-s1-popup"})
 
 
 def shipped(name: str) -> Path:
@@ -32,8 +36,8 @@ def shipped(name: str) -> Path:
 
 
 def shipped_names() -> list[str]:
-    """Names of the shipped scenarios."""
-    return sorted(p.stem for p in _HERE.glob("*.yaml"))
+    """Names of the shipped scenarios (not the events files of :data:`SHIPPED_EVENTS`)."""
+    return sorted(p.stem for p in _HERE.glob("*.yaml") if p.stem not in SHIPPED_EVENTS)
 
 
 def small_tiny(dest: Path, *, seed_generations: int = 4, final_generations: int | None = None,

@@ -91,7 +91,7 @@ def load_scenario(path: str | Path, *, check_environment: bool = True) -> Scenar
     """
     path = Path(path)
     raw = _read_bounded(path)
-    scenario = parse_scenario(
+    scenario, problems = _parse(
         raw.decode("utf-8", errors="replace"),
         source_path=path.resolve(),
         sha256=hashlib.sha256(raw).hexdigest(),
@@ -99,9 +99,9 @@ def load_scenario(path: str | Path, *, check_environment: bool = True) -> Scenar
     if check_environment:
         from scenarios.validate import check_environment as _check
 
-        problems = _check(scenario)
-        if problems:
-            raise ScenarioError(problems)
+        problems = problems + _check(scenario)
+    if problems:
+        raise ScenarioError(problems)
     return scenario
 
 
@@ -143,8 +143,29 @@ def parse_scenario(
     Raises
     ------
     ScenarioError
-        With every schema and component problem found, or the first size, tag or alias
-        problem of the stream.
+        With every schema and component problem found (and, once the scenario itself is
+        valid, every problem of its optional ``events:`` key), or the first size, tag or
+        alias problem of the stream.
+    """
+    scenario, problems = _parse(text, source_path=source_path, sha256=sha256)
+    if problems:
+        raise ScenarioError(problems)
+    return scenario
+
+
+def _parse(text: str, *, source_path: Path | None, sha256: str | None
+           ) -> tuple[Scenario, list[str]]:
+    """The valid scenario of ``text`` and the problems of its ``events:`` key (SPEC §14).
+
+    ``events:`` is the one top-level key that is not a :class:`Scenario` field: it is set
+    aside before the scenario is built, then checked against it
+    (:mod:`scenarios.events`); the scenario does not keep it
+    (:func:`scenarios.events.scenario_events` reads it again from the file).
+
+    Raises
+    ------
+    ScenarioError
+        With the scenario's own problems.
     """
     data = _safe_load(text)
     problems: list[str] = []
@@ -155,12 +176,15 @@ def parse_scenario(
         problems.append("version: required (this is version 1)")
     elif type(version) is not int or version != 1:  # not True, not 1.0
         raise ScenarioError([f"version: unsupported version {version!r} (only 1)"])
-    data = {k: v for k, v in data.items() if k != "version"}
+    events = data.get("events")
+    data = {k: v for k, v in data.items() if k not in ("version", "events")}
     extra = {"source_path": source_path, "sha256": sha256}
     scenario = _build(Scenario, data, "", problems, extra=extra)
     if problems or scenario is None:
         raise ScenarioError(problems)
-    return scenario
+    from scenarios.events import scenario_event_problems
+
+    return scenario, scenario_event_problems(events, scenario)
 
 
 def _safe_load(text: str):
