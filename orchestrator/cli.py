@@ -29,13 +29,25 @@ def _load(path: str):
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    """``uavplan validate SCENARIO``: check a file and print a one-screen summary."""
+    """``uavplan validate SCENARIO [--events FILE]``: check the files, print a summary.
+
+    The events (of ``--events FILE``, else of the scenario's own ``events:`` key) are checked
+    against the scenario and listed one line each (SPEC §14).
+    """
+    from orchestrator.run import problems_to_stderr
     from orchestrator.summary import scenario_summary
+    from scenarios.events import event_lines
+    from scenarios.loader import ScenarioError
 
     scenario = _load(args.scenario)
     if scenario is None:
         return EXIT_BAD_INPUT
-    print(scenario_summary(scenario))
+    try:
+        events = event_lines(scenario, args.events)
+    except ScenarioError as exc:
+        problems_to_stderr(args.events or args.scenario, exc.problems)
+        return EXIT_BAD_INPUT
+    print("\n".join([scenario_summary(scenario), *events]))
     return EXIT_OK
 
 
@@ -112,6 +124,31 @@ def cmd_export(args: argparse.Namespace) -> int:
     return export_command(args)
 
 
+def cmd_scenario_generate(args: argparse.Namespace) -> int:
+    """``uavplan scenario generate ...``: a fleet scenario, feasible by construction (SPEC §16)."""
+    from scenarios.generate import GeneratorError, GeneratorParams, generate, write_scenario
+
+    try:
+        made = generate(GeneratorParams(uavs=args.uavs, drs=args.drs, frs=args.frs,
+                                        roi_ft=args.roi_ft, seed=args.seed, name=args.name))
+    except GeneratorError as exc:
+        for line in exc.option_lines():
+            print(f"uavplan scenario generate: {line}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.out is None:
+        sys.stdout.write(made.text)
+        return EXIT_OK
+    try:
+        write_scenario(made.text, args.out)
+    except OSError as exc:
+        print(f"uavplan scenario generate: --out {args.out}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return EXIT_FAILURE
+    print(f"wrote {args.out} ({args.uavs} UAVs, {args.drs} DRs, {args.frs} FRs, "
+          f"{made.cell_ft:g} ft cells, missions of {made.mission_time_s:g} s)")
+    return EXIT_OK
+
+
 _BENCHES = {
     "sim": "orchestrator.bench.sim",
     "eval": "orchestrator.bench.eval",
@@ -144,6 +181,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("validate", help="check a scenario file and summarize it")
     p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--events", default=None, metavar="FILE",
+                   help="also check an events file (pop-up and removed regions, SPEC §14)")
     p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("show", help="draw a scenario map as PNG (needs the plot extra)")
@@ -188,6 +227,26 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_export_arguments(p)
     p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("scenario", help="make scenario files (generate: a fleet scenario)")
+    scenario_sub = p.add_subparsers(dest="scenario_command", required=True, metavar="ACTION")
+    g = scenario_sub.add_parser(
+        "generate", help="write a valid fleet scenario, feasible by construction (SPEC §16)",
+        description="Write a version-1 scenario: N UAVs based on the ROI's border, M DRs and "
+                    "K FRs with clearances, diamond-square terrain, mission times long enough "
+                    "for each UAV's share (docs/scenario.md). Same arguments, same bytes.")
+    g.add_argument("--uavs", type=int, required=True, metavar="N", help="UAVs (1 to 100)")
+    g.add_argument("--drs", type=int, required=True, metavar="M", help="desired regions (>= 1)")
+    g.add_argument("--frs", type=int, required=True, metavar="K",
+                   help="forbidden regions (>= 0)")
+    g.add_argument("--roi-ft", type=float, required=True, metavar="L",
+                   help="side of the square region of interest, ft")
+    g.add_argument("--seed", type=int, required=True, metavar="S",
+                   help="generator seed (>= 0)")
+    g.add_argument("--out", default=None, metavar="FILE",
+                   help="write the YAML here (default: print it)")
+    g.add_argument("--name", default=None, help="the scenario's name (default from the arguments)")
+    g.set_defaults(func=cmd_scenario_generate)
 
     p = sub.add_parser("bench", help="run a benchmark and print JSON")
     p.add_argument("name", choices=sorted(_BENCHES))
