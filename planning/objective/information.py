@@ -142,6 +142,41 @@ def _row_span(dy, r, east, s, c, inv_s, inv_c, ext, cell_ft):
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
+def _improvable(value, agl, min_agl, ring_w0):
+    """Whether a DR cell holding ``value`` can still gain from a UAV at height ``agl``.
+
+    It holds less than the inner ring would give it from there (``ring_w0 / max(agl,
+    min_agl)``, the images below ``min_agl`` valued at ``min_agl``).
+    """
+    return value < ring_w0 / max(agl, min_agl) * (1.0 - 1e-9)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _new_ahead(east, north, heading, agl, min_agl, ring_w0, tan1, cell_ft, cell_index,
+               coverage):
+    """Whether the inner ring's leading edge sweeps DR area still to gain (SPEC §11).
+
+    The cell judged is one cell beyond the inner ring's front edge, ``r1 + cell_ft`` ahead
+    along the footprint heading: the UAV's own earlier footprints on its way there (spaced at
+    most ``r1``) never reach it, so a first pass counts as new and a second pass, by itself or
+    a team-mate, does not. (The cell *under* the UAV is always inside its own last footprint's
+    inner ring, so it cannot tell a first pass from a second.) ``False`` when that cell is
+    not a DR cell: the last ``r1`` of a pass images nothing new on the track. Both
+    ``over_new_dr_s`` (:mod:`~planning.objective.kernel`) and the seconds ledger's ``new_dr``
+    (:mod:`~planning.objective.ledger`) count with it.
+    """
+    ahead = agl * tan1 + cell_ft
+    i = math.floor((north + ahead * math.cos(heading)) / cell_ft)
+    j = math.floor((east + ahead * math.sin(heading)) / cell_ft)
+    if i < 0 or j < 0 or i >= cell_index.shape[0] or j >= cell_index.shape[1]:
+        return False
+    idx = cell_index[i, j]
+    if idx < 0:
+        return False
+    return _improvable(coverage[idx], agl, min_agl, ring_w0)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
 def _update_run(i, ja, jb, val, cell_index, cell_region, coverage, counts):
     """Keep the best value (§3.1) on cells ``ja..jb`` of row ``i``; count first sightings."""
     improved = 0

@@ -51,7 +51,7 @@ import numba
 import numpy as np
 
 from planning.objective.evaluation import Components, Evaluation
-from planning.objective.information import _apply_footprint, _due
+from planning.objective.information import _apply_footprint, _due, _new_ahead
 from planning.objective.task import VISIT_S, UavTask
 from planning.objective.weights import Weights
 from planning.world.arrays import EDGE_EXEMPT_MARGINS, G_FPS2, ScenarioArrays
@@ -297,10 +297,11 @@ def _objective_kernel(data, col, energy_mode, scene, mission, work):
             roi_s += dt
         if dl >= 0:  # visited: one stay of at least visit_s seconds (SPEC §5)
             inside_s[dl] += dt
-            # over new DR area (SPEC §11): the cell under the UAV holds less than the inner
-            # ring would give it from here
+            # over new DR area (SPEC §11): the inner ring's leading edge sweeps cells holding
+            # less than it would give them from here
             over_dr += dt
-            if coverage[cell_index[i, j]] < ring_w[0] / max(agl, min_agl) * (1.0 - 1e-9):
+            if _new_ahead(eq, nq, data[q, c_h], agl, min_agl, ring_w[0], tan_half[0], cell_ft,
+                          cell_index, coverage):
                 over_new += dt
             if dl != stay_dr:
                 stay_dr = dl
@@ -385,6 +386,17 @@ def _kernel_columns(names) -> tuple[str, ...]:
     if _FOOTPRINT_COLUMN in names:
         return (*_KERNEL_COLUMNS[:4], _FOOTPRINT_COLUMN)
     return _KERNEL_COLUMNS
+
+
+def _kernel_scene(arrays: ScenarioArrays) -> _KernelScene:
+    """The :class:`_KernelScene` of a scenario (views of its arrays, no copies)."""
+    return _KernelScene(
+        arrays.heights_ft, arrays.cell_ft, arrays.dr_labels, arrays.fr_labels,
+        arrays.dr_cell_index, arrays.dr_cell_region, arrays.dr_row_lo, arrays.dr_row_hi,
+        arrays.dr_boxes, arrays.dr_centers, arrays.dr_areas_ft2, arrays.dr_radius_ft,
+        arrays.fr_centers, arrays.fr_areas_ft2, arrays.fr_radius_ft, arrays.fr_penalty_base,
+        arrays.tan_half, arrays.ring_weights, arrays.min_agl_ft, arrays.force_scale,
+        arrays.weight_lbf, arrays.propulsive_efficiency, G_FPS2, float(arrays.edge_margin_ft))
 
 
 def _edge_exemptions(arrays: ScenarioArrays, task: UavTask) -> np.ndarray:
@@ -517,13 +529,7 @@ def objective_from_trajectory(arrays: ScenarioArrays, task: UavTask, weights: We
     if order.size and order.max() >= arrays.n_dr:
         raise ValueError(f"dr_order {task.dr_order} refers to a DR beyond the {arrays.n_dr} DRs")
     fe, fn, fa = task.final
-    scene = _KernelScene(
-        arrays.heights_ft, arrays.cell_ft, arrays.dr_labels, arrays.fr_labels,
-        arrays.dr_cell_index, arrays.dr_cell_region, arrays.dr_row_lo, arrays.dr_row_hi,
-        arrays.dr_boxes, arrays.dr_centers, arrays.dr_areas_ft2, arrays.dr_radius_ft,
-        arrays.fr_centers, arrays.fr_areas_ft2, arrays.fr_radius_ft, arrays.fr_penalty_base,
-        arrays.tan_half, arrays.ring_weights, arrays.min_agl_ft, arrays.force_scale,
-        arrays.weight_lbf, arrays.propulsive_efficiency, G_FPS2, float(arrays.edge_margin_ft))
+    scene = _kernel_scene(arrays)
     mission = _KernelMission(float(info_dt_s), VISIT_S, order, fe, fn, fa, REPEL_RANGE,
                              _edge_exemptions(arrays, task))
     _objective_kernel(data, col, mode, scene, mission,
