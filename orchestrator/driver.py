@@ -113,7 +113,7 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
             _stop(workers.evaluators, islands)
         summaries = {p.stage: write_plan(writer, p.stage, p.uav_tasks, p.flights, world.arrays,
                                          world.terrain, world.weights0, world.bounds,
-                                         world.fr_polygons) for p in plans}
+                                         world.fr_polygons, world.turn) for p in plans}
         info["timings"]["tables_s"] = time.perf_counter() - t2
         info["result"] = _result(plans[-1], summaries)
         close_run(run_dir, info, faults)
@@ -139,6 +139,7 @@ class _World:
     seed_setups: list
     fr_polygons: list
     bounds: tuple | None = None  # each UAV's information bound and the team's (SPEC §11)
+    turn: object = None  # the calibrated turn model (planning.paths.final.kinematics.TurnModel)
 
     @classmethod
     def build(cls, prep: Prepared, info: dict, progress) -> _World:
@@ -173,7 +174,7 @@ def _plan(ctx: StageContext, world: _World, refined: list, islands: list):
     uav_tasks = [st.task.uav_task for st in seeds]
     world.bounds = info_bounds(sc, world.arrays, uav_tasks)
     t2 = time.perf_counter()
-    turn = turn_model(world.arrays)
+    turn = world.turn = turn_model(world.arrays)
     tasks = final_tasks(sc, seeds, weights0)
     surveys = plan_surveys(ctx.evaluators, tasks, survey_area(sc, world.arrays, turn), turn,
                            sc.planner.survey, ctx.faults)

@@ -15,7 +15,9 @@ its rows hold:
   sample (``terrain_ft`` bilinear under the path, ``region_id`` the DR or FR id under the
   sample, null outside), ``summary`` one row per UAV plus the ``team`` row (team CI on the
   shared map, DRs visited by anyone, sums of time in FRs / outside the ROI, energy and length,
-  the worst final errors and the lowest AGL, fitness under the base weights).
+  the worst final errors and the lowest AGL, fitness under the base weights) and the seconds
+  ledger (SPEC §15: the ``ledger_*_s`` columns, the team row their sums), and ``dr_ledger``
+  per DR (and part) the team's information against its cap (:func:`stage_ledger`).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import numpy as np
 
 from planning.objective.clearance import edge_clearance_ft, fr_clearance_ft
 from planning.objective.evaluation import Evaluation
+from planning.objective.ledger import LEDGER_COLUMNS, TeamLedger, seconds_ledger, turn_rate_limits
 from planning.objective.rows import crash_counts
 from planning.objective.team import combine_team
 from planning.world.arrays import ScenarioArrays
@@ -39,6 +42,7 @@ __all__ = [
     "generation_rows",
     "operator_rows",
     "path_columns",
+    "stage_ledger",
     "summary_rows",
     "survey_ga_rows",
     "write_assignment_tables",
@@ -148,13 +152,30 @@ def survey_ga_rows(stage: str, plans: Sequence, picks: Mapping[str, dict], weigh
 
 
 def write_plan(writer, stage: str, uav_tasks, flights, arrays, terrain, base_weights, bounds,
-               fr_polygons) -> list[dict]:
-    """``paths`` and ``summary`` of a stage's re-flown best paths; the ``summary`` rows."""
+               fr_polygons, turn) -> list[dict]:
+    """``paths``, ``summary`` and ``dr_ledger`` of a stage's re-flown best paths.
+
+    ``turn`` is the run's calibrated turn model (the ledger's turn rates). Returns the
+    ``summary`` rows.
+    """
     for task, ev in zip(uav_tasks, flights, strict=True):
         writer.write("paths", path_columns(stage, task.uav_id, ev, arrays, terrain), part="0")
-    rows = summary_rows(stage, uav_tasks, flights, arrays, base_weights, bounds, fr_polygons)
+    ledger = stage_ledger(uav_tasks, flights, arrays, turn)
+    rows = summary_rows(stage, uav_tasks, flights, arrays, base_weights, bounds, fr_polygons,
+                        ledger=ledger)
     writer.write("summary", rows, part="0")
+    writer.write("dr_ledger", ledger.drs.rows(stage), part="0")
     return rows
+
+
+def stage_ledger(uav_tasks: Sequence, flights: Sequence[Evaluation], arrays: ScenarioArrays,
+                 turn) -> TeamLedger:
+    """The seconds ledger of a stage's flown paths (SPEC §15, :mod:`planning.objective.ledger`).
+
+    Each UAV's maximum turn rate is the turn model's at every sample's airspeed.
+    """
+    rates = [turn_rate_limits(turn, ev.trajectory["airspeed_fps"]) for ev in flights]
+    return seconds_ledger(arrays, uav_tasks, [ev.trajectory for ev in flights], rates)
 
 
 def path_columns(stage: str, uav_id: str, ev: Evaluation, arrays: ScenarioArrays,
@@ -181,17 +202,23 @@ def path_columns(stage: str, uav_id: str, ev: Evaluation, arrays: ScenarioArrays
 
 def summary_rows(stage: str, uav_tasks: Sequence, evals: Sequence[Evaluation],
                  arrays: ScenarioArrays, base_weights,
-                 bounds: tuple[Sequence[float], float], fr_polygons=()) -> list[dict]:
+                 bounds: tuple[Sequence[float], float], fr_polygons=(), *,
+                 ledger: TeamLedger | None = None) -> list[dict]:
     """``summary`` rows of one stage: one per UAV, then ``team`` (module docstring).
 
     ``uav_tasks`` are the UAVs' :class:`~planning.objective.task.UavTask` (id, assigned DRs,
     mission time); ``bounds`` each UAV's information bound and the team's (SPEC §11);
-    ``fr_polygons`` the FRs, for the exact clearances (:mod:`planning.objective.clearance`).
+    ``fr_polygons`` the FRs, for the exact clearances (:mod:`planning.objective.clearance`);
+    ``ledger`` the stage's seconds ledger (:func:`stage_ledger`; without it the ledger
+    columns are NaN).
     """
     rows = []
+    nan_row = dict.fromkeys(LEDGER_COLUMNS, float("nan"))
+    uav_ledgers = [u.row() for u in ledger.uavs] if ledger else [nan_row] * len(uav_tasks)
     uav_bounds, team_bound = bounds
     roi = (arrays.shape[1] * arrays.cell_ft, arrays.shape[0] * arrays.cell_ft)
-    for task, ev, bound in zip(uav_tasks, evals, uav_bounds, strict=True):
+    for task, ev, bound, seconds in zip(uav_tasks, evals, uav_bounds, uav_ledgers,
+                                        strict=True):
         order = task.dr_order
         e, n = ev.trajectory["east_ft"], ev.trajectory["north_ft"]
         rows.append({
@@ -207,6 +234,7 @@ def summary_rows(stage: str, uav_tasks: Sequence, evals: Sequence[Evaluation],
             "fr_clearance_ft": fr_clearance_ft(e, n, fr_polygons),
             "edge_clearance_ft": edge_clearance_ft(e, n, roi, task.start, task.final,
                                                    arrays.edge_margin_ft),
+            **seconds,
         })
     team = combine_team(arrays, evals, base_weights)
     assigned = sorted({k for task in uav_tasks for k in task.dr_order})
@@ -227,5 +255,6 @@ def summary_rows(stage: str, uav_tasks: Sequence, evals: Sequence[Evaluation],
         "over_new_dr_s": sum(r["over_new_dr_s"] for r in rows),
         "fr_clearance_ft": min(r["fr_clearance_ft"] for r in rows),
         "edge_clearance_ft": min(r["edge_clearance_ft"] for r in rows),
+        **(ledger.team_row() if ledger else nan_row),
     })
     return rows

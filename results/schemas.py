@@ -18,6 +18,7 @@ import pyarrow as pa
 __all__ = [
     "COMPONENTS",
     "LATER_TABLES",
+    "LEDGER_COLUMNS",
     "PATH_COLUMNS",
     "TABLES",
     "TEAM_ID",
@@ -43,6 +44,14 @@ COMPONENTS: tuple[str, ...] = (
 
 #: Objective weights (``planner.weights`` of the scenario), reported as ``w_<name>``.
 WEIGHTS: tuple[str, ...] = ("info", "force", "forbidden", "final_point", "energy")
+
+#: The seconds ledger's ``summary`` columns (SPEC §15), as
+#: :data:`planning.objective.ledger.LEDGER_COLUMNS` (kept equal by a test; no import of
+#: ``planning`` here).
+LEDGER_COLUMNS: tuple[str, ...] = (
+    "ledger_new_dr_s", "ledger_reimaged_dr_s", "ledger_turn_s", "ledger_transit_s",
+    "ledger_other_s",
+)
 
 #: Columns of the ``paths`` table after ``uav_id`` (SPEC §9), in order.
 PATH_COLUMNS: tuple[str, ...] = (
@@ -189,9 +198,26 @@ TABLES: dict[str, TableSpec] = {
                 # least distance from the ground track to an FR polygon (negative inside) and
                 # to the ROI's edge (near start and final excepted), exact geometry
                 ("fr_clearance_ft", _F64), ("edge_clearance_ft", _F64),
+                # the seconds ledger (SPEC §15, planning.objective.ledger): every second of the
+                # mission in one class, on the team map in time order; they add up to
+                # max(mission_time_s, flown seconds) per UAV
+                *[pa.field(c, _F64) for c in LEDGER_COLUMNS],
             ]),
             partition_by=("stage",),
             key=("stage", "uav_id"),
+        ),
+        TableSpec(
+            "dr_ledger",  # per DR (or shared DR part) of a stage: information against its cap
+            pa.schema([
+                ("stage", _STR), ("dr_id", _STR),
+                ("info", _F64),  # CI the team gathered there (final team map); sums to team info
+                ("cap", _F64),  # every cell at its best value, w_1 / min_agl (SPEC §11)
+                ("share", _F64),  # info / cap
+                ("over_s", _F64),  # seconds any UAV's ground track spent over it, all added
+                ("new_s", _F64),  # of those, ledger_new_dr_s seconds
+            ]),
+            partition_by=("stage",),
+            key=("stage", "dr_id"),
         ),
         TableSpec(
             "robustness",  # `uavplan robustness`: the final plan re-flown in gusts (SPEC §13)

@@ -8,7 +8,7 @@ import pytest
 
 import results
 from orchestrator.run import EXIT_OK, run_command
-from results.schemas import COMPONENTS, LATER_TABLES, TABLES
+from results.schemas import COMPONENTS, LATER_TABLES, LEDGER_COLUMNS, TABLES
 from scenarios import small_tiny
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
@@ -199,6 +199,29 @@ def test_the_final_plan_is_never_below_the_survey_by_the_reference_rule(run2):
         assert (rows["info"] <= rows.info_bound + 1e-6).all()  # the bound is an upper bound
         assert (rows.over_new_dr_s <= rows.over_dr_s + 1e-9).all()
         assert (rows.over_dr_s <= rows.mission_time_s).all()
+
+
+def test_the_seconds_ledger_adds_up_per_uav_and_per_dr(run2):
+    """SPEC §15: the five classes fill each UAV's mission; the DRs' info is the team CI."""
+    summary = results.load(run2, "summary")
+    dr = results.load(run2, "dr_ledger")
+    paths = results.load(run2, "paths")
+    assert set(dr.stage) == set(summary.stage) == {"seed", "survey", "final"}
+    for stage, rows in summary.groupby("stage"):
+        uavs = rows[rows.uav_id != "team"].set_index("uav_id")
+        flown = paths[paths.stage == stage].groupby("uav_id").t_s.agg(lambda t: t.max() - t.min())
+        mission = np.maximum(uavs.mission_time_s, flown.loc[uavs.index])
+        np.testing.assert_allclose(uavs[list(LEDGER_COLUMNS)].sum(axis=1), mission, atol=1e-6)
+        assert (uavs[list(LEDGER_COLUMNS)] >= 0).all().all()
+        assert (uavs.ledger_new_dr_s <= uavs.over_new_dr_s + 1e-9).all()  # team map: at most
+        team = rows[rows.uav_id == "team"].iloc[0]
+        for c in LEDGER_COLUMNS:
+            assert team[c] == pytest.approx(uavs[c].sum()), c
+        per_dr = dr[dr.stage == stage]
+        assert per_dr["info"].sum() == pytest.approx(team["info"], rel=1e-9)
+        assert (per_dr["info"] <= per_dr["cap"] * (1 + 1e-9)).all()
+        assert per_dr.new_s.sum() == pytest.approx(team.ledger_new_dr_s, abs=1e-6)
+        assert (per_dr.new_s <= per_dr.over_s + 1e-9).all()
 
 
 def test_planner_survey_writes_the_tables_of_a_ga_run(survey_run, run2):

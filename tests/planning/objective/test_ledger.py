@@ -256,3 +256,12 @@ def test_bad_input_is_refused():
         seconds_ledger(arrays, [task()], [], [RATE_MAX])
     with pytest.raises(ValueError, match="no samples"):
         seconds_ledger(arrays, [task()], [leg(0.0, 0.0, 0.0, -1.0)], [RATE_MAX])
+
+
+def test_the_summary_schema_has_the_ledger_columns():
+    from results.schemas import LEDGER_COLUMNS as SCHEMA_COLUMNS
+    from results.schemas import table_spec
+
+    assert SCHEMA_COLUMNS == LEDGER_COLUMNS
+    assert set(LEDGER_COLUMNS) <= set(table_spec("summary").schema.names)
+    assert {"info", "cap", "share", "over_s", "new_s"} <= set(table_spec("dr_ledger").schema.names)
