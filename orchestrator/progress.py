@@ -106,7 +106,8 @@ class Progress:
                      f"{r['dr_visited']}/{r['dr_assigned']}, {r['forbidden_s']:.1f} s in FRs, "
                      f"{r['outside_roi_s']:.1f} s outside the ROI, final error "
                      f"{r['final_error_ft']:.0f} ft (altitude {r['final_alt_error_ft']:.0f} ft), "
-                     f"min AGL {r['min_agl_ft']:.0f} ft, fitness_ref {r['fitness_ref']:.5g}")
+                     f"min AGL {r['min_agl_ft']:.0f} ft, fitness_ref {r['fitness_ref']:.5g}"
+                     f"{_ledger_text(r)}")
 
     def close(self) -> None:
         """End the status line."""
@@ -114,6 +115,22 @@ class Progress:
             self.stream.write("\n")
             self.stream.flush()
             self._line = False
+
+
+#: The seconds ledger's classes as the summary line names them (SPEC §15).
+_LEDGER_NAMES = (("ledger_new_dr_s", "new DR"), ("ledger_reimaged_dr_s", "re-imaged"),
+                 ("ledger_turn_s", "turns"), ("ledger_transit_s", "transit"),
+                 ("ledger_other_s", "other"))
+
+
+def _ledger_text(r: dict) -> str:
+    """``; seconds: new DR 24% · re-imaged 22% · …`` from a summary row, or ``""``."""
+    seconds = [r.get(c, float("nan")) for c, _ in _LEDGER_NAMES]
+    total = sum(seconds)
+    if not total > 0:  # no ledger (NaN) or an empty mission
+        return ""
+    return "; seconds: " + " · ".join(f"{name} {s / total:.0%}"
+                                      for (_, name), s in zip(_LEDGER_NAMES, seconds, strict=True))
 
 
 def _against(r: dict, short: bool) -> str:

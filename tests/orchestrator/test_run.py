@@ -124,6 +124,20 @@ def test_progress_log_and_tty():
     assert progress.format_duration(float("nan")) == "--"
 
 
+def test_the_summary_line_shows_the_seconds_ledger_shares():
+    out = io.StringIO()
+    row = {"uav_id": "team", "info": 900.0, "info_bound": 1800.0, "dr_visited": 3,
+           "dr_assigned": 3, "forbidden_s": 0.0, "outside_roi_s": 0.0, "final_error_ft": 50.0,
+           "final_alt_error_ft": 10.0, "min_agl_ft": 320.0, "fitness_ref": 0.5,
+           "ledger_new_dr_s": 24.0, "ledger_reimaged_dr_s": 22.0, "ledger_turn_s": 18.0,
+           "ledger_transit_s": 20.0, "ledger_other_s": 16.0}
+    progress.Progress(out, tty=False).summary("survey", [row, {**row, "ledger_new_dr_s": np.nan}])
+    first, second = out.getvalue().splitlines()
+    assert first.endswith("; seconds: new DR 24% · re-imaged 22% · turns 18% · transit 20% · "
+                          "other 16%")
+    assert "seconds:" not in second  # no ledger, no shares
+
+
 def test_arguments():
     import argparse
 
