@@ -87,6 +87,14 @@ PARTS: tuple[Part, ...] = (
          "rasterized from the path samples once per second with the sensor's three nested "
          "heading-aligned footprints (no re-flight).",
          "coverage:coverage_figure", "figure"),
+    Part("ledger", "Seconds ledger",
+         "From the `summary` table's `ledger_*_s` columns (SPEC §15): each second of each "
+         "UAV's mission in one class — over DR area nobody had imaged yet at that value, over "
+         "DR area already imaged (by itself or a team-mate), turning faster than half the "
+         "maximum turn rate, transit toward the next DR or the final point, other (away from "
+         "the goal, near the final point, after the path's end); labels are shares of the "
+         "mission.",
+         "ledger:ledger_figure", "figure"),
     Part("robustness", "Robustness in gusts",
          "From the `robustness` table (`uavplan robustness`): the final plan re-flown under "
          "Dryden gust realisations (MIL-F-8785C) in a mean wind; per UAV and team, the share "

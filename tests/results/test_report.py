@@ -68,7 +68,9 @@ def _summary_row(stage, uav_id, **over):
     row = {"stage": stage, "uav_id": uav_id, "info": 100.0, "dr_visited": 1, "dr_assigned": 1,
            "forbidden_s": 0.0, "outside_roi_s": 0.0, "final_error_ft": 50.0,
            "final_alt_error_ft": 10.0, "min_agl_ft": 900.0, "energy_ft_lbf": 1e4,
-           "path_length_ft": 4800.0, "mission_time_s": 300.0, "fitness_ref": -10.0}
+           "path_length_ft": 4800.0, "mission_time_s": 300.0, "fitness_ref": -10.0,
+           "ledger_new_dr_s": 90.0, "ledger_reimaged_dr_s": 60.0, "ledger_turn_s": 45.0,
+           "ledger_transit_s": 60.0, "ledger_other_s": 45.0}
     row.update(over)
     return row
 
@@ -374,6 +376,29 @@ def test_hand_made_run_gives_every_figure_and_a_self_contained_page(hand_run):
     pffr = page.rows[("operators", "final", "PFFR")]
     assert (pffr["applications"][0], pffr["improved"][0]) == ("12", "5")
     assert float(pffr["improved_fraction"][0]) == pytest.approx(5 / 12)
+
+
+def test_the_ledger_figure_stacks_the_five_classes_per_uav_and_stage(hand_run, tmp_path):
+    from results.report.data import Unavailable
+    from results.report.ledger import ledger_figure
+
+    fig, note = ledger_figure(load_run(hand_run))
+    axes = fig.get_axes()
+    assert [ax.get_title(loc="left") for ax in axes] == ["seed", "final"]
+    # 5 classes x (UAV1, team) per stage; widths are the seconds, labels the shares
+    widths = [p.get_width() for p in axes[0].patches]
+    assert sorted(widths) == sorted([90.0, 60.0, 45.0, 60.0, 45.0] * 2)
+    assert {t.get_text() for t in axes[0].texts} == {"30%", "20%", "15%"}
+    assert note == ""  # no dr_ledger table
+    old = _make_run(tmp_path / "old")  # a run from before the ledger: NaN columns
+    summary = results.load(old, "summary")
+    for c in summary.columns:
+        if c.startswith("ledger_"):
+            summary[c] = np.nan
+    shutil.rmtree(old / "tables" / "summary")
+    ResultsWriter(old).write("summary", summary.to_dict("records"), part="0")
+    with pytest.raises(Unavailable, match="no seconds ledger"):
+        ledger_figure(load_run(old))
 
 
 def test_plan_map_puts_the_path_start_where_it_belongs(hand_run):
