@@ -17,6 +17,14 @@ on the number of evaluators. ``--gusts`` defaults to the scenario's ``wind.gusts
 when that is ``none``); ``--wind EAST NORTH`` re-flies the plan in another mean wind than the
 one it was made for (e.g. a still-air plan in the wind it will meet).
 
+How the plan is flown (SPEC §14, execution): by default as an autopilot flies it, each UAV's
+exported waypoint mission (:func:`results.export.build_mission`, timed in the mean wind by
+:func:`results.export.check.timed_mission`) flown by the export check's waypoint follower
+(:mod:`planning.objective.executed`; the pursuit follower until the L1 one holds dense
+missions); with ``--open-loop`` the genome's commands re-flown as
+they are (:class:`planning.paths.tasks.RobustnessTask`). The follower is in the study's part
+name (``part-<follower>-<gusts>-<draws>-<hash>``; ``follower`` or ``open-loop``) and printed.
+
 Exit status: 0 done, 2 bad input (not a finished run, no checkpoint, bad arguments), 1
 failure.
 """
@@ -145,9 +153,10 @@ def load_plan(run_dir) -> Plan:
     return Plan(run_dir, info, scenario, arrays, tasks, commands, weights0)
 
 
-def _study_part(gusts: str, draws: int, east: float, north: float) -> str:
+def _study_part(gusts: str, draws: int, east: float, north: float,
+                follower: str = "open-loop") -> str:
     digest = hashlib.sha256(f"{gusts}:{draws}:{east!r}:{north!r}".encode()).hexdigest()[:12]
-    return f"{gusts}-{draws}-{digest}"
+    return f"{follower}-{gusts}-{draws}-{digest}"
 
 
 def study_rows(summary: list[dict], *, gusts: str, draws: int, wind, seed: int,
@@ -161,7 +170,7 @@ def study_rows(summary: list[dict], *, gusts: str, draws: int, wind, seed: int,
 
 
 def run_robustness(plan: Plan, draws: int, gusts: str, wind_fps=None, *, pool=None,
-                   progress=None) -> list[dict]:
+                   progress=None, open_loop: bool = False) -> list[dict]:
     """Fly ``draws`` gust realisations of ``plan`` on ``pool``; the study's table rows.
 
     Parameters
@@ -174,6 +183,9 @@ def run_robustness(plan: Plan, draws: int, gusts: str, wind_fps=None, *, pool=No
     pool : optional
         Anything with ``evaluate(task, genomes)`` (:class:`workers.evaluator.PoolClient` or
         :class:`~workers.evaluator.LocalPool`); default one in-process evaluator.
+    open_loop : bool
+        Re-fly the genomes' commands (the default flies the waypoint missions through the
+        follower, :func:`mission_task`).
     """
     from orchestrator.streams import gust_spawn_key
     from planning.flight.wind import Wind
@@ -186,18 +198,73 @@ def run_robustness(plan: Plan, draws: int, gusts: str, wind_fps=None, *, pool=No
     wind = Wind(float(east), float(north), gusts)
     seed = sc.planner.seed
     entropy, key = gust_spawn_key(seed, sc.wind.seed)
-    task = RobustnessTask(tuple(plan.tasks), tuple(plan.commands), wind, entropy, key,
-                          tuple(r.polygon for r in sc.regions.forbidden), plan.weights)
+    forbidden = tuple(r.polygon for r in sc.regions.forbidden)
+    if open_loop:
+        task = RobustnessTask(tuple(plan.tasks), tuple(plan.commands), wind, entropy, key,
+                              forbidden, plan.weights)
+    else:
+        task = mission_task(plan, wind, entropy, key, forbidden, progress=progress)
     pool = LocalPool([Evaluator(plan.arrays)]) if pool is None else pool
     t0 = time.perf_counter()
     rows = pool.evaluate(task, np.arange(draws, dtype=np.float64).reshape(-1, 1)).components
     wall = time.perf_counter() - t0
     if progress:
-        progress.log(f"robustness: {draws} draws of {gusts} gusts in {wall:.1f} s")
+        progress.log(f"robustness: {draws} draws of {gusts} gusts "
+                     f"({'open loop' if open_loop else 'follower'}) in {wall:.1f} s")
     summary = summarize_draws(rows, [t.uav_id for t in plan.tasks])
     return study_rows(summary, gusts=gusts, draws=draws, wind=wind, seed=seed,
                       wind_seed=sc.wind.seed, plan_wind=(sc.wind.east_fps, sc.wind.north_fps),
                       wall_s=wall)
+
+
+def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *,
+                 progress=None):
+    """The :class:`~planning.objective.executed.MissionRobustnessTask` of a run's plan.
+
+    The missions are the export's (default tolerance; timed in the scenario's mean wind), flown
+    by the export check's default follower (:data:`results.export.check.FOLLOWERS`).
+    """
+    from planning.flight.guidance import LOITER_TURNS
+    from planning.objective.executed import MissionRobustnessTask, MissionStart
+    from planning.paths.simplify import Keepout
+    from results.export import DEFAULT_TOLERANCE_FT
+    from results.export.check import (
+        FOLLOWERS,
+        MISSION_LEAD_S,
+        MISSION_LOOKAHEAD_S,
+        _model,
+        _turn_model,
+        mission_route,
+        timed_mission,
+    )
+    from results.export.mission import build_mission
+    from results.export.plan import read_plan
+
+    t0 = time.perf_counter()
+    rp = read_plan(plan.run_dir)
+    sc = rp.scenario
+    model = _model(rp.arrays)
+    keepout = Keepout(rp.arrays.fr_labels, rp.arrays.cell_ft)
+    v_range = sc.aircraft.airspeed_fps
+    routes, starts = [], []
+    for task in plan.tasks:
+        uav = sc.uavs[sc.uav_index(task.uav_id)]
+        m = timed_mission(rp, build_mission(task.uav_id, rp.paths[task.uav_id],
+                                            DEFAULT_TOLERANCE_FT, keepout, v_range,
+                                            final_ft=uav.final), model=model)
+        routes.append(mission_route(m))
+        e, n, a = uav.start
+        starts.append(MissionStart(e, n, a, uav.start_heading_rad, uav.start_airspeed_fps,
+                                   int(np.ceil(uav.mission_time_s - 1e-9))))
+    lo, hi = v_range
+    turn = _turn_model(model, lo, hi)
+    if progress:
+        progress.log(f"robustness: waypoint missions timed in {time.perf_counter() - t0:.1f} s")
+    return MissionRobustnessTask(tuple(plan.tasks), tuple(routes), tuple(starts), turn,
+                                 (float(lo), float(hi)), LOITER_TURNS * turn.turn_radius_ft(hi),
+                                 wind, entropy, key, forbidden, plan.weights,
+                                 follower=FOLLOWERS[0],
+                                 pursuit_s=(MISSION_LOOKAHEAD_S, MISSION_LEAD_S))
 
 
 def add_robustness_arguments(parser: argparse.ArgumentParser) -> None:
@@ -214,6 +281,9 @@ def add_robustness_arguments(parser: argparse.ArgumentParser) -> None:
                              "instance on 127.0.0.1)")
     parser.add_argument("--cpus", type=int, metavar="N",
                         help="evaluator actors, and CPUs of a local Ray (default: all)")
+    parser.add_argument("--open-loop", action="store_true",
+                        help="re-fly the genomes' commands as they are (default: the waypoint "
+                             "missions through the follower, as an autopilot flies them)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -284,7 +354,7 @@ def robustness_command(args) -> int:
             ray.get([h.warm_up.remote() for h in handles])
             progress.log(f"robustness: {n} evaluators ready")
             rows = run_robustness(plan, args.draws, gusts, wind, pool=PoolClient(handles),
-                                  progress=progress)
+                                  progress=progress, open_loop=args.open_loop)
             for h in handles:
                 ray.kill(h)
     except KeyboardInterrupt:
@@ -297,7 +367,10 @@ def robustness_command(args) -> int:
     r0 = rows[0]
     ResultsWriter(plan.run_dir).write(
         "robustness", rows,
-        part=_study_part(gusts, args.draws, r0["wind_east_fps"], r0["wind_north_fps"]))
+        part=_study_part(gusts, args.draws, r0["wind_east_fps"], r0["wind_north_fps"],
+                         "open-loop" if args.open_loop else "follower"))
+    print("follower: " + ("open loop (the genomes' commands)" if args.open_loop
+                          else "waypoint follower (the missions)"))
     print(_format(rows))
     return EXIT_OK
 

@@ -1,9 +1,13 @@
 """Is the exported mission flyable? Re-fly each UAV's waypoint list through the 6-DOF.
 
 ``uavplan export --check`` flies each :class:`~results.export.mission.Mission` the way an
-autopilot flies a ground station's mission: :func:`planning.flight.guidance.fly_route`, the
-project's pursuit waypoint follower on the LQR autopilot and the 6-DOF (its carrot and lead
-:data:`MISSION_LOOKAHEAD_S`, :data:`MISSION_LEAD_S`), from the UAV's start
+autopilot flies a ground station's mission (SPEC §14, execution): the L1 waypoint follower
+:func:`planning.flight.l1.fly_l1` on the LQR autopilot and the 6-DOF, which anticipates each
+turn with the calibrated turn radius (``follower="l1"``; not yet the default: on the dense
+polylines of a survey mission it loses the route, docs/decisions.md), or the pursuit follower
+:func:`planning.flight.guidance.fly_route` with its carrot and lead
+:data:`MISSION_LOOKAHEAD_S`, :data:`MISSION_LEAD_S` (``follower="pursuit"``, the default), in the
+scenario's mean wind (the plan's; gusts are the robustness study's), from the UAV's start
 state, holding each segment's airspeed (the ``DO_CHANGE_SPEED`` items) and its end waypoint's
 altitude, for the mission time; after the last waypoint it circles it (radius
 :data:`~planning.flight.guidance.LOITER_TURNS` tightest turns at the top airspeed, from the
@@ -34,9 +38,11 @@ import numpy as np
 from results.export.mission import Mission
 from results.export.plan import RunPlan
 
-__all__ = ["INFO_TARGET", "TIMING_PASSES", "MissionCheck", "check_mission", "check_plan",
-           "fly_mission", "timed_mission"]
+__all__ = ["FOLLOWERS", "INFO_TARGET", "TIMING_PASSES", "MissionCheck", "check_mission",
+           "check_plan", "fly_mission", "mean_wind", "mission_route", "timed_mission"]
 
+#: The waypoint followers a mission can be flown with (the first is the default).
+FOLLOWERS = ("pursuit", "l1")
 #: Share of the plan's information the re-flown mission must collect.
 INFO_TARGET = 0.90
 #: Flights :func:`timed_mission` makes to time the airspeeds.
@@ -151,7 +157,7 @@ class MissionCheck:
 
 
 def check_mission(plan: RunPlan, mission: Mission, *, model=None, weights=None,
-                  keep_flight: bool = False):
+                  keep_flight: bool = False, follower: str = "pursuit"):
     """Re-fly one mission and score it (module docstring).
 
     Parameters
@@ -164,6 +170,8 @@ def check_mission(plan: RunPlan, mission: Mission, *, model=None, weights=None,
         Default: the run's base weights.
     keep_flight : bool
         Also return the :class:`~planning.flight.guidance.RouteFlight`.
+    follower : {"pursuit", "l1"}
+        The waypoint follower (:func:`fly_mission`).
 
     Returns
     -------
@@ -178,7 +186,7 @@ def check_mission(plan: RunPlan, mission: Mission, *, model=None, weights=None,
     task = task_from_scenario(scenario, i, plan.dr_orders[mission.uav_id], arrays=arrays)
     model = model if model is not None else _model(arrays)
     weights = weights if weights is not None else _weights(scenario, arrays)
-    flight = fly_mission(plan, mission, model=model)
+    flight = fly_mission(plan, mission, model=model, follower=follower)
     ev = objective_from_trajectory(arrays, task, weights, flight.trajectory)
     row = plan.summary.get(mission.uav_id, {})
     tol = task.tolerances
@@ -211,36 +219,90 @@ def check_mission(plan: RunPlan, mission: Mission, *, model=None, weights=None,
     return (result, flight) if keep_flight else result
 
 
-def fly_mission(plan: RunPlan, mission: Mission, *, model=None):
+def fly_mission(plan: RunPlan, mission: Mission, *, model=None, follower: str = "pursuit",
+                wind=None, gust_noise=None):
     """Fly ``mission`` with the waypoint follower from its UAV's start (module docstring).
+
+    Parameters
+    ----------
+    plan : RunPlan
+    mission : Mission
+    model : planning.flight.autopilot.ClosedLoopModel, optional
+        Default: the scenario's aircraft.
+    follower : {"pursuit", "l1"}
+        :func:`planning.flight.l1.fly_l1` or :func:`planning.flight.guidance.fly_route`.
+    wind : planning.flight.wind.Wind, optional
+        Default: the scenario's mean wind (no gusts).
+    gust_noise : numpy.ndarray, optional
+        White noise of the gusts, with a gusty ``wind``.
 
     Returns
     -------
     planning.flight.guidance.RouteFlight
-    """
-    from planning.flight.guidance import LOITER_TURNS, Route, fly_route
-    from planning.paths.final.kinematics import calibrate_turn_model
 
+    Raises
+    ------
+    ValueError
+        On an unknown follower.
+    """
+    from planning.flight.guidance import LOITER_TURNS, fly_route
+    from planning.flight.l1 import fly_l1
+
+    if follower not in FOLLOWERS:
+        raise ValueError(f"follower: one of {', '.join(FOLLOWERS)}, got {follower!r}")
     scenario, arrays = plan.scenario, plan.arrays
     uav = scenario.uavs[scenario.uav_index(mission.uav_id)]
     model = model if model is not None else _model(arrays)
     lo, hi = scenario.aircraft.airspeed_fps
-    turn = calibrate_turn_model(model, (lo, 0.5 * (lo + hi), hi))
-    pts = mission.points_ft
-    route = Route(points_ft=pts[:, :2], airspeed_fps=mission.airspeed_fps, alt_ft=pts[1:, 2],
-                  agl_ft=np.nan)
+    turn = _turn_model(model, lo, hi)
+    wind = mean_wind(scenario) if wind is None else wind
     e, n, a = uav.start
-    return fly_route(model, route, east_ft=e, north_ft=n, alt_ft=a,
-                     heading_rad=uav.start_heading_rad, airspeed_fps=uav.start_airspeed_fps,
-                     duration_s=math.ceil(uav.mission_time_s - 1e-9),
-                     heights_ft=arrays.heights_ft, cell_ft=arrays.cell_ft,
-                     airspeed_range_fps=(lo, hi), lookahead_s=MISSION_LOOKAHEAD_S,
-                     lead_s=MISSION_LEAD_S,
-                     loiter_radius_ft=LOITER_TURNS * turn.turn_radius_ft(hi))
+    kw = dict(east_ft=e, north_ft=n, alt_ft=a, heading_rad=uav.start_heading_rad,
+              airspeed_fps=uav.start_airspeed_fps,
+              duration_s=math.ceil(uav.mission_time_s - 1e-9), heights_ft=arrays.heights_ft,
+              cell_ft=arrays.cell_ft, airspeed_range_fps=(lo, hi),
+              loiter_radius_ft=LOITER_TURNS * turn.turn_radius_ft(hi), wind=wind,
+              gust_noise=gust_noise)
+    if follower == "l1":
+        return fly_l1(model, mission_route(mission), turn, **kw)
+    return fly_route(model, mission_route(mission), lookahead_s=MISSION_LOOKAHEAD_S,
+                     lead_s=MISSION_LEAD_S, **kw)
+
+
+def mission_route(mission: Mission):
+    """The :class:`~planning.flight.guidance.Route` of a mission.
+
+    Each segment flies at its end waypoint's altitude and its ``DO_CHANGE_SPEED`` airspeed.
+    """
+    from planning.flight.guidance import Route
+
+    pts = mission.points_ft
+    return Route(points_ft=pts[:, :2], airspeed_fps=mission.airspeed_fps, alt_ft=pts[1:, 2],
+                 agl_ft=np.nan)
+
+
+def mean_wind(scenario):
+    """The scenario's mean wind, without gusts (what the plan was made for)."""
+    from planning.flight.wind import Wind
+
+    return Wind(float(scenario.wind.east_fps), float(scenario.wind.north_fps))
+
+
+_TURNS: dict = {}
+
+
+def _turn_model(model, lo: float, hi: float):
+    """The calibrated turn model at ``(lo, mid, hi)`` (cached per flight model)."""
+    from planning.paths.final.kinematics import calibrate_turn_model
+
+    key = (getattr(model, "digest", id(model)), float(lo), float(hi))
+    if key not in _TURNS:
+        _TURNS[key] = calibrate_turn_model(model, (lo, 0.5 * (lo + hi), hi))
+    return _TURNS[key]
 
 
 def timed_mission(plan: RunPlan, mission: Mission, *, passes: int = TIMING_PASSES,
-                  model=None) -> Mission:
+                  model=None, follower: str = "pursuit") -> Mission:
     """Time the airspeeds of ``mission`` on the 6-DOF, so that it ends when the plan does.
 
     The aircraft lags its speed commands and flies its own turns, so a mission whose
@@ -260,7 +322,8 @@ def timed_mission(plan: RunPlan, mission: Mission, *, passes: int = TIMING_PASSE
        the final point is on its edge).
 
     A waypoint never reached counts as late by the route left to it (from where the flight
-    ended) over the top airspeed.
+    ended) over the top airspeed. The flights are ``follower``'s, in the mean wind
+    (:func:`fly_mission`).
 
     Returns
     -------
@@ -275,15 +338,16 @@ def timed_mission(plan: RunPlan, mission: Mission, *, passes: int = TIMING_PASSE
     best, best_late = mission, math.inf
     current = mission
     for _ in range(passes):
-        late = _lateness(current, fly_mission(plan, current, model=model), v_range[1])
+        late = _lateness(current, fly_mission(plan, current, model=model, follower=follower),
+                         v_range[1])
         if float(np.mean(np.abs(late))) < best_late:
             best, best_late = current, float(np.mean(np.abs(late)))
         aim = np.maximum.accumulate(aim - TIMING_GAIN * late)
         current = retimed(mission, v_range, aim)
-    return _time_arrival(plan, best, model)
+    return _time_arrival(plan, best, model, follower)
 
 
-def _time_arrival(plan: RunPlan, mission: Mission, model) -> Mission:
+def _time_arrival(plan: RunPlan, mission: Mission, model, follower: str) -> Mission:
     """Step 2 of :func:`timed_mission`."""
     from planning.paths.simplify import Keepout
     from results.export.mission import quantized
@@ -302,7 +366,7 @@ def _time_arrival(plan: RunPlan, mission: Mission, model) -> Mission:
         v = mission.airspeed_fps.copy()
         v[tail] = quantized(v[tail] * scale, v_range)
         m = replace(mission, airspeed_fps=v)
-        flight = fly_mission(plan, m, model=model)
+        flight = fly_mission(plan, m, model=model, follower=follower)
         traj = flight.trajectory
         end = np.array([traj["east_ft"][-1], traj["north_ft"][-1], traj["alt_ft"][-1]])
         blocked = keepout.blocked(traj["east_ft"], traj["north_ft"]).any()
@@ -356,11 +420,13 @@ def _lateness(mission: Mission, flight, v_max: float) -> np.ndarray:
     return late
 
 
-def check_plan(plan: RunPlan, missions: list[Mission]) -> list[MissionCheck]:
+def check_plan(plan: RunPlan, missions: list[Mission], *,
+               follower: str = "pursuit") -> list[MissionCheck]:
     """:func:`check_mission` for every mission (one flight model and weights for all)."""
     model = _model(plan.arrays)
     weights = _weights(plan.scenario, plan.arrays)
-    return [check_mission(plan, m, model=model, weights=weights) for m in missions]
+    return [check_mission(plan, m, model=model, weights=weights, follower=follower)
+            for m in missions]
 
 
 def _model(arrays):

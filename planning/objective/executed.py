@@ -1,0 +1,154 @@
+"""Re-fly a plan's waypoint missions through a waypoint follower under gust draws (SPEC §14).
+
+The robustness study (:mod:`orchestrator.robustness`) flies a plan as an autopilot flies it:
+each UAV's exported waypoint mission (:mod:`results.export`, timed in the mean wind) flown by
+:func:`planning.flight.l1.fly_l1` on the 6-DOF and autopilot, in the mean wind and Dryden gusts;
+each flight is scored by the objective as the planner scores its paths
+(:func:`planning.objective.kernel.objective_from_trajectory`) and the draw's row is
+:func:`planning.objective.robustness.draw_row`'s, so the study's figures are the open-loop
+study's (:class:`planning.paths.tasks.RobustnessTask`), flown closed loop on position.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["MissionRobustnessTask", "MissionStart"]
+
+
+@dataclass(frozen=True)
+class MissionStart:
+    """A UAV's start and the length of its flight.
+
+    Parameters
+    ----------
+    east_ft, north_ft, alt_ft, heading_rad, airspeed_fps : float
+        Trimmed level flight at the start.
+    duration_s : int
+        Seconds flown (the mission time, rounded up).
+    """
+
+    east_ft: float
+    north_ft: float
+    alt_ft: float
+    heading_rad: float
+    airspeed_fps: float
+    duration_s: int
+
+
+@dataclass(frozen=True, eq=False)
+class MissionRobustnessTask:
+    """Gust draws of the waypoint missions flown by a waypoint follower (module docstring).
+
+    Draw ``d`` of UAV ``j`` takes its white noise from ``SeedSequence(entropy,
+    spawn_key=(*spawn_key, d, j))``, the open-loop study's streams.
+
+    Parameters
+    ----------
+    uav_tasks : tuple of UavTask
+        The UAVs, in scenario order.
+    routes : tuple of planning.flight.guidance.Route
+        Each UAV's mission (:func:`results.export.check.mission_route`).
+    starts : tuple of MissionStart
+    turn_model : planning.paths.final.kinematics.TurnModel
+        The calibrated turn model (the follower's anticipation).
+    airspeed_range_fps : tuple of float
+    loiter_radius_ft : float
+        Circle after the last waypoint.
+    wind : planning.flight.wind.Wind
+        Mean wind and gust level.
+    entropy : int
+    spawn_key : tuple of int
+    forbidden : tuple of numpy.ndarray
+        FR polygons, for the FR clearance.
+    weights : Weights
+    follower : {"pursuit", "l1"}
+        :func:`planning.flight.guidance.fly_route` (carrot and lead ``pursuit_s``) or
+        :func:`planning.flight.l1.fly_l1`.
+    pursuit_s : tuple of float
+        The pursuit follower's carrot and lead seconds (the export check's).
+
+    Raises
+    ------
+    ValueError
+        If the UAVs, routes and starts disagree in number.
+    """
+
+    uav_tasks: tuple
+    routes: tuple
+    starts: tuple
+    turn_model: object
+    airspeed_range_fps: tuple
+    loiter_radius_ft: float
+    wind: object
+    entropy: int
+    spawn_key: tuple
+    forbidden: tuple
+    weights: object
+    follower: str = "pursuit"
+    pursuit_s: tuple = (2.0, 2.0)
+
+    def __post_init__(self):
+        n = len(self.uav_tasks)
+        if not n or len(self.routes) != n or len(self.starts) != n:
+            raise ValueError("mission robustness: one route and start per UAV, at least one")
+
+    def generator(self, draw: int, uav: int) -> np.random.Generator:
+        """The white-noise Generator of UAV ``uav`` in draw ``draw``."""
+        seq = np.random.SeedSequence(self.entropy,
+                                     spawn_key=(*self.spawn_key, int(draw), int(uav)))
+        return np.random.Generator(np.random.PCG64(seq))
+
+    def fly(self, resources, draw: int, uav: int, duration_s: int | None = None):
+        """The flight (a :class:`~planning.flight.guidance.RouteFlight`) of one UAV, one draw."""
+        from planning.flight.guidance import fly_route
+        from planning.flight.l1 import fly_l1
+        from planning.flight.simulator import DEFAULT_STEPS_PER_SECOND
+
+        s = self.starts[uav]
+        n = s.duration_s if duration_s is None else int(duration_s)
+        noise = self.wind.noise(self.generator(draw, uav), n, DEFAULT_STEPS_PER_SECOND)
+        arrays = resources.arrays
+        kw = dict(east_ft=s.east_ft, north_ft=s.north_ft, alt_ft=s.alt_ft,
+                  heading_rad=s.heading_rad, airspeed_fps=s.airspeed_fps, duration_s=n,
+                  heights_ft=arrays.heights_ft, cell_ft=arrays.cell_ft,
+                  airspeed_range_fps=tuple(self.airspeed_range_fps),
+                  loiter_radius_ft=self.loiter_radius_ft, wind=self.wind, gust_noise=noise)
+        if self.follower == "l1":
+            return fly_l1(resources.flight_model, self.routes[uav], self.turn_model, **kw)
+        return fly_route(resources.flight_model, self.routes[uav], lookahead_s=self.pursuit_s[0],
+                         lead_s=self.pursuit_s[1], **kw)
+
+    def fly_draw(self, resources, draw: int) -> np.ndarray:
+        """One draw's row (:func:`planning.objective.robustness.draw_row`)."""
+        from planning.objective.clearance import fr_clearance_ft
+        from planning.objective.kernel import objective_from_trajectory
+        from planning.objective.robustness import draw_row
+        from planning.objective.team import combine_team
+
+        evals, clearances = [], []
+        for j, task in enumerate(self.uav_tasks):
+            traj = self.fly(resources, draw, j).trajectory
+            ev = objective_from_trajectory(resources.arrays, task, self.weights, traj,
+                                           keep_coverage=True)
+            end = len(traj) if not ev.crashed else int(np.searchsorted(
+                traj["t_s"], ev.crash_t_s, side="right"))
+            clearances.append(fr_clearance_ft(traj["east_ft"][:end], traj["north_ft"][:end],
+                                              self.forbidden))
+            evals.append(ev)
+        team = combine_team(resources.arrays, evals, self.weights)
+        return draw_row(evals, self.uav_tasks, clearances, team.info,
+                        resources.arrays.min_agl_ft)
+
+    def evaluate(self, resources, genomes: np.ndarray):
+        """Rows of the draws whose numbers are ``genomes[:, 0]``."""
+        from planning.ga.engine import Evaluations
+
+        draws = np.asarray(genomes).reshape(len(genomes), -1)[:, 0]
+        return Evaluations(np.stack([self.fly_draw(resources, int(d)) for d in draws]))
+
+    def warm_up(self, resources) -> None:
+        """Compile (or load) the follower's kernel with a short flight of the first UAV."""
+        self.fly(resources, 0, 0, duration_s=5)
