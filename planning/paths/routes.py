@@ -219,9 +219,12 @@ class RouteContext:
         """Tightest turn radius at an airspeed (measured on the 6-DOF)."""
         return self.turn.turn_radius_ft(speed)
 
-    def spacing(self, agl: float) -> float:
-        """Lane spacing at an AGL: the outer footprint's width less the overlap."""
-        return 2.0 * agl * self.tan_outer * (1.0 - self.settings.overlap)
+    def spacing(self, agl: float, factor: float = 1.0) -> float:
+        """Lane spacing at an AGL: the outer footprint's width less the overlap.
+
+        Times ``factor`` (:attr:`RouteSpec.spacing_factor`).
+        """
+        return 2.0 * agl * self.tan_outer * (1.0 - self.settings.overlap) * factor
 
 
 @dataclass(frozen=True)
@@ -231,16 +234,32 @@ class RouteSpec:
     Attributes
     ----------
     speed : float
-        Airspeed of lanes and transits (ft/s).
+        Airspeed of lanes (ft/s), and of transits unless ``transit_speed`` is given.
     agl : float
         Height above the terrain over lanes and transits (ft).
     lead : float
         Turnaround distance in turn radii (lanes begin and end that far outside the DR).
+    transit_speed : float, optional
+        Airspeed of the transits to each DR (ft/s). No information is gathered there, so a
+        transit flown at the top of the range frees seconds for lanes (SPEC §15) whatever
+        airspeed the lanes take. ``None``: ``speed``.
+    spacing_factor : float
+        Lanes this share of the outer footprint's spacing apart (:meth:`RouteContext.spacing`),
+        in (0, 1]. Where the time allows more than one pass, one grid at a finer spacing
+        gives more information than a first pass and part of a denser one in the same
+        seconds: every cell is nearer a lane's centre line (SPEC §15).
     """
 
     speed: float
     agl: float
     lead: float = 0.0
+    transit_speed: float | None = None
+    spacing_factor: float = 1.0
+
+    @property
+    def transit(self) -> float:
+        """The transits' airspeed (ft/s)."""
+        return self.speed if self.transit_speed is None else self.transit_speed
 
 
 # --------------------------------------------------------------------------- grids
@@ -279,7 +298,7 @@ def _grid(ctx: RouteContext, k: int, spec: RouteSpec) -> _Grid:
     """
     area = ctx.area
     poly = area.dr_polygons[k]
-    spacing = ctx.spacing(spec.agl)
+    spacing = ctx.spacing(spec.agl, spec.spacing_factor)
     radius = ctx.radius(spec.speed)
     reach = radius + area.margin_ft
     lead = spec.lead * radius
@@ -478,17 +497,19 @@ def _route(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec, loops: int,
     """
     area, task = ctx.area, ctx.task
     radius = ctx.radius(spec.speed)
-    gap = max(1, math.ceil(2.0 * radius / ctx.spacing(spec.agl)))
+    gap = max(1, math.ceil(2.0 * radius / ctx.spacing(spec.agl, spec.spacing_factor)))
     pos = np.asarray(ctx.start.position, dtype=np.float64)
     final = np.asarray(task.final[:2], dtype=np.float64)
     pts = [pos[None]]
+    transit = [np.zeros(1, dtype=bool)]  # per vertex: the segment ending there is a transit
     for j, g in enumerate(grids):
         nxt = (area.dr_polygons[grids[j + 1].k].mean(axis=0) if j + 1 < len(grids) else final)
         pat = _pattern(g, gap, pos, nxt)
         if not len(pat):
             continue
-        pts.append(_transit(area, pos, pat[0]))
-        pts.append(pat[1:])
+        to_grid = _transit(area, pos, pat[0])
+        pts += [to_grid, pat[1:]]
+        transit += [np.ones(len(to_grid), dtype=bool), np.zeros(len(pat) - 1, dtype=bool)]
         pos = pat[-1]
     i_final = sum(len(p) for p in pts) - 1  # the final leg starts at this vertex
     leg = np.vstack([pos[None], _transit(area, pos, final)])
@@ -497,16 +518,19 @@ def _route(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec, loops: int,
         if looped is not None:
             leg = looped
     pts.append(leg[1:])
+    transit.append(np.zeros(len(leg) - 1, dtype=bool))
     points = np.vstack(pts)
     keep = np.concatenate([[True], np.hypot(*np.diff(points, axis=0).T) > 1e-6])
     # vertex indices shift when duplicates go; recount the final leg's start
     i_final = int(np.count_nonzero(keep[:i_final + 1])) - 1
     points = points[keep]
+    transit = np.concatenate(transit)[keep][1:]
     if len(points) < 2:  # already on the final point
         points = np.vstack([points, points[-1] + 1.0])
+        transit = np.zeros(1, dtype=bool)
     n_seg = len(points) - 1
     i_final = min(i_final, n_seg - 1)
-    speed = np.full(n_seg, spec.speed)
+    speed = np.where(transit, spec.transit, spec.speed)
     alt = np.full(n_seg, np.nan)
     agl = np.full(n_seg, spec.agl)
     if timed:

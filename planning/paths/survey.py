@@ -28,7 +28,11 @@ How the grid is made:
   keeps one); when time is left, denser passes (lanes half a spacing between the first
   pass's) are added while they fit; the survey AGL itself is chosen so that a full grid just
   fits (higher: fewer lanes, the same information per second, SPEC §11);
-- speed and height per UAV by the information they give: every candidate (airspeed × AGL,
+- transits at the top airspeed (no information is gathered there: every second saved goes
+  to lanes, SPEC §15), lanes at the candidate's airspeed;
+- lane airspeed, height and spacing per UAV by the information they give: every candidate
+  (airspeed × AGL, and at the lowest AGL × lane spacing — a finer single grid beats a first
+  pass plus part of a denser one in the same seconds;
   :class:`~planning.world.scenario.SurveySettings`, the scenario's ``planner.survey``) is
   flown and scored; the plan is the best feasible one (the reference rule's tolerances), by
   information.
@@ -117,18 +121,18 @@ def survey_context(final_task, area: SurveyArea, turn: TurnModel, resources,
                         resources.arrays, resources.terrain, settings, start)
 
 
-def _agl_for_full_grid(ctx: RouteContext, speed: float, lead: float) -> float:
+def _agl_for_full_grid(ctx: RouteContext, speed: float, lead: float, top: float) -> float:
     """The lowest AGL at which a full first-pass grid fits the time (bisection)."""
     lo_agl, hi_agl = ctx.agl_min, max(ctx.agl_min * 8.0, 4000.0)
     drs = ctx.task.dr_order
-    if fits_full_grid(ctx, drs, RouteSpec(speed, lo_agl, lead)):
+    if fits_full_grid(ctx, drs, RouteSpec(speed, lo_agl, lead, top)):
         return lo_agl
-    if not fits_full_grid(ctx, drs, RouteSpec(speed, hi_agl, lead)):
+    if not fits_full_grid(ctx, drs, RouteSpec(speed, hi_agl, lead, top)):
         return hi_agl
     for _ in range(_BISECTIONS):
         mid = math.sqrt(lo_agl * hi_agl)
-        lo_agl, hi_agl = ((lo_agl, mid) if fits_full_grid(ctx, drs, RouteSpec(speed, mid, lead))
-                          else (mid, hi_agl))
+        fits = fits_full_grid(ctx, drs, RouteSpec(speed, mid, lead, top))
+        lo_agl, hi_agl = (lo_agl, mid) if fits else (mid, hi_agl)
     return hi_agl
 
 
@@ -160,13 +164,16 @@ def plan_survey(final_task, area: SurveyArea, turn: TurnModel, resources,
     tried = []
     for frac, lead in itertools.product(settings.speed_fractions, settings.lead_turns):
         speed = lo + frac * (hi - lo)
-        full = _agl_for_full_grid(ctx, speed, lead)
+        full = _agl_for_full_grid(ctx, speed, lead, hi)
         agls = sorted({max(ctx.agl_min, full * f) for f in settings.agl_factors}
                       | {ctx.agl_min})
-        for agl in agls:
-            spec = RouteSpec(speed, agl, lead)
+        grids_tried = [(agl, 1.0) for agl in agls]  # (AGL, spacing factor)
+        grids_tried += [(ctx.agl_min, f) for f in settings.spacing_factors if f < 1.0]
+        for agl, factor in grids_tried:
+            # transits at the top airspeed; at the lowest AGL a denser pass where time is left
+            spec = RouteSpec(speed, agl, lead, hi, factor)
             grids, loops = fit_grids(ctx, task.dr_order, spec,
-                                     densify=agl <= ctx.agl_min + 1e-6)
+                                     densify=agl <= ctx.agl_min + 1e-6 and factor == 1.0)
             route, points = route_of(ctx, grids, spec, loops)
             genome = plan_genome(ctx, route)
             ev = final_task.fly(resources, genome)
@@ -180,8 +187,8 @@ def plan_survey(final_task, area: SurveyArea, turn: TurnModel, resources,
     kept, total = lanes_flown(grids)
     return SurveyPlan(
         uav_id=task.uav_id, genome=genome, row=row, airspeed_fps=spec.speed, agl_ft=spec.agl,
-        spacing_ft=ctx.spacing(spec.agl), lanes_kept=kept, lanes_total=total, loops=loops,
-        route_ft=points,
+        spacing_ft=ctx.spacing(spec.agl, spec.spacing_factor), lanes_kept=kept,
+        lanes_total=total, loops=loops, route_ft=points,
         candidates=tuple(_candidate_record(ctx, c, loops_, r, f, task)
                          for (c, _g, loops_, _p, _genome, r), f in zip(tried, ok, strict=True)))
 
@@ -189,7 +196,8 @@ def plan_survey(final_task, area: SurveyArea, turn: TurnModel, resources,
 def _candidate_record(ctx: RouteContext, spec: RouteSpec, loops: int, row: np.ndarray,
                       feasible: bool, task: UavTask) -> dict:
     """What a candidate gave: its settings, information and the tolerances' figures."""
-    return {"airspeed_fps": spec.speed, "agl_ft": spec.agl, "spacing_ft": ctx.spacing(spec.agl),
+    return {"airspeed_fps": spec.speed, "agl_ft": spec.agl,
+            "spacing_ft": ctx.spacing(spec.agl, spec.spacing_factor),
             "lead_turns": spec.lead, "loops": loops, "info": float(row[ROW["info"]]),
             "feasible": bool(feasible),
             "forbidden_s": float(row[ROW["forbidden_s"]]),

@@ -822,6 +822,10 @@ class SurveySettings:
         aircraft is straight on them), in turn radii at the survey airspeed, >= 0.
     reserve_s : float
         Seconds kept free at the end of the mission (the capture of the final point).
+    spacing_factors : tuple of float
+        Candidate lane spacings at the lowest AGL, as shares (in (0, 1]) of the outer
+        footprint's spacing; 1 is a first pass with denser-pass lanes where time is left, a
+        smaller share one finer grid (:attr:`planning.paths.routes.RouteSpec.spacing_factor`).
 
     Raises
     ------
@@ -831,10 +835,11 @@ class SurveySettings:
     """
 
     overlap: float = 0.05
-    speed_fractions: tuple[float, ...] = (1.0, 0.6)
-    agl_factors: tuple[float, ...] = (1.0, 1.25)
-    lead_turns: tuple[float, ...] = (0.0, 1.0)
+    speed_fractions: tuple[float, ...] = (1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3)
+    agl_factors: tuple[float, ...] = (1.0,)
+    lead_turns: tuple[float, ...] = (0.0,)
     reserve_s: float = 10.0
+    spacing_factors: tuple[float, ...] = (1.0, 0.9, 0.8, 0.7, 0.6, 0.5)
 
     def __post_init__(self):
         p = _Problems.finite(self)
@@ -846,6 +851,8 @@ class SurveySettings:
         p.check(bool(self.lead_turns) and all(f >= 0.0 for f in self.lead_turns), "lead_turns",
                 "must be one or more distances >= 0")
         p.check(self.reserve_s >= 0, "reserve_s", f"must be >= 0, got {self.reserve_s}")
+        p.check(bool(self.spacing_factors) and all(0.0 < f <= 1.0 for f in self.spacing_factors),
+                "spacing_factors", "must be one or more factors in (0, 1]")
         p.raise_if_any()
 
 
