@@ -194,7 +194,7 @@ TABLES: dict[str, TableSpec] = {
                 ("fitness_ref", _F64),  # fitness under the scenario's base weights
                 ("info_bound", _F64),  # upper bound of the UAV's (team's) info (SPEC §11)
                 ("over_dr_s", _F64),  # seconds with the ground track inside a DR
-                ("over_new_dr_s", _F64),  # of those, over cells the UAV could still improve
+                ("over_new_dr_s", _F64),  # of those, the cell just ahead of the inner ring can gain
                 # least distance from the ground track to an FR polygon (negative inside) and
                 # to the ROI's edge (near start and final excepted), exact geometry
                 ("fr_clearance_ft", _F64), ("edge_clearance_ft", _F64),
