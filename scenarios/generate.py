@@ -73,7 +73,7 @@ from planning.world.scenario import (
     Roi,
     SensorSpec,
 )
-from scenarios.generate_paper import random_polygon
+from scenarios.generate_paper import PLANNER_LINES, random_polygon
 
 __all__ = [
     "CORRIDOR_FT",
@@ -595,20 +595,7 @@ def plan(params: GeneratorParams) -> GeneratedScenario:
             f"{_num(mission)}, min_drs: {min_drs}, max_drs: {max_drs}, max_path_length_ft: "
             f"{_num(max_length)}}}"
         )
-    lines += [
-        "planner:",
-        "  seed: 1",
-        "  distance_method: visibility",
-        "  mtsp:      {population: 100, max_generations: 2000, same_result_limit: 200, "
-        "turn_weight: 0.1}",
-        "  seed_path: {population: 50, elites: 3, mutation_rate: 0.05, max_generations: 100, "
-        "same_result_limit: 15}",
-        "  final:     {population: 50, elites: 3, max_generations: 200, same_result_limit: 20, "
-        "operator_repeats: 3}",
-        "  islands:   {per_uav: 2, migration_interval: 5, migrants: 2, topology: ring}",
-        "  weights:   {info: 1.0, force: 0.1, forbidden: 1.0, final_point: auto, energy: 0.01, "
-        "adapt_every: 10, adapt_factor: 1.5}",
-    ]
+    lines += PLANNER_LINES
     return GeneratedScenario(
         params=p, text="\n".join(lines) + "\n", cell_ft=cell, mission_time_s=mission,
         max_path_length_ft=max_length, shares=tuple(tuple(s) for s in shares),

@@ -34,6 +34,21 @@ GAP_FT = 350.0
 #: The ROI's (0, 0) corner in every paper scenario: nominal, on the Anatolian plateau
 #: south-west of Ankara (the authors' university, METU), its terrain datum at 3,000 ft AMSL.
 NOMINAL_ORIGIN = "{lat_deg: 39.8, lon_deg: 32.7, alt_amsl_ft: 3000}"
+#: The ``planner:`` block of every generated scenario: the paper's settings (§6), full budget.
+PLANNER_LINES: list[str] = [
+    "planner:",
+    "  seed: 1",
+    "  distance_method: visibility",
+    "  mtsp:      {population: 100, max_generations: 2000, same_result_limit: 200, "
+    "turn_weight: 0.1}",
+    "  seed_path: {population: 50, elites: 3, mutation_rate: 0.05, max_generations: 100, "
+    "same_result_limit: 15}",
+    "  final:     {population: 50, elites: 3, max_generations: 200, same_result_limit: 20, "
+    "operator_repeats: 3}",
+    "  islands:   {per_uav: 2, migration_interval: 5, migrants: 2, topology: ring}",
+    "  weights:   {info: 1.0, force: 0.1, forbidden: 1.0, final_point: auto, energy: 0.01, "
+    "adapt_every: 10, adapt_factor: 1.5}",
+]
 
 
 @dataclass(frozen=True)
@@ -190,20 +205,7 @@ def render(layout: Layout) -> str:
             f"mission_time_s: {layout.mission_time_s:g}, min_drs: {layout.min_drs}, "
             f"max_drs: {layout.max_drs}, max_path_length_ft: {layout.max_path_length_ft:g}}}"
         )
-    lines += [
-        "planner:",
-        "  seed: 1",
-        "  distance_method: visibility",
-        "  mtsp:      {population: 100, max_generations: 2000, same_result_limit: 200, "
-        "turn_weight: 0.1}",
-        "  seed_path: {population: 50, elites: 3, mutation_rate: 0.05, max_generations: 100, "
-        "same_result_limit: 15}",
-        "  final:     {population: 50, elites: 3, max_generations: 200, same_result_limit: 20, "
-        "operator_repeats: 3}",
-        "  islands:   {per_uav: 2, migration_interval: 5, migrants: 2, topology: ring}",
-        "  weights:   {info: 1.0, force: 0.1, forbidden: 1.0, final_point: auto, energy: 0.01, "
-        "adapt_every: 10, adapt_factor: 1.5}",
-    ]
+    lines += PLANNER_LINES
     return "\n".join(lines) + "\n"
 
 
