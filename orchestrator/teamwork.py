@@ -218,8 +218,29 @@ class TeamTurns:
                    for m in self.members.values())
 
     def best_team(self, uavs: list, best_of) -> dict:
-        """Each UAV's plan in the team kept (a UAV never kept: its reference best)."""
-        return {u.uav_id: self.picks.get(u.uav_id) or best_of(u) for u in uavs}
+        """Each UAV's plan in the team kept.
+
+        A UAV none of whose turns was kept holds its starting plan in the team (the team's
+        rows and standing count it), so that is its plan too; a UAV the team never flew
+        (no turn ran) its reference best.
+        """
+        out = {}
+        for j, u in enumerate(uavs):
+            if u.uav_id in self.picks:
+                out[u.uav_id] = self.picks[u.uav_id]
+            elif j in self.members:
+                out[u.uav_id] = _member_pick(u.setup.model, self.members[j])
+            else:
+                out[u.uav_id] = best_of(u)
+        return out
+
+
+def _member_pick(model, member: _Member) -> dict:
+    """A team member's starting plan as :func:`orchestrator.stage.best_of` gives one."""
+    ok, ref = model.reference(np.asarray(member.row, dtype=np.float64)[None, :])
+    return {"island": 0, "index": -1, "fitness": float(ref[0]), "fitness_ref": float(ref[0]),
+            "feasible": bool(ok[0]), "genome": member.genome.copy(),
+            "components": np.asarray(member.row).copy(), "weights": None, "generation": 0}
 
 
 def _pick(rec: dict) -> dict:

@@ -64,7 +64,7 @@ def test_resuming_a_default_directory_run_points_latest_back_at_it(tmp_path, mon
     older, _ = open_run(_prep())
     open_run(_prep())
     again, info = open_run(_prep(), resolve_run_dir(older), resume=True)
-    assert again == (tmp_path / older).resolve() and len(info["resumed_utc"]) == 1
+    assert again.resolve() == (tmp_path / older).resolve() and len(info["resumed_utc"]) == 1
     assert os.readlink(Path("runs") / LATEST) == older.name
 
 
