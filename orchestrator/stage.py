@@ -396,12 +396,11 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                 turn, epoch = turns.turn, u.epoch - 1
                 writer.write("generations", turns.close_turn(uavs, turn_reports),
                              part=f"c{turn}-e{epoch:05d}")
-                t_ck = time.perf_counter()
                 if checkpoint is not None:  # the team kept, then the class's epochs
+                    t_ck = time.perf_counter()
                     checkpoint.save_team(stage, epoch, turns.saved())
-                for v, st, ep, stopped in held:
-                    checkpoint.save_epoch(stage, v.uav_id, ep, st, stopped)
-                if checkpoint is not None:
+                    for v, st, ep, stopped in held:
+                        checkpoint.save_epoch(stage, v.uav_id, ep, st, stopped)
                     checkpoint.seconds += time.perf_counter() - t_ck
                 held, turn_reports = [], {}
                 pending = _start_turn(turns, uavs, gens_per_epoch, stage, evaluators, injector)

@@ -28,6 +28,7 @@ import numpy as np
 from orchestrator.recovery import retry_lost
 from orchestrator.tables import generation_row
 from planning.objective.coordination import TeamStanding, team_standing
+from planning.objective.information import team_coverage
 from planning.objective.reference import reference_best
 from planning.objective.rows import ROW
 from results.schemas import COMPONENTS, TEAM_ID
@@ -145,8 +146,8 @@ class TeamTurns:
         out = []
         for u in active:
             j = index[u.uav_id]
-            out.append(np.maximum.reduce([self.members[i].coverage
-                                          for i in range(len(uavs)) if i != j]))
+            out.append(team_coverage(self.members[i].coverage
+                                     for i in range(len(uavs)) if i != j))
         self.serial_s += time.perf_counter() - t0
         return out
 
@@ -166,8 +167,7 @@ class TeamTurns:
         in_class = sorted(index[k] for k in reports)
         rest = [j for j in range(len(uavs)) if j not in in_class]
         base = self._standing(uavs, rest)
-        base_comps = (sum(np.asarray(self.members[j].row[:len(COMPONENTS)], dtype=np.float64)
-                          for j in rest) if rest else np.zeros(len(COMPONENTS)))
+        base_comps = self._components(rest)
         gen0 = sum(uavs[j].generation + 1 for j in rest) - 1  # generation -1: not started
         series = {j: _uav_series(reports[uavs[j].uav_id]) for j in in_class}
         kept_info, kept_key, kept = self.standing.info, self.standing.key(), None
@@ -184,7 +184,7 @@ class TeamTurns:
                                                 dtype=np.float64) for p in picks.values())
             if info >= kept_info and key >= kept_key:
                 kept_info, kept_key, kept = info, key, (picks, comps)
-            shown = kept[1].copy() if kept is not None else self._team_components()
+            shown = kept[1].copy() if kept is not None else self._components(self.members)
             shown[ROW["info"]] = kept_info
             rows.append(generation_row(
                 self.stage, TEAM_ID, self.turn,
@@ -212,10 +212,12 @@ class TeamTurns:
         self.serial_s += time.perf_counter() - t0
         return rows
 
-    def _team_components(self) -> np.ndarray:
-        """The accepted team's components: the UAVs' rows summed (CI set by the caller)."""
-        return sum(np.asarray(m.row[:len(COMPONENTS)], dtype=np.float64)
-                   for m in self.members.values())
+    def _components(self, which) -> np.ndarray:
+        """Components of the accepted plans of UAVs ``which``, summed (CI set by callers)."""
+        out = np.zeros(len(COMPONENTS))
+        for j in which:
+            out += np.asarray(self.members[j].row[:len(COMPONENTS)], dtype=np.float64)
+        return out
 
     def best_team(self, uavs: list, best_of) -> dict:
         """Each UAV's plan in the team kept.

@@ -78,10 +78,6 @@ class Evaluator:
         """Re-fly one genome of ``task`` keeping trajectory and coverage (final tables)."""
         return task.fly(self.resources, np.asarray(genome), keep=True)
 
-    def coverage(self, task, genome: np.ndarray) -> np.ndarray:
-        """The DR-cell map one genome of ``task`` images (a member of a team map)."""
-        return task.fly(self.resources, np.asarray(genome), keep=True).coverage
-
     def member(self, task, genome: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """One genome of ``task`` as a team member: its components row and its DR-cell map."""
         from planning.objective.rows import evaluation_row

@@ -65,6 +65,7 @@ import tempfile
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from datetime import datetime
 from pathlib import Path
 
 from orchestrator.bench.machine import ROOT, load_average, snapshot
@@ -607,8 +608,6 @@ def time_to_quality(gens, info: Mapping, survey_team: Mapping | None) -> list | 
     g = gens[(gens["stage"] == "final") & (gens["uav_id"] == TEAM_ID)]
     if g.empty or not started or not created:
         return None
-    from datetime import datetime
-
     offset = (datetime.fromisoformat(started) - datetime.fromisoformat(created)).total_seconds()
     points = [[round(offset, 1), float(survey_team["info"])]] if survey_team else []
     for w, i in zip(g["wall_s"], g["info"], strict=True):

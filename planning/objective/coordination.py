@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planning.objective.information import dr_cell_centres, team_shares
 from planning.objective.rows import ROW
 from planning.world.arrays import ScenarioArrays
 
@@ -38,16 +39,6 @@ __all__ = ["FOOTPRINT_AGL_FACTOR", "TeamStanding", "conflict_classes", "reach_ma
 #: (an over-estimate costs parallelism only; an under-estimate would let two UAVs of one
 #: class image a common cell).
 FOOTPRINT_AGL_FACTOR = 10.0
-
-
-def dr_cell_centres(arrays: ScenarioArrays) -> np.ndarray:
-    """``(M, 2)`` east/north centre of every compact DR cell."""
-    rows, cols = np.nonzero(arrays.dr_cell_index >= 0)
-    order = arrays.dr_cell_index[rows, cols]
-    out = np.empty((len(order), 2), dtype=np.float64)
-    out[order, 0] = (cols + 0.5) * arrays.cell_ft
-    out[order, 1] = (rows + 0.5) * arrays.cell_ft
-    return out
 
 
 def reach_mask(arrays: ScenarioArrays, start_ft: Sequence[float], final_ft: Sequence[float],
@@ -144,11 +135,7 @@ def team_standing(arrays: ScenarioArrays, models: Sequence, rows: Sequence[np.nd
     coverages : sequence of numpy.ndarray
         Per UAV: its plan's own ``(M,)`` DR-cell map.
     """
-    stack = np.stack([np.asarray(c, dtype=np.float64) for c in coverages])
-    team = stack.max(axis=0)
-    owner = np.argmax(stack, axis=0)
-    area = arrays.cell_area_ft2
-    shares = np.bincount(owner, weights=team, minlength=len(stack)) * area
+    team, shares = team_shares(arrays, coverages)
     feasible, fitness = True, 0.0
     for model, row, share in zip(models, rows, shares, strict=True):
         r = np.array(row, dtype=np.float64, copy=True)[None, :]
@@ -156,6 +143,7 @@ def team_standing(arrays: ScenarioArrays, models: Sequence, rows: Sequence[np.nd
         ok, ref = model.reference(r)
         feasible &= bool(ok[0])
         fitness += float(ref[0])
+    area = arrays.cell_area_ft2
+    own = sum(float(np.sum(c, dtype=np.float64)) for c in coverages)
     return TeamStanding(info=float(team.sum() * area), fitness_ref=float(fitness),
-                        feasible=bool(feasible), own_info=float(stack.sum() * area),
-                        shares=shares)
+                        feasible=bool(feasible), own_info=own * area, shares=shares)

@@ -39,10 +39,12 @@ from planning.world.arrays import ScenarioArrays
 __all__ = [
     "collect_information",
     "coverage_info",
+    "dr_cell_centres",
     "footprint_samples",
     "new_coverage",
     "reference_coverage",
     "team_coverage",
+    "team_shares",
 ]
 
 _EPS_T = 1e-9
@@ -405,6 +407,28 @@ def coverage_info(arrays: ScenarioArrays,
     return float(dr_info.sum()), dr_info, seen
 
 
+def dr_cell_centres(arrays: ScenarioArrays) -> np.ndarray:
+    """``(M, 2)`` east/north centre of every compact DR cell."""
+    rows, cols = np.nonzero(arrays.dr_cell_index >= 0)
+    order = arrays.dr_cell_index[rows, cols]
+    out = np.empty((len(order), 2), dtype=np.float64)
+    out[order, 0] = (cols + 0.5) * arrays.cell_ft
+    out[order, 1] = (rows + 0.5) * arrays.cell_ft
+    return out
+
+
+def team_shares(arrays: ScenarioArrays, coverages) -> tuple[np.ndarray, np.ndarray]:
+    """The team map and each UAV's share of its CI: ``(team (M,), shares (U,))``.
+
+    Each cell is credited once, to the first UAV holding its best value (SPEC §11).
+    """
+    stack = np.stack([np.asarray(c, dtype=np.float64) for c in coverages])
+    team = stack.max(axis=0)
+    owner = np.argmax(stack, axis=0)
+    shares = np.bincount(owner, weights=team, minlength=len(stack)) * arrays.cell_area_ft2
+    return team, shares
+
+
 def team_coverage(coverages) -> np.ndarray:
     """Team DR-cell map: each cell's best value over all UAVs' maps (SPEC §5)."""
     maps = list(coverages)
@@ -422,13 +446,7 @@ def reference_coverage(arrays: ScenarioArrays, east_ft, north_ft, agl_ft, headin
 
     Every footprint is tested against every DR cell centre, with no bounding boxes.
     """
-    cols = arrays.shape[1]
-    ii, jj = np.divmod(np.flatnonzero(arrays.dr_cell_index.ravel() >= 0), cols)
-    order = arrays.dr_cell_index[ii, jj]
-    ce = np.empty(arrays.n_dr_cells)
-    cn = np.empty(arrays.n_dr_cells)
-    ce[order] = (jj + 0.5) * arrays.cell_ft
-    cn[order] = (ii + 0.5) * arrays.cell_ft
+    ce, cn = dr_cell_centres(arrays).T
     cov = np.zeros(arrays.n_dr_cells) if coverage is None else coverage.copy()
     for e, n, agl, h in zip(east_ft, north_ft, agl_ft, heading_rad, strict=True):
         if agl <= 0:

@@ -13,7 +13,7 @@ import numpy as np
 
 from planning.objective.evaluation import Evaluation, TeamEvaluation
 from planning.objective.evaluator import evaluate
-from planning.objective.information import coverage_info, team_coverage
+from planning.objective.information import coverage_info, team_shares
 from planning.objective.task import UavTask
 from planning.objective.weights import Weights
 from planning.world.arrays import ScenarioArrays
@@ -48,11 +48,8 @@ def combine_team(arrays: ScenarioArrays, evaluations: Sequence[Evaluation],
     ws = [weights] * len(evals) if isinstance(weights, Weights) else list(weights)
     if len(ws) != len(evals):
         raise ValueError("one Weights for all UAVs or one per UAV")
-    team = team_coverage(ev.coverage for ev in evals)
+    team, share = team_shares(arrays, [ev.coverage for ev in evals])
     info, dr_info, collected = coverage_info(arrays, team)
-    stack = np.stack([ev.coverage for ev in evals])
-    owner = np.argmax(stack, axis=0)  # first UAV holding the best value
-    share = np.bincount(owner, weights=team, minlength=len(evals)) * arrays.cell_area_ft2
     fitness = 0.0
     for ev, w, s in zip(evals, ws, share, strict=True):
         fitness += w.fitness(replace(ev.components, info=float(s)))

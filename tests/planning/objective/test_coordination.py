@@ -3,12 +3,8 @@
 import numpy as np
 import pytest
 
-from planning.objective.coordination import (
-    conflict_classes,
-    dr_cell_centres,
-    reach_mask,
-    team_standing,
-)
+from planning.objective.coordination import conflict_classes, reach_mask, team_standing
+from planning.objective.information import dr_cell_centres
 from planning.objective.rows import ROW, ROW_COLUMNS
 from planning.world.arrays import ScenarioArrays
 
