@@ -97,9 +97,9 @@ class MissionRobustnessTask:
 
     def generator(self, draw: int, uav: int) -> np.random.Generator:
         """The white-noise Generator of UAV ``uav`` in draw ``draw``."""
-        seq = np.random.SeedSequence(self.entropy,
-                                     spawn_key=(*self.spawn_key, int(draw), int(uav)))
-        return np.random.Generator(np.random.PCG64(seq))
+        from planning.objective.robustness import gust_generator
+
+        return gust_generator(self.entropy, self.spawn_key, draw, uav)
 
     def fly(self, resources, draw: int, uav: int, duration_s: int | None = None):
         """The flight (a :class:`~planning.flight.guidance.RouteFlight`) of one UAV, one draw."""
@@ -123,24 +123,16 @@ class MissionRobustnessTask:
 
     def fly_draw(self, resources, draw: int) -> np.ndarray:
         """One draw's row (:func:`planning.objective.robustness.draw_row`)."""
-        from planning.objective.clearance import fr_clearance_ft
         from planning.objective.kernel import objective_from_trajectory
-        from planning.objective.robustness import draw_row
-        from planning.objective.team import combine_team
+        from planning.objective.robustness import score_draw
 
-        evals, clearances = [], []
+        flown = []
         for j, task in enumerate(self.uav_tasks):
             traj = self.fly(resources, draw, j).trajectory
-            ev = objective_from_trajectory(resources.arrays, task, self.weights, traj,
-                                           keep_coverage=True)
-            end = len(traj) if not ev.crashed else int(np.searchsorted(
-                traj["t_s"], ev.crash_t_s, side="right"))
-            clearances.append(fr_clearance_ft(traj["east_ft"][:end], traj["north_ft"][:end],
-                                              self.forbidden))
-            evals.append(ev)
-        team = combine_team(resources.arrays, evals, self.weights)
-        return draw_row(evals, self.uav_tasks, clearances, team.info,
-                        resources.arrays.min_agl_ft)
+            flown.append((objective_from_trajectory(resources.arrays, task, self.weights, traj,
+                                                    keep_coverage=True), traj))
+        return score_draw(resources.arrays, self.uav_tasks, flown, self.forbidden,
+                          self.weights)
 
     def evaluate(self, resources, genomes: np.ndarray):
         """Rows of the draws whose numbers are ``genomes[:, 0]``."""

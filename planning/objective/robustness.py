@@ -21,7 +21,7 @@ from planning.objective.reference import feasible_rows
 from planning.objective.rows import evaluation_row
 from planning.objective.task import UavTask
 
-__all__ = ["METRICS", "draw_row", "summarize_draws"]
+__all__ = ["METRICS", "draw_row", "gust_generator", "score_draw", "summarize_draws"]
 
 #: Per-UAV figures of one draw, in row order (then the same for the team). The first five are
 #: 1/0 flags: every tolerance kept, and each on its own: 0 s inside FRs and outside the ROI,
@@ -70,6 +70,32 @@ def draw_row(evaluations, tasks, clearances, team_info: float, min_agl_ft: float
             arr[:, _M["fr_clearance_ft"]].min(), arr[:, _M["final_error_ft"]].max(),
             arr[:, _M["final_alt_error_ft"]].max(), arr[:, _M["min_agl_ft"]].min()]
     return np.concatenate([arr.ravel(), np.asarray(team, dtype=np.float64)])
+
+
+def gust_generator(entropy, spawn_key: tuple, draw: int, uav: int) -> np.random.Generator:
+    """The white-noise Generator of UAV ``uav`` in draw ``draw`` (spawned from the run seed)."""
+    seq = np.random.SeedSequence(entropy, spawn_key=(*spawn_key, int(draw), int(uav)))
+    return np.random.Generator(np.random.PCG64(seq))
+
+
+def score_draw(arrays, tasks, flown, forbidden, weights) -> np.ndarray:
+    """One draw's row (:func:`draw_row`) from each UAV's ``(evaluation, trajectory)``.
+
+    The FR clearance counts the track up to a crash; the team's information is the shared
+    map's (:func:`planning.objective.team.combine_team`, every cell once).
+    """
+    from planning.objective.clearance import fr_clearance_ft
+    from planning.objective.team import combine_team
+
+    evals, clearances = [], []
+    for ev, traj in flown:
+        end = len(traj) if not ev.crashed else int(np.searchsorted(
+            traj["t_s"], ev.crash_t_s, side="right"))
+        clearances.append(fr_clearance_ft(traj["east_ft"][:end], traj["north_ft"][:end],
+                                          forbidden))
+        evals.append(ev)
+    team = combine_team(arrays, evals, weights)
+    return draw_row(evals, tasks, clearances, team.info, arrays.min_agl_ft)
 
 
 def summarize_draws(rows: np.ndarray, uav_ids) -> list[dict]:

@@ -277,31 +277,23 @@ class RobustnessTask:
 
     def generator(self, draw: int, uav: int) -> np.random.Generator:
         """The white-noise Generator of UAV ``uav`` in draw ``draw``."""
-        seq = np.random.SeedSequence(self.entropy,
-                                     spawn_key=(*self.spawn_key, int(draw), int(uav)))
-        return np.random.Generator(np.random.PCG64(seq))
+        from planning.objective.robustness import gust_generator
+
+        return gust_generator(self.entropy, self.spawn_key, draw, uav)
 
     def fly_draw(self, resources: EvalResources, draw: int) -> np.ndarray:
         """One draw's row (:func:`planning.objective.robustness.draw_row`)."""
         from planning.flight.simulator import DEFAULT_STEPS_PER_SECOND
-        from planning.objective.clearance import fr_clearance_ft
-        from planning.objective.robustness import draw_row
-        from planning.objective.team import combine_team
+        from planning.objective.robustness import score_draw
 
-        evals, clearances = [], []
+        flown = []
         for j, (task, cmd) in enumerate(zip(self.uav_tasks, self.commands, strict=True)):
             noise = self.wind.noise(self.generator(draw, j), cmd.heading_cmd_rad.size,
                                     DEFAULT_STEPS_PER_SECOND)
-            ev, traj = resources.objective.evaluate_flight(
-                task, cmd, self.weights, keep_coverage=True, wind=self.wind, gust_noise=noise)
-            end = len(traj) if not ev.crashed else int(np.searchsorted(
-                traj["t_s"], ev.crash_t_s, side="right"))
-            clearances.append(fr_clearance_ft(traj["east_ft"][:end], traj["north_ft"][:end],
-                                              self.forbidden))
-            evals.append(ev)
-        team = combine_team(resources.arrays, evals, self.weights)
-        return draw_row(evals, self.uav_tasks, clearances, team.info,
-                        resources.arrays.min_agl_ft)
+            flown.append(resources.objective.evaluate_flight(
+                task, cmd, self.weights, keep_coverage=True, wind=self.wind, gust_noise=noise))
+        return score_draw(resources.arrays, self.uav_tasks, flown, self.forbidden,
+                          self.weights)
 
     def evaluate(self, resources: EvalResources, genomes: np.ndarray) -> Evaluations:
         """Rows of the draws whose numbers are ``genomes[:, 0]``."""
