@@ -182,6 +182,59 @@ def _terrain_floor(heights, cell_ft, x, y, cum, seg, s, reach, east, north, clim
 
 
 @njit(inline="always")
+def _block_commands(k, seg, s_proj, cmd, east, north, speed, path, limits, wind0, windy,
+                    heights, v_out, h_out):
+    """The airspeed and altitude commands of the 5 s block starting at second ``k``.
+
+    The segment's airspeed, or time to go (the rest of the route in the time left, made good
+    in the mean wind), clipped to the range; the altitude the terrain ahead plus the
+    segment's AGL, or its altitude, or the block's floor, whichever is highest; both rounded
+    to ``float32`` feet as the genome holds them, written to ``v_out``/``h_out`` and returned.
+    ``path`` is the route's ``(x, y, cum, seg_v, seg_alt, seg_agl, h_floor)``, ``limits``
+    ``(arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0)``; ``east``/``north`` where the
+    terrain ahead is looked for.
+    """
+    x, y, cum, seg_v, seg_alt, seg_agl, h_floor = path
+    arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0 = limits
+    nv = x.shape[0]
+    j = min(seg, nv - 2)
+    v = seg_v[j]
+    if math.isnan(v):  # time to go: the rest of the route in the time left
+        left = arrive_s - (t0 + k)
+        v = v_hi if left <= 1.0 else (cum[nv - 1] - s_proj) / left
+        if windy and left > 1.0:  # that is a ground speed: the airspeed making it good
+            v = math.hypot(v * math.sin(cmd) - wind0[W_E] * FT_PER_M,
+                           v * math.cos(cmd) - wind0[W_N] * FT_PER_M)
+    v = min(max(v, v_lo), v_hi)
+    alt = seg_alt[j]
+    agl = seg_agl[j]
+    h = -math.inf
+    if not math.isnan(agl):
+        h = agl + _terrain_floor(heights, cell_ft, x, y, cum, seg, s_proj,
+                                 terrain_s * speed, east, north, climb / speed)
+    if not math.isnan(alt) and alt > h:
+        h = alt
+    b = k // COMMAND_PERIOD_S
+    if b < h_floor.shape[0] and h_floor[b] > h:
+        h = h_floor[b]
+    v_ft = np.float32(v)
+    h_ft = np.float32(h)
+    v_out[b] = v_ft
+    h_out[b] = h_ft
+    return v_ft, h_ft
+
+
+@njit(inline="always")
+def _hold_commands(chi_out, v_out, h_out, cmd, k_from, n_sec, block):
+    """The flight stops at second ``k_from``: later commands repeat the last ones."""
+    for q in range(k_from, n_sec):
+        chi_out[q] = cmd
+    for q in range(block + 1, v_out.shape[0]):
+        v_out[q] = v_out[block]
+        h_out[q] = h_out[block]
+
+
+@njit(inline="always")
 def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise, n_sub,
            sample_every, method, outs):
     """Kernel body of :func:`fly_route`; returns ``(rows, status, arrived)``.
@@ -200,7 +253,7 @@ def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise
     second ``t0`` (a multiple of 5) of a mission: its samples carry the mission's time, and
     time to go counts from there; ``cmd0`` is the heading command before it (continuity).
     """
-    x, y, cum, seg_v, seg_alt, seg_agl, h_floor = path
+    x, y, cum = path[0], path[1], path[2]
     (arrive_s, cell_ft, v_lo, v_hi, lookahead_s, lead_s, terrain_s, climb, capture_ft,
      loiter_ft) = limits
     stop_at_end, t0, cmd0 = start
@@ -246,12 +299,8 @@ def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise
                 arrived = True
                 vertex_s[nv - 1] = t0 + k
                 if stop_at_end and k > 0:  # timing a route: the rest repeats the last commands
-                    last = (k - 1) // COMMAND_PERIOD_S
-                    for q in range(k, n_sec):
-                        chi_out[q] = cmd
-                    for q in range(last + 1, v_out.shape[0]):
-                        v_out[q] = v_out[last]
-                        h_out[q] = h_out[last]
+                    _hold_commands(chi_out, v_out, h_out, cmd, k, n_sec,
+                                   (k - 1) // COMMAND_PERIOD_S)
                     rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, wind, windy,
                                            noise, n_sub, sample_every, out, clock, work)
                     return rows, status, arrived
@@ -269,40 +318,14 @@ def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise
         chi_out[k] = cmd
         chi_c = cmd
         if k % COMMAND_PERIOD_S == 0:
-            j = min(seg, nv - 2)
-            v = seg_v[j]
-            if math.isnan(v):  # time to go: the rest of the route in the time left
-                left = arrive_s - (t0 + k)
-                v = v_hi if left <= 1.0 else (total - s_proj) / left
-                if windy and left > 1.0:  # that is a ground speed: the airspeed making it good
-                    v = math.hypot(v * math.sin(cmd) - wind0[W_E] * FT_PER_M,
-                                   v * math.cos(cmd) - wind0[W_N] * FT_PER_M)
-            v = min(max(v, v_lo), v_hi)
-            alt = seg_alt[j]
-            agl = seg_agl[j]
-            h = -math.inf
-            if not math.isnan(agl):
-                h = agl + _terrain_floor(heights, cell_ft, x, y, cum, seg, s_proj,
-                                         terrain_s * speed, east, north, climb / speed)
-            if not math.isnan(alt) and alt > h:
-                h = alt
-            b = k // COMMAND_PERIOD_S
-            if b < h_floor.shape[0] and h_floor[b] > h:
-                h = h_floor[b]
-            v_ft = np.float32(v)
-            h_ft = np.float32(h)
-            v_out[b] = v_ft
-            h_out[b] = h_ft
+            v_ft, h_ft = _block_commands(k, seg, s_proj, cmd, east, north, speed, path,
+                                         (arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0),
+                                         wind0, windy, heights, v_out, h_out)
             v_c = v_ft * M_PER_FT
             h_c = h_ft * M_PER_FT
         if _fly_second(state, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft,
                        n_sub, sample_every, method, out, clock, work):
-            for q in range(k + 1, n_sec):
-                chi_out[q] = cmd
-            b = k // COMMAND_PERIOD_S
-            for q in range(b + 1, v_out.shape[0]):
-                v_out[q] = v_out[b]
-                h_out[q] = h_out[b]
+            _hold_commands(chi_out, v_out, h_out, cmd, k + 1, n_sec, k // COMMAND_PERIOD_S)
             return int(clock[0]), 1, arrived
     rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub,
                            sample_every, out, clock, work)

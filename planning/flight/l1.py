@@ -61,9 +61,10 @@ from planning.flight.guidance import (
     TERRAIN_AHEAD_S,
     Route,
     RouteFlight,
+    _block_commands,
     _climb_fps,
     _Grid,
-    _terrain_floor,
+    _hold_commands,
 )
 from planning.flight.pursuit import _project, _wrap
 from planning.flight.simulator import (
@@ -82,7 +83,7 @@ from planning.flight.simulator import (
     flight_wind,
     initial_state,
 )
-from planning.flight.wind import W_E, W_N, W_ON, Wind
+from planning.flight.wind import W_ON, Wind
 
 __all__ = ["L1_DAMPING", "L1_LEAD_S", "L1_PERIOD_S", "L1_TURN_LAG_S", "L1Gains", "fly_l1"]
 
@@ -228,7 +229,7 @@ def _l1_body(x0, path, n_sec, heights, limits, l1p, turn, start, P, A, S, wind0,
     vertex_s)``. The speed and altitude commands, the arrival and the circle after it are
     those of :func:`planning.flight.guidance._route`; the course command is the L1 law's.
     """
-    x, y, cum, seg_v, seg_alt, seg_agl, h_floor = path
+    x, y, cum = path[0], path[1], path[2]
     arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, capture_ft, loiter_ft = limits
     period_s, damping, lead_s, turn_margin, min_l1, turn_lag_s = l1p
     speeds, gains, rates = turn
@@ -276,12 +277,8 @@ def _l1_body(x0, path, n_sec, heights, limits, l1p, turn, start, P, A, S, wind0,
                 arrived = True
                 vertex_s[nv - 1] = t0 + k
                 if stop_at_end and k > 0:  # timing a route: the rest repeats the last commands
-                    last = (k - 1) // COMMAND_PERIOD_S
-                    for q in range(k, n_sec):
-                        chi_out[q] = cmd
-                    for q in range(last + 1, v_out.shape[0]):
-                        v_out[q] = v_out[last]
-                        h_out[q] = h_out[last]
+                    _hold_commands(chi_out, v_out, h_out, cmd, k, n_sec,
+                                   (k - 1) // COMMAND_PERIOD_S)
                     rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, wind, windy,
                                            noise, n_sub, sample_every, out, clock, work)
                     return rows, status, arrived
@@ -306,40 +303,14 @@ def _l1_body(x0, path, n_sec, heights, limits, l1p, turn, start, P, A, S, wind0,
         chi_out[k] = cmd
         chi_c = cmd
         if k % COMMAND_PERIOD_S == 0:
-            j = min(seg, nv - 2)
-            v = seg_v[j]
-            if math.isnan(v):  # time to go: the rest of the route in the time left
-                left = arrive_s - (t0 + k)
-                v = v_hi if left <= 1.0 else (total - s_proj) / left
-                if windy and left > 1.0:  # that is a ground speed: the airspeed making it good
-                    v = math.hypot(v * math.sin(cmd) - wind0[W_E] * FT_PER_M,
-                                   v * math.cos(cmd) - wind0[W_N] * FT_PER_M)
-            v = min(max(v, v_lo), v_hi)
-            alt = seg_alt[j]
-            agl = seg_agl[j]
-            h = -math.inf
-            if not math.isnan(agl):
-                h = agl + _terrain_floor(heights, cell_ft, x, y, cum, seg, s_proj,
-                                         terrain_s * speed, east, north, climb / speed)
-            if not math.isnan(alt) and alt > h:
-                h = alt
-            b = k // COMMAND_PERIOD_S
-            if b < h_floor.shape[0] and h_floor[b] > h:
-                h = h_floor[b]
-            v_ft = np.float32(v)
-            h_ft = np.float32(h)
-            v_out[b] = v_ft
-            h_out[b] = h_ft
+            v_ft, h_ft = _block_commands(k, seg, s_proj, cmd, east, north, speed, path,
+                                         (arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0),
+                                         wind0, windy, heights, v_out, h_out)
             v_c = v_ft * M_PER_FT
             h_c = h_ft * M_PER_FT
         if _fly_second(state, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft,
                        n_sub, sample_every, method, out, clock, work):
-            for q in range(k + 1, n_sec):
-                chi_out[q] = cmd
-            b = k // COMMAND_PERIOD_S
-            for q in range(b + 1, v_out.shape[0]):
-                v_out[q] = v_out[b]
-                h_out[q] = h_out[b]
+            _hold_commands(chi_out, v_out, h_out, cmd, k + 1, n_sec, k // COMMAND_PERIOD_S)
             return int(clock[0]), 1, arrived
     rows, status = _finish(state, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub,
                            sample_every, out, clock, work)
