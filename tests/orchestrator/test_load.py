@@ -6,22 +6,44 @@ submissions at once, each with its own ``--out``. Every job must succeed and hol
 seed's solo tables (``wall_s`` aside): four jobs asking for four times the CPUs there are
 neither deadlock nor change a result. How long they take against their solo runs (target
 4.5x) is ``uavplan bench load``'s figure (``orchestrator.bench.load``), not this test's.
+
+The jobs plan ``uavplan bench load``'s scenario file (``scenarios/load.yaml``, the same
+entrypoint) with settings of this test's own, smaller than the benchmark's: the GA stages
+still run two epochs each (migration, weight adaptation and team turns all happen) but the
+survey tries a few candidate grids instead of about fifty per UAV, which is most of a job's
+planning time. What is checked, four jobs at once versus each alone, does not depend on how
+many candidates are flown.
 """
 
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
+import yaml
 from run_compare import assert_same_run
 
 import results
 from orchestrator.bench.cluster import Cluster, working_dir
-from orchestrator.bench.load import SCENARIO, SEEDS, entrypoint
+from orchestrator.bench.load import SEEDS, entrypoint
 
 pytestmark = pytest.mark.slow  # its own cluster: not the shared local Ray
 
+#: ``scenarios/load.yaml`` of this test: :func:`scenarios.small_tiny`'s arguments.
+SCENARIO = {"load.yaml": {"seed_generations": 4, "final_generations": 4}}
+#: ... and its survey: 2 airspeeds x (full grid, one finer grid) per UAV.
+SURVEY = {"speed_fractions": [1.0, 0.6], "spacing_factors": [1.0, 0.8]}
+
+
+def _working_dir(tmp_path):
+    wd = working_dir(tmp_path, SCENARIO)
+    path = wd / "scenarios" / "load.yaml"
+    data = yaml.safe_load(path.read_text())
+    data["planner"]["survey"] = SURVEY
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return wd
+
 
 def test_four_jobs_at_once_on_two_cpus(tmp_path):
-    wd = working_dir(tmp_path, SCENARIO)
+    wd = _working_dir(tmp_path)
     with Cluster(tmp_path, cpus=2) as cluster:
         solo = {seed: tmp_path / f"solo-{seed}" for seed in SEEDS}
         for seed in SEEDS:
