@@ -37,13 +37,15 @@ _CAPS: dict[str, dict[str, dict[str, int]]] = {
     "quick": {
         "mtsp": {"population": 40, "max_generations": 300, "same_result_limit": 60},
         "seed_path": {"population": 20, "max_generations": 20, "same_result_limit": 8},
-        "final": {"population": 20, "max_generations": 20, "same_result_limit": 8},
+        "final": {"population": 20, "max_generations": 20, "same_result_limit": 8,
+                  "route_evaluations": 60},
         "islands": {"migration_interval": 5},
     },
     "standard": {
         "mtsp": {"population": 100, "max_generations": 1000, "same_result_limit": 150},
         "seed_path": {"population": 30, "max_generations": 40, "same_result_limit": 10},
-        "final": {"population": 30, "max_generations": 80, "same_result_limit": 15},
+        "final": {"population": 30, "max_generations": 80, "same_result_limit": 15,
+                  "route_evaluations": 150},
         "islands": {"migration_interval": 5},
     },
 }
@@ -59,7 +61,7 @@ def _paper():
                                                   "max_generations", "same_result_limit")},
         "final": {k: getattr(f, k) for k in ("population", "elites", "mutation_rate",
                                               "max_generations", "same_result_limit",
-                                              "operator_repeats")},
+                                              "operator_repeats", "route_evaluations")},
         "islands": {"migration_interval": i.migration_interval},
     }
 

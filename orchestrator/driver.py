@@ -9,7 +9,8 @@
    (:mod:`orchestrator.setups`).
 3. Start (or join) Ray, the evaluators and the islands (:mod:`orchestrator.session`); re-aim
    each UAV's straight-leg plan by flying it.
-4. The survey grid of every UAV (SPEC §11, :mod:`orchestrator.survey_stage`).
+4. The survey grid of every UAV (SPEC §11, :mod:`orchestrator.survey_stage`), then each
+   UAV's route search from it (SPEC §15, :mod:`orchestrator.route_stage`).
 5. Seed-path stage (§5.4), then the final stage (§5.5) seeded from each UAV's best seed path
    and its survey grid, each on islands with migration (:mod:`orchestrator.stage`).
 6. Each UAV's best path of every stage (by the reference rule, SPEC §5) is re-flown: the
@@ -35,6 +36,7 @@ from orchestrator.options import (
     RunOutcome,
 )
 from orchestrator.prepare import configure, prepare
+from orchestrator.route_stage import search_routes
 from orchestrator.session import RaySession, StageContext, reflown, start_workers
 from orchestrator.setups import (
     final_setups,
@@ -48,7 +50,7 @@ from orchestrator.setups import (
     turn_model,
 )
 from orchestrator.stage import run_to_end
-from orchestrator.streams import migration_sources, stage_streams
+from orchestrator.streams import migration_sources, route_streams, stage_streams
 from orchestrator.survey_stage import STAGE_SURVEY, plan_surveys, survey_picks
 from orchestrator.tables import survey_ga_rows, write_assignment_tables, write_plan
 
@@ -176,8 +178,8 @@ def _plan(ctx: StageContext, world: _World, refined: list, islands: list):
     t2 = time.perf_counter()
     turn = world.turn = turn_model(world.arrays)
     tasks = final_tasks(sc, seeds, weights0)
-    surveys = plan_surveys(ctx.evaluators, tasks, survey_area(sc, world.arrays, turn), turn,
-                           sc.planner.survey, ctx.faults)
+    area = survey_area(sc, world.arrays, turn)
+    surveys = plan_surveys(ctx.evaluators, tasks, area, turn, sc.planner.survey, ctx.faults)
     survey_flights = reflown(ctx.evaluators, [ray.put(t) for t in tasks],
                              [p.genome for p in surveys], ctx.faults)
     info["timings"]["survey_s"] = time.perf_counter() - t2
@@ -198,17 +200,42 @@ def _plan(ctx: StageContext, world: _World, refined: list, islands: list):
         ctx.writer.write("elites", elites, part="e00000")
         ctx.writer.ensure("operators")
         return plans, islands
+    routes = _route_search(ctx, world, tasks, surveys, survey_flights, area, seeds)
     seed_best, seed_flights, islands = _fly_stage(ctx, seed_stage(sc, seeds), islands)
     plans.insert(0, _Plan(STAGE_SEED, uav_tasks, seed_flights, seed_best))
     t2 = time.perf_counter()
     setups, problems = final_setups(sc, world.arrays, seeds, seed_best, seed_flights, weights0,
                                     world.terrain, turn=turn, surveys=surveys,
-                                    survey_flights=survey_flights)
+                                    survey_flights=survey_flights, routes=routes)
     info["timings"]["final_setup_s"] = time.perf_counter() - t2
     final = final_stage(sc, setups, problems, world.arrays)
     final_best, final_flights, islands = _fly_stage(ctx, final, islands)
     plans.append(_Plan(STAGE_FINAL, uav_tasks, final_flights, final_best))
     return plans, islands
+
+
+def _route_search(ctx: StageContext, world: _World, tasks, surveys, survey_flights, area,
+                  seeds):
+    """Each UAV's route search from its survey grid (SPEC §15); None when switched off."""
+    sc, info = world.scenario, ctx.info
+    evaluations = sc.planner.final.route_evaluations
+    if evaluations <= 0:
+        return None
+    t0 = time.perf_counter()
+    routes = search_routes(ctx.evaluators, tasks, surveys, survey_flights, area, world.turn,
+                           sc.planner.survey, evaluations,
+                           route_streams(sc.planner.seed, len(tasks)),
+                           [st.model for st in seeds], world.arrays, ctx.faults)
+    info["timings"]["route_search_s"] = time.perf_counter() - t0
+    info["route_search"] = routes.record
+    rec = routes.record
+    ctx.progress and ctx.progress.log(
+        f"route search: {evaluations} candidates per UAV in "
+        f"{info['timings']['route_search_s']:.1f} s; team info {rec['team_info_before']:.0f} "
+        f"-> {rec['team_info_after']:.0f}; " + "; ".join(
+            f"{u} {r['start_info']:.0f} -> {r['info']:.0f}{'' if r['kept'] else ' (not kept)'}"
+            for u, r in rec["uavs"].items()))
+    return routes
 
 
 def _fly_stage(ctx: StageContext, stage, islands: list):

@@ -18,6 +18,7 @@ from orchestrator.options import STAGE_FINAL, STAGE_SEED
 from orchestrator.stage import UavSetup
 from orchestrator.streams import STREAM_FINAL, STREAM_SEED
 from planning.ga import engine as ga
+from planning.objective.rows import evaluation_row
 from planning.world.terrain import Terrain
 
 __all__ = [
@@ -192,13 +193,14 @@ def final_tasks(scenario, seed_setups: list[UavSetup], weights0) -> list:
 
 def final_setups(scenario, arrays, seed_setups: list[UavSetup], seed_best: dict,
                   seed_flights, weights0, terrain, *, turn=None, surveys=None,
-                  survey_flights=None) -> tuple[list[UavSetup], list]:
+                  survey_flights=None, routes=None) -> tuple[list[UavSetup], list]:
     """Per UAV: the final stage's task, problem, model and population from its best seed path.
 
     With ``surveys`` (one :class:`~planning.paths.survey.SurveyPlan` per UAV, flown in
     ``survey_flights``) the survey grid joins the initial population unperturbed (SPEC §11);
-    the perturbed copies are made of whichever of the two starting paths ranks first under the
-    reference rule, and the operators' schedule comes from that one's flight.
+    ``routes`` (an :class:`~orchestrator.route_stage.RouteStageResult`) adds each UAV's kept
+    route the same way. The perturbed copies are made of whichever starting path ranks first
+    under the reference rule, and the operators' schedule comes from that one's flight.
 
     Returns the setups and the operators' problems (put in the object store by the caller).
     """
@@ -217,12 +219,17 @@ def final_setups(scenario, arrays, seed_setups: list[UavSetup], seed_best: dict,
         commands = s.task.commands(DecoderTerrain(terrain), seed_best[s.uav_id]["genome"])
         starts = [(seed_genome(commands, layout), flight)]
         model = replace(s.model, feasible_first=True)
+        rows = [seed_best[s.uav_id]["components"]]
         if surveys is not None:
             starts.append((np.asarray(surveys[j].genome), survey_flights[j]))
-            rows = np.stack([seed_best[s.uav_id]["components"], surveys[j].row])
-            ok, ref = model.reference(rows)
-            if int(np.lexsort((np.arange(2), -ref, ~np.asarray(ok, dtype=bool)))[0]) == 1:
-                starts.reverse()
+            rows.append(surveys[j].row)
+        if routes is not None and routes.genomes[j] is not None:
+            starts.append((np.asarray(routes.genomes[j]), routes.flights[j]))
+            rows.append(evaluation_row(routes.flights[j], task.dr_order))
+        if len(starts) > 1:
+            ok, ref = model.reference(np.stack(rows))
+            first = int(np.lexsort((np.arange(len(rows)), -ref, ~np.asarray(ok, dtype=bool)))[0])
+            starts.insert(0, starts.pop(first))
         (g0, first_flight), others = starts[0], [g for g, _ in starts[1:]]
         problem = build_problem(layout=layout, task=task, arrays=arrays, forbidden=forbidden,
                                 flight_model=flight_model,

@@ -3,7 +3,8 @@
 Every random stream is spawned from ``numpy.random.SeedSequence(planner.seed)`` in a fixed
 order: child :data:`STREAM_MTSP` feeds the mTSP, :data:`STREAM_SEED` the seed-path stage,
 :data:`STREAM_FINAL` the final stage, :data:`STREAM_WIND` the gusts of ``uavplan robustness``
-(its child ``wind.seed``, then one per draw, then one per UAV: :func:`gust_spawn_key`). A
+(its child ``wind.seed``, then one per draw, then one per UAV: :func:`gust_spawn_key`),
+:data:`STREAM_ROUTE` the route search (one child per UAV: :func:`route_streams`). A
 stage's sequence is spawned into one child per UAV (scenario order) and each of those into one
 per island (island order). Migration is epoch-synchronous and evaluation results do not
 depend on the evaluator, so a run's result depends only on its seed and settings — not on the
@@ -18,18 +19,20 @@ __all__ = [
     "STREAMS_NOTE",
     "STREAM_FINAL",
     "STREAM_MTSP",
+    "STREAM_ROUTE",
     "STREAM_SEED",
     "STREAM_WIND",
     "gust_spawn_key",
     "migration_sources",
     "mtsp_stream",
+    "route_streams",
     "stage_streams",
 ]
 
-STREAM_MTSP, STREAM_SEED, STREAM_FINAL, STREAM_WIND, _N_STREAMS = 0, 1, 2, 3, 4
-STREAMS_NOTE = ("SeedSequence(seed).spawn(4): 0 mtsp, 1 seed stage, 2 final stage, 3 gusts; "
-                "stage -> spawn(#uav) -> spawn(islands.per_uav); "
-                "gusts -> child wind.seed -> child draw -> child uav")
+STREAM_MTSP, STREAM_SEED, STREAM_FINAL, STREAM_WIND, STREAM_ROUTE, _N_STREAMS = 0, 1, 2, 3, 4, 5
+STREAMS_NOTE = ("SeedSequence(seed).spawn(5): 0 mtsp, 1 seed stage, 2 final stage, 3 gusts, "
+                "4 route search; stage -> spawn(#uav) -> spawn(islands.per_uav); "
+                "gusts -> child wind.seed -> child draw -> child uav; route -> spawn(#uav)")
 
 
 def stage_streams(seed: int, stage: int, n_uavs: int,
@@ -38,6 +41,12 @@ def stage_streams(seed: int, stage: int, n_uavs: int,
     stage_seq = np.random.SeedSequence(seed).spawn(_N_STREAMS)[stage]
     return [[np.random.Generator(np.random.PCG64(s)) for s in uav_seq.spawn(per_uav)]
             for uav_seq in stage_seq.spawn(n_uavs)]
+
+
+def route_streams(seed: int, n_uavs: int) -> list[np.random.Generator]:
+    """Per-UAV Generators of the route search (scenario order)."""
+    seq = np.random.SeedSequence(seed).spawn(_N_STREAMS)[STREAM_ROUTE]
+    return [np.random.Generator(np.random.PCG64(s)) for s in seq.spawn(n_uavs)]
 
 
 def mtsp_stream(seed: int) -> np.random.Generator:

@@ -89,6 +89,10 @@ class Evaluator:
         """The survey grid of ``task`` (:class:`planning.paths.tasks.SurveyTask`)."""
         return task.plan(self.resources)
 
+    def route_search(self, task):
+        """The route search of ``task`` (:class:`planning.paths.tasks.RouteSearchTask`)."""
+        return task.plan(self.resources)
+
     def refine(self, task):
         """Return ``task`` with its seed plan re-aimed (:func:`refine_seed_task`)."""
         return refine_seed_task(task, self.resources)

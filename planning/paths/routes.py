@@ -50,7 +50,7 @@ from planning.paths.lanes import Lane, lane_lines, lane_pattern, skip_order, swe
 from planning.world.arrays import ScenarioArrays
 from planning.world.scenario import SurveySettings
 
-__all__ = ["LOITER_RADIUS_TURNS", "RouteContext", "RouteSpec", "RouteStart", "SurveyArea",
+__all__ = ["LOITER_RADIUS_TURNS", "DrSpec", "RouteContext", "RouteSpec", "RouteStart", "SurveyArea",
            "build_survey_area", "fit_grids", "fits_full_grid", "lanes_flown", "plan_genome",
            "route_of"]
 
@@ -248,6 +248,12 @@ class RouteSpec:
         in (0, 1]. Where the time allows more than one pass, one grid at a finer spacing
         gives more information than a first pass and part of a denser one in the same
         seconds: every cell is nearer a lane's centre line (SPEC §15).
+    climb_share : float
+        Share, in [0, 1], of the climb to the final point's altitude flown over the last
+        lanes instead of on the final leg. Over new DR area the information per second does
+        not depend on the height (SPEC §11), so lanes flown climbing still image while the
+        seconds a final leg would spend circling to climb go to lanes; the cells under the
+        climbing lanes hold less value (their cap falls as ``1 / agl``).
     """
 
     speed: float
@@ -255,6 +261,7 @@ class RouteSpec:
     lead: float = 0.0
     transit_speed: float | None = None
     spacing_factor: float = 1.0
+    climb_share: float = 0.0
 
     @property
     def transit(self) -> float:
@@ -265,11 +272,32 @@ class RouteSpec:
 # --------------------------------------------------------------------------- grids
 
 
+@dataclass(frozen=True)
+class DrSpec:
+    """How one DR's lanes are flown, where it differs from the route's :class:`RouteSpec`.
+
+    Attributes
+    ----------
+    speed : float
+        The lanes' airspeed (ft/s).
+    spacing_factor : float
+        Lane spacing as a share of the outer footprint's (:attr:`RouteSpec.spacing_factor`).
+    direction : int
+        Which candidate lane direction (:func:`_directions`: 0 along the DR's longest
+        extent, 1 across it, then along and across the mean wind); -1: the engine's choice.
+    """
+
+    speed: float
+    spacing_factor: float = 1.0
+    direction: int = -1
+
+
 @dataclass
 class _Grid:
     """One DR's lanes at one spacing, and which of them are flown."""
 
     k: int  # DR index (scenario order)
+    spec: RouteSpec  # the lanes' airspeed, AGL and spacing
     d: np.ndarray  # unit lane direction (east, north)
     lanes: list[Lane]  # first pass, across-track order
     extra: list[Lane]  # denser pass (between the first pass's lanes)
@@ -286,7 +314,7 @@ class _Grid:
         return sum(self.keep) / max(1, len(self.keep))
 
 
-def _grid(ctx: RouteContext, k: int, spec: RouteSpec) -> _Grid:
+def _grid(ctx: RouteContext, k: int, spec: RouteSpec, direction: int = -1) -> _Grid:
     """DR ``k``'s lanes: along its longest extent, or across it where that covers more.
 
     Lane ends are pulled back where the turn beyond them would meet the keep-out area (an FR
@@ -294,7 +322,8 @@ def _grid(ctx: RouteContext, k: int, spec: RouteSpec) -> _Grid:
     cover more of it, for more turns. The direction covering the larger area wins when it
     covers at least :data:`_MORE_AREA` more; otherwise the one with more area per second of
     lanes and turns. With cells imaged already, lanes keep only the stretches where the cells
-    under their swath can still gain (:func:`_trim_to_new`).
+    under their swath can still gain (:func:`_trim_to_new`). ``direction`` (an index into
+    :func:`_directions`) fixes the direction instead.
     """
     area = ctx.area
     poly = area.dr_polygons[k]
@@ -304,7 +333,10 @@ def _grid(ctx: RouteContext, k: int, spec: RouteSpec) -> _Grid:
     lead = spec.lead * radius
     best = None
     d0 = sweep_direction(poly)
-    for d in _directions(ctx, d0):
+    candidates = _directions(ctx, d0)
+    if direction >= 0:
+        candidates = [candidates[direction % len(candidates)]]
+    for d in candidates:
         first = lane_lines(poly, d, spacing, keep_out=area.keep_out, turn_reach_ft=reach,
                            lead_ft=lead)
         covered = sum(ln.length_ft for ln in first) * spacing
@@ -324,7 +356,7 @@ def _grid(ctx: RouteContext, k: int, spec: RouteSpec) -> _Grid:
     if ctx.start.covered is not None:
         first = _trim_to_new(ctx, first, d, spacing, spec.agl)
         extra = _trim_to_new(ctx, extra, d, spacing, spec.agl)
-    return _Grid(k, d, first, extra, [True] * len(first), [False] * len(extra))
+    return _Grid(k, spec, d, first, extra, [True] * len(first), [False] * len(extra))
 
 
 def _directions(ctx: RouteContext, d0: np.ndarray) -> list[np.ndarray]:
@@ -497,19 +529,22 @@ def _route(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec, loops: int,
     """
     area, task = ctx.area, ctx.task
     radius = ctx.radius(spec.speed)
-    gap = max(1, math.ceil(2.0 * radius / ctx.spacing(spec.agl, spec.spacing_factor)))
     pos = np.asarray(ctx.start.position, dtype=np.float64)
     final = np.asarray(task.final[:2], dtype=np.float64)
     pts = [pos[None]]
     transit = [np.zeros(1, dtype=bool)]  # per vertex: the segment ending there is a transit
+    lane_speed = [np.full(1, spec.speed)]  # per vertex: the airspeed of the segment there
     for j, g in enumerate(grids):
         nxt = (area.dr_polygons[grids[j + 1].k].mean(axis=0) if j + 1 < len(grids) else final)
+        gap = max(1, math.ceil(2.0 * ctx.radius(g.spec.speed)
+                               / ctx.spacing(g.spec.agl, g.spec.spacing_factor)))
         pat = _pattern(g, gap, pos, nxt)
         if not len(pat):
             continue
         to_grid = _transit(area, pos, pat[0])
         pts += [to_grid, pat[1:]]
         transit += [np.ones(len(to_grid), dtype=bool), np.zeros(len(pat) - 1, dtype=bool)]
+        lane_speed += [np.full(len(to_grid), spec.speed), np.full(len(pat) - 1, g.spec.speed)]
         pos = pat[-1]
     i_final = sum(len(p) for p in pts) - 1  # the final leg starts at this vertex
     leg = np.vstack([pos[None], _transit(area, pos, final)])
@@ -519,26 +554,39 @@ def _route(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec, loops: int,
             leg = looped
     pts.append(leg[1:])
     transit.append(np.zeros(len(leg) - 1, dtype=bool))
+    lane_speed.append(np.full(len(leg) - 1, spec.speed))
     points = np.vstack(pts)
     keep = np.concatenate([[True], np.hypot(*np.diff(points, axis=0).T) > 1e-6])
     # vertex indices shift when duplicates go; recount the final leg's start
     i_final = int(np.count_nonzero(keep[:i_final + 1])) - 1
     points = points[keep]
     transit = np.concatenate(transit)[keep][1:]
+    lane_speed = np.concatenate(lane_speed)[keep][1:]
     if len(points) < 2:  # already on the final point
         points = np.vstack([points, points[-1] + 1.0])
         transit = np.zeros(1, dtype=bool)
+        lane_speed = np.full(1, spec.speed)
     n_seg = len(points) - 1
     i_final = min(i_final, n_seg - 1)
-    speed = np.where(transit, spec.transit, spec.speed)
+    speed = np.where(transit, spec.transit, lane_speed)
     alt = np.full(n_seg, np.nan)
     agl = np.full(n_seg, spec.agl)
     if timed:
         speed[i_final:] = np.nan
     alt[i_final:] = task.final[2]
     agl[i_final:] = ctx.agl_min
+    if spec.climb_share > 0.0:  # climb from the vertex that far back along the lanes
+        alt[_climb_from(points, i_final, spec.climb_share * _climb_s(ctx, spec)
+                        * spec.speed):i_final] = task.final[2]
     return (Route(points, speed, alt, agl, arrive_s=task.mission_time_s if timed else math.nan),
             points, i_final)
+
+
+def _climb_from(points: np.ndarray, i_final: int, distance_ft: float) -> int:
+    """The vertex ``distance_ft`` back along the route from vertex ``i_final`` (or the start)."""
+    seg = np.hypot(*np.diff(points[:i_final + 1], axis=0).T)
+    back = np.cumsum(seg[::-1])
+    return int(i_final - min(len(seg), int(np.searchsorted(back, distance_ft)) + 1))
 
 
 def _fly(ctx: RouteContext, route: Route, duration: int, floor=None,
@@ -627,15 +675,21 @@ def _route_time(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec,
 
 
 def _climb_s(ctx: RouteContext, spec: RouteSpec) -> float:
-    """Time the final leg needs to climb from the route's height to the final altitude."""
+    """Time the aircraft needs to climb from the route's height to the final altitude."""
     low = ctx.typical_ground_ft + spec.agl
     return max(0.0, ctx.task.final[2] - low) / _climb_fps(ctx.flight_model)
 
 
-def _drop_fairly(ctx: RouteContext, grids: list[_Grid], seconds: float, speed: float) -> bool:
+def _final_climb_s(ctx: RouteContext, spec: RouteSpec) -> float:
+    """The part of that climb left to the final leg (:attr:`RouteSpec.climb_share`)."""
+    return (1.0 - spec.climb_share) * _climb_s(ctx, spec)
+
+
+def _drop_fairly(ctx: RouteContext, grids: list[_Grid], seconds: float) -> bool:
     """Drop whole lanes worth ``seconds`` of flight, fairly across DRs; False if none left.
 
-    A lane is worth its seconds over the ground, its U-turn included (:func:`_lane_s`).
+    A lane is worth its seconds over the ground at its grid's airspeed, its U-turn included
+    (:func:`_lane_s`).
     """
     saved = 0.0
     while saved < seconds:
@@ -643,7 +697,7 @@ def _drop_fairly(ctx: RouteContext, grids: list[_Grid], seconds: float, speed: f
         if extra:  # a denser pass goes before any lane of the first
             g, i = max(extra, key=lambda gi: (sum(gi[0].keep_extra), -gi[0].k))
             g.keep_extra[i] = False
-            saved += _lane_s(ctx, g.extra[i].length_ft, 1, g.d, speed)
+            saved += _lane_s(ctx, g.extra[i].length_ft, 1, g.d, g.spec.speed)
             continue
         open_ = [g for g in grids if sum(g.keep) > 1]
         if not open_:
@@ -653,20 +707,23 @@ def _drop_fairly(ctx: RouteContext, grids: list[_Grid], seconds: float, speed: f
         # outermost lane, from the side with more lanes left
         i = kept[-1] if len(kept) % 2 == 0 else kept[0]
         g.keep[i] = False
-        saved += _lane_s(ctx, g.lanes[i].length_ft, 1, g.d, speed)
+        saved += _lane_s(ctx, g.lanes[i].length_ft, 1, g.d, g.spec.speed)
     return True
 
 
-def _add_passes(ctx: RouteContext, grids: list[_Grid], seconds: float, speed: float) -> float:
-    """Add denser-pass lanes worth at most ``seconds``, fairly; the seconds used."""
+def _add_passes(ctx: RouteContext, grids: list[_Grid], seconds: float) -> float:
+    """Add denser-pass lanes worth at most ``seconds``, fairly; the seconds used.
+
+    Only to grids at the full spacing (a finer grid is a denser pass already).
+    """
     used = 0.0
     while True:
-        todo = [g for g in grids if not all(g.keep_extra)]
+        todo = [g for g in grids if not all(g.keep_extra) and g.spec.spacing_factor == 1.0]
         if not todo:
             return used
         g = min(todo, key=lambda g: (sum(g.keep_extra) / max(1, len(g.extra)), g.k))
         i = g.keep_extra.index(False)
-        cost = _lane_s(ctx, g.extra[i].length_ft, 1, g.d, speed)
+        cost = _lane_s(ctx, g.extra[i].length_ft, 1, g.d, g.spec.speed)
         if used + cost > seconds:
             return used
         g.keep_extra[i] = True
@@ -674,26 +731,28 @@ def _add_passes(ctx: RouteContext, grids: list[_Grid], seconds: float, speed: fl
 
 
 def fit_grids(ctx: RouteContext, drs, spec: RouteSpec, *, densify: bool,
-              kinematic: bool = False) -> tuple[list[_Grid], int]:
+              kinematic: bool = False,
+              per_dr: dict[int, DrSpec] | None = None) -> tuple[list[_Grid], int]:
     """The grids of ``drs`` (in order) fitted to the time left; ``(grids, loiter loops)``.
 
     When the route is too long, whole lanes are dropped fairly (:func:`_drop_fairly`); with
     ``densify`` and a minute or more to spare, denser-pass lanes are added
     (:func:`_add_passes`). Then loiter loops make the final leg long enough for the time left
     at the middle of the airspeed range. ``kinematic`` times the route with the kinematic
-    model instead of the 6-DOF (:func:`_route_time`).
+    model instead of the 6-DOF (:func:`_route_time`). ``per_dr`` sets a DR's own lane airspeed,
+    spacing and direction (:class:`DrSpec`; the others take ``spec``'s).
     """
     radius = ctx.radius(spec.speed)
-    grids = [_grid(ctx, k, spec) for k in drs]
+    grids = [_grid_of(ctx, k, spec, (per_dr or {}).get(k)) for k in drs]
     budget = ctx.task.mission_time_s - ctx.settings.reserve_s
     for _ in range(_REFIT):
         end, leg = _route_time(ctx, grids, spec, kinematic)
-        need = max(end, leg + _climb_s(ctx, spec))
+        need = max(end, leg + _final_climb_s(ctx, spec))
         if need > budget:
-            if not _drop_fairly(ctx, grids, need - budget, spec.speed):
+            if not _drop_fairly(ctx, grids, need - budget):
                 break
         elif densify and budget - need > 60.0 and _add_passes(
-                ctx, grids, budget - need - 20.0, spec.speed) > 0:
+                ctx, grids, budget - need - 20.0) > 0:
             continue
         else:
             break
@@ -710,11 +769,20 @@ def fit_grids(ctx: RouteContext, drs, spec: RouteSpec, *, densify: bool,
     return grids, loops
 
 
+def _grid_of(ctx: RouteContext, k: int, spec: RouteSpec, own: DrSpec | None) -> _Grid:
+    """DR ``k``'s grid under the route's spec, or under its own lane settings."""
+    if own is None:
+        return _grid(ctx, k, spec)
+    return _grid(ctx, k, RouteSpec(own.speed, spec.agl, spec.lead, spec.transit,
+                                   own.spacing_factor), own.direction)
+
+
 def fits_full_grid(ctx: RouteContext, drs, spec: RouteSpec) -> bool:
     """Whether every first-pass lane of ``drs`` fits the time left (6-DOF timing)."""
     grids = [_grid(ctx, k, spec) for k in drs]
     end, leg = _route_time(ctx, grids, spec, kinematic=False)
-    return max(end, leg + _climb_s(ctx, spec)) <= ctx.task.mission_time_s - ctx.settings.reserve_s
+    return (max(end, leg + _final_climb_s(ctx, spec))
+            <= ctx.task.mission_time_s - ctx.settings.reserve_s)
 
 
 def route_of(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec, loops: int):

@@ -97,6 +97,11 @@ class SurveyPlan:
         ``(k, 2)`` the route's waypoints.
     candidates : tuple of dict
         Every candidate tried: its settings, information and the tolerances' figures.
+    spec : RouteSpec
+        The chosen route parameters (where a route search starts,
+        :mod:`planning.paths.route_search`).
+    densify : bool
+        Whether denser-pass lanes were added where time was left.
     """
 
     uav_id: str
@@ -110,6 +115,8 @@ class SurveyPlan:
     loops: int
     route_ft: np.ndarray
     candidates: tuple[dict, ...]
+    spec: RouteSpec
+    densify: bool
 
 
 def survey_context(final_task, area: SurveyArea, turn: TurnModel, resources,
@@ -172,25 +179,27 @@ def plan_survey(final_task, area: SurveyArea, turn: TurnModel, resources,
         for agl, factor in grids_tried:
             # transits at the top airspeed; at the lowest AGL a denser pass where time is left
             spec = RouteSpec(speed, agl, lead, hi, factor)
-            grids, loops = fit_grids(ctx, task.dr_order, spec,
-                                     densify=agl <= ctx.agl_min + 1e-6 and factor == 1.0)
+            densify = agl <= ctx.agl_min + 1e-6 and factor == 1.0
+            grids, loops = fit_grids(ctx, task.dr_order, spec, densify=densify)
             route, points = route_of(ctx, grids, spec, loops)
             genome = plan_genome(ctx, route)
             ev = final_task.fly(resources, genome)
-            tried.append((spec, grids, loops, points, genome, evaluation_row(ev, task.dr_order)))
+            tried.append((spec, grids, loops, points, genome, evaluation_row(ev, task.dr_order),
+                          densify))
     rows = np.stack([t[5] for t in tried])
     ok = feasible_rows(rows, task.tolerances, task.min_agl_ft)
     info = rows[:, ROW["info"]]
     best = int(np.argmax(np.where(ok, info, -np.inf))) if ok.any() else reference_best(
         ok, score_rows(rows, weights))
-    spec, grids, loops, points, genome, row = tried[best]
+    spec, grids, loops, points, genome, row, densify = tried[best]
     kept, total = lanes_flown(grids)
     return SurveyPlan(
         uav_id=task.uav_id, genome=genome, row=row, airspeed_fps=spec.speed, agl_ft=spec.agl,
         spacing_ft=ctx.spacing(spec.agl, spec.spacing_factor), lanes_kept=kept,
         lanes_total=total, loops=loops, route_ft=points,
         candidates=tuple(_candidate_record(ctx, c, loops_, r, f, task)
-                         for (c, _g, loops_, _p, _genome, r), f in zip(tried, ok, strict=True)))
+                         for (c, _g, loops_, _p, _genome, r, _d), f in zip(tried, ok, strict=True)),
+        spec=spec, densify=densify)
 
 
 def _candidate_record(ctx: RouteContext, spec: RouteSpec, loops: int, row: np.ndarray,

@@ -34,18 +34,17 @@ from planning.objective.task import Commands, UavTask
 from planning.objective.weights import Weights
 from planning.paths.final import chromosome as final_chromosome
 from planning.paths.final.summary import summarize
+from planning.paths.route_search import RouteChoice, search_route
 from planning.paths.seed_path import SeedLayout, decode, refine_plan
-from planning.paths.survey import plan_survey
+from planning.paths.survey import plan_survey, survey_context
 from planning.world.arrays import ScenarioArrays
 from planning.world.terrain import Terrain
 
 if TYPE_CHECKING:
     from planning.flight.autopilot import ClosedLoopModel
 
-__all__ = ["EvalResources", "FinalPathTask", "PathTask", "RobustnessTask", "SeedPathTask",
-           "SurveyTask",
-           "build_resources",
-           "refine_seed_task"]
+__all__ = ["EvalResources", "FinalPathTask", "PathTask", "RobustnessTask", "RouteSearchTask",
+           "SeedPathTask", "SurveyTask", "build_resources", "refine_seed_task"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -206,6 +205,43 @@ class SurveyTask:
     def plan(self, resources: EvalResources):
         """The survey grid, flown and scored (:func:`planning.paths.survey.plan_survey`)."""
         return plan_survey(self.final, self.area, self.turn, resources, self.settings)
+
+
+@dataclass(frozen=True, eq=False)
+class RouteSearchTask:
+    """Planning task of one UAV's route search (SPEC §15, :mod:`planning.paths.route_search`).
+
+    Parameters
+    ----------
+    survey : SurveyTask
+        The UAV's survey task (its final-stage task, regions, turning and settings).
+    start : planning.paths.route_search.RouteChoice
+        Where the search starts (the survey grid's choice).
+    evaluations : int
+        Candidates to fly at most.
+    rng : numpy.random.Generator
+        The UAV's route-search stream.
+    team : numpy.ndarray or None
+        The other UAVs' team map.
+    """
+
+    survey: SurveyTask
+    start: RouteChoice
+    evaluations: int
+    rng: np.random.Generator
+    team: np.ndarray | None = None
+
+    @property
+    def uav_id(self) -> str:
+        """The UAV."""
+        return self.survey.uav_id
+
+    def plan(self, resources: EvalResources):
+        """The best route found (:func:`planning.paths.route_search.search_route`)."""
+        s = self.survey
+        ctx = survey_context(s.final, s.area, s.turn, resources, s.settings)
+        return search_route(ctx, s.final, resources, self.start, self.evaluations, self.rng,
+                            team=self.team)
 
 
 def refine_seed_task(task: SeedPathTask, resources: EvalResources) -> SeedPathTask:

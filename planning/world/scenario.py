@@ -678,6 +678,8 @@ class FinalSettings:
     when the scenario is loaded (:mod:`scenarios.validate`). ``team_aware`` (beyond the
     paper, SPEC §11): each UAV's information counts only what it adds to the team map of the
     other UAVs' best plans, refreshed every epoch (the UAVs' epochs then run in step).
+    ``route_evaluations`` (beyond the paper, SPEC §15): candidates each UAV's route search
+    flies before the GA (:mod:`planning.paths.route_search`; 0: none).
 
     Raises
     ------
@@ -692,6 +694,7 @@ class FinalSettings:
     same_result_limit: int = 20
     operator_repeats: int = 3
     team_aware: bool = True
+    route_evaluations: int = 300
     operators: tuple[str, ...] = (
         "PFFR",
         "CALT",
@@ -714,6 +717,7 @@ class FinalSettings:
         _check_ge(p, self, 2, "population")
         _check_ge(p, self, 0, "elites")
         _check_ge(p, self, 1, "max_generations", "same_result_limit", "operator_repeats")
+        _check_ge(p, self, 0, "route_evaluations")
         p.check(
             self.elites < self.population,
             "elites",
