@@ -8,10 +8,14 @@ the direction that covers most, the mTSP's DR order. :func:`search_route` search
 
 - per DR: its lanes' airspeed (one step of :data:`SPEED_STEP` of the commandable range), its
   lane spacing (one step of :data:`SPACING_STEP` of the footprint's, in
-  [:data:`SPACING_MIN`, 1]) and its lane direction (along the DR's longest extent, across it);
+  [:data:`SPACING_MIN`, 1]) and its lane direction (along the DR's longest extent, across
+  it);
 - the DR order: two neighbours swapped, a stretch reversed;
 - with a team map (the other UAVs' plans), whether lanes are cut to the cells the team has
-  not imaged (:class:`~planning.paths.routes.RouteStart` ``covered``);
+  not imaged (:class:`~planning.paths.routes.RouteStart` ``covered``), and a DR of another
+  UAV's with area still to gain taken on (its lanes cut to that area: a hand-over of what a
+  team-mate leaves unimaged, the team-mate's plan unchanged) or dropped again — at most
+  :data:`EXTRA_DRS` such DRs are candidates, by area to gain over distance;
 
 each candidate fitted to the time left, flown by the 6-DOF route follower into a final-stage
 genome (:func:`planning.paths.routes.plan_genome`) and scored by the objective on the team
@@ -27,6 +31,7 @@ refine the result.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -43,8 +48,8 @@ from planning.paths.routes import (
     route_of,
 )
 
-__all__ = ["CLIMB_SHARES", "SPACING_MIN", "SPACING_STEP", "SPEED_STEP", "RouteChoice",
-           "RouteSearchResult", "search_route"]
+__all__ = ["CLIMB_SHARES", "EXTRA_DRS", "SPACING_MIN", "SPACING_STEP", "SPEED_STEP",
+           "RouteChoice", "RouteSearchResult", "search_route"]
 
 #: A lane-airspeed move: this share of the commandable range.
 SPEED_STEP = 0.1
@@ -56,6 +61,9 @@ SPACING_MIN = 0.4
 #: (:attr:`planning.paths.routes.RouteSpec.climb_share`).
 CLIMB_SHARES = (0.0, 0.5, 1.0)
 _IDLE_DRAWS = 50  # kicks in a row that find nothing new end the search
+#: DRs beyond the assigned ones a search may take on (the most area to gain over distance).
+EXTRA_DRS = 3
+_GAIN_SHARE = 0.15  # a DR with at least this share of its cells to gain is a candidate
 
 
 @dataclass(frozen=True)
@@ -127,9 +135,21 @@ class RouteSearchResult:
     lanes_total: tuple[int, ...]
 
 
-def _moves(choice: RouteChoice, speeds: tuple[float, float], team: bool) -> list[RouteChoice]:
+@dataclass(frozen=True)
+class _Neighbourhood:
+    """What the moves of one UAV's search may use."""
+
+    speeds: tuple[float, float]  # commandable airspeed range
+    team: bool  # a team map is known
+    assigned: frozenset = frozenset()  # the UAV's own DRs (never dropped)
+    extras: tuple[int, ...] = ()  # other DRs it may take on
+    centres: np.ndarray | None = None  # DR centres (east, north)
+    ends: tuple = ()  # (start, final) positions
+
+
+def _moves(choice: RouteChoice, hood: _Neighbourhood) -> list[RouteChoice]:
     """Every neighbour of ``choice`` (module docstring), deduplicated, in a fixed order."""
-    lo, hi = speeds
+    lo, hi = hood.speeds
     step_v = SPEED_STEP * (hi - lo)
     out = []
     for i, d in enumerate(choice.drs):
@@ -158,9 +178,45 @@ def _moves(choice: RouteChoice, speeds: tuple[float, float], team: bool) -> list
     for share in CLIMB_SHARES:
         if share != choice.route.climb_share:
             out.append(replace(choice, route=replace(choice.route, climb_share=share)))
-    if team:
+    if hood.team:
         out.append(replace(choice, trim=not choice.trim))
+    for k in hood.extras:
+        if k not in choice.order:  # taken on where it lengthens the tour least
+            out.append(_with_extra(choice, k, hood))
+    for i, k in enumerate(choice.order):
+        if k not in hood.assigned:  # dropped again
+            out.append(replace(choice, order=choice.order[:i] + choice.order[i + 1:],
+                               drs=choice.drs[:i] + choice.drs[i + 1:]))
     return out
+
+
+def _with_extra(choice: RouteChoice, k: int, hood: _Neighbourhood) -> RouteChoice:
+    """``choice`` with DR ``k`` inserted where the tour of DR centres grows least, trimmed."""
+    c = hood.centres
+    chain = [np.asarray(hood.ends[0]), *[c[d] for d in choice.order], np.asarray(hood.ends[1])]
+    cost = [float(np.hypot(*(c[k] - a)) + np.hypot(*(b - c[k])) - np.hypot(*(b - a)))
+            for a, b in itertools.pairwise(chain)]
+    j = int(np.argmin(cost))
+    own = DrSpec(choice.route.speed, choice.route.spacing_factor)
+    return replace(choice, order=(*choice.order[:j], k, *choice.order[j:]),
+                   drs=(*choice.drs[:j], own, *choice.drs[j:]), trim=True)
+
+
+def _extras(ctx: RouteContext, team: np.ndarray, order, agl: float) -> tuple[int, ...]:
+    """Other DRs with area to gain under the team map: most area over distance first."""
+    arr = ctx.arrays
+    want = 0.5 * arr.ring_weights[0] / max(agl, arr.min_agl_ft)
+    gain = np.bincount(arr.dr_cell_region, weights=(team < want).astype(np.float64),
+                       minlength=arr.n_dr) / np.maximum(arr.dr_cell_counts, 1)
+    spare = [k for k in range(arr.n_dr) if k not in order and gain[k] >= _GAIN_SHARE]
+    if not spare:
+        return ()
+    here = np.asarray(ctx.start.position, dtype=np.float64)
+    final = np.asarray(ctx.task.final[:2], dtype=np.float64)
+    c = arr.dr_centers[spare]
+    detour = np.hypot(*(c - here).T) + np.hypot(*(c - final).T)
+    value = gain[spare] * arr.dr_areas_ft2[spare] / np.maximum(detour, 1000.0)
+    return tuple(int(spare[i]) for i in np.argsort(-value, kind="stable")[:EXTRA_DRS])
 
 
 def _reordered(choice: RouteChoice, idx: list[int]) -> RouteChoice:
@@ -206,7 +262,13 @@ def search_route(ctx: RouteContext, final_task, resources, start: RouteChoice,
     """
     task = final_task.uav_task
     weights = final_task.weights
-    speeds, with_team = ctx.layout.airspeed_fps, team is not None
+    hood = _Neighbourhood(ctx.layout.airspeed_fps, team is not None)
+    if team is not None:
+        hood = replace(hood, assigned=frozenset(int(k) for k in task.dr_order),
+                       extras=_extras(ctx, team, start.order, start.route.agl),
+                       centres=ctx.arrays.dr_centers,
+                       ends=(np.asarray(ctx.start.position, dtype=np.float64),
+                             np.asarray(task.final[:2], dtype=np.float64)))
 
     def score(choice):
         genome, grids = _plan(ctx, choice, team)
@@ -225,12 +287,12 @@ def search_route(ctx: RouteContext, final_task, resources, start: RouteChoice,
     climbing, idle = True, 0
     while used < evaluations and idle < _IDLE_DRAWS:
         if climbing:  # every single move, in a drawn order; the first better one is kept
-            moves = [m for m in _moves(best, speeds, with_team) if m not in seen]
+            moves = [m for m in _moves(best, hood) if m not in seen]
             order = [moves[int(k)] for k in rng.permutation(len(moves))]
         else:  # a kick: two moves at once
-            first = _moves(best, speeds, with_team)
+            first = _moves(best, hood)
             mid = first[int(rng.integers(len(first)))]
-            second = [m for m in _moves(mid, speeds, with_team) if m not in seen]
+            second = [m for m in _moves(mid, hood) if m not in seen]
             order = [second[int(rng.integers(len(second)))]] if second else []
         idle = 0 if order else idle + 1
         climbing = False

@@ -14,7 +14,9 @@ from planning.paths.final.kinematics import calibrate_turn_model
 from planning.paths.route_search import (
     SPACING_MIN,
     RouteChoice,
+    _extras,
     _moves,
+    _Neighbourhood,
     search_route,
 )
 from planning.paths.routes import DrSpec, RouteSpec, _climb_from, fit_grids, plan_genome, route_of
@@ -82,7 +84,7 @@ def test_a_drs_own_airspeed_is_flown_on_its_lanes_only(world):
 def test_neighbours_stay_in_range_and_keep_every_dr(world):
     ctx, _final_task, _res, survey = world
     start = RouteChoice.uniform(survey.spec, (0, 1), survey.densify)
-    moves = _moves(start, ctx.layout.airspeed_fps, team=True)
+    moves = _moves(start, _Neighbourhood(ctx.layout.airspeed_fps, True, frozenset({0, 1})))
     assert len(set(moves)) == len(moves) and start not in moves
     for m in moves:
         assert sorted(m.order) == [0, 1] and len(m.drs) == 2
@@ -119,3 +121,21 @@ def test_climb_starts_that_far_back_along_the_route():
     assert _climb_from(pts, 3, 500.0) == 2  # within the last segment: from its start
     assert _climb_from(pts, 3, 1500.0) == 1
     assert _climb_from(pts, 3, 1e9) == 0  # longer than the route: from the start
+
+
+def test_a_dr_a_team_mate_leaves_unimaged_is_a_candidate_and_taken_on_trimmed(world):
+    ctx, _final_task, _res, survey = world
+    team = np.zeros(ctx.arrays.dr_cell_counts.sum())  # nobody images anything
+    assert _extras(ctx, team, (0,), survey.spec.agl) == (1,)
+    imaged = team.copy()
+    imaged[ctx.arrays.dr_cell_region == 1] = 1.0  # DR1 imaged at its best by a team-mate
+    assert _extras(ctx, imaged, (0,), survey.spec.agl) == ()
+    hood = _Neighbourhood(ctx.layout.airspeed_fps, True, frozenset({0}), (1,),
+                          ctx.arrays.dr_centers, (np.array([1000.0, 1000.0]),
+                                                  np.array([1000.0, 1600.0])))
+    start = RouteChoice.uniform(survey.spec, (0,), survey.densify)
+    taken = [m for m in _moves(start, hood) if 1 in m.order]
+    assert len(taken) == 1 and taken[0].trim and sorted(taken[0].order) == [0, 1]
+    back = [m for m in _moves(taken[0], hood) if m.order == (0,)]
+    assert back  # dropped again; an assigned DR never is
+    assert not any(0 not in m.order for m in _moves(taken[0], hood))
