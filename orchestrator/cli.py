@@ -171,6 +171,26 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return module.main(args.bench_args) or EXIT_OK
 
 
+def cmd_warmup(args: argparse.Namespace) -> int:
+    """``uavplan warmup [--wind] [--group NAME ...]``: compile the kernels into numba's cache.
+
+    Every kernel group of a run (:data:`planning.warmup.GROUPS`; the wind group with
+    ``--wind``), side by side in one process per core; prints each group's seconds, the wall
+    time and the groups' seconds summed. For images and CI: a run never needs it (it warms
+    what it uses while it solves the mTSP).
+    """
+    from planning.warmup import format_timings, groups_for, start_warm_up
+
+    groups = args.group or groups_for(args.wind)
+    try:
+        timings = start_warm_up(wind=args.wind, groups=groups).result()
+    except ValueError as exc:
+        print(f"uavplan warmup: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(format_timings(timings))
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     parser = argparse.ArgumentParser(
@@ -247,6 +267,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write the YAML here (default: print it)")
     g.add_argument("--name", default=None, help="the scenario's name (default from the arguments)")
     g.set_defaults(func=cmd_scenario_generate)
+
+    p = sub.add_parser("warmup", help="compile every kernel into numba's cache (images, CI)")
+    p.add_argument("--wind", action="store_true",
+                   help="also the kernels of scenarios with wind (SPEC §13)")
+    p.add_argument("--group", action="append", default=None, metavar="NAME",
+                   help="only this kernel group (repeatable; planning.warmup.GROUPS)")
+    p.set_defaults(func=cmd_warmup)
 
     p = sub.add_parser("bench", help="run a benchmark and print JSON")
     p.add_argument("name", choices=sorted(_BENCHES))

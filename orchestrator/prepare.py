@@ -1,8 +1,8 @@
 """Before Ray: load, validate, configure, distances and the mTSP (SPEC §1 steps 1-2, §6).
 
 Nothing here starts Ray or writes a file: a bad scenario or an infeasible assignment stops a
-run before it has a run directory. Meanwhile a child process compiles the flight and
-objective kernels into numba's cache (:mod:`planning.warmup`).
+run before it has a run directory. Meanwhile child processes (one per core) compile the
+kernel groups the run needs into numba's cache (:mod:`planning.warmup`).
 """
 
 from __future__ import annotations
@@ -18,9 +18,10 @@ __all__ = ["configure", "prepare"]
 def prepare(options: RunOptions, progress=None, *, warm: bool = False) -> Prepared:
     """Load, validate, configure, compute distances and solve the mTSP (no Ray, no files).
 
-    With ``warm``, once the scenario is valid a child process starts compiling the flight and
-    objective kernels into numba's cache (:func:`planning.warmup.start_warm_up`), in parallel
-    with the distances and the mTSP; :func:`orchestrator.driver.execute` waits for it before
+    With ``warm``, once the scenario is valid child processes start compiling the kernel
+    groups the run needs (the wind group only in wind) into numba's cache, side by side, one
+    per core (at most ``--cpus``; :func:`planning.warmup.start_warm_up`), in parallel with the
+    distances and the mTSP; :func:`orchestrator.driver.execute` waits for it before
     the evaluators start.
 
     Raises
@@ -41,7 +42,7 @@ def prepare(options: RunOptions, progress=None, *, warm: bool = False) -> Prepar
     if warm:
         from planning.warmup import start_warm_up
 
-        future = start_warm_up(wind=scenario.wind.speed_fps > 0.0)
+        future = start_warm_up(wind=scenario.wind.speed_fps > 0.0, workers=options.cpus)
     t1 = time.perf_counter()
     a = assign(scenario, lambda: mtsp_stream(scenario.planner.seed))
     table, result = a.table, a.result

@@ -1,30 +1,110 @@
-"""Compile every kernel a planning run uses, once, before the evaluators start.
+"""Compile every kernel a planning run uses, before the evaluators start: in parallel groups.
 
 numba compiles a kernel on its first call and keeps the machine code in its on-disk cache
 (one folder per content fingerprint of ``planning/``, :mod:`planning._jitcache`). Left to
 themselves, the evaluator processes would all compile the same kernels at the same time on
-a cold cache — minutes on two cores. :func:`warm_kernels` calls each kernel once on a tiny
-synthetic problem with the argument types of a real run (read-only scenario arrays, a
-C-contiguous trajectory buffer, ...), so the cache holds them and every later process only
-loads them. :func:`start_warm_up` does it in a child process, so a driver can compile the
-flight and objective kernels while it solves the mTSP (which compiles its own kernels in
-the driver).
+a cold cache — minutes on two cores. Each *kernel group* (:data:`GROUPS`) calls its kernels
+once on a tiny synthetic problem with the argument types of a real run (read-only scenario
+arrays, a C-contiguous trajectory buffer, ...), so the cache holds them and every later
+process only loads them:
 
-Run ``python -m planning.warmup`` to warm a machine's cache by hand.
+``flight_objective``
+    The still-air 6-DOF flight (:func:`planning.flight.simulator.simulate`) and the objective
+    (the seed and final stages' evaluations, the turn model's calibration flights).
+``flight_finish``
+    The still-air flight's last-sample unit (``simulator._finish_still``), compiled alone
+    with the argument types the flight kernel passes it, so that it compiles on another core
+    while ``flight_objective`` compiles the one-second unit (``_second_still``, the costliest
+    kernel of all); ``flight_objective`` then loads it from the cache.
+``terrain``
+    :class:`planning.world.terrain.Terrain` lookups.
+``final_operators``
+    The final stage's kinematic model (:mod:`planning.paths.final.kinematics`: pursuit,
+    open-loop flight, the calibration's responses) and the footprint rule
+    (:func:`~planning.objective.information.collect_information`).
+``route_follower``
+    The survey grid's route follower (:func:`planning.flight.guidance.fly_route`) and the
+    state a replanned flight continues from (:func:`~planning.flight.simulator.state_after`).
+    It calls the still-air flight kernels, so it follows ``flight_objective`` in the same
+    process (``after``) and loads them from the cache instead of compiling them twice.
+``wind``
+    The same flight, objective and route-follower kernels in wind and gusts (SPEC §13; only
+    for scenarios with wind: still air has kernels of its own).
+
+:func:`start_warm_up` compiles the groups a run needs in child processes side by side, one
+per core (:func:`plan_lanes` balances them), while the driver solves the mTSP (which
+compiles its own kernels in the driver); :func:`warm_kernels` compiles them one after the
+other in the calling process. ``uavplan warmup [--wind]`` (or ``python -m planning.warmup``)
+warms a machine's cache by hand.
 """
 
 from __future__ import annotations
 
+import os
+import threading
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import dataclass
+from functools import lru_cache
 from multiprocessing import get_context
 
 import numpy as np
 
-__all__ = ["start_warm_up", "warm_kernels"]
+__all__ = ["GROUPS", "Group", "groups_for", "plan_lanes", "start_warm_up", "warm_kernels",
+           "warm_lane"]
 
 
+@dataclass(frozen=True)
+class Group:
+    """One kernel group: what it compiles and how it is scheduled.
+
+    Attributes
+    ----------
+    name : str
+        The group's name; its timing key is ``f"{name}_s"``.
+    warm : str
+        Name of the module-level function of this module that compiles the group's kernels.
+    cost_s : float
+        Rough compile seconds on one free core with an empty cache (what :func:`plan_lanes`
+        balances).
+    after : str or None
+        A group whose kernels this one calls: both run in the same process, that one first.
+    wind : bool
+        Only for scenarios with wind.
+    lead : bool
+        Feeds another lane: first in its own lane.
+    """
+
+    name: str
+    warm: str
+    cost_s: float
+    after: str | None = None
+    wind: bool = False
+    lead: bool = False
+
+
+#: Every kernel group, in the order :func:`warm_kernels` compiles them.
+GROUPS: tuple[Group, ...] = (
+    Group("flight_objective", "_warm_flight_objective", 60.0),
+    Group("flight_finish", "_warm_flight_finish", 25.0, lead=True),
+    Group("terrain", "_warm_terrain", 1.0),
+    Group("final_operators", "_warm_final_operators", 10.0),
+    Group("route_follower", "_warm_route_follower", 8.0, after="flight_objective"),
+    Group("wind", "_warm_wind", 60.0, wind=True),
+)
+
+
+def groups_for(wind: bool = False) -> tuple[str, ...]:
+    """Names of the groups a run compiles: every group, the wind group only with ``wind``."""
+    return tuple(g.name for g in GROUPS if wind or not g.wind)
+
+
+# --------------------------------------------------------------------------- the problem
+
+
+@lru_cache(maxsize=1)
 def _tiny_arrays():
+    """The warm-up's 40 x 40-cell scenario arrays (one DR, one FR)."""
     from planning.world.arrays import ScenarioArrays
 
     n = 40
@@ -37,31 +117,13 @@ def _tiny_arrays():
                                      fr_labels=fr, name="warm-up")
 
 
-def warm_kernels(wind: bool = False) -> dict[str, float]:
-    """Compile (or load) the flight, objective, terrain and final-stage kernels; seconds per group.
-
-    The final stage's operators use the kinematic model's pursuit
-    (:mod:`planning.paths.final.kinematics`) and the footprint rule
-    (:func:`~planning.objective.information.collect_information`) in the island processes.
-
-    Parameters
-    ----------
-    wind : bool
-        Also the flight kernel in wind and gusts (SPEC §13; compiled only for scenarios that
-        need it: still air has a kernel of its own).
-
-    Returns
-    -------
-    dict
-        ``{"flight_objective_s": ..., "terrain_s": ..., "final_operators_s": ...,
-        "total_s": ...}`` (and ``"wind_s"`` with ``wind``).
-    """
-    from planning.objective.evaluator import Evaluator, default_model, evaluate
+@lru_cache(maxsize=1)
+def _tiny():
+    """``(arrays, model, task, commands, weights, evaluator)`` of a 12 s warm-up flight."""
+    from planning.objective.evaluator import Evaluator, default_model
     from planning.objective.task import Commands, UavTask
     from planning.objective.weights import Weights
-    from planning.world.terrain import Terrain
 
-    t0 = time.perf_counter()
     arrays = _tiny_arrays()
     model = default_model(arrays)
     task = UavTask(uav_id="warm", start=(100.0, 100.0, 900.0), start_heading_rad=0.8,
@@ -69,88 +131,310 @@ def warm_kernels(wind: bool = False) -> dict[str, float]:
                    dr_order=(0,))
     commands = Commands(np.full(12, 0.8), np.full(3, 70.0), np.full(3, 900.0))
     weights = Weights(final_point=arrays.mean_dr_area_ft2, final_unit=arrays.final_unit)
-    ev = Evaluator(arrays, model)
+    return arrays, model, task, commands, weights, Evaluator(arrays, model)
+
+
+# --------------------------------------------------------------------------- the groups
+
+
+def _warm_flight_objective() -> None:
+    from planning.objective.evaluator import evaluate
+
+    arrays, model, task, commands, weights, ev = _tiny()
     ev.evaluate(task, commands, weights)
     ev.evaluate(task, commands, weights, keep_trajectory=True, keep_coverage=True)
     evaluate(arrays, task, commands, weights, model=model)
-    t_wind = time.perf_counter()
-    if wind:
-        from planning.flight.wind import Wind
 
-        gusty = Wind(5.0, -3.0, "light")
-        noise = gusty.noise(np.random.default_rng(0), 12, 20)
-        ev.evaluate_flight(task, commands, weights, wind=gusty, gust_noise=noise)
-        ev.evaluate_flight(task, commands, weights, keep_trajectory=True, keep_coverage=True,
-                           wind=gusty.mean())
-    t1 = time.perf_counter()
+
+class _Captured(Exception):
+    """Stops a warm-up flight at the flight kernel's call (:func:`_flight_kernel_args`)."""
+
+
+def _flight_kernel_args() -> tuple:
+    """The arguments the still-air flight kernel (``simulator._run``) gets in a warm-up flight.
+
+    The evaluator's own path (:meth:`~planning.objective.evaluator.Evaluator.fly`) up to the
+    kernel's call, the kernel swapped for one that records its arguments: nothing of the
+    6-DOF flight compiles but :func:`~planning.flight.simulator.initial_state`.
+    """
+    from planning.flight import simulator
+
+    _arrays, _model, task, commands, _weights, ev = _tiny()
+    captured = []
+
+    def record(*args):
+        captured.append(args)
+        raise _Captured
+
+    real = simulator._kernel
+    simulator._kernel = lambda _wind: record
+    try:
+        ev.fly(task, commands, copy=False)
+    except _Captured:
+        pass
+    finally:
+        simulator._kernel = real
+    return captured[0]
+
+
+def _warm_flight_finish() -> None:
+    """Compile ``simulator._finish_still`` for the types ``_run`` (through ``_fly``) passes.
+
+    ``x`` and ``wind`` are copies of the kernel's arguments, ``chi_c`` a float64 and ``v_c``,
+    ``h_c`` elements of the command arrays, ``sample_every`` an int64, the clock and the
+    eight work arrays fresh float64 vectors (``simulator._workspace``). Should these types
+    drift from the kernel's, the flight compiles its own unit: slower, never wrong.
+    """
+    from numba import typeof, types
+    from numba.np.numpy_support import from_dtype
+
+    from planning.flight import simulator
+
+    (x0, _chi, v_cmd, h_cmd, p, ap, schedule, wind0, noise, _heights, _cell, n_sub, _every,
+     _method, out) = _flight_kernel_args()
+    vec = types.Array(types.float64, 1, "C")
+    simulator._finish_still.compile((
+        typeof(x0.copy()), types.float64, from_dtype(v_cmd.dtype), from_dtype(h_cmd.dtype),
+        typeof(p), typeof(ap), typeof(schedule), typeof(wind0.copy()), typeof(noise),
+        typeof(n_sub), types.int64, typeof(out), vec, types.UniTuple(vec, 8)))
+
+
+def _warm_terrain() -> None:
+    from planning.world.terrain import Terrain
+
+    arrays = _tiny_arrays()
     terrain = Terrain(arrays.heights_ft, arrays.cell_ft)
     terrain.height_at(np.array([10.0, 500.0]), np.array([30.0, 200.0]))
     terrain.height_at(10.0, 30.0)
-    t2 = time.perf_counter()
-    _warm_final_operators(arrays)
-    t3 = time.perf_counter()
-    _warm_route_follower(model, arrays, wind)
-    t4 = time.perf_counter()
-    out = {"flight_objective_s": t1 - t0, "terrain_s": t2 - t1, "final_operators_s": t3 - t2,
-           "route_follower_s": t4 - t3, "total_s": t4 - t0}
-    if wind:
-        out["wind_s"] = t1 - t_wind
-    return out
 
 
-def _warm_route_follower(model, arrays, wind: bool) -> None:
-    """The 6-DOF route follower and the state it continues from (:func:`state_after`).
-
-    The survey grid flies routes from the start; the information operators of the final
-    stage (:mod:`planning.paths.final.operators.replan`) continue a parent's flight from its
-    state at a second (``state_after``) in every island process, so both kernels — still air,
-    and in a mean wind for scenarios with one — must be in the cache before the islands start.
-    """
-    from planning.flight.guidance import Route, fly_route
-    from planning.flight.simulator import state_after
-    from planning.flight.wind import Wind
-
-    route = Route(np.array([[100.0, 100.0], [600.0, 600.0]]), np.array([np.nan]),
-                  np.array([900.0]), np.array([np.nan]), arrive_s=10.0)
-    for mean in (None, Wind(5.0, -3.0, "none")) if wind else (None,):
-        state = state_after(model, east_ft=100.0, north_ft=100.0, alt_ft=900.0,
-                            heading_rad=0.8, airspeed_fps=70.0, heading_cmd_rad=np.full(12, 0.8),
-                            airspeed_cmd_fps=np.full(3, 70.0), alt_cmd_ft=np.full(3, 900.0),
-                            t_s=5, wind=mean)
-        for start in (None, state):
-            fly_route(model, route, east_ft=100.0, north_ft=100.0, alt_ft=900.0,
-                      heading_rad=0.8, airspeed_fps=70.0, duration_s=12,
-                      heights_ft=arrays.heights_ft, cell_ft=arrays.cell_ft,
-                      loiter_radius_ft=500.0, alt_floor_ft=np.full(3, 850.0), state=start,
-                      t0_s=0 if start is None else 5, wind=mean)
-
-
-def _warm_final_operators(arrays) -> None:
+def _warm_final_operators() -> None:
     from planning.objective.information import collect_information
-    from planning.paths.final.kinematics import KinState, TurnModel, fly, steer
+    from planning.paths.final.kinematics import KinState, TurnModel, _response, fly, steer
 
+    arrays = _tiny_arrays()
     turn = TurnModel(np.array([60.0, 80.0]), np.array([0.8, 0.7]), np.array([0.2, 0.18]),
                      np.array([0.5, 0.6]), speed_gain=0.5, accel_fps2=3.0, climb_fps=10.0)
     start = KinState(0.0, 0.0, 0.0, 0.0, 70.0)
     st = steer(turn, start, [[0.0, 0.0], [500.0, 500.0]], 70.0, 5)
     fly(turn, start, st.headings, np.full(st.seconds, 70.0))
+    # the turn model's calibration (calibrate_turn_model: the driver, once per run)
+    _response((0.8, 0.2, 0.5), np.full(8, 0.3), 70.0, 8)
     track = np.linspace(100.0, 300.0, 5, dtype=np.float32)
     collect_information(arrays, track, track, np.full(5, 400.0), np.zeros(5))
 
 
-def start_warm_up(wind: bool = False) -> Future:
-    """Run :func:`warm_kernels` (``wind`` as there) in a fresh child process; its future.
+def _fly_routes(mean) -> None:
+    """The route follower from the start and from :func:`state_after`, in ``mean`` wind.
 
-    The child is a ``spawn``-ed process (no state shared with a driver that may start Ray
-    later); its executor shuts down when the work is done.
+    The survey grid flies routes from the start; the information operators of the final
+    stage (:mod:`planning.paths.final.operators.replan`) continue a parent's flight from its
+    state at a second (``state_after``) in every island process.
     """
-    pool = ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn"))
-    future = pool.submit(warm_kernels, wind)
-    future.add_done_callback(lambda _f: pool.shutdown(wait=False))
-    return future
+    from planning.flight.guidance import Route, fly_route
+    from planning.flight.simulator import state_after
+
+    arrays, model = _tiny()[:2]
+    route = Route(np.array([[100.0, 100.0], [600.0, 600.0]]), np.array([np.nan]),
+                  np.array([900.0]), np.array([np.nan]), arrive_s=10.0)
+    state = state_after(model, east_ft=100.0, north_ft=100.0, alt_ft=900.0,
+                        heading_rad=0.8, airspeed_fps=70.0, heading_cmd_rad=np.full(12, 0.8),
+                        airspeed_cmd_fps=np.full(3, 70.0), alt_cmd_ft=np.full(3, 900.0),
+                        t_s=5, wind=mean)
+    for start in (None, state):
+        fly_route(model, route, east_ft=100.0, north_ft=100.0, alt_ft=900.0,
+                  heading_rad=0.8, airspeed_fps=70.0, duration_s=12,
+                  heights_ft=arrays.heights_ft, cell_ft=arrays.cell_ft,
+                  loiter_radius_ft=500.0, alt_floor_ft=np.full(3, 850.0), state=start,
+                  t0_s=0 if start is None else 5, wind=mean)
+
+
+def _warm_route_follower() -> None:
+    _fly_routes(None)
+
+
+def _warm_wind() -> None:
+    from planning.flight.wind import Wind
+
+    _arrays, _model, task, commands, weights, ev = _tiny()
+    gusty = Wind(5.0, -3.0, "light")
+    noise = gusty.noise(np.random.default_rng(0), 12, 20)
+    ev.evaluate_flight(task, commands, weights, wind=gusty, gust_noise=noise)
+    ev.evaluate_flight(task, commands, weights, keep_trajectory=True, keep_coverage=True,
+                       wind=gusty.mean())
+    _fly_routes(Wind(5.0, -3.0, "none"))
+
+
+# --------------------------------------------------------------------------- scheduling
+
+
+def _group(name: str) -> Group:
+    for g in GROUPS:
+        if g.name == name:
+            return g
+    raise ValueError(f"unknown kernel group {name!r} (one of {', '.join(groups_for(True))})")
+
+
+def warm_lane(names) -> dict[str, float]:
+    """Compile (or load) the groups ``names`` one after the other here; seconds per group.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Group names (:data:`GROUPS`).
+
+    Returns
+    -------
+    dict
+        ``{f"{name}_s": seconds}`` in the order run.
+    """
+    out = {}
+    for name in names:
+        warm = globals()[_group(name).warm]
+        t0 = time.perf_counter()
+        warm()
+        out[f"{name}_s"] = time.perf_counter() - t0
+    return out
+
+
+def plan_lanes(names, workers: int) -> list[list[str]]:
+    """Split the groups ``names`` into at most ``workers`` lanes, one child process each.
+
+    A group and the groups ``after`` it form one chain (one lane, in order); the chains go,
+    costliest first, to the lane with the least estimated work (:attr:`Group.cost_s`), a
+    ``lead`` chain to the front of its lane.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Group names (:data:`GROUPS`); an ``after`` group not among them is ignored.
+    workers : int
+        Processes available (at least 1).
+
+    Returns
+    -------
+    list of list of str
+        Non-empty lanes; every name in exactly one.
+    """
+    asked = set(names)
+    for n in asked:
+        _group(n)
+    names = [n for n in groups_for(True) if n in asked]
+    chains: dict[str, list[str]] = {}
+    for n in names:
+        root = n
+        while _group(root).after in names:
+            root = _group(root).after
+        chains.setdefault(root, []).append(n)
+    lanes: list[list[str]] = [[] for _ in range(max(1, min(workers, len(chains))))]
+    load = [0.0] * len(lanes)
+    for chain in sorted(chains.values(), key=lambda c: -sum(_group(n).cost_s for n in c)):
+        i = load.index(min(load))
+        lanes[i] = chain + lanes[i] if _group(chain[0]).lead else lanes[i] + chain
+        load[i] += sum(_group(n).cost_s for n in chain)
+    return [lane for lane in lanes if lane]
+
+
+def _summary(groups: dict[str, float], total_s: float) -> dict[str, float]:
+    return {**groups, "total_s": total_s, "compile_cpu_s": float(sum(groups.values()))}
+
+
+def warm_kernels(wind: bool = False, groups=None) -> dict[str, float]:
+    """Compile (or load) the kernel groups a run needs in this process; seconds per group.
+
+    Parameters
+    ----------
+    wind : bool
+        Also the ``wind`` group (scenarios with wind).
+    groups : sequence of str, optional
+        These groups instead (:data:`GROUPS`).
+
+    Returns
+    -------
+    dict
+        ``{"flight_objective_s": ..., "terrain_s": ..., "final_operators_s": ...,
+        "route_follower_s": ..., "total_s": ..., "compile_cpu_s": ...}`` (and ``"wind_s"``
+        with ``wind``); here ``compile_cpu_s`` equals ``total_s`` up to the bookkeeping.
+    """
+    t0 = time.perf_counter()
+    timings = warm_lane(groups_for(wind) if groups is None else groups)
+    return _summary(timings, time.perf_counter() - t0)
+
+
+def warm_up_workers(workers: int | None = None) -> int:
+    """Processes for the warm-up: ``workers`` (e.g. the run's ``--cpus``), at most the cores."""
+    cores = os.cpu_count() or 1
+    return max(1, min(workers or cores, cores))
+
+
+def start_warm_up(wind: bool = False, workers: int | None = None, groups=None) -> Future:
+    """Compile the groups a run needs in child processes side by side; one future for all.
+
+    The groups (:func:`groups_for`, or ``groups``) are split into lanes (:func:`plan_lanes`),
+    one ``spawn``-ed process each (no state shared with a driver that may start Ray later);
+    each lane's executor shuts down when its work is done.
+
+    Parameters
+    ----------
+    wind : bool
+        Also the ``wind`` group.
+    workers : int, optional
+        Processes (default and at most :func:`os.cpu_count`).
+    groups : sequence of str, optional
+        These groups instead.
+
+    Returns
+    -------
+    concurrent.futures.Future
+        Resolves to :func:`warm_kernels`' dict: each group's seconds (in its process),
+        ``total_s`` (wall seconds from the start until the last lane finished) and
+        ``compile_cpu_s`` (the groups' seconds summed); it raises what a lane raised.
+    """
+    t0 = time.perf_counter()
+    lanes = plan_lanes(groups_for(wind) if groups is None else groups, warm_up_workers(workers))
+    done: Future = Future()
+    done.set_running_or_notify_cancel()
+    results: list[dict | None] = [None] * len(lanes)
+    lock = threading.Lock()
+    pending = [len(lanes)]
+
+    def finished(i: int, f: Future) -> None:
+        with lock:
+            if done.done():
+                return
+            if f.exception() is not None:
+                done.set_exception(f.exception())
+                return
+            results[i] = f.result()
+            pending[0] -= 1
+            if pending[0]:
+                return
+        merged = {}
+        for lane in results:
+            merged.update(lane)
+        order = groups_for(True)
+        merged = dict(sorted(merged.items(), key=lambda kv: order.index(kv[0][:-2])))
+        done.set_result(_summary(merged, time.perf_counter() - t0))
+
+    for i, lane in enumerate(lanes):
+        pool = ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn"))
+        future = pool.submit(warm_lane, lane)
+        future.add_done_callback(lambda _f, p=pool: p.shutdown(wait=False))
+        future.add_done_callback(lambda f, i=i: finished(i, f))
+    return done
+
+
+def format_timings(timings: dict[str, float]) -> str:
+    """One line per group (``name  seconds``), then the wall and the summed compile seconds."""
+    groups = [(k[:-2], v) for k, v in timings.items() if k not in ("total_s", "compile_cpu_s")]
+    width = max(len(n) for n, _ in groups) if groups else 0
+    lines = [f"{n:<{width}}  {v:7.1f} s" for n, v in groups]
+    lines.append(f"{'wall':<{width}}  {timings['total_s']:7.1f} s")
+    lines.append(f"{'compile':<{width}}  {timings['compile_cpu_s']:7.1f} s (groups summed)")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
-    import json
+    import sys
 
-    print(json.dumps(warm_kernels()))
+    print(format_timings(start_warm_up(wind="--wind" in sys.argv[1:]).result()))

@@ -1,0 +1,110 @@
+"""Kernel warm-up in groups (planning.warmup) and ``uavplan warmup``.
+
+Fast: the scheduling and the timings are checked with stand-in groups; one child process
+compiles (or loads) the terrain group for real.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from concurrent.futures import Future
+
+import pytest
+
+from orchestrator.cli import main
+from planning import warmup
+
+#: What the single-process warm-up compiled before the groups (its timing keys).
+OLD_GROUPS = {"flight_objective", "terrain", "final_operators", "route_follower", "wind"}
+
+
+def test_groups_cover_the_single_process_warm_up():
+    assert OLD_GROUPS <= set(warmup.groups_for(wind=True))
+    assert "wind" not in warmup.groups_for(wind=False)
+    assert set(warmup.groups_for(wind=True)) - set(warmup.groups_for(wind=False)) == {"wind"}
+    for g in warmup.GROUPS:
+        assert callable(getattr(warmup, g.warm)), g.name
+        assert g.after is None or g.after in warmup.groups_for(wind=True)
+
+
+@pytest.mark.parametrize("wind", [False, True])
+@pytest.mark.parametrize("workers", [1, 2, 3, 8])
+def test_lanes_hold_every_group_once_in_order(wind, workers):
+    names = warmup.groups_for(wind)
+    lanes = warmup.plan_lanes(names, workers)
+    assert 1 <= len(lanes) <= workers
+    flat = [n for lane in lanes for n in lane]
+    assert sorted(flat) == sorted(names)
+    where = {n: (i, lane.index(n)) for i, lane in enumerate(lanes) for n in lane}
+    for g in warmup.GROUPS:
+        if g.name in where and g.after in where:  # after its group, in its process
+            assert where[g.after][0] == where[g.name][0]
+            assert where[g.after][1] < where[g.name][1]
+    for lane in lanes[1:] if workers > 1 else []:
+        assert lane  # no empty lanes
+    if workers >= 2:  # the flight's two costly units on two cores
+        assert where["flight_finish"][0] != where["flight_objective"][0]
+        assert where["flight_finish"][1] == 0
+
+
+def test_plan_lanes_rejects_unknown_groups():
+    with pytest.raises(ValueError, match="unknown kernel group"):
+        warmup.plan_lanes(["flight_objective", "nope"], 2)
+
+
+def test_warm_kernels_runs_every_group_and_sums_them(monkeypatch):
+    ran = []
+    for g in warmup.GROUPS:
+        monkeypatch.setattr(warmup, g.warm, lambda name=g.name: ran.append(name))
+    out = warmup.warm_kernels(wind=True)
+    assert ran == list(warmup.groups_for(wind=True))
+    assert set(out) == {f"{n}_s" for n in ran} | {"total_s", "compile_cpu_s"}
+    assert out["compile_cpu_s"] == pytest.approx(sum(out[f"{n}_s"] for n in ran))
+    assert all(isinstance(v, float) for v in out.values())  # bench.children rounds them
+    ran.clear()
+    assert "wind_s" not in warmup.warm_kernels(wind=False) and "wind" not in ran
+
+
+def test_start_warm_up_compiles_in_a_child_process():
+    timings = warmup.start_warm_up(groups=("terrain",), workers=2).result(timeout=300)
+    assert set(timings) == {"terrain_s", "total_s", "compile_cpu_s"}
+    assert timings["compile_cpu_s"] == pytest.approx(timings["terrain_s"])
+    assert timings["total_s"] >= timings["terrain_s"]
+
+
+def _done(timings):
+    f = Future()
+    f.set_result(timings)
+    return f
+
+
+@pytest.mark.parametrize("wind", [False, True])
+def test_cli_warmup_prints_every_group(monkeypatch, capsys, wind):
+    seen = {}
+
+    def fake(wind=False, workers=None, groups=None):
+        seen["groups"] = tuple(groups)
+        return _done({**{f"{n}_s": 1.5 for n in groups}, "total_s": 2.0,
+                      "compile_cpu_s": 1.5 * len(groups)})
+
+    monkeypatch.setattr(warmup, "start_warm_up", fake)
+    assert main(["warmup", *(["--wind"] if wind else [])]) == 0
+    assert seen["groups"] == warmup.groups_for(wind)
+    printed = capsys.readouterr().out
+    for name in warmup.groups_for(wind):
+        assert name in printed
+    assert ("wind" in printed.split()) == wind
+    assert "wall" in printed and "compile" in printed
+
+
+def test_cli_warmup_unknown_group_is_bad_input(capsys):
+    assert main(["warmup", "--group", "nope"]) == 2
+    assert "unknown kernel group" in capsys.readouterr().err
+
+
+def test_uavplan_warmup_command_exits_0():
+    done = subprocess.run([sys.executable, "-m", "orchestrator.cli", "warmup", "--group",
+                           "terrain"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "terrain" in done.stdout and "wall" in done.stdout
