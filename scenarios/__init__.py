@@ -46,7 +46,8 @@ def small_tiny(dest: Path, *, seed_generations: int = 4, final_generations: int 
 
     For the tests and benchmarks that run the planner end to end again and again: mTSP of
     20 x 40 generations, populations of 8, two islands per UAV migrating every 2 generations,
-    weights adapting every 5 generations (or at the last one of the longer stage).
+    weights adapting every 5 generations (or at the last one of the longer stage), a route
+    search of 12 candidates per UAV.
     ``final_generations`` ``None`` keeps tiny.yaml's final stage as it is.
     """
     import yaml
@@ -60,6 +61,7 @@ def small_tiny(dest: Path, *, seed_generations: int = 4, final_generations: int 
         planner["final"].update(population=8, max_generations=final_generations,
                                 same_result_limit=same_result_limit)
     planner["islands"].update(per_uav=2, migration_interval=2, migrants=2)
+    planner["final"]["route_evaluations"] = 12  # the route search runs, briefly
     # weights adapt at least once (the scenario's count checks)
     longest = max(planner["seed_path"]["max_generations"], planner["final"]["max_generations"])
     planner["weights"]["adapt_every"] = min(planner["weights"]["adapt_every"], longest)
