@@ -41,7 +41,9 @@ two are compared on equal terms:
   final decoder changes nothing; scored by :meth:`planning.paths.tasks.FinalPathTask.fly`
   (the task built as ``orchestrator.setups.final_tasks`` builds it, from the scenario),
   the team by :func:`planning.objective.team.combine_team` and the seconds ledger by
-  :func:`orchestrator.tables.stage_ledger`.
+  :func:`orchestrator.tables.stage_ledger`. (Importing :mod:`planning.paths.tasks` loads the
+  survey and route modules with it; nothing here calls them. A run that split large DRs is
+  split again by :func:`planning.assignment.shares.split_large_drs`, as the run did.)
 
 ``python -m benchmarks.plain_survey RUN_DIR`` prints JSON: per UAV the plain survey's figures
 next to the product's ``survey`` stage ``summary`` row, and the team ratio product / plain;
