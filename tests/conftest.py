@@ -1,4 +1,5 @@
-"""Shared fixtures: one session-scoped local Ray instance for the tests marked ``ray``."""
+"""Shared fixtures: one session-scoped local Ray instance for the tests marked ``ray``, and one
+planner run on it that the tests which only read a run share."""
 
 import pytest
 
@@ -16,3 +17,30 @@ def ray_session():
     yield ray
     if started:
         ray.shutdown()
+
+
+#: :func:`scenarios.small_tiny`'s arguments of :func:`small_scenario`.
+SMALL = {"final_generations": 6}
+
+
+@pytest.fixture(scope="session")
+def small_scenario(tmp_path_factory):
+    """A shrunken tiny.yaml (:func:`scenarios.small_tiny`, final stage of 6 generations):
+    seed and final stages of two and three epochs, weights adapting once, team turns."""
+    from scenarios import small_tiny
+
+    return small_tiny(tmp_path_factory.mktemp("small-scn") / "small.yaml", **SMALL)
+
+
+@pytest.fixture(scope="session")
+def small_run(ray_session, small_scenario, tmp_path_factory):
+    """One ``uavplan run`` of :func:`small_scenario` on the shared 2-CPU Ray, planned once per
+    session for every test that only reads it (the end-to-end tables, the faults' and the
+    cluster's uninterrupted reference, the report). A test that writes into a run copies it
+    first (``shutil.copytree``)."""
+    from orchestrator.run import EXIT_OK, run_command
+
+    out = tmp_path_factory.mktemp("small-run") / "run"
+    assert run_command([str(small_scenario), "--out", str(out), "--cpus", "2",
+                        "--quiet"]) == EXIT_OK
+    return out

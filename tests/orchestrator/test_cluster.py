@@ -18,16 +18,16 @@ from run_compare import assert_same_run
 
 import results
 from orchestrator.bench.cluster import Cluster, Node, wait_for, working_dir
-from orchestrator.run import EXIT_OK, run_command
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
 
 
-def test_job_survives_the_loss_of_a_node(ray_session, tmp_path):
-    wd = working_dir(tmp_path, {"cluster.yaml": {"seed_generations": 6, "final_generations": 4}})
-    reference = tmp_path / "reference"
-    assert run_command([str(wd / "scenarios" / "cluster.yaml"), "--out", str(reference),
-                        "--cpus", "2", "--quiet"]) == EXIT_OK
+def test_job_survives_the_loss_of_a_node(small_scenario, small_run, tmp_path):
+    # the job plans the session's shrunken tiny.yaml (tests/conftest.py: two seed epochs,
+    # three final ones); its uninterrupted reference is the session's shared run of it
+    wd = working_dir(tmp_path, {"cluster.yaml": {"final_generations": 6}})
+    assert (wd / "scenarios" / "cluster.yaml").read_text() == small_scenario.read_text()
+    reference = small_run
 
     worker = None
     with Cluster(tmp_path, cpus=1) as cluster:

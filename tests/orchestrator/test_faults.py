@@ -20,7 +20,6 @@ import results
 from orchestrator.faults import ENV, parse_faults
 from orchestrator.resume import resume_command
 from orchestrator.run import EXIT_BAD_INPUT, EXIT_OK, run_command
-from scenarios import small_tiny
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
 
@@ -28,15 +27,15 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
-def scenario(tmp_path_factory):
-    return small_tiny(tmp_path_factory.mktemp("scn") / "faults.yaml", final_generations=6)
+def scenario(small_scenario):
+    """The faulty runs' scenario: the session's shrunken tiny.yaml (``tests/conftest.py``)."""
+    return small_scenario
 
 
 @pytest.fixture(scope="module")
-def reference(ray_session, scenario, tmp_path_factory):
-    out = tmp_path_factory.mktemp("ref") / "run"
-    assert run_command([str(scenario), "--out", str(out), "--cpus", "2", "--quiet"]) == EXIT_OK
-    return out
+def reference(small_run):
+    """The uninterrupted run of :func:`scenario`: the session's shared run (read only here)."""
+    return small_run
 
 
 def test_fault_specs():

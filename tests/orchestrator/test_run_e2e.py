@@ -1,4 +1,5 @@
-"""End-to-end runs on a shrunken tiny.yaml, on the shared 2-CPU Ray."""
+"""End-to-end runs on a shrunken tiny.yaml (``small_scenario``, ``tests/conftest.py``), on the
+shared 2-CPU Ray."""
 
 import itertools
 
@@ -9,14 +10,8 @@ import pytest
 import results
 from orchestrator.run import EXIT_OK, run_command
 from results.schemas import COMPONENTS, LATER_TABLES, LEDGER_COLUMNS, TABLES
-from scenarios import small_tiny
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
-
-
-@pytest.fixture(scope="module")
-def small_scenario(tmp_path_factory):
-    return small_tiny(tmp_path_factory.mktemp("scn") / "small.yaml")
 
 
 def _run(scenario, out, cpus):
@@ -26,8 +21,10 @@ def _run(scenario, out, cpus):
 
 
 @pytest.fixture(scope="module")
-def run2(ray_session, small_scenario, tmp_path_factory):
-    return _run(small_scenario, tmp_path_factory.mktemp("r") / "cpus2", 2)
+def run2(small_run):
+    """The run on 2 CPUs of ``small_scenario``: the session's shared run (``tests/conftest.py``,
+    read only)."""
+    return small_run
 
 
 @pytest.fixture(scope="module")

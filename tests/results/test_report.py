@@ -23,7 +23,6 @@ pytest.importorskip("matplotlib")
 from results.report import ReportError, build_report, load_run
 from results.report.build import PARTS
 from results.report.coverage import coverage_grid, once_per_second
-from scenarios import small_tiny
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = ROOT / "scenarios" / "tiny.yaml"
@@ -34,15 +33,10 @@ FIGURE_KEYS = [p.key for p in PARTS if p.kind == "figure"]
 
 
 @pytest.fixture(scope="session")
-def real_run(ray_session, tmp_path_factory):
-    """A real run of a shrunken tiny.yaml (as tests/orchestrator/test_run_e2e.py shrinks it)."""
-    from orchestrator.run import EXIT_OK, run_command
-
-    folder = tmp_path_factory.mktemp("report-real")
-    scenario = small_tiny(folder / "small.yaml", final_generations=4)
-    run = folder / "run"
-    assert run_command([str(scenario), "--out", str(run), "--cpus", "2", "--quiet"]) == EXIT_OK
-    return run
+def real_run(small_run):
+    """A real run of a shrunken tiny.yaml: the session's shared run (``tests/conftest.py``),
+    read only here (the report goes to a folder of its own)."""
+    return small_run
 
 
 @pytest.fixture(scope="session")
