@@ -528,7 +528,6 @@ def _route(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec, loops: int,
     time to go; otherwise everything at the route's airspeed (to measure its time).
     """
     area, task = ctx.area, ctx.task
-    radius = ctx.radius(spec.speed)
     pos = np.asarray(ctx.start.position, dtype=np.float64)
     final = np.asarray(task.final[:2], dtype=np.float64)
     pts = [pos[None]]
@@ -549,7 +548,7 @@ def _route(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec, loops: int,
     i_final = sum(len(p) for p in pts) - 1  # the final leg starts at this vertex
     leg = np.vstack([pos[None], _transit(area, pos, final)])
     if loops > 0:
-        looped = _loop_at(area, leg, LOITER_RADIUS_TURNS * radius, loops)
+        looped = _loop_at(area, leg, LOITER_RADIUS_TURNS * _loop_radius(ctx, spec), loops)
         if looped is not None:
             leg = looped
     pts.append(leg[1:])
@@ -742,7 +741,6 @@ def fit_grids(ctx: RouteContext, drs, spec: RouteSpec, *, densify: bool,
     model instead of the 6-DOF (:func:`_route_time`). ``per_dr`` sets a DR's own lane airspeed,
     spacing and direction (:class:`DrSpec`; the others take ``spec``'s).
     """
-    radius = ctx.radius(spec.speed)
     grids = [_grid_of(ctx, k, spec, (per_dr or {}).get(k)) for k in drs]
     budget = ctx.task.mission_time_s - ctx.settings.reserve_s
     for _ in range(_REFIT):
@@ -762,11 +760,22 @@ def fit_grids(ctx: RouteContext, drs, spec: RouteSpec, *, densify: bool,
     leg_len = max(1.0, (end - leg) * spec.speed)
     loops = 0
     target = 0.5 * (lo + hi)
-    ring = 2 * math.pi * LOITER_RADIUS_TURNS * radius
+    ring = 2 * math.pi * LOITER_RADIUS_TURNS * _loop_radius(ctx, spec)
     while leg_len / max(left, 1.0) < 0.9 * target and loops < 50:  # too early: circle first
         loops += 1
         leg_len += ring
     return grids, loops
+
+
+def _loop_radius(ctx: RouteContext, spec: RouteSpec) -> float:
+    """The tightest turn radius at the airspeed loiter loops are flown at.
+
+    The final leg flies time to go at about the middle of the airspeed range or faster
+    (:func:`fit_grids` adds loops until it does), so loops drawn for slow lanes' tighter
+    turns would be flown too fast to follow.
+    """
+    lo, hi = ctx.layout.airspeed_fps
+    return ctx.radius(max(spec.speed, 0.5 * (lo + hi)))
 
 
 def _grid_of(ctx: RouteContext, k: int, spec: RouteSpec, own: DrSpec | None) -> _Grid:

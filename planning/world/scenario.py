@@ -839,7 +839,8 @@ class SurveySettings:
     """
 
     overlap: float = 0.05
-    speed_fractions: tuple[float, ...] = (1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3)
+    speed_fractions: tuple[float, ...] = (1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1,
+                                          0.0)
     agl_factors: tuple[float, ...] = (1.0,)
     lead_turns: tuple[float, ...] = (0.0,)
     reserve_s: float = 10.0
