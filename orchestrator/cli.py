@@ -117,6 +117,13 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     return robustness_command(args)
 
 
+def cmd_fly(args: argparse.Namespace) -> int:
+    """``uavplan fly RUN_DIR [--events FILE] ...``: the mission flown, re-planned online."""
+    from orchestrator.fly import fly_command
+
+    return fly_command(args)
+
+
 def cmd_export(args: argparse.Namespace) -> int:
     """``uavplan export RUN_DIR --format ...``: the plan for ground stations (SPEC §12)."""
     from orchestrator.export import export_command
@@ -241,6 +248,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_robustness_arguments(p)
     p.set_defaults(func=cmd_robustness)
+
+    p = sub.add_parser("fly", help="fly a run's missions in gusts, re-planned online at "
+                                   "pop-up events (SPEC §14)")
+    from orchestrator.fly import add_fly_arguments
+
+    add_fly_arguments(p)
+    p.set_defaults(func=cmd_fly)
 
     p = sub.add_parser("export", help="write a run's plan for ground stations (geo extra)")
     from orchestrator.export import add_export_arguments

@@ -240,12 +240,58 @@ TABLES: dict[str, TableSpec] = {
             ]),
             key=("gusts", "draws", "wind_east_fps", "wind_north_fps", "uav_id"),
         ),
+        TableSpec(
+            "executed",  # `uavplan fly`: the missions as flown, re-planned online (SPEC §14)
+            pa.schema([
+                ("study", _STR),  # gusts, draws, latency, seed and events of the study
+                ("draw", _I32),  # the gust draw
+                ("plan_id", _I32),  # 0: the run's plan; k: the re-plan of event time k
+                ("uav_id", _STR),
+                *[pa.field(c, _F64) for c in PATH_COLUMNS],
+                ("region_id", _STR),  # under the sample, regions as at the end; null outside
+            ]),
+            partition_by=("uav_id",),
+            key=("study", "draw", "uav_id", "t_s"),
+        ),
+        TableSpec(
+            "replans",  # `uavplan fly`: one row per draw, event time and UAV (SPEC §14)
+            pa.schema([
+                ("study", _STR), ("gusts", _STR), ("draws", _I32), ("seed", pa.int64()),
+                ("draw", _I32),
+                ("event", _I32),  # event time, 1-based, in the order they happen
+                ("events", _STR),  # what happens then ("add forbidden PFR1; remove FR13")
+                ("uav_id", _STR),
+                ("at_s", _F64),  # when the planner learns of it
+                ("latency_s", _F64),  # fixed, or the re-plan's wall time rounded up to 5 s
+                ("t0_s", _F64),  # the switch: the new plan flies from the state here
+                ("wall_s", _F64),  # the team's re-plan wall time
+                ("replanned", pa.bool_()),  # false: the UAV had no time or state left
+                ("escaping", pa.bool_()),  # the new plan starts by leaving an FR
+                ("drs", _STR),  # the DRs given to the UAV, in order (comma-separated ids)
+                # the UAV's information over the mission on the regions as they are then:
+                # its flight with the old plan's rest, with the new plan's (same gusts)
+                ("info_old", _F64), ("info_new", _F64),
+                ("old_forbidden_s", _F64),  # FR seconds the old plan's rest would have flown
+                ("team_info_old", _F64), ("team_info_new", _F64),
+                # tolerances from at_s to the end, regions as they are at each moment
+                ("escape_s", _F64),  # seconds leaving a pop-up FR it was caught in (apart)
+                ("forbidden_s", _F64), ("outside_roi_s", _F64),  # escape excepted
+                ("fr_clearance_ft", _F64),  # signed, to the FR polygons present (< 0 inside)
+                ("dr_ok", pa.bool_()),  # its DRs (still present at the end) all imaged
+                ("final_error_ft", _F64), ("final_alt_error_ft", _F64),
+                ("final_ok", pa.bool_()), ("min_agl_ft", _F64), ("agl_ok", pa.bool_()),
+                ("ok", pa.bool_()),  # every tolerance above
+                ("info", _F64),  # the UAV's executed information (final regions)
+                ("team_info", _F64),  # the team's executed information (final regions)
+            ]),
+            key=("study", "draw", "event", "uav_id"),
+        ),
     )
 }
 
 
-#: Tables a run does not write: later commands add them to its directory (robustness).
-LATER_TABLES: tuple[str, ...] = ("robustness",)
+#: Tables a run does not write: later commands add them to its directory (robustness, fly).
+LATER_TABLES: tuple[str, ...] = ("robustness", "executed", "replans")
 
 
 def table_spec(name: str) -> TableSpec:

@@ -1,0 +1,330 @@
+"""``uavplan fly RUN_DIR``: the mission as flown, re-planned online when regions pop up (SPEC §14).
+
+Each gust draw flies every UAV's waypoint mission of the run's final plan (the robustness
+study's missions and follower, :func:`orchestrator.robustness.mission_task`) on the 6-DOF in
+the scenario's mean wind and Dryden gusts (streams spawned from the run seed, or ``--seed``);
+at each event time of the events (``--events FILE``, else the scenario's own ``events:`` key)
+the UAVs are re-planned from their executed states (:mod:`planning.objective.replan`) and fly
+on; the tolerances after every event are scored against the regions as they are then
+(:mod:`planning.objective.after_event`).
+
+Tables (new parts in the run directory; the same study again replaces its own parts):
+``executed`` (the flown tracks of the first ``--tracks`` draws, like ``paths``, with ``draw`` and
+``plan_id``) and ``replans`` (one row per draw, event time and UAV). A study is named by its gust
+level, draws, latency, seed and the events' digest (the ``study`` column, the part names).
+
+The draws run in a local process pool (``--cpus`` workers, loopback only: no network at all);
+one draw, or ``--cpus 1``, runs in this process. Exit status: 0 done, 2 bad input (not a
+finished run, a bad events file: every problem named, nothing written), 1 failure.
+
+Not here (SPEC §14, later): the final GA warm-started after the re-plan (``--replan-s``),
+``bench fly``, the clairvoyant comparison.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+from orchestrator.run import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, problems_to_stderr
+
+__all__ = ["add_fly_arguments", "build_fly_task", "fly_command", "run_draws"]
+
+#: Draws whose flown tracks go to the ``executed`` table by default.
+DEFAULT_TRACKS = 10
+
+
+def add_fly_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``fly`` arguments to ``parser``."""
+    parser.add_argument("run_dir", help="run directory of a finished run")
+    parser.add_argument("--events", metavar="FILE",
+                        help="events file (default: the scenario's own events: key)")
+    parser.add_argument("--gusts", choices=("none", "light", "moderate"),
+                        help="Dryden level (default: the scenario's wind.gusts)")
+    parser.add_argument("--draws", type=int, default=1, metavar="N",
+                        help="gust draws to fly (default 1)")
+    parser.add_argument("--latency-s", type=float, metavar="L",
+                        help="fixed re-plan latency, s (default: the re-plan's own wall time "
+                             "rounded up to the next 5 s command period)")
+    parser.add_argument("--seed", type=int, metavar="S",
+                        help="seed of the gust streams (default: the run's seed)")
+    parser.add_argument("--tracks", type=int, default=DEFAULT_TRACKS, metavar="K",
+                        help=f"draws whose tracks go to the executed table (default "
+                             f"{DEFAULT_TRACKS})")
+    parser.add_argument("--cpus", type=int, metavar="N",
+                        help="worker processes (default: all CPUs, at most one per draw)")
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+class FlyError(ValueError):
+    """The arguments or the events do not allow the study (the problems say why)."""
+
+    def __init__(self, problems):
+        self.problems = list(problems)
+        super().__init__("; ".join(self.problems))
+
+
+def _event_lines(schedule) -> list[tuple[float, str, tuple]]:
+    """Per event time: ``(at_s, what happens, ids popping up)``."""
+    out = []
+    for t in schedule.times_s:
+        evs = [e for e in schedule if e.at_s == t]
+        what = "; ".join(f"add {e.region_kind} {e.id}" if e.kind == "add" else f"remove {e.id}"
+                         for e in evs)
+        out.append((t, what, tuple(e.id for e in evs if e.kind == "add")))
+    return out
+
+
+def build_fly_task(plan, schedule, gusts: str, seed: int, latency_s=None):
+    """The :class:`~planning.objective.replan.FlyTask` of a run's plan and events."""
+    from orchestrator.robustness import mission_task
+    from orchestrator.streams import gust_spawn_key
+    from planning.flight.wind import Wind
+    from planning.objective.replan import FlyTask
+    from planning.paths.online import world_at
+    from scenarios.events import EventSchedule
+
+    sc = plan.scenario
+    wind = Wind(float(sc.wind.east_fps), float(sc.wind.north_fps), gusts)
+    entropy, key = gust_spawn_key(seed, sc.wind.seed)
+    forbidden = tuple(r.polygon for r in sc.regions.forbidden)
+    mission = mission_task(plan, wind, entropy, key, forbidden)
+    turn = mission.turn_model
+    lines = _event_lines(schedule)
+    worlds = [world_at(sc, EventSchedule(), 0.0, turn)]
+    worlds += [world_at(sc, schedule, t, turn, popups=ids) for t, _what, ids in lines]
+    return FlyTask(mission, tuple(worlds), tuple(w for _t, w, _i in lines), latency_s)
+
+
+# --------------------------------------------------------------------------- the draws
+
+_WORKER: dict = {}
+
+
+def _init_worker(task, arrays, tracks: int) -> None:
+    from planning.paths.tasks import build_resources
+
+    _WORKER.update(task=task, resources=build_resources(arrays), tracks=tracks)
+
+
+def _fly_one(draw: int):
+    out = _WORKER["task"].fly_draw(_WORKER["resources"], draw)
+    if draw >= _WORKER["tracks"]:
+        out.flights = None
+        out.plan_ids = None
+    return out
+
+
+def run_draws(task, arrays, draws: int, *, cpus: int = 1, tracks: int = DEFAULT_TRACKS,
+              progress=None) -> list:
+    """The :class:`~planning.objective.replan.DrawOutcome` of draws ``0 .. draws - 1``, in order.
+
+    ``cpus > 1`` flies them in a local process pool (spawned workers; each loads the kernels
+    from the cache), else in this process.
+    """
+    n = max(1, min(int(cpus), int(draws)))
+    if n == 1:
+        _init_worker(task, arrays, tracks)
+        outs = []
+        for d in range(draws):
+            outs.append(_fly_one(d))
+            if progress:
+                _log_draw(progress, task, outs[-1])
+        return outs
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(n, mp_context=mp.get_context("spawn"), initializer=_init_worker,
+                             initargs=(task, arrays, tracks)) as pool:
+        outs = []
+        for out in pool.map(_fly_one, range(draws)):
+            outs.append(out)
+            if progress:
+                _log_draw(progress, task, out)
+    return outs
+
+
+def _log_draw(progress, task, out) -> None:
+    by_event: dict[int, list] = {}
+    for r in out.replans:
+        by_event.setdefault(r["event"], []).append(r)
+    for k, rows in sorted(by_event.items()):
+        r0 = rows[0]
+        kept = sum(r["ok"] for r in rows)
+        esc = sum(r["escape_s"] for r in rows)
+        progress.log(f"fly: draw {out.draw} event {k} at {r0['at_s']:g} s ({r0['events']}): "
+                     f"re-plan {r0['wall_s']:.1f} s, latency {r0['latency_s']:g} s, switch at "
+                     f"{r0['t0_s']:g} s; {kept}/{len(rows)} UAVs keep every tolerance after it"
+                     f"{f', {esc:.1f} s escaping' if esc else ''}")
+    progress.log(f"fly: draw {out.draw} done: team info {out.team_info:.0f}, "
+                 f"{'every tolerance kept' if out.ok else 'a tolerance missed'}")
+
+
+# --------------------------------------------------------------------------- tables
+
+
+def study_name(gusts: str, draws: int, latency_s, seed: int, schedule) -> str:
+    """The study's name: its settings and the events' digest."""
+    doc = json.dumps(schedule.to_dict(), sort_keys=True)
+    digest = hashlib.sha256(f"{gusts}:{draws}:{latency_s!r}:{seed}:{doc}".encode()).hexdigest()
+    lat = "auto" if latency_s is None else f"{latency_s:g}"
+    return f"{gusts}-{draws}-L{lat}-s{seed}-{digest[:10]}"
+
+
+def executed_columns(study: str, out, task, terrain) -> list[dict]:
+    """``executed`` columns of one draw, per UAV."""
+    from planning.objective.kernel import sample_regions
+    from results.schemas import PATH_COLUMNS
+
+    world = task.worlds[0]
+    for w in task.worlds[1:]:
+        if w.t_s < max(t.mission_time_s for t in task.mission.uav_tasks):
+            world = w
+    arrays = world.arrays
+    height, width = arrays.shape[0] * arrays.cell_ft, arrays.shape[1] * arrays.cell_ft
+    region_ids = np.array([*arrays.dr_ids, *arrays.fr_ids, None], dtype=object)
+    cols_out = []
+    for j, (t, f) in enumerate(zip(task.mission.uav_tasks, out.flights, strict=True)):
+        traj = f.trajectory
+        n = len(traj)
+        cols = {"study": [study] * n, "draw": np.full(n, out.draw, dtype=np.int32),
+                "plan_id": out.plan_ids[j], "uav_id": [t.uav_id] * n}
+        for c in PATH_COLUMNS:
+            if c == "terrain_ft":
+                cols[c] = np.asarray(terrain.height_at(np.clip(traj["east_ft"], 0, width),
+                                                       np.clip(traj["north_ft"], 0, height)))
+            else:
+                cols[c] = np.asarray(traj[c], dtype=np.float64)
+        dr, fr = sample_regions(arrays, traj["east_ft"], traj["north_ft"])
+        idx = np.where(dr >= 0, dr, np.where(fr >= 0, arrays.n_dr + fr, len(region_ids) - 1))
+        cols["region_id"] = region_ids[idx].tolist()
+        cols_out.append(cols)
+    return cols_out
+
+
+def replan_rows(study: str, gusts: str, draws: int, seed: int, outs) -> list[dict]:
+    """``replans`` rows of every draw."""
+    return [{"study": study, "gusts": gusts, "draws": draws, "seed": seed, "draw": o.draw, **r}
+            for o in outs for r in o.replans]
+
+
+def summary_lines(outs, task) -> list[str]:
+    """The study's figures: re-plan wall time, tolerances kept, team information."""
+    rows = [{**r, "draw": o.draw} for o in outs for r in o.replans]
+    lines = [f"fly: {len(outs)} draws, {len(task.events)} event time(s)"]
+    for k, what in enumerate(task.events, start=1):
+        ev = [r for r in rows if r["event"] == k]
+        if not ev:
+            lines.append(f"  event {k} ({what}): after the mission's end, not re-planned")
+            continue
+        walls = np.array(sorted({(r["draw"], r["wall_s"]) for r in ev}))[:, 1]
+        by_draw: dict[int, bool] = {}
+        for r in ev:
+            by_draw[r["draw"]] = by_draw.get(r["draw"], True) and r["ok"]
+        lines.append(f"  event {k} at {ev[0]['at_s']:g} s ({what}): re-plan wall p50 "
+                     f"{np.percentile(walls, 50):.1f} s, p95 {np.percentile(walls, 95):.1f} s; "
+                     f"draws keeping every tolerance after it {np.mean(list(by_draw.values())):.0%}"
+                     f"; escape {max(r['escape_s'] for r in ev):.1f} s at most")
+    info = np.array([o.team_info for o in outs])
+    kept = (f"every tolerance after every event: {np.mean([o.ok for o in outs]):.0%} of draws"
+            if task.events else "no events: the missions flown as planned")
+    lines.append(f"  {kept}; team info median {np.median(info):.0f} (p05 "
+                 f"{np.percentile(info, 5):.0f})")
+    return lines
+
+
+# --------------------------------------------------------------------------- the command
+
+
+def _inputs(args):
+    """``(plan, schedule, gusts, seed)`` or :class:`FlyError`."""
+    from orchestrator.robustness import RobustnessError, load_plan
+    from planning.world.scenario import ScenarioError
+    from scenarios.events import load_events, scenario_events
+
+    problems = []
+    if args.draws < 1:
+        problems.append(f"--draws: must be >= 1, got {args.draws}")
+    if args.latency_s is not None and not (np.isfinite(args.latency_s)
+                                           and args.latency_s >= 0):
+        problems.append(f"--latency-s: must be a finite number >= 0, got {args.latency_s:g}")
+    if args.cpus is not None and args.cpus < 1:
+        problems.append(f"--cpus: must be >= 1, got {args.cpus}")
+    if args.tracks < 0:
+        problems.append(f"--tracks: must be >= 0, got {args.tracks}")
+    if problems:
+        raise FlyError(problems)
+    try:
+        plan = load_plan(args.run_dir)
+    except RobustnessError as exc:
+        raise FlyError([str(exc)]) from None
+    sc = plan.scenario
+    try:
+        schedule = (load_events(args.events, sc) if args.events is not None
+                    else scenario_events(sc))
+    except ScenarioError as exc:
+        where = args.events if args.events is not None else "the scenario's events: key"
+        raise FlyError([f"{where}: {p}" for p in exc.problems]) from None
+    gusts = args.gusts or sc.wind.gusts
+    seed = int(sc.planner.seed if args.seed is None else args.seed)
+    return plan, schedule, gusts, seed
+
+
+def fly_command(args) -> int:
+    """Run ``uavplan fly`` with parsed arguments (or an argv list); the exit code."""
+    from orchestrator.progress import Progress
+    from results.writer import ResultsWriter
+
+    if isinstance(args, list):
+        parser = argparse.ArgumentParser(prog="uavplan fly")
+        add_fly_arguments(parser)
+        args = parser.parse_args(args)
+    try:
+        plan, schedule, gusts, seed = _inputs(args)
+    except FlyError as exc:
+        problems_to_stderr(args.events or args.run_dir, exc.problems)
+        return EXIT_BAD_INPUT
+    progress = Progress(quiet=args.quiet)
+    try:
+        from planning.paths.tasks import build_resources
+        from planning.warmup import warm_kernels
+
+        t0 = time.perf_counter()
+        progress.log(f"fly: kernels ready in {warm_kernels(wind=True)['total_s']:.1f} s")
+        task = build_fly_task(plan, schedule, gusts, seed, args.latency_s)
+        progress.log(f"fly: missions and {len(task.worlds) - 1} event world(s) ready in "
+                     f"{time.perf_counter() - t0:.1f} s")
+        for line in schedule.summary_lines(plan.scenario):
+            progress.log(f"fly: {line}")
+        cpus = args.cpus or os.cpu_count() or 1
+        outs = run_draws(task, plan.arrays, args.draws, cpus=cpus, tracks=args.tracks,
+                         progress=progress)
+        study = study_name(gusts, args.draws, args.latency_s, seed, schedule)
+        writer = ResultsWriter(plan.run_dir)
+        terrain = build_resources(plan.arrays).terrain
+        for o in outs:
+            if o.flights is None:
+                continue
+            for cols in executed_columns(study, o, task, terrain):
+                writer.write("executed", cols, part=f"{study}-d{o.draw:05d}")
+        writer.write("replans", replan_rows(study, gusts, args.draws, seed, outs), part=study)
+    except KeyboardInterrupt:
+        raise
+    except Exception:  # reported: exit 1
+        import traceback
+
+        traceback.print_exc()
+        return EXIT_FAILURE
+    print(f"study {study}")
+    print("\n".join(summary_lines(outs, task)))
+    return EXIT_OK
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(fly_command(sys.argv[1:]))

@@ -1,0 +1,336 @@
+"""The mission as flown, re-planned online at each event (SPEC §14): one gust draw.
+
+:class:`FlyTask` flies every UAV's waypoint mission (the robustness study's
+:class:`~planning.objective.executed.MissionRobustnessTask`: the export's missions through the
+pursuit follower, in the mean wind and the draw's Dryden gusts, streams spawned from the run
+seed) and, at each event time ``at_s`` (:mod:`scenarios.events`):
+
+1. the switch time ``T = at_s + latency`` rounded up to the 5 s command period; the latency is
+   fixed (``latency_s``) or the re-plan's own wall time (tried at 5 s, then the measured wall
+   time rounded up, until the re-plan fits it);
+2. every UAV's executed state at ``T`` (the flight so far, in the draw's gusts), the team's
+   executed coverage up to ``T`` on the regions as they are then
+   (:func:`planning.paths.online.world_at`), the DRs re-assigned
+   (:func:`planning.paths.online.reassign`), a route-engine route of the rest from each state
+   (:func:`planning.paths.online.replan_route`);
+3. each UAV's mission becomes the old one up to ``T`` followed by the new route
+   (:func:`planning.paths.online.splice_route`), and the whole mission is flown again from the
+   start in the same gusts: up to ``T`` it is the old flight (the follower's look-ahead sees
+   the new route at most its carrot's seconds early), after ``T`` the new plan flown on.
+
+A gusty flight cannot be continued from a state (the Dryden filters' state is the kernel's
+own), which is why the spliced mission is re-flown from the start: the turbulence stays one
+continuous realisation. The tolerances after each event are
+:func:`planning.objective.after_event.score_events`'.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from planning.flight.commands import COMMAND_PERIOD_S, TERRAIN_MARGIN_FT
+from planning.objective.after_event import score_events, world_task
+from planning.paths.online import (
+    UavNow,
+    dr_done,
+    reassign,
+    replan_route,
+    rest_of,
+    splice_route,
+)
+
+__all__ = ["DrawOutcome", "FlyTask", "switch_time"]
+
+_LATENCY_TRIES = 4  # re-plans per event when the latency is the re-plan's own wall time
+
+
+def switch_time(at_s: float, latency_s: float) -> int:
+    """``at_s + latency_s`` rounded up to the command period (a mission second)."""
+    return int(math.ceil((at_s + latency_s) / COMMAND_PERIOD_S - 1e-9) * COMMAND_PERIOD_S)
+
+
+@dataclass
+class DrawOutcome:
+    """What one draw gives.
+
+    Attributes
+    ----------
+    draw : int
+    flights : list
+        Each UAV's final executed :class:`~planning.flight.guidance.RouteFlight`.
+    plan_ids : list of numpy.ndarray
+        Per UAV, per trajectory sample: 0 before the first switch, ``k`` after the switch of
+        event time ``k``.
+    replans : list of dict
+        One per event time and UAV (the ``replans`` table's columns, less the study's).
+    team_info : float
+        Team information of the executed mission (final regions).
+    ok : bool
+        Every tolerance kept after every event by every UAV.
+    """
+
+    draw: int
+    flights: list
+    plan_ids: list
+    replans: list
+    team_info: float
+    ok: bool
+
+
+@dataclass(frozen=True, eq=False)
+class FlyTask:
+    """Executed missions with online re-planning (module docstring).
+
+    Parameters
+    ----------
+    mission : planning.objective.executed.MissionRobustnessTask
+        The run's missions, follower, wind, gust streams and weights.
+    worlds : tuple of planning.paths.online.World
+        ``worlds[0]`` the scenario's regions at 0 s, then one per event time, in order.
+    events : tuple of str
+        Per event time (``worlds[1:]``), what happens (``add PFR1, remove FR13``).
+    latency_s : float or None
+        Fixed latency, s; None: the re-plan's own wall time, rounded up.
+    speed_fraction : float
+        Lane airspeed of the re-planned routes, as a share of the range.
+    """
+
+    mission: object
+    worlds: tuple
+    events: tuple
+    latency_s: float | None = None
+    speed_fraction: float = 0.7
+
+    def __post_init__(self):
+        if len(self.events) != len(self.worlds) - 1:
+            raise ValueError("fly task: one event line per event time")
+
+    # ----------------------------------------------------------------- one draw
+
+    def fly_draw(self, resources, draw: int, progress=None) -> DrawOutcome:
+        """Fly draw ``draw``: the missions, re-planned at every event time (module docstring)."""
+        m = self.mission
+        n = len(m.uav_tasks)
+        w0 = self.worlds[0]
+        assigned = [tuple(w0.dr_ids[k] for k in t.dr_order) for t in m.uav_tasks]
+        flights = [m.fly(resources, draw, j) for j in range(n)]
+        switches: list[list[tuple[int, int]]] = [[] for _ in range(n)]
+        rows, history = [], []
+        end_s = max(t.mission_time_s for t in m.uav_tasks)
+        for k, world in enumerate(self.worlds[1:], start=1):
+            if world.t_s >= end_s - COMMAND_PERIOD_S:
+                break
+            latency = COMMAND_PERIOD_S if self.latency_s is None else float(self.latency_s)
+            for _ in range(_LATENCY_TRIES):
+                t_switch = switch_time(world.t_s, latency)
+                wall0 = time.perf_counter()
+                plans, new_assigned = self._replan(world, resources, flights, assigned,
+                                                   t_switch)
+                wall = time.perf_counter() - wall0
+                if self.latency_s is not None or wall <= latency:
+                    break
+                latency = switch_time(0.0, wall)
+            old = flights
+            routes = list(m.routes)
+            for j, plan in enumerate(plans):
+                if plan is None:
+                    continue
+                route, _escaping, position = plan
+                if route is None:  # kept
+                    continue
+                routes[j] = splice_route(routes[j], old[j].vertex_s, t_switch, position, route)
+                switches[j].append((t_switch, k))
+            m = dataclasses.replace(m, routes=tuple(routes))
+            flights = [m.fly(resources, draw, j) for j in range(n)]
+            history.append(dict(k=k, world=world, t_switch=t_switch, latency=latency,
+                                wall=wall, assigned=new_assigned,
+                                escaping=[p is not None and p[1] for p in plans]))
+            rows += self._replan_rows(k, world, t_switch, latency, wall, old, flights,
+                                      new_assigned, plans)
+            assigned = new_assigned
+            if progress is not None:
+                progress(f"draw {draw}: event {k} at {world.t_s:g} s ({self.events[k - 1]}): "
+                         f"re-planned in {wall:.1f} s, switch at {t_switch} s")
+        scores, team_info, ok = score_events(self.worlds, m.uav_tasks, flights, history,
+                                             resources.terrain)
+        by_key = {(s["event"], s["uav_id"]): s for s in scores}
+        for r in rows:
+            r.update(by_key[(r["event"], r["uav_id"])])
+        plan_ids = []
+        for j, f in enumerate(flights):
+            t = f.trajectory["t_s"]
+            ids = np.zeros(len(t), dtype=np.int32)
+            for t_sw, k in switches[j]:
+                ids[t >= t_sw] = k
+            plan_ids.append(ids)
+        return DrawOutcome(int(draw), flights, plan_ids, rows, team_info, ok)
+
+    # ----------------------------------------------------------------- pieces
+
+    def _replan(self, world, resources, flights, assigned, t_switch: int):
+        """Per UAV ``(route, escaping, position)`` (None if it cannot re-plan) and the DRs."""
+        from planning.flight.simulator import initial_state
+        from planning.objective import Weights
+        from planning.objective.kernel import objective_from_trajectory
+
+        m = self.mission
+        arrays = world.arrays
+        weights = Weights.from_settings(world.scenario.planner.weights, arrays)
+        covered = np.zeros(arrays.n_dr_cells)
+        states = []
+        for j, (task, f) in enumerate(zip(m.uav_tasks, flights, strict=True)):
+            traj = f.trajectory
+            t = traj["t_s"]
+            i = int(np.searchsorted(t, t_switch - 1e-6))
+            if i >= len(t) or f.trajectory.diverged:
+                states.append(None)
+                continue
+            cut = dataclasses.replace(traj, data=traj.data[:i + 1])
+            ev = objective_from_trajectory(arrays, world_task(task, world, assigned[j]),
+                                           weights, cut, keep_coverage=True)
+            covered = np.maximum(covered, ev.coverage)
+            states.append(traj.data[i])
+        done = dr_done(arrays, covered)
+        open_ = {d for k, d in enumerate(world.dr_ids) if not done[k]}
+        held = {d for drs in assigned for d in drs}
+        now = []
+        for j, task in enumerate(m.uav_tasks):
+            s = states[j]
+            pos = (np.asarray(task.start[:2], dtype=np.float64) if s is None
+                   else np.array([s[1], s[2]]))
+            now.append(UavNow(pos, np.asarray(task.final[:2], dtype=np.float64),
+                              max(0.0, task.mission_time_s - t_switch),
+                              tuple(d for d in assigned[j] if d in open_)))
+        popups = [d for d in world.dr_ids if d in open_ and d not in held]
+        lo, hi = arrays.airspeed_range_fps
+        lane_v = lo + self.speed_fraction * (hi - lo)
+        agl = arrays.min_agl_ft + TERRAIN_MARGIN_FT + 20.0
+        spacing = 2.0 * agl * float(arrays.tan_half[-1]) * (
+            1.0 - world.scenario.planner.survey.overlap)
+        centres = {d: np.asarray(arrays.dr_centers[k], dtype=np.float64)
+                   for k, d in enumerate(world.dr_ids)}
+        imaging = {d: float(arrays.dr_areas_ft2[k]) / (spacing * lane_v)
+                   for k, d in enumerate(world.dr_ids)}
+        new_assigned = reassign(now, popups, centres, imaging, float(hi))
+        plans = []
+        col = {c: i for i, c in enumerate(flights[0].trajectory.columns)}
+        for j, task in enumerate(m.uav_tasks):
+            s = states[j]
+            if s is None or now[j].left_s <= COMMAND_PERIOD_S:
+                plans.append(None)
+                new_assigned[j] = assigned[j]
+                continue
+            pos = now[j].position
+            v = float(np.clip(s[col["airspeed_fps"]], lo, hi))
+            course = float(s[col["heading_rad"]])
+            state = initial_state(resources.flight_model, east_ft=pos[0], north_ft=pos[1],
+                                  alt_ft=float(s[col["alt_ft"]]), heading_rad=course,
+                                  airspeed_fps=v, wind=m.wind.mean())
+            if tuple(new_assigned[j]) == now[j].drs and self._still_good(
+                    world, task, resources, rest_of(m.routes[j], flights[j].vertex_s,
+                                                    t_switch, pos), state, t_switch):
+                plans.append((None, False, pos))  # the old plan holds: kept as it is
+                continue
+            start = (float(pos[0]), float(pos[1]), float(s[col["alt_ft"]]))
+            t = dataclasses.replace(task, start=start, start_heading_rad=course,
+                                    start_airspeed_fps=v)
+            route, escaping = replan_route(world, t, state, t_switch, pos, new_assigned[j],
+                                           covered, m.turn_model, resources.flight_model,
+                                           resources.terrain, course_rad=course,
+                                           speed_fraction=self.speed_fraction,
+                                           check=lambda r, st=state, tk=task: self._end_miss(
+                                               resources, r, st, t_switch, tk))
+            plans.append((route, escaping, pos))
+        return plans, [tuple(d) for d in new_assigned]
+
+    def _predict(self, resources, route, state, t_switch: int, task):
+        """``route`` flown from ``state`` at ``t_switch`` in the mean wind to the mission's end."""
+        from planning.flight.guidance import fly_route
+
+        m = self.mission
+        arrays = resources.arrays
+        n = max(1, math.ceil(task.mission_time_s - t_switch - 1e-9))
+        return fly_route(resources.flight_model, route, east_ft=0.0, north_ft=0.0, alt_ft=0.0,
+                         heading_rad=0.0, airspeed_fps=float(m.airspeed_range_fps[0]),
+                         duration_s=n, heights_ft=arrays.heights_ft, cell_ft=arrays.cell_ft,
+                         airspeed_range_fps=tuple(m.airspeed_range_fps),
+                         loiter_radius_ft=m.loiter_radius_ft, lookahead_s=m.pursuit_s[0],
+                         lead_s=m.pursuit_s[1], state=state, t0_s=int(t_switch),
+                         wind=m.wind.mean()).trajectory
+
+    def _end_miss(self, resources, route, state, t_switch: int, task) -> tuple[float, bool]:
+        """``(distance of the predicted end from the final point, arrived early)``.
+
+        Early: the route's end was reached more than a command period before the mission's.
+        """
+        from planning.flight.guidance import fly_route
+
+        m = self.mission
+        arrays = resources.arrays
+        n = max(1, math.ceil(task.mission_time_s - t_switch - 1e-9))
+        f = fly_route(resources.flight_model, route, east_ft=0.0, north_ft=0.0, alt_ft=0.0,
+                      heading_rad=0.0, airspeed_fps=float(m.airspeed_range_fps[0]),
+                      duration_s=n, heights_ft=arrays.heights_ft, cell_ft=arrays.cell_ft,
+                      airspeed_range_fps=tuple(m.airspeed_range_fps),
+                      loiter_radius_ft=m.loiter_radius_ft, lookahead_s=m.pursuit_s[0],
+                      lead_s=m.pursuit_s[1], state=state, t0_s=int(t_switch),
+                      wind=m.wind.mean())
+        tr = f.trajectory
+        if tr.diverged:
+            return math.inf, False
+        early = bool(f.arrived and f.vertex_s[-1] < task.mission_time_s - COMMAND_PERIOD_S)
+        return float(np.hypot(tr["east_ft"][-1] - task.final[0],
+                              tr["north_ft"][-1] - task.final[1])), early
+
+    def _still_good(self, world, task, resources, rest, state, t_switch: int) -> bool:
+        """Whether the old plan's rest holds.
+
+        Flown from ``state`` in the mean wind, it keeps out of ``world``'s FRs and ends on
+        its final point.
+        """
+        from planning.objective.kernel import sample_regions
+
+        tr = self._predict(resources, rest, state, t_switch, task)
+        if tr.diverged:
+            return False
+        _dr, fr = sample_regions(world.arrays, tr["east_ft"], tr["north_ft"])
+        end = np.hypot(tr["east_ft"][-1] - task.final[0], tr["north_ft"][-1] - task.final[1])
+        return bool((fr < 0).all() and end <= task.tolerances.final_horizontal_ft)
+
+    def _replan_rows(self, k, world, t_switch, latency, wall, old, new, assigned, plans):
+        """The ``replans`` rows of one event time: information of the old rest and the new."""
+        from planning.objective import Weights
+        from planning.objective.kernel import objective_from_trajectory
+        from planning.objective.team import combine_team
+
+        m = self.mission
+        arrays = world.arrays
+        weights = Weights.from_settings(world.scenario.planner.weights, arrays)
+
+        def evals(flights):
+            return [objective_from_trajectory(arrays, world_task(t, world, assigned[j]),
+                                              weights, f.trajectory, keep_coverage=True)
+                    for j, (t, f) in enumerate(zip(m.uav_tasks, flights, strict=True))]
+
+        ev_old, ev_new = evals(old), evals(new)
+        team_old = combine_team(arrays, ev_old, weights).info
+        team_new = combine_team(arrays, ev_new, weights).info
+        rows = []
+        for j, task in enumerate(m.uav_tasks):
+            rows.append({
+                "event": k, "events": self.events[k - 1], "uav_id": task.uav_id,
+                "at_s": world.t_s, "latency_s": float(latency), "t0_s": float(t_switch),
+                "wall_s": float(wall),
+                "replanned": plans[j] is not None and plans[j][0] is not None,
+                "escaping": bool(plans[j] is not None and plans[j][1]),
+                "drs": ",".join(assigned[j]),
+                "info_old": float(ev_old[j].components.info),
+                "info_new": float(ev_new[j].components.info),
+                "old_forbidden_s": float(ev_old[j].forbidden_s),
+                "team_info_old": float(team_old), "team_info_new": float(team_new)})
+        return rows
