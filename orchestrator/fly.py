@@ -269,8 +269,9 @@ def _inputs(args):
         schedule = (load_events(args.events, sc) if args.events is not None
                     else scenario_events(sc))
     except ScenarioError as exc:
-        where = args.events if args.events is not None else "the scenario's events: key"
-        raise FlyError([f"{where}: {p}" for p in exc.problems]) from None
+        if args.events is not None:  # the file names itself in the heading line
+            raise FlyError(list(exc.problems)) from None
+        raise FlyError([f"the scenario's events: key: {p}" for p in exc.problems]) from None
     gusts = args.gusts or sc.wind.gusts
     seed = int(sc.planner.seed if args.seed is None else args.seed)
     return plan, schedule, gusts, seed
