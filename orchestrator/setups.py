@@ -219,14 +219,15 @@ def final_setups(scenario, arrays, seed_setups: list[UavSetup], seed_best: dict,
         commands = s.task.commands(DecoderTerrain(terrain), seed_best[s.uav_id]["genome"])
         starts = [(seed_genome(commands, layout), flight)]
         model = replace(s.model, feasible_first=True)
-        rows = [seed_best[s.uav_id]["components"]]
+        rows = []  # the other starting paths' components rows
         if surveys is not None:
             starts.append((np.asarray(surveys[j].genome), survey_flights[j]))
             rows.append(surveys[j].row)
         if routes is not None and routes.genomes[j] is not None:
             starts.append((np.asarray(routes.genomes[j]), routes.flights[j]))
             rows.append(evaluation_row(routes.flights[j], task.dr_order))
-        if len(starts) > 1:
+        if rows:
+            rows.insert(0, seed_best[s.uav_id]["components"])
             ok, ref = model.reference(np.stack(rows))
             first = int(np.lexsort((np.arange(len(rows)), -ref, ~np.asarray(ok, dtype=bool)))[0])
             starts.insert(0, starts.pop(first))

@@ -17,7 +17,9 @@ WIND = {"east_fps": 12.0, "north_fps": -4.0, "gusts": "light", "seed": 2}
 
 @pytest.fixture(scope="module")
 def windy_run(ray_session, tmp_path_factory):
-    path = small_tiny(tmp_path_factory.mktemp("scn") / "windy.yaml")
+    # a final stage of 6 generations of 8 (not tiny.yaml's 20 of 16): what is checked below is
+    # how the plan, whatever its GA budget, is flown and scored in wind
+    path = small_tiny(tmp_path_factory.mktemp("scn") / "windy.yaml", final_generations=6)
     data = yaml.safe_load(path.read_text())
     data["wind"] = WIND
     path.write_text(yaml.safe_dump(data, sort_keys=False))
