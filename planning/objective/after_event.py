@@ -103,10 +103,10 @@ def score_events(worlds, tasks, flights, history, terrain):
         The rows (``event``, ``uav_id`` and the figures), the team information, and whether
         the draw kept every tolerance after every event.
     """
-    from planning.objective import Weights
     from planning.objective.clearance import fr_clearance_ft
     from planning.objective.kernel import objective_from_trajectory, sample_regions
     from planning.objective.team import combine_team
+    from planning.objective.weights import Weights
 
     final_world = history[-1]["world"] if history else worlds[0]
     last_assigned = history[-1]["assigned"] if history else None

@@ -175,8 +175,8 @@ class FlyTask:
     def _replan(self, world, resources, flights, assigned, t_switch: int):
         """Per UAV ``(route, escaping, position)`` (None if it cannot re-plan) and the DRs."""
         from planning.flight.simulator import initial_state
-        from planning.objective import Weights
         from planning.objective.kernel import objective_from_trajectory
+        from planning.objective.weights import Weights
 
         m = self.mission
         arrays = world.arrays
@@ -304,9 +304,9 @@ class FlyTask:
 
     def _replan_rows(self, k, world, t_switch, latency, wall, old, new, assigned, plans):
         """The ``replans`` rows of one event time: information of the old rest and the new."""
-        from planning.objective import Weights
         from planning.objective.kernel import objective_from_trajectory
         from planning.objective.team import combine_team
+        from planning.objective.weights import Weights
 
         m = self.mission
         arrays = world.arrays
