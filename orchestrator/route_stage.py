@@ -37,6 +37,8 @@ class RouteStageResult:
         Per UAV (scenario order): the kept route's genome, None where the survey plan stays.
     flights : list
         Per UAV: the kept route's flight (trajectory and coverage kept), or None.
+    rows : list
+        Per UAV: the kept route's components row (on its own map), or None.
     record : dict
         ``run.json``'s ``route_search``: per UAV the start and found information on the team
         map, evaluations, moves kept, whether the team kept it and the choice; and the team's
@@ -45,6 +47,7 @@ class RouteStageResult:
 
     genomes: list
     flights: list
+    rows: list
     record: dict
 
 
@@ -95,13 +98,15 @@ def search_routes(evaluators, tasks, surveys, survey_flights, area, turn, settin
     results = [found[j] for j in range(n)]
     flights = reflown(evaluators, [ray.put(t) for t in tasks], [r.genome for r in results],
                       faults)
+    found_rows = [evaluation_row(f, t.uav_task.dr_order)
+                  for f, t in zip(flights, tasks, strict=True)]
     rows = [np.asarray(s.row, dtype=np.float64) for s in surveys]
     covs = list(coverages)
     before = team_standing(arrays, models, rows, covs)
     standing, kept = before, []
     for j in range(n):
         trial_rows, trial_covs = list(rows), list(covs)
-        trial_rows[j] = evaluation_row(flights[j], tasks[j].uav_task.dr_order)
+        trial_rows[j] = found_rows[j]
         trial_covs[j] = flights[j].coverage
         trial = team_standing(arrays, models, trial_rows, trial_covs)
         ok = ((trial.feasible, trial.info) > (standing.feasible, standing.info)
@@ -122,4 +127,5 @@ def search_routes(evaluators, tasks, surveys, survey_flights, area, turn, settin
     }
     return RouteStageResult([r.genome if k else None for r, k in zip(results, kept, strict=True)],
                             [f if k else None for f, k in zip(flights, kept, strict=True)],
+                            [r if k else None for r, k in zip(found_rows, kept, strict=True)],
                             record)

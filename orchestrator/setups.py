@@ -18,7 +18,6 @@ from orchestrator.options import STAGE_FINAL, STAGE_SEED
 from orchestrator.stage import UavSetup
 from orchestrator.streams import STREAM_FINAL, STREAM_SEED
 from planning.ga import engine as ga
-from planning.objective.rows import evaluation_row
 from planning.world.terrain import Terrain
 
 __all__ = [
@@ -225,7 +224,7 @@ def final_setups(scenario, arrays, seed_setups: list[UavSetup], seed_best: dict,
             rows.append(surveys[j].row)
         if routes is not None and routes.genomes[j] is not None:
             starts.append((np.asarray(routes.genomes[j]), routes.flights[j]))
-            rows.append(evaluation_row(routes.flights[j], task.dr_order))
+            rows.append(routes.rows[j])
         if rows:
             rows.insert(0, seed_best[s.uav_id]["components"])
             ok, ref = model.reference(np.stack(rows))

@@ -39,6 +39,7 @@ import numpy as np
 from planning.objective.reference import reference_scores
 from planning.objective.rows import ROW
 from planning.paths.routes import (
+    GAIN_SHARE,
     DrSpec,
     RouteContext,
     RouteSpec,
@@ -46,6 +47,7 @@ from planning.paths.routes import (
     lanes_flown,
     plan_genome,
     route_of,
+    to_gain,
 )
 
 __all__ = ["CLIMB_SHARES", "EXTRA_DRS", "SPACING_MIN", "SPACING_STEP", "SPEED_STEP",
@@ -63,7 +65,6 @@ CLIMB_SHARES = (0.0, 0.5, 1.0)
 _IDLE_DRAWS = 50  # kicks in a row that find nothing new end the search
 #: DRs beyond the assigned ones a search may take on (the most area to gain over distance).
 EXTRA_DRS = 3
-_GAIN_SHARE = 0.15  # a DR with at least this share of its cells to gain is a candidate
 
 
 @dataclass(frozen=True)
@@ -205,10 +206,8 @@ def _with_extra(choice: RouteChoice, k: int, hood: _Neighbourhood) -> RouteChoic
 def _extras(ctx: RouteContext, team: np.ndarray, order, agl: float) -> tuple[int, ...]:
     """Other DRs with area to gain under the team map: most area over distance first."""
     arr = ctx.arrays
-    want = 0.5 * arr.ring_weights[0] / max(agl, arr.min_agl_ft)
-    gain = np.bincount(arr.dr_cell_region, weights=(team < want).astype(np.float64),
-                       minlength=arr.n_dr) / np.maximum(arr.dr_cell_counts, 1)
-    spare = [k for k in range(arr.n_dr) if k not in order and gain[k] >= _GAIN_SHARE]
+    gain = to_gain(arr, team, agl)
+    spare = [k for k in range(arr.n_dr) if k not in order and gain[k] >= GAIN_SHARE]
     if not spare:
         return ()
     here = np.asarray(ctx.start.position, dtype=np.float64)

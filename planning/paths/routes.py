@@ -50,9 +50,9 @@ from planning.paths.lanes import Lane, lane_lines, lane_pattern, skip_order, swe
 from planning.world.arrays import ScenarioArrays
 from planning.world.scenario import SurveySettings
 
-__all__ = ["LOITER_RADIUS_TURNS", "DrSpec", "RouteContext", "RouteSpec", "RouteStart", "SurveyArea",
-           "build_survey_area", "fit_grids", "fits_full_grid", "lanes_flown", "plan_genome",
-           "route_of"]
+__all__ = ["GAIN_SHARE", "LOITER_RADIUS_TURNS", "DrSpec", "RouteContext", "RouteSpec",
+           "RouteStart", "SurveyArea", "build_survey_area", "fit_grids", "fits_full_grid",
+           "lanes_flown", "plan_genome", "route_of", "to_gain"]
 
 #: Loiter loops and the circle after the last waypoint, in tightest-turn radii.
 LOITER_RADIUS_TURNS = 1.3
@@ -61,6 +61,8 @@ _LOOP_VERTICES = 24  # a loiter loop's polygon
 _REFIT = 4  # rounds of fitting a grid to the time
 _FLOOR_ROUNDS = 6  # rounds of raising altitude floors until the decoder keeps them
 _NEW_SHARE = 0.3  # a lane is flown where this share of the cells under its swath are new
+#: A DR with at least this share of its cells still to gain (:func:`to_gain`) is worth a visit.
+GAIN_SHARE = 0.15
 
 
 @dataclass(frozen=True, eq=False)
@@ -421,7 +423,7 @@ def _trim_to_new(ctx: RouteContext, lanes: list[Lane], d: np.ndarray, spacing: f
     cov = ctx.start.covered
     rows, cols = arr.shape
     cell = arr.cell_ft
-    want = 0.5 * arr.ring_weights[0] / max(agl, arr.min_agl_ft)
+    want = _gain_below(arr, agl)
     n = np.array([-d[1], d[0]])
     across = np.linspace(-0.5 * spacing, 0.5 * spacing, max(3, int(spacing / cell) + 1))
     out = []
@@ -445,6 +447,25 @@ def _trim_to_new(ctx: RouteContext, lanes: list[Lane], d: np.ndarray, spacing: f
         if pieces:
             out.append(Lane(ln.offset_ft, np.asarray(pieces, dtype=np.float64)))
     return out
+
+
+def _gain_below(arrays: ScenarioArrays, agl: float) -> float:
+    """A cell holding less than this can still gain from a pass at ``agl``.
+
+    Half the inner ring's value there.
+    """
+    return 0.5 * arrays.ring_weights[0] / max(agl, arrays.min_agl_ft)
+
+
+def to_gain(arrays: ScenarioArrays, covered: np.ndarray, agl: float) -> np.ndarray:
+    """``(K,)`` share of each DR's cells that a pass at ``agl`` would still improve.
+
+    ``covered`` is the ``(M,)`` best value per DR cell imaged so far (a team map).
+    """
+    gain = np.bincount(arrays.dr_cell_region,
+                       weights=(covered < _gain_below(arrays, agl)).astype(np.float64),
+                       minlength=arrays.n_dr)
+    return gain / np.maximum(arrays.dr_cell_counts, 1)
 
 
 def _pattern(grid: _Grid, gap: int, entry: np.ndarray, exit_to: np.ndarray) -> np.ndarray:

@@ -35,12 +35,14 @@ from planning.paths.final.operators.common import unchanged
 from planning.paths.final.problem import FinalProblem
 from planning.paths.final.summary import KIND_DR, FlightSummary
 from planning.paths.routes import (
+    GAIN_SHARE,
     RouteContext,
     RouteSpec,
     RouteStart,
     fit_grids,
     plan_genome,
     route_of,
+    to_gain,
 )
 
 __all__ = ["cut_loops", "descend_imaged", "fly_fast", "replan_rest", "sweep_new_area"]
@@ -48,7 +50,6 @@ __all__ = ["cut_loops", "descend_imaged", "fly_fast", "replan_rest", "sweep_new_
 _MIN_LEFT_S = 60  # a re-plan needs at least this much mission left
 _LOOP_WINDOW_S = 30  # a loop: this long outside every DR with little headway
 _HEADWAY = 0.5  # ... less than this share of the distance flown
-_GAIN_SHARE = 0.15  # a DR with at least this share of its cells to gain is worth a visit
 _EXTRA_DRS = 2  # at most this many DRs beyond the assigned ones
 
 
@@ -60,15 +61,6 @@ def _covered(summary: FlightSummary, problem: FinalProblem, t0: int) -> np.ndarr
                                        None if problem.team_coverage is None
                                        else problem.team_coverage.copy())
     return cov
-
-
-def _to_gain(problem: FinalProblem, covered: np.ndarray, agl: float) -> np.ndarray:
-    """``(K,)`` share of each DR's cells that a pass at ``agl`` would still improve."""
-    arr = problem.arrays
-    want = 0.5 * arr.ring_weights[0] / max(agl, arr.min_agl_ft)
-    gain = np.bincount(arr.dr_cell_region, weights=(covered < want).astype(np.float64),
-                       minlength=arr.n_dr)
-    return gain / np.maximum(arr.dr_cell_counts, 1)
 
 
 def _targets(summary: FlightSummary, problem: FinalProblem, t0: int, covered: np.ndarray,
@@ -86,11 +78,11 @@ def _targets(summary: FlightSummary, problem: FinalProblem, t0: int, covered: np
     drs = [k for k in order if k not in visited_by_t0]
     if first is not None:
         drs = [first] + [k for k in drs if k != first]
-    share = _to_gain(problem, covered, agl)
+    share = to_gain(problem.arrays, covered, agl)
     centres = problem.arrays.dr_centers
     here = summary.position(t0)
     pool = range(problem.arrays.n_dr) if problem.team_coverage is not None else order
-    spare = [k for k in pool if k not in drs and share[k] >= _GAIN_SHARE]
+    spare = [k for k in pool if k not in drs and share[k] >= GAIN_SHARE]
     if spare:
         dist = np.hypot(*(centres[spare] - here).T)
         value = share[spare] * problem.arrays.dr_areas_ft2[spare] / np.maximum(dist, 1000.0)
