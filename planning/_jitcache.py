@@ -14,7 +14,7 @@ path and content only. Two things go wrong with that for this package:
 ``<cache root>/numba/<fingerprint>/<module path>/``, where the fingerprint is the SHA-256 of
 the sources the compiled code can depend on: every module that defines a kernel, and every
 ``planning`` module those import, transitively (constants and inlined helpers come from
-there). Any copy of the same code shares one cache; an edit to any of those files moves every
+there). Every copy of the same code shares one cache; an edit to any of those files moves every
 kernel to a new, empty folder, while an edit to pure-Python modules that no kernel module
 imports (the GA stages, say) keeps the cache. The cache root is ``$UAVPLAN_CACHE`` or
 ``~/.cache/uavplan`` (the autopilot's gain tables live there too); when it is not writable,

@@ -20,7 +20,6 @@ import json
 import math
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -375,7 +374,7 @@ class AircraftParams:
 
     # -----------------------------------------------------------------------------------------
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> AircraftParams:
+    def from_dict(cls, data: dict[str, object]) -> AircraftParams:
         """Build from the nested mapping of an aircraft file.
 
         Parameters
@@ -395,7 +394,7 @@ class AircraftParams:
         """
         if not isinstance(data, dict):
             raise ValueError("aircraft file: top level must be a mapping")
-        kw: dict[str, Any] = {
+        kw: dict[str, object] = {
             "name": str(data.get("name", "")),
             "citation": str(data.get("citation", "")),
         }
@@ -473,7 +472,7 @@ class AircraftParams:
         p[P_PT0] = d**4 * self.C_T0 / four_pi2
         return p
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, object]:
         """Flat dict of every field (the autopilot settings nested), JSON-serialisable."""
         d = asdict(self)
         return d
@@ -493,7 +492,7 @@ def available_aircraft() -> list[str]:
     )
 
 
-def _read_file(path: Path) -> dict[str, Any]:
+def _read_file(path: Path) -> dict[str, object]:
     text = path.read_text()
     if path.suffix.lower() == ".json":
         return json.loads(text)

@@ -40,12 +40,15 @@ import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from planning.ga.registry import KIND_ENGINE, OPERATORS
 from planning.objective.reference import reference_best, reference_order
+
+if TYPE_CHECKING:
+    from planning.objective.weights import Weights
 
 __all__ = [
     "GENOME_DTYPE",
@@ -103,10 +106,10 @@ class Parent:
     genome: np.ndarray
     fitness: float = math.nan
     components: np.ndarray | None = None
-    summary: Any = None
+    summary: object = None
 
 
-Operator = Callable[[Sequence[Parent], Any, np.random.Generator], list[np.ndarray]]
+Operator = Callable[[Sequence[Parent], object, np.random.Generator], list[np.ndarray]]
 
 
 @dataclass(frozen=True)
@@ -188,13 +191,13 @@ class FitnessModel(Protocol):
 
     feasible_first: bool
 
-    def score(self, components: np.ndarray, weights: Any) -> np.ndarray:
+    def score(self, components: np.ndarray, weights: Weights) -> np.ndarray:
         """Fitness ``(K,)`` of components ``(K, C)`` under ``weights``."""
 
-    def adapt(self, weights: Any, best_components: np.ndarray, generation: int) -> Any:
+    def adapt(self, weights: Weights, best_components: np.ndarray, generation: int) -> Weights:
         """Weights after generation ``generation`` whose best has ``best_components``."""
 
-    def weight_values(self, weights: Any) -> dict[str, float]:
+    def weight_values(self, weights: Weights) -> dict[str, float]:
         """Weights as ``{name: value}`` for the tables."""
 
     def reference(self, components: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -258,7 +261,7 @@ class IslandState:
     components: np.ndarray | None = None  # (P, C) float64
     fitness: np.ndarray | None = None  # (P,) float64, under ``weights``
     summaries: list | None = None
-    weights: Any = None
+    weights: Weights | None = None
     rng_state: dict = field(default_factory=dict)  # Generator.bit_generator.state
     generation: int = -1  # last evaluated generation; -1 = not evaluated yet
     best_fitness: float = -math.inf  # SameResult reference (Best_Objective_Value)
@@ -299,7 +302,7 @@ def new_state(
     uav_id: str,
     island: int,
     genomes: np.ndarray,
-    weights: Any,
+    weights: Weights,
     rng: np.random.Generator,
 ) -> IslandState:
     """Create an island with an unevaluated initial population and its random stream."""
@@ -456,7 +459,7 @@ def reference_index(state: IslandState, model: FitnessModel) -> int:
     return reference_best(*model.reference(state.components))
 
 
-def breed(state: IslandState, params: GaParams, problem: Any,
+def breed(state: IslandState, params: GaParams, problem: object,
           n_children: int | None = None, lineage: list | None = None) -> np.ndarray:
     """Breed the non-surviving part of the next population: ``(n_children, G)`` float32.
 
@@ -527,7 +530,7 @@ class Brood:
 Breeder = Callable[..., Brood]
 
 
-def classical_breeder(state: IslandState, params: GaParams, problem: Any, model: FitnessModel,
+def classical_breeder(state: IslandState, params: GaParams, problem: object, model: FitnessModel,
                       n_children: int,
                       evaluate: Callable[[np.ndarray], Evaluations]) -> Brood:
     """Breed ``n_children`` with :func:`breed`, evaluate them once, count operator use."""
@@ -544,7 +547,7 @@ def classical_breeder(state: IslandState, params: GaParams, problem: Any, model:
     return Brood(children, ev, stats)
 
 
-def step(state: IslandState, params: GaParams, model: FitnessModel, problem: Any,
+def step(state: IslandState, params: GaParams, model: FitnessModel, problem: object,
          evaluate: Callable[[np.ndarray], Evaluations], adapt_every: int | None = None,
          breeder: Breeder = classical_breeder) -> dict:
     """One generation: breed and evaluate the children, form the next population.
@@ -600,7 +603,7 @@ def advance(state: IslandState, params: GaParams, model: FitnessModel, children:
     return generation_record(state, model)
 
 
-def run_generations(state: IslandState, params: GaParams, model: FitnessModel, problem: Any,
+def run_generations(state: IslandState, params: GaParams, model: FitnessModel, problem: object,
                     evaluate: Callable[[np.ndarray], Evaluations], n: int,
                     adapt_every: int | None = None,
                     breeder: Breeder = classical_breeder) -> list[dict]:

@@ -92,7 +92,7 @@ class PathTask:
     uav_task : UavTask
         Start, final point, DR order.
     weights : Weights
-        Any weights: the objective needs some, but only the components are returned.
+        Whatever weights: the objective needs some, but only the components are returned.
     """
 
     layout: SeedLayout | final_chromosome.FinalLayout
@@ -291,7 +291,7 @@ class RobustnessTask:
     forbidden : tuple of numpy.ndarray
         FR polygons, for the FR clearance.
     weights : Weights
-        Any weights (only the components are read).
+        Whatever weights (only the components are read).
 
     Raises
     ------

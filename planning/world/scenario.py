@@ -91,7 +91,7 @@ MAX_MISSION_TIME_S = 86_400.0
 #: Candidate edge pairs per vertex the crossing checks may compare (a
 #: :class:`~planning.world.geometry.EdgePairBudget`): a real outline needs a few, so this only
 #: refuses contrived ones (thousands of long parallel edges), whose check would take minutes.
-#: Any polygon of up to 1,001 vertices fits whatever its shape.
+#: A polygon of up to 1,001 vertices fits whatever its shape.
 EDGE_PAIRS_PER_VERTEX = 500
 
 
