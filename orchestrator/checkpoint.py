@@ -41,7 +41,7 @@ import time
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pyarrow.parquet as pq
 
@@ -55,6 +55,11 @@ from orchestrator.plaindata import (
     write_pools,
 )
 from results.writer import atomic_write_bytes
+
+if TYPE_CHECKING:
+    from planning.assignment.distances import DistanceTable
+    from planning.assignment.mtsp import MtspResult
+    from planning.paths.tasks import SeedPathTask
 
 __all__ = ["CHECKPOINT_DIR", "KEEP_EPOCHS", "Checkpoint", "CheckpointError", "CheckpointRefused",
            "EpochCheckpoint", "ResumePoint", "checkpoint_types", "common_epoch", "drop_parts",
@@ -167,7 +172,7 @@ class Checkpoint:
         self.seconds = 0.0  # time spent writing (the cost of checkpointing)
 
     # -- generic sealed files
-    def _write(self, name: Path, obj: Any) -> None:
+    def _write(self, name: Path, obj: object) -> None:
         """Write ``obj`` as ``name.npz`` and then ``name.json`` (module docstring)."""
         t0 = time.perf_counter()
         tree, pools = encode(obj, checkpoint_types())
@@ -182,7 +187,9 @@ class Checkpoint:
     def _read(self, name: Path, keys: tuple[str, ...] = ()) -> Any:
         """The value of checkpoint ``name`` (raises :class:`CheckpointError`).
 
-        With ``keys`` the value must be a dict holding them (else it is refused).
+        With ``keys`` the value must be a dict holding them (else it is refused). Typed as
+        ``json.loads`` is: the value is whatever plain data of the allow-list the file holds,
+        and each ``load_*`` method says what its file holds.
         """
         path = name.with_suffix(".json")
         try:
@@ -242,21 +249,21 @@ class Checkpoint:
         return damaged
 
     # -- run level
-    def save_prepared(self, table, mtsp) -> None:
+    def save_prepared(self, table: DistanceTable, mtsp: MtspResult) -> None:
         """The distance table and the mTSP result."""
         self._write(self.root / "prepared", {"table": table, "mtsp": mtsp})
 
-    def load_prepared(self) -> tuple[Any, Any]:
+    def load_prepared(self) -> tuple[DistanceTable, MtspResult]:
         """``(table, mtsp)`` (raises :class:`CheckpointError`)."""
         d = self._read(self.root / "prepared", ("table", "mtsp"))
         return d["table"], d["mtsp"]
 
     # -- stage level
-    def save_setups(self, stage: str, data: Any) -> None:
+    def save_setups(self, stage: str, data: list[SeedPathTask]) -> None:
         """What ``stage``'s setups were built from (module docstring)."""
         self._write(self.root / stage / "setups", data)
 
-    def load_setups(self, stage: str) -> Any | None:
+    def load_setups(self, stage: str) -> list[SeedPathTask] | None:
         """The saved setups data of ``stage``, or ``None`` (missing or damaged).
 
         Raises

@@ -30,9 +30,12 @@ import io
 import math
 import zipfile
 from collections.abc import Iterable
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from results.runinfo import JsonValue
 
 __all__ = ["PlainDataError", "TypeRegistry", "decode", "encode", "pool_dtypes", "read_pools",
            "write_pools"]
@@ -117,7 +120,7 @@ class _Encoder:
         self.registry = registry
         self.pools: dict[str, list[np.ndarray]] = {}  # dtype.str -> arrays, in order
         self.sizes: dict[str, int] = {}
-        self.memo: dict[int, tuple[Any, dict]] = {}  # id -> (the object: kept alive, node)
+        self.memo: dict[int, tuple[object, dict]] = {}  # id -> (the object: kept alive, node)
         self.ids = 0
 
     def node(self, v, where: str):
@@ -178,7 +181,7 @@ class _Encoder:
                 for parts in self.pools.values()]
 
 
-def encode(value, registry: TypeRegistry) -> tuple[Any, list[np.ndarray]]:
+def encode(value, registry: TypeRegistry) -> tuple[JsonValue, list[np.ndarray]]:
     """``(manifest tree, pools)`` of a plain value (module docstring).
 
     Raises
@@ -198,7 +201,7 @@ class _Decoder:
     def __init__(self, registry: TypeRegistry, pools: list[np.ndarray]):
         self.registry = registry
         self.pools = pools
-        self.built: dict[int, Any] = {}
+        self.built: dict[int, object] = {}
 
     def value(self, node, where: str):
         t = type(node)

@@ -26,9 +26,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING
 
 from workers.evaluator import actor_id
+
+if TYPE_CHECKING:
+    from ray import ObjectRef
+    from ray.actor import ActorHandle
+
+    from results.runinfo import JsonValue
+    from workers.evaluator import Evaluator
 
 __all__ = ["MAX_RETRIES", "EvaluatorSet", "FaultLog", "get_owned", "is_fault", "owned",
            "retry_lost"]
@@ -64,7 +71,7 @@ def retry_lost(todo, launch, recover) -> dict:
     ``launch(key)`` starts the call for ``key`` and returns its ref; after an attempt in
     which some calls failed with a fault (:func:`is_fault`), ``recover(failed_keys)`` repairs
     what they ran on and only those are launched again, up to :data:`MAX_RETRIES` times.
-    Any other error, or a fault on the last attempt, is raised. Results are the process's
+    Every other error, or a fault on the last attempt, is raised. Results are the process's
     own (:func:`owned`).
     """
     done, todo = {}, list(todo)
@@ -106,7 +113,7 @@ class FaultLog:
 
     events: list = field(default_factory=list)
 
-    def add(self, kind: str, **details: Any) -> None:
+    def add(self, kind: str, **details: JsonValue) -> None:
         """Record one event (``kind``: ``epoch_retried``, ``evaluator_replaced``...)."""
         from results.runinfo import utc_now
 
@@ -134,7 +141,8 @@ class EvaluatorSet:
         self.handles = list(handles)
         self._make = make
         self._pool_client = pool_client
-        self._starting: list[tuple[Any, Any]] = []  # (handle, warm-up ref)
+        # (handle, warm-up ref: the seconds it took)
+        self._starting: list[tuple[ActorHandle[Evaluator], ObjectRef[float]]] = []
         self._dead: set[str] = set()
         self._late: set[str] = set()  # first evaluators still waiting for a CPU
         self.warm_up_s: list[float] = []

@@ -13,14 +13,20 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from ray.actor import ActorClass
+
     from orchestrator.checkpoint import Checkpoint
     from orchestrator.options import Prepared
     from orchestrator.progress import Progress
     from orchestrator.recovery import EvaluatorSet, FaultLog
+    from orchestrator.stage import UavStage
     from results.writer import ResultsWriter
+    from workers.island import IslandRunner
 
 __all__ = ["RaySession", "StageContext", "Workers", "reflown", "start_workers"]
 
@@ -74,8 +80,9 @@ class StageContext:
     info: dict  # run.json, kept current
     checkpoint: Checkpoint
     faults: FaultLog
-    island_cls: Any  # the island actor class (workers.island)
-    injector: Any = None  # a fault injector (tests, orchestrator.faults)
+    island_cls: ActorClass[IslandRunner]  # workers.island.island_actor_class()
+    #: a fault injector, ``injector(stage, uav, evaluators)`` (tests, orchestrator.faults)
+    injector: Callable[[str, UavStage, EvaluatorSet], None] | None = None
     resume: bool = False
 
 
@@ -84,7 +91,7 @@ class Workers:
     """The session's actors: the evaluator pool, the island class and the first islands."""
 
     evaluators: EvaluatorSet
-    island_cls: Any
+    island_cls: ActorClass[IslandRunner]
     islands: list[list]  # per UAV, ``islands.per_uav`` actor handles
 
 

@@ -19,13 +19,19 @@ import os
 import platform
 from importlib import metadata
 from pathlib import Path
+from typing import TypeAlias
 
 import numpy as np
 
 from results.writer import atomic_write_bytes
 
-__all__ = ["LATEST", "LATEST_FILE", "RUN_JSON", "read_run_json", "resolve_run_dir", "utc_now",
-           "versions", "write_run_json"]
+__all__ = ["LATEST", "LATEST_FILE", "RUN_JSON", "JsonValue", "read_run_json", "resolve_run_dir",
+           "utc_now", "versions", "write_run_json"]
+
+#: A value JSON can hold (what ``json.loads`` returns; the type of ``run.json``'s entries).
+JsonValue: TypeAlias = (
+    str | int | float | bool | list["JsonValue"] | dict[str, "JsonValue"] | None
+)
 
 RUN_JSON = "run.json"
 #: The symbolic link, beside the run directories, to the newest run started without ``--out``.
@@ -94,7 +100,7 @@ def resolve_run_dir(path) -> Path:
     keeps reading and writing that run even if a new run re-points the link meanwhile.
     Where symbolic links could not be made, ``runs/latest`` (or ``runs/LATEST``) is the
     text file :func:`orchestrator.rundir.point_latest` wrote instead, or is missing beside
-    ``runs/LATEST``: either way the directory that file names, beside it. Any other path is
+    ``runs/LATEST``: either way the directory that file names, beside it. Every other path is
     returned as given (a missing one too: the command says what is wrong with it).
 
     Parameters

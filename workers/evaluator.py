@@ -19,12 +19,15 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from itertools import pairwise
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from planning.ga.engine import Evaluations
 from planning.paths.tasks import EvalResources, build_resources, refine_seed_task
+
+if TYPE_CHECKING:
+    from ray import ObjectRef
 
 __all__ = ["Evaluator", "LocalPool", "PoolClient", "TaskHandle", "actor_id",
            "evaluator_actor_class"]
@@ -137,7 +140,7 @@ class TaskHandle:
     island's constructor, and the island would then ship the whole task with every batch.
     """
 
-    ref: Any
+    ref: ObjectRef[object]  # a task's, or a team map's (``team`` of :meth:`PoolClient.evaluate`)
 
 
 def _unwrap(task):
@@ -150,7 +153,7 @@ class PoolClient:
     A chunk whose evaluator died (its actor or its node) is sent again to the next live
     evaluator, so a dead evaluator never blocks or fails a batch while one is left; the dead
     ones are remembered (:attr:`dead`) and reported to the driver, which replaces them
-    (:mod:`orchestrator.recovery`). Any evaluator gives the same result for a chunk, so a
+    (:mod:`orchestrator.recovery`). Every evaluator gives the same result for a chunk, so a
     retried batch is the batch an uninterrupted run would have got.
 
     Parameters

@@ -18,11 +18,17 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from planning.ga import engine as ga
+
+if TYPE_CHECKING:
+    from planning.paths.final.problem import FinalProblem
+    from planning.paths.seed_path import SeedLayout
+    from planning.paths.tasks import PathTask
+    from workers.evaluator import TaskHandle
 
 __all__ = ["EpochReport", "IslandRunner", "island_actor_class"]
 
@@ -88,13 +94,13 @@ class IslandRunner:
         GA parameters of the stage.
     model : planning.ga.engine.FitnessModel
         Scores components under the island's weights and adapts them.
-    problem : object
-        The operators' ``problem`` (a :class:`planning.paths.seed_path.SeedLayout` for the seed
-        stage).
+    problem : planning.paths.seed_path.SeedLayout or planning.paths.final.problem.FinalProblem
+        The operators' ``problem`` (the seed stage's layout, the final stage's problem).
     pool : workers.evaluator.PoolClient
         Where genomes are evaluated.
-    task : object
-        The evaluation task (or its Ray ObjectRef) passed to the pool with every batch.
+    task : workers.evaluator.TaskHandle or planning.paths.tasks.PathTask
+        The evaluation task (or a handle on its Ray ObjectRef) passed to the pool with every
+        batch.
     adapt_every : int or None
         Weight adaptation period in generations (``None`` = never).
     n_elites_rows : int
@@ -108,8 +114,9 @@ class IslandRunner:
             self.load(*args, **kwargs)
 
     def load(self, state: ga.IslandState, params: ga.GaParams, model: ga.FitnessModel,
-             problem: Any, pool, task: Any, adapt_every: int | None = None,
-             n_elites_rows: int = 3, breeder: ga.Breeder = ga.classical_breeder) -> None:
+             problem: SeedLayout | FinalProblem, pool, task: TaskHandle | PathTask,
+             adapt_every: int | None = None, n_elites_rows: int = 3,
+             breeder: ga.Breeder = ga.classical_breeder) -> None:
         """Make this island one of another stage (the arguments of the constructor).
 
         A run's islands serve both GA stages: loading the final stage into the seed stage's
