@@ -32,6 +32,7 @@ import time
 
 import numpy as np
 
+from orchestrator.options import command_args
 from orchestrator.run import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, problems_to_stderr
 
 __all__ = ["add_fly_arguments", "build_fly_task", "fly_command", "run_draws"]
@@ -282,10 +283,7 @@ def fly_command(args) -> int:
     from orchestrator.progress import Progress
     from results.writer import ResultsWriter
 
-    if isinstance(args, list):
-        parser = argparse.ArgumentParser(prog="uavplan fly")
-        add_fly_arguments(parser)
-        args = parser.parse_args(args)
+    args = command_args(args, "uavplan fly", add_fly_arguments)
     try:
         plan, schedule, gusts, seed = _inputs(args)
     except FlyError as exc:

@@ -3,22 +3,29 @@
 :class:`RunOptions` (the ``uavplan run`` arguments) goes into
 :func:`orchestrator.prepare.prepare`, which returns a :class:`Prepared`;
 :func:`orchestrator.driver.execute` turns that into a :class:`RunOutcome`.
+
+The commands' argument helpers live here too: :func:`add_ray_arguments` (``--address`` and
+``--cpus`` of every command that starts Ray) and :func:`command_args` (a command called with
+an argv list parses it with its own arguments).
 """
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # annotations only: importing the options stays light (no numba)
+    from collections.abc import Callable
     from concurrent.futures import Future
 
     from planning.assignment.distances import DistanceTable
     from planning.assignment.mtsp import MtspResult
     from planning.world.scenario import Scenario
 
-__all__ = ["PLANNERS", "STAGE_FINAL", "STAGE_SEED", "Prepared", "RunOptions", "RunOutcome"]
+__all__ = ["PLANNERS", "STAGE_FINAL", "STAGE_SEED", "Prepared", "RunOptions", "RunOutcome",
+           "add_ray_arguments", "command_args"]
 
 STAGE_SEED = "seed"
 STAGE_FINAL = "final"
@@ -118,3 +125,30 @@ class RunOutcome:
     run_dir: Path
     best: dict[str, dict]
     runtime: dict[str, dict]
+
+
+# --------------------------------------------------------------------------- command arguments
+
+
+def add_ray_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--address`` and ``--cpus``: Ray's arguments of ``run``, ``resume``, ``robustness``."""
+    parser.add_argument("--address", metavar="ADDR",
+                        help="Ray cluster address (default: RAY_ADDRESS, else a local "
+                             "instance on 127.0.0.1)")
+    parser.add_argument("--cpus", type=int, metavar="N",
+                        help="evaluator actors, and CPUs of a local Ray (default: all)")
+
+
+def command_args(args: argparse.Namespace | list[str] | tuple[str, ...], prog: str,
+                 add_arguments: Callable[[argparse.ArgumentParser], None]) -> argparse.Namespace:
+    """A command's parsed arguments: ``args`` as they are, or an argv list parsed.
+
+    An argv list (or tuple) is parsed by a parser named ``prog`` (``uavplan robustness``) to
+    which ``add_arguments`` added the command's arguments; anything else is taken to be
+    parsed already (``orchestrator.cli`` hands its sub-command's namespace).
+    """
+    if not isinstance(args, list | tuple):
+        return args
+    parser = argparse.ArgumentParser(prog=prog)
+    add_arguments(parser)
+    return parser.parse_args(list(args))

@@ -21,6 +21,7 @@ import hashlib
 import sys
 from pathlib import Path
 
+from orchestrator.options import add_ray_arguments, command_args
 from orchestrator.run import EXIT_BAD_INPUT, execute_and_report
 from results.runinfo import resolve_run_dir
 
@@ -37,11 +38,7 @@ def add_resume_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``resume`` arguments to ``parser``."""
     parser.add_argument("run_dir", help="run directory of the run to continue (runs/latest: "
                                         "the newest run started without --out)")
-    parser.add_argument("--address", metavar="ADDR",
-                        help="Ray cluster address (default: RAY_ADDRESS, else a local "
-                             "instance on 127.0.0.1)")
-    parser.add_argument("--cpus", type=int, metavar="N",
-                        help="evaluator actors, and CPUs of a local Ray (default: all)")
+    add_ray_arguments(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -53,17 +50,10 @@ def check_resumable(run_dir) -> tuple[dict, Path]:
     NotResumable
         With the reason (module docstring).
     """
-    import json
-
     from orchestrator.checkpoint import Checkpoint, CheckpointError, CheckpointRefused
+    from orchestrator.rundir import read_run
 
-    run_dir = resolve_run_dir(run_dir)
-    if not (run_dir / "run.json").is_file():
-        raise NotResumable(f"{run_dir}: not a run directory (no run.json)")
-    try:
-        info = json.loads((run_dir / "run.json").read_text())
-    except (OSError, ValueError) as exc:
-        raise NotResumable(f"{run_dir}/run.json: unreadable ({exc})") from None
+    run_dir, info = read_run(run_dir, NotResumable)
     if not isinstance(info, dict) or any(k not in info for k in _RUN_KEYS):
         raise NotResumable(f"{run_dir}: run.json is not a uavplan run's")
     if info["status"] == "done":
@@ -102,10 +92,7 @@ def resume_command(args) -> int:
     from orchestrator.run import problems_to_stderr
     from planning.world.scenario import ScenarioError
 
-    if isinstance(args, list):
-        parser = argparse.ArgumentParser(prog="uavplan resume")
-        add_resume_arguments(parser)
-        args = parser.parse_args(args)
+    args = command_args(args, "uavplan resume", add_resume_arguments)
     args.run_dir = str(resolve_run_dir(args.run_dir))  # runs/latest: the run it names now
     try:
         info, scenario_file = check_resumable(args.run_dir)

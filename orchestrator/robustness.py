@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrator.options import add_ray_arguments, command_args
 from orchestrator.run import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, problems_to_stderr
 
 __all__ = ["Plan", "RobustnessError", "add_robustness_arguments", "load_plan",
@@ -93,20 +94,14 @@ def load_plan(run_dir) -> Plan:
     from orchestrator.checkpoint import Checkpoint, CheckpointError
     from orchestrator.options import STAGE_FINAL, STAGE_SEED, RunOptions
     from orchestrator.prepare import configure
+    from orchestrator.rundir import read_run
     from orchestrator.setups import DecoderTerrain, final_tasks, seed_setup, seed_setups
     from planning.objective import Weights
     from planning.world.arrays import build_scenario_arrays
     from planning.world.terrain import Terrain
-    from results.runinfo import read_run_json, resolve_run_dir
     from scenarios.loader import ScenarioError, load_scenario
 
-    run_dir = resolve_run_dir(run_dir)
-    if not (run_dir / "run.json").is_file():
-        raise RobustnessError(f"{run_dir}: not a run directory (no run.json)")
-    try:
-        info = read_run_json(run_dir)
-    except (OSError, ValueError) as exc:
-        raise RobustnessError(f"{run_dir}/run.json: unreadable ({exc})") from None
+    run_dir, info = read_run(run_dir, RobustnessError)
     if info.get("status") != "done":
         raise RobustnessError(f"{run_dir}: the run is not finished (status "
                               f"{info.get('status')!r}); there is no plan to re-fly")
@@ -276,11 +271,7 @@ def add_robustness_arguments(parser: argparse.ArgumentParser) -> None:
                         help="Dryden level (default: the scenario's wind.gusts, else light)")
     parser.add_argument("--wind", type=float, nargs=2, metavar=("EAST_FPS", "NORTH_FPS"),
                         help="mean wind to fly in (default: the scenario's, the plan's own)")
-    parser.add_argument("--address", metavar="ADDR",
-                        help="Ray cluster address (default: RAY_ADDRESS, else a local "
-                             "instance on 127.0.0.1)")
-    parser.add_argument("--cpus", type=int, metavar="N",
-                        help="evaluator actors, and CPUs of a local Ray (default: all)")
+    add_ray_arguments(parser)
     parser.add_argument("--open-loop", action="store_true",
                         help="re-fly the genomes' commands as they are (default: the waypoint "
                              "missions through the follower, as an autopilot flies them)")
@@ -326,10 +317,7 @@ def robustness_command(args) -> int:
     from orchestrator.session import RaySession
     from results.writer import ResultsWriter
 
-    if isinstance(args, list):
-        parser = argparse.ArgumentParser(prog="uavplan robustness")
-        add_robustness_arguments(parser)
-        args = parser.parse_args(args)
+    args = command_args(args, "uavplan robustness", add_robustness_arguments)
     try:
         plan = load_plan(args.run_dir)
         gusts, wind = _check(args, plan)

@@ -23,6 +23,7 @@ EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``run`` arguments to ``parser``."""
     from orchestrator.budget import BUDGETS
+    from orchestrator.options import add_ray_arguments
 
     parser.add_argument("scenario", help="scenario YAML file")
     parser.add_argument("--out", metavar="DIR",
@@ -30,23 +31,11 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, metavar="N", help="override planner.seed")
     parser.add_argument("--budget", choices=BUDGETS,
                         help="preset of GA sizes (default: the scenario file's settings)")
-    parser.add_argument("--address", metavar="ADDR",
-                        help="Ray cluster address (default: RAY_ADDRESS, else a local "
-                             "instance on 127.0.0.1)")
-    parser.add_argument("--cpus", type=int, metavar="N",
-                        help="evaluator actors, and CPUs of a local Ray (default: all)")
+    add_ray_arguments(parser)
     parser.add_argument("--planner", choices=("ga", "survey"), default="ga",
                         help="ga: the GA stages, the survey grid in the final stage's initial "
                              "population (default); survey: the survey grid alone (seconds)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
-
-
-def _namespace(args) -> argparse.Namespace:
-    if isinstance(args, argparse.Namespace):
-        return args
-    parser = argparse.ArgumentParser(prog="uavplan run")
-    add_run_arguments(parser)
-    return parser.parse_args(list(args))
 
 
 def problems_to_stderr(source: str, problems: Sequence[str]) -> None:
@@ -60,11 +49,12 @@ def problems_to_stderr(source: str, problems: Sequence[str]) -> None:
 def run_command(args) -> int:
     """Run ``uavplan run`` with parsed arguments (or an argv-like list); return the exit code."""
     from orchestrator.driver import RunOptions, prepare
+    from orchestrator.options import command_args
     from orchestrator.progress import Progress
     from planning.assignment.problem import InfeasibleAssignmentError
     from planning.world.scenario import ScenarioError
 
-    ns = _namespace(args)
+    ns = command_args(args, "uavplan run", add_run_arguments)
     if ns.cpus is not None and ns.cpus < 1:
         problems_to_stderr(ns.scenario, [f"--cpus: must be >= 1, got {ns.cpus}"])
         return EXIT_BAD_INPUT
