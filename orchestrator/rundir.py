@@ -12,6 +12,9 @@ directory. Where the platform has no symbolic links (Windows without the privile
 them) ``runs/LATEST`` holds the directory's name instead. Commands read either through
 :func:`results.runinfo.resolve_run_dir` (re-exported here), which also pins the link to the
 directory it names when the command starts.
+
+:func:`read_run` is how a command that takes a run directory (``resume``, ``robustness``,
+``fly``) opens it: the directory pinned, its ``run.json`` read, or the command's error.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from orchestrator.streams import STREAMS_NOTE
 from results.runinfo import (
     LATEST,
     LATEST_FILE,
+    RUN_JSON,
     read_run_json,
     resolve_run_dir,
     utc_now,
@@ -36,7 +40,30 @@ from results.runinfo import (
 from results.writer import atomic_write_bytes
 
 __all__ = ["LATEST", "LATEST_FILE", "close_run", "create_run_dir", "default_run_dir",
-           "open_run", "point_latest", "resolve_run_dir", "run_info", "write_inputs"]
+           "open_run", "point_latest", "read_run", "resolve_run_dir", "run_info",
+           "write_inputs"]
+
+
+def read_run(run_dir, error: type[Exception]) -> tuple[Path, dict]:
+    """``(run directory, its run.json)`` of what a command was given as ``RUN_DIR``.
+
+    The directory is pinned (:func:`resolve_run_dir`: ``runs/latest`` becomes the run it names
+    now).
+
+    Raises
+    ------
+    error
+        With the message ``<dir>: not a run directory (no run.json)``, or
+        ``<dir>/run.json: unreadable (<why>)``: the command's own bad-input error.
+    """
+    run_dir = resolve_run_dir(run_dir)
+    if not (run_dir / RUN_JSON).is_file():
+        raise error(f"{run_dir}: not a run directory (no run.json)")
+    try:
+        info = read_run_json(run_dir)
+    except (OSError, ValueError) as exc:
+        raise error(f"{run_dir}/run.json: unreadable ({exc})") from None
+    return run_dir, info
 
 
 def default_run_dir(scenario) -> Path:
