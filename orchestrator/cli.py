@@ -156,17 +156,19 @@ def cmd_scenario_generate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+#: ``uavplan bench NAME`` -> the bench module (package ``benchmarks``, beside the product) whose
+#: ``main(argv)`` runs it; imported by name only when asked, so the product never imports the bench.
 _BENCHES = {
-    "sim": "orchestrator.bench.sim",
-    "eval": "orchestrator.bench.eval",
-    "children": "orchestrator.bench.children",
-    "faults": "orchestrator.bench.faults",
-    "load": "orchestrator.bench.load",
-    "mtsp": "orchestrator.bench.mtsp",
-    "operators": "orchestrator.bench.operators",
-    "plan": "orchestrator.bench.plan",
-    "runtime": "orchestrator.bench.runtime",
-    "wind": "orchestrator.bench.wind",
+    "sim": "benchmarks.sim",
+    "eval": "benchmarks.eval",
+    "children": "benchmarks.children",
+    "faults": "benchmarks.faults",
+    "load": "benchmarks.load",
+    "mtsp": "benchmarks.mtsp",
+    "operators": "benchmarks.operators",
+    "plan": "benchmarks.plan",
+    "runtime": "benchmarks.runtime",
+    "wind": "benchmarks.wind",
 }
 
 

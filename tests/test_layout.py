@@ -4,6 +4,8 @@
   importing every module of them does not load it;
 - `planning/` is one subpackage per part of the paper, each with its public names in its
   `__init__`;
+- the product (`planning`, `orchestrator`, `workers`, `results`, `scenarios`) never imports the
+  bench (`benchmarks/`);
 - no import circle anywhere in `planning/`: every `import` statement counts, at module level,
   inside functions and under `TYPE_CHECKING` alike;
 - no module imports the `__init__` of its own package (or of a package above it): inside a
@@ -106,6 +108,17 @@ def test_planning_and_scenarios_never_import_ray():
     assert offenders == []
 
 
+def test_the_product_never_imports_the_bench():
+    # the bench (`benchmarks/`) imports the product, never the other way round; `uavplan
+    # bench` finds a bench module by its name in orchestrator.cli._BENCHES, imported on demand
+    offenders = [str(p.relative_to(ROOT)) for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py")
+                 if "benchmarks" in _imports(p)]
+    assert offenders == []
+    assert not list((ROOT / "orchestrator").rglob("bench/*.py"))
+    from orchestrator import cli
+    assert all(m.startswith("benchmarks.") for m in cli._BENCHES.values())
+
+
 def test_importing_planning_does_not_load_ray():
     code = (
         "import importlib, pkgutil, sys, planning\n"
@@ -169,7 +182,8 @@ def _own_init_imports(path: Path) -> list[str]:
 
 
 def test_no_module_imports_its_own_packages_init():
-    offenders = [line for pkg in PACKAGES for p in sorted((ROOT / pkg).rglob("*.py"))
+    offenders = [line for pkg in (*PACKAGES, "benchmarks")
+                 for p in sorted((ROOT / pkg).rglob("*.py"))
                  for line in _own_init_imports(p)]
     assert offenders == []
 

@@ -52,7 +52,7 @@ def test_assign_reports_a_bad_file(tmp_path, capsys):
 
 def test_ga_matches_ortools_on_a_small_instance():
     pytest.importorskip("ortools")
-    from orchestrator.bench.mtsp import ortools_routes, rescore
+    from benchmarks.mtsp import ortools_routes, rescore
 
     rng = np.random.default_rng(8)
     coords = rng.uniform(0, 100, size=(21, 2))
@@ -67,7 +67,7 @@ def test_ga_matches_ortools_on_a_small_instance():
 
 def test_benchmark_rows_have_the_documented_keys():
     pytest.importorskip("ortools")
-    from orchestrator.bench.mtsp import eil51_problem, run
+    from benchmarks.mtsp import eil51_problem, run
 
     rows = run(paper_s=0.3, instances=("paper-s2",))
     assert [r["instance"] for r in rows] == ["paper-s2", "paper-s2 alpha=0.1"]

@@ -2,7 +2,7 @@
 
 import json
 
-from orchestrator.bench import operators
+from benchmarks import operators
 
 _NAMES = ("PFFR", "PTDR", "PTDR2", "SRDR", "ATES", "CALT:fr", "CALT:dr", "CALT:final", "PTFP",
           "RIDR")

@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 import results
-from orchestrator.bench import plan
+from benchmarks import plan
 from results.writer import ResultsWriter
 
 TINY = Path(__file__).resolve().parents[2] / "scenarios" / "tiny.yaml"
@@ -260,7 +260,7 @@ class FakeRuns:
         self.calls = []
 
     def __call__(self, cmd, code):
-        assert Path(code, "orchestrator", "bench", "plan.py").is_file()  # the snapshot
+        assert Path(code, "orchestrator", "__main__.py").is_file()  # the snapshot it runs
         self.calls.append(cmd)
         out = Path(cmd[cmd.index("--out") + 1])
         make_run(out.parent, out.name, evaluations=(300, 1170),
@@ -374,7 +374,7 @@ def test_main_collect_only_and_markdown(tmp_path, capsys):
 def test_cli_knows_the_bench():
     from orchestrator import cli
 
-    assert cli._BENCHES["plan"] == "orchestrator.bench.plan"
+    assert cli._BENCHES["plan"] == "benchmarks.plan"
 
 
 def test_time_to_quality_starts_at_the_survey_and_keeps_one_point_per_turn():

@@ -17,7 +17,7 @@ import pytest
 from run_compare import assert_same_run
 
 import results
-from orchestrator.bench.cluster import Cluster, Node, wait_for, working_dir
+from benchmarks.cluster import Cluster, Node, wait_for, working_dir
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
 

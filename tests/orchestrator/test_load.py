@@ -5,7 +5,7 @@ the other: their tables are the reference. Then each is submitted twice more, th
 submissions at once, each with its own ``--out``. Every job must succeed and hold exactly its
 seed's solo tables (``wall_s`` aside): four jobs asking for four times the CPUs there are
 neither deadlock nor change a result. How long they take against their solo runs (target
-4.5x) is ``uavplan bench load``'s figure (``orchestrator.bench.load``), not this test's.
+4.5x) is ``uavplan bench load``'s figure (``benchmarks.load``), not this test's.
 
 The jobs plan ``uavplan bench load``'s scenario file (``scenarios/load.yaml``, the same
 entrypoint) with settings of this test's own, smaller than the benchmark's: the GA stages
@@ -22,8 +22,8 @@ import yaml
 from run_compare import assert_same_run
 
 import results
-from orchestrator.bench.cluster import Cluster, working_dir
-from orchestrator.bench.load import SEEDS, entrypoint
+from benchmarks.cluster import Cluster, working_dir
+from benchmarks.load import SEEDS, entrypoint
 
 pytestmark = pytest.mark.slow  # its own cluster: not the shared local Ray
 

@@ -82,7 +82,7 @@ def test_heading_for_course_is_the_wind_triangle():
 
 def test_constant_wind_moves_an_uncommanded_glide_by_wind_times_t(model):
     """The body moves with the air mass: same air-relative start, displaced by w t (< 1 ft)."""
-    from orchestrator.bench.wind import glide_drift
+    from benchmarks.wind import glide_drift
 
     out = glide_drift(model, Wind(east_fps=20.0, north_fps=-8.0))
     assert out["max_error_ft"] < 1.0

@@ -41,7 +41,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from orchestrator.bench.machine import ROOT, load_average, snapshot
+from benchmarks.machine import ROOT, load_average, snapshot
 
 __all__ = ["main", "run"]
 

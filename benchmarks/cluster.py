@@ -20,7 +20,7 @@ import time
 import urllib.request
 from pathlib import Path
 
-from orchestrator.bench.machine import PACKAGES, ROOT
+from benchmarks.machine import PACKAGES, ROOT
 from scenarios import small_tiny
 
 RAY = str(Path(sys.executable).with_name("ray"))

@@ -57,11 +57,11 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.bench.machine import load_average
+from benchmarks.machine import load_average
 
 __all__ = ["compare_runs", "glide_drift", "main"]
 
-_ROOT = Path(__file__).resolve().parents[2]
+_ROOT = Path(__file__).resolve().parents[1]
 #: Columns wind added to the tables, and what each must hold in still air.
 NEW_COLUMNS = {"paths": ("wind_east_fps", "wind_north_fps", "ground_speed_fps",
                          "air_course_rad")}
@@ -213,7 +213,7 @@ def bench_cost(args) -> dict:
     """``cost``: one evaluation in still air, in a mean wind, and in gusts; ratios."""
     from dataclasses import replace
 
-    from orchestrator.bench.eval import _pin_one_core, bench_commands
+    from benchmarks.eval import _pin_one_core, bench_commands
     from planning.flight.simulator import DEFAULT_STEPS_PER_SECOND
     from planning.flight.wind import Wind
     from planning.objective import Evaluator, task_from_scenario

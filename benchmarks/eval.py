@@ -29,11 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.bench.machine import load_average
+from benchmarks.machine import load_average
 
 __all__ = ["bench_commands", "main", "run"]
 
-_SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "paper-s1.yaml"
+_SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "paper-s1.yaml"
 
 
 def _pin_one_core() -> int | None:

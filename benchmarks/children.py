@@ -24,11 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.bench.machine import load_average
+from benchmarks.machine import load_average
 
 __all__ = ["main", "run"]
 
-_ROOT = Path(__file__).resolve().parents[2] / "scenarios"
+_ROOT = Path(__file__).resolve().parents[1] / "scenarios"
 _SCENARIOS = ("paper-s1", "field")
 
 
@@ -92,3 +92,7 @@ def main(argv=None) -> int:
     json.dump(run(args.parents, args.seed), sys.stdout, indent=2)
     print()
     return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

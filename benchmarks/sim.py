@@ -57,7 +57,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from orchestrator.bench.machine import load_average
+from benchmarks.machine import load_average
 
 __all__ = ["main", "run"]
 

@@ -10,7 +10,7 @@ CPUs there are: a job goes on as soon as one of its evaluators starts and takes 
 when CPUs come free (:meth:`orchestrator.recovery.EvaluatorSet.start`), so none waits on
 another half-started. Figures: each concurrent job's wall time over its seed's solo time
 (target: at most :data:`RATIO`), and whether its tables equal its seed's solo run's
-(:func:`orchestrator.bench.wind.compare_runs`). ``tests/orchestrator/test_load.py`` checks the
+(:func:`benchmarks.wind.compare_runs`). ``tests/orchestrator/test_load.py`` checks the
 same jobs for correctness only.
 """
 
@@ -23,8 +23,8 @@ import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from orchestrator.bench.cluster import Cluster, working_dir
-from orchestrator.bench.machine import load_average
+from benchmarks.cluster import Cluster, working_dir
+from benchmarks.machine import load_average
 
 __all__ = ["RATIO", "SCENARIO", "SEEDS", "entrypoint", "job_wall_s", "main", "run"]
 
@@ -50,7 +50,7 @@ def job_wall_s(info: dict) -> float:
 def run(work: Path) -> dict:
     """Solo, four at once, solo again; the figures (module docstring)."""
     import results
-    from orchestrator.bench.wind import compare_runs
+    from benchmarks.wind import compare_runs
 
     wd = working_dir(work, SCENARIO)
     out = {"benchmark": "load", "cpus": 2, "target_ratio": RATIO, "solo_s": {}, "jobs": [],
@@ -103,3 +103,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="uavplan-load-") as tmp:
         print(json.dumps(run(Path(tmp))))
     return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

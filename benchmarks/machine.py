@@ -16,7 +16,7 @@ from pathlib import Path
 __all__ = ["PACKAGES", "ROOT", "load_average", "snapshot"]
 
 #: The project's root folder (the one holding ``pyproject.toml``).
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[1]
 #: The packages a run imports.
 PACKAGES = ("orchestrator", "workers", "planning", "scenarios", "results")
 

@@ -45,7 +45,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from orchestrator.bench.machine import ROOT, load_average, snapshot
+from benchmarks.machine import ROOT, load_average, snapshot
 from scenarios import small_tiny
 
 __all__ = ["main", "run", "soak"]

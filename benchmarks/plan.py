@@ -68,7 +68,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-from orchestrator.bench.machine import ROOT, load_average, snapshot
+from benchmarks.machine import ROOT, load_average, snapshot
 from results.schemas import TEAM_ID
 
 __all__ = [

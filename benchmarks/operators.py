@@ -52,7 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from orchestrator.bench.machine import load_average
+from benchmarks.machine import load_average
 
 __all__ = ["main", "run"]
 

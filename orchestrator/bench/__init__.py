@@ -1,1 +1,0 @@
-"""Benchmarks runnable as ``uavplan bench ...``; each returns one JSON-able dict."""
