@@ -168,6 +168,22 @@ def _load_islands(u: UavStage, island_cls, faults, which=None) -> None:
                lambda i: u.islands[i].load.remote(u.states[i].copy(), *u.load_args), recover)
 
 
+def _islands_ready(uavs: list[UavStage], island_cls, faults) -> None:
+    """Wait until every island answers; one lost since it was loaded is replaced and loaded.
+
+    A node's death is noticed by missed heartbeats, seconds after it happened: an island on
+    it may take its load and then die before the stage's first epoch.
+    """
+    def recover(failed):
+        for j, i in failed:
+            _replace_island(uavs[j], i, island_cls, faults)
+        for j in sorted({j for j, _ in failed}):
+            _load_islands(uavs[j], island_cls, faults, which=[i for k, i in failed if k == j])
+
+    retry_lost([(j, i) for j, u in enumerate(uavs) for i in range(len(u.islands))],
+               lambda key: uavs[key[0]].islands[key[1]].ping.remote(), recover)
+
+
 def _replace_island(u: UavStage, i: int, island_cls, faults) -> None:
     """Put a fresh, empty island actor in place of ``u``'s lost island ``i``."""
     import ray
@@ -494,7 +510,7 @@ def run_to_end(stage, ctx, reuse=None) -> tuple[dict, list, list]:
     uavs = start_stage(name, setups, params, cfg, ctx.evaluators.client(), task_refs, streams,
                        ctx.island_cls, stage.breeder, problem_refs, reuse, restored,
                        ctx.faults)
-    ray.get([h.ping.remote() for u in uavs for h in u.islands])
+    _islands_ready(uavs, ctx.island_cls, ctx.faults)
     ctx.info["timings"][f"{name}_islands_s"] = time.perf_counter() - t0
     ctx.progress and ctx.progress.log(
         f"{name}: {len(uavs)} UAVs x {cfg.islands.per_uav} islands, population "
