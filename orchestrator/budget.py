@@ -70,7 +70,7 @@ def _keep_counts_consistent(planner, changes: dict) -> dict:
     """``changes`` plus what keeps the file's dependent counts valid under the new sizes.
 
     A preset shrinks populations and generation caps; counts checked against them
-    (:func:`planning.world.scenario._check_counts`) are capped in turn, as ``elites`` is:
+    (:func:`planning.world.scenario_planner._check_counts`) are capped in turn, as ``elites`` is:
     ``islands.migrants`` so the immigrants leave each stage's elites alone,
     ``weights.adapt_every`` and ``islands.migration_interval`` so adaptation and migration
     still happen in the longer stage.

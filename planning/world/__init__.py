@@ -1,7 +1,9 @@
 """The world the UAVs fly in (SPEC §2, §3): scenario model, terrain, regions, geometry.
 
 - :mod:`~planning.world.scenario` — the scenario model, one frozen validated dataclass per
-  component;
+  component (its parts: :mod:`~planning.world.scenario_world`, the world components;
+  :mod:`~planning.world.scenario_planner`, the planner settings;
+  :mod:`~planning.world.scenario_checks`, the error, size limits and problem collector);
 - :mod:`~planning.world.geometry` — polygons: area, centroid, containment, intersections;
 - :mod:`~planning.world.terrain` — terrain heights on the cell grid (diamond-square, §6);
 - :mod:`~planning.world.regions` — DR/FR rasters and the FR penalty base map (§3.1, Fig. 3);
