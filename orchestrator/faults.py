@@ -55,7 +55,7 @@ def parse_faults(spec: str) -> list[Fault]:
 
 
 class Injector:
-    """Fires the faults (the ``injector`` of :func:`orchestrator.stage.run_stage`)."""
+    """Fires the faults (the ``injector`` of :func:`orchestrator.epoch_loop.run_stage`)."""
 
     def __init__(self, faults: list[Fault]):
         self.faults = faults

@@ -41,9 +41,9 @@ class Replay:
     resources : planning.paths.tasks.EvalResources
     weights0 : planning.objective.weights.Weights
         The scenario's base weights.
-    seed : list of orchestrator.stage.UavSetup
+    seed : list of orchestrator.islands.UavSetup
         The seed-path stage per UAV (plans re-aimed as the driver does).
-    final : list of orchestrator.stage.UavSetup
+    final : list of orchestrator.islands.UavSetup
         The final stage per UAV, seeded from each UAV's re-aimed plan (a run seeds it from
         its best seed path; the final task — how a genome is decoded and flown — is the same).
     problems : list of planning.paths.final.problem.FinalProblem
@@ -62,7 +62,7 @@ class Replay:
     run_dir: Path | None = None
 
     def setup(self, stage: str, uav_id: str):
-        """The :class:`~orchestrator.stage.UavSetup` of ``uav_id`` in ``stage``."""
+        """The :class:`~orchestrator.islands.UavSetup` of ``uav_id`` in ``stage``."""
         setups = {"seed": self.seed, "final": self.final}[stage]
         for s in setups:
             if s.uav_id == uav_id:

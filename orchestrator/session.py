@@ -21,10 +21,10 @@ if TYPE_CHECKING:
     from ray.actor import ActorClass
 
     from orchestrator.checkpoint import Checkpoint
+    from orchestrator.islands import UavStage
     from orchestrator.options import Prepared
     from orchestrator.progress import Progress
     from orchestrator.recovery import EvaluatorSet, FaultLog
-    from orchestrator.stage import UavStage
     from results.writer import ResultsWriter
     from workers.island import IslandRunner
 

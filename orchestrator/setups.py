@@ -14,8 +14,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from orchestrator.islands import UavSetup
 from orchestrator.options import STAGE_FINAL, STAGE_SEED
-from orchestrator.stage import UavSetup
 from orchestrator.streams import STREAM_FINAL, STREAM_SEED
 from planning.ga import engine as ga
 from planning.world.terrain import Terrain

@@ -1,6 +1,6 @@
 """Turns of a team-aware GA stage: the conflict classes step in turn (SPEC §15).
 
-:func:`orchestrator.stage.run_stage` runs a team-aware stage's epochs as *turns*: within an
+:func:`orchestrator.epoch_loop.run_stage` runs a team-aware stage's epochs as *turns*: within an
 epoch the classes of :func:`planning.objective.coordination.conflict_classes` run one after
 another (Gauss–Seidel), the UAVs of one class in parallel. Before a turn each of its UAVs'
 islands gets the team map of every other UAV's freshest best plan; after it, :class:`TeamTurns`

@@ -9,14 +9,9 @@ import numpy as np
 import pytest
 from planted import PLANTS
 
-from orchestrator.checkpoint import (
-    Checkpoint,
-    CheckpointError,
-    CheckpointRefused,
-    common_epoch,
-    resume_point,
-)
+from orchestrator.checkpoint import Checkpoint, CheckpointError, CheckpointRefused
 from orchestrator.resume import resume_command
+from orchestrator.resume_point import common_epoch, resume_point
 from orchestrator.run import EXIT_BAD_INPUT
 from planning.ga import engine as ga
 from results.writer import ResultsWriter
