@@ -22,7 +22,9 @@ or, where it is NaN, *time to go*: the length left to the end of the route over 
 that length over time is a ground speed, and the airspeed command is the one that makes it
 good along the commanded course (``|g c - w|``, the wind triangle solved for the air speed).
 After the last waypoint the aircraft circles it (radius :data:`LOITER_TURNS` of its tightest
-turn) until the flight ends.
+turn) until the flight ends; on a timed route (``arrive_s``) the circle is drawn for the
+airspeed it arrived at (the radius scaled by ``(v / v_max)^2``): an early arrival has flown
+time to go at the bottom of the range, and circles as close to the final point as it can.
 
 Used by the survey-grid planner (:mod:`planning.paths.survey`) and by the exported mission's
 check, which re-flies a ground station's waypoint list.
@@ -133,6 +135,25 @@ class Route:
         """Length of the polyline."""
         return float(np.hypot(*np.diff(self.points_ft, axis=0).T).sum())
 
+    def on_time(self, arrive_s: float, window_s: float) -> Route:
+        """The route whose last ``window_s`` of flight fly time to go to ``arrive_s``.
+
+        A required time of arrival, as a flight management system flies one: the segments
+        that begin within ``window_s`` of the end (timed at their own airspeeds; the last one
+        at least) take the airspeed that makes the rest of the route good by ``arrive_s``, so
+        the along-track error gusts pile up over a long mission is flown off before the final
+        point rather than found there.
+        """
+        v = self.airspeed_fps.copy()
+        seg = np.hypot(*np.diff(self.points_ft, axis=0).T)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dt = np.where(np.isnan(v), 0.0, seg / v)
+        from_end = np.cumsum(dt[::-1])[::-1]  # seconds from each segment's start to the end
+        late = from_end <= window_s
+        late[-1] = True
+        v[late] = np.nan
+        return Route(self.points_ft, v, self.alt_ft, self.agl_ft, arrive_s=arrive_s)
+
 
 @dataclass(frozen=True, eq=False)
 class RouteFlight:
@@ -191,17 +212,22 @@ def _block_commands(k, seg, s_proj, cmd, east, north, speed, path, limits, wind0
     segment's AGL, or its altitude, or the block's floor, whichever is highest; both rounded
     to ``float32`` feet as the genome holds them, written to ``v_out``/``h_out`` and returned.
     ``path`` is the route's ``(x, y, cum, seg_v, seg_alt, seg_agl, h_floor)``, ``limits``
-    ``(arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0)``; ``east``/``north`` where the
-    terrain ahead is looked for.
+    ``(arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0, ahead_ft, progress)``;
+    ``east``/``north`` where the terrain ahead is looked for. ``s_proj`` is the projection of
+    the point the follower steers from, ``ahead_ft`` ahead of the aircraft: time to go counts
+    the route left from the aircraft itself, so that it is the aircraft, not that point,
+    which reaches the route's end at ``arrive_s``; and it counts it as flown: ``progress`` is
+    the route's length made per foot of flight lately (:func:`_progress`; above 1 where the
+    aircraft flies loops inside their polygon).
     """
     x, y, cum, seg_v, seg_alt, seg_agl, h_floor = path
-    arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0 = limits
+    arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0, ahead_ft, progress = limits
     nv = x.shape[0]
     j = min(seg, nv - 2)
     v = seg_v[j]
-    if math.isnan(v):  # time to go: the rest of the route in the time left
+    if math.isnan(v):  # time to go: the rest of the route, as it is flown, in the time left
         left = arrive_s - (t0 + k)
-        v = v_hi if left <= 1.0 else (cum[nv - 1] - s_proj) / left
+        v = v_hi if left <= 1.0 else ((cum[nv - 1] - s_proj) / progress + ahead_ft) / left
         if windy and left > 1.0:  # that is a ground speed: the airspeed making it good
             v = math.hypot(v * math.sin(cmd) - wind0[W_E] * FT_PER_M,
                            v * math.cos(cmd) - wind0[W_N] * FT_PER_M)
@@ -222,6 +248,28 @@ def _block_commands(k, seg, s_proj, cmd, east, north, speed, path, limits, wind0
     v_out[b] = v_ft
     h_out[b] = h_ft
     return v_ft, h_ft
+
+
+@njit(inline="always")
+def _progress(track, k, s_proj, east, north, arrived):
+    """The route's length made per foot flown (smoothed over the 5 s blocks); updates ``track``.
+
+    ``track`` is ``(odometer, last east, last north, s at the block's start, odometer
+    there, ratio)``; called every second before the block's commands, it returns the ratio
+    the time to go divides the route left by (1 at the start and where nothing was flown).
+    """
+    if k > 0:
+        track[0] += math.hypot(east - track[1], north - track[2])
+    track[1] = east
+    track[2] = north
+    if k % COMMAND_PERIOD_S == 0 and not arrived:
+        flown = track[0] - track[4]
+        if k > 0 and flown > 1.0:
+            r = min(max((s_proj - track[3]) / flown, 0.5), 2.0)
+            track[5] = 0.5 * (track[5] + r)
+        track[3] = s_proj
+        track[4] = track[0]
+    return track[5]
 
 
 @njit(inline="always")
@@ -279,6 +327,8 @@ def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise
     v_c = 0.0
     h_c = 0.0
     v_ft = 0.5 * (v_lo + v_hi)
+    track = np.zeros(6)  # _progress's
+    track[5] = 1.0
     for k in range(n_sec):
         east = state[X_PE] * FT_PER_M
         north = state[X_PN] * FT_PER_M
@@ -298,6 +348,8 @@ def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise
             if total - s_proj <= capture_ft:
                 arrived = True
                 vertex_s[nv - 1] = t0 + k
+                if not math.isnan(arrive_s):  # early on a timed route: circle as tight as
+                    loiter_ft *= min(1.0, (speed / v_hi) ** 2)  # the airspeed allows
                 if stop_at_end and k > 0:  # timing a route: the rest repeats the last commands
                     _hold_commands(chi_out, v_out, h_out, cmd, k, n_sec,
                                    (k - 1) // COMMAND_PERIOD_S)
@@ -317,9 +369,12 @@ def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise
         cmd = np.float32(cmd + _wrap(bearing - cmd))
         chi_out[k] = cmd
         chi_c = cmd
+        progress = _progress(track, k, s_proj, state[X_PE] * FT_PER_M,
+                             state[X_PN] * FT_PER_M, arrived)
         if k % COMMAND_PERIOD_S == 0:
             v_ft, h_ft = _block_commands(k, seg, s_proj, cmd, east, north, speed, path,
-                                         (arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0),
+                                         (arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0,
+                                          lead_s * speed, progress),
                                          wind0, windy, heights, v_out, h_out)
             v_c = v_ft * M_PER_FT
             h_c = h_ft * M_PER_FT
@@ -393,7 +448,8 @@ def fly_route(model: ClosedLoopModel, route: Route, *, east_ft: float, north_ft:
         second of flight at the top speed).
     loiter_radius_ft : float
         Radius of the circle flown after the last waypoint (e.g. :data:`LOITER_TURNS` times
-        the tightest turn at the top speed, as the calibrated turn model gives it).
+        the tightest turn at the top speed, as the calibrated turn model gives it); on a timed
+        route scaled to the airspeed of the arrival (module docstring).
     alt_floor_ft : numpy.ndarray, optional
         ``(ceil(N / 5),)`` lowest altitude command per 5 s block (NaN: none); e.g. what a
         decoder's terrain check would raise the commands to, so that the commands are kept

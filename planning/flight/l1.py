@@ -65,6 +65,7 @@ from planning.flight.guidance import (
     _climb_fps,
     _Grid,
     _hold_commands,
+    _progress,
 )
 from planning.flight.pursuit import _project, _wrap
 from planning.flight.simulator import (
@@ -256,6 +257,8 @@ def _l1_body(x0, path, n_sec, heights, limits, l1p, turn, start, P, A, S, wind0,
     v_c = 0.0
     h_c = 0.0
     v_ft = 0.5 * (v_lo + v_hi)
+    track = np.zeros(6)  # _progress's
+    track[5] = 1.0
     for k in range(n_sec):
         east = state[X_PE] * FT_PER_M
         north = state[X_PN] * FT_PER_M
@@ -276,6 +279,8 @@ def _l1_body(x0, path, n_sec, heights, limits, l1p, turn, start, P, A, S, wind0,
             if total - s_proj <= capture_ft:
                 arrived = True
                 vertex_s[nv - 1] = t0 + k
+                if not math.isnan(arrive_s):  # early on a timed route: circle as tight as
+                    loiter_ft *= min(1.0, (speed / v_hi) ** 2)  # the airspeed allows
                 if stop_at_end and k > 0:  # timing a route: the rest repeats the last commands
                     _hold_commands(chi_out, v_out, h_out, cmd, k, n_sec,
                                    (k - 1) // COMMAND_PERIOD_S)
@@ -302,9 +307,12 @@ def _l1_body(x0, path, n_sec, heights, limits, l1p, turn, start, P, A, S, wind0,
             cmd = np.float32(cmd + _wrap(target - cmd))
         chi_out[k] = cmd
         chi_c = cmd
+        progress = _progress(track, k, s_proj, state[X_PE] * FT_PER_M,
+                             state[X_PN] * FT_PER_M, arrived)
         if k % COMMAND_PERIOD_S == 0:
             v_ft, h_ft = _block_commands(k, seg, s_proj, cmd, east, north, speed, path,
-                                         (arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0),
+                                         (arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0,
+                                          lead_s * vg, progress),
                                          wind0, windy, heights, v_out, h_out)
             v_c = v_ft * M_PER_FT
             h_c = h_ft * M_PER_FT
