@@ -217,13 +217,16 @@ def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *
     """The :class:`~planning.objective.executed.MissionRobustnessTask` of a run's plan.
 
     The missions are the export's (default tolerance; timed in the scenario's mean wind), flown
-    by the export check's default follower (:data:`results.export.check.FOLLOWERS`).
+    by the export check's default follower (:data:`results.export.check.FOLLOWERS`), the last
+    :data:`~results.export.check.END_WINDOW_S` of each to a required time of arrival, the
+    mission's end (:meth:`~planning.flight.guidance.Route.on_time`).
     """
     from planning.flight.guidance import LOITER_TURNS
     from planning.objective.executed import MissionRobustnessTask, MissionStart
     from planning.paths.simplify import Keepout
     from results.export import DEFAULT_TOLERANCE_FT
     from results.export.check import (
+        END_WINDOW_S,
         FOLLOWERS,
         MISSION_LEAD_S,
         MISSION_LOOKAHEAD_S,
@@ -247,7 +250,7 @@ def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *
         m = timed_mission(rp, build_mission(task.uav_id, rp.paths[task.uav_id],
                                             DEFAULT_TOLERANCE_FT, keepout, v_range,
                                             final_ft=uav.final), model=model)
-        routes.append(mission_route(m))
+        routes.append(mission_route(m).on_time(uav.mission_time_s, END_WINDOW_S))
         e, n, a = uav.start
         starts.append(MissionStart(e, n, a, uav.start_heading_rad, uav.start_airspeed_fps,
                                    int(np.ceil(uav.mission_time_s - 1e-9))))

@@ -239,17 +239,31 @@ class FlyTask:
             start = (float(pos[0]), float(pos[1]), float(s[col["alt_ft"]]))
             t = dataclasses.replace(task, start=start, start_heading_rad=course,
                                     start_airspeed_fps=v)
-            route, escaping = replan_route(world, t, state, t_switch, pos, new_assigned[j],
-                                           covered, m.turn_model, resources.flight_model,
-                                           resources.terrain, course_rad=course,
-                                           speed_fraction=self.speed_fraction,
-                                           check=lambda r, st=state, tk=task: self._end_miss(
-                                               resources, r, st, t_switch, tk))
+
+            def check(r, st=state, tk=task):
+                return self._end_miss(resources, r, st, t_switch, tk)
+
+            drs = list(new_assigned[j])
+            while True:  # a DR the time left cannot take (the route ends late) is given up
+                route, escaping = replan_route(world, t, state, t_switch, pos, drs, covered,
+                                               m.turn_model, resources.flight_model,
+                                               resources.terrain, course_rad=course,
+                                               speed_fraction=self.speed_fraction,
+                                               check=check)
+                miss, alt, early = self._end_errors(resources, route, state, t_switch, task)
+                if not drs or early or bool(task.tolerances.final_ok(miss, alt)):
+                    break
+                drs.pop()  # the last of the order: the one the route reaches latest
+            new_assigned[j] = tuple(drs)
             plans.append((route, escaping, pos))
         return plans, [tuple(d) for d in new_assigned]
 
     def _predict(self, resources, route, state, t_switch: int, task):
         """``route`` flown from ``state`` at ``t_switch`` in the mean wind to the mission's end."""
+        return self._fly(resources, route, state, t_switch, task).trajectory
+
+    def _fly(self, resources, route, state, t_switch: int, task):
+        """The :class:`~planning.flight.guidance.RouteFlight` of :meth:`_predict`."""
         from planning.flight.guidance import fly_route
 
         m = self.mission
@@ -261,31 +275,27 @@ class FlyTask:
                          airspeed_range_fps=tuple(m.airspeed_range_fps),
                          loiter_radius_ft=m.loiter_radius_ft, lookahead_s=m.pursuit_s[0],
                          lead_s=m.pursuit_s[1], state=state, t0_s=int(t_switch),
-                         wind=m.wind.mean()).trajectory
+                         wind=m.wind.mean())
 
     def _end_miss(self, resources, route, state, t_switch: int, task) -> tuple[float, bool]:
         """``(distance of the predicted end from the final point, arrived early)``.
 
         Early: the route's end was reached more than a command period before the mission's.
         """
-        from planning.flight.guidance import fly_route
+        miss, _alt, early = self._end_errors(resources, route, state, t_switch, task)
+        return miss, early
 
-        m = self.mission
-        arrays = resources.arrays
-        n = max(1, math.ceil(task.mission_time_s - t_switch - 1e-9))
-        f = fly_route(resources.flight_model, route, east_ft=0.0, north_ft=0.0, alt_ft=0.0,
-                      heading_rad=0.0, airspeed_fps=float(m.airspeed_range_fps[0]),
-                      duration_s=n, heights_ft=arrays.heights_ft, cell_ft=arrays.cell_ft,
-                      airspeed_range_fps=tuple(m.airspeed_range_fps),
-                      loiter_radius_ft=m.loiter_radius_ft, lookahead_s=m.pursuit_s[0],
-                      lead_s=m.pursuit_s[1], state=state, t0_s=int(t_switch),
-                      wind=m.wind.mean())
+    def _end_errors(self, resources, route, state, t_switch: int,
+                    task) -> tuple[float, float, bool]:
+        """``(horizontal, altitude error at the predicted end, arrived early)``."""
+        f = self._fly(resources, route, state, t_switch, task)
         tr = f.trajectory
         if tr.diverged:
-            return math.inf, False
+            return math.inf, math.inf, False
         early = bool(f.arrived and f.vertex_s[-1] < task.mission_time_s - COMMAND_PERIOD_S)
-        return float(np.hypot(tr["east_ft"][-1] - task.final[0],
-                              tr["north_ft"][-1] - task.final[1])), early
+        return (float(np.hypot(tr["east_ft"][-1] - task.final[0],
+                               tr["north_ft"][-1] - task.final[1])),
+                float(abs(tr["alt_ft"][-1] - task.final[2])), early)
 
     def _still_good(self, world, task, resources, rest, state, t_switch: int) -> bool:
         """Whether the old plan's rest holds.

@@ -55,9 +55,6 @@ _ESCAPE_EXTRA_FT = 50.0  # the escape point lies this far beyond the FR's grown 
 _FIT_TRIES = 3  # fits of a route that ends late
 _LOOP_TRIES = 4  # loiter-loop counts tried per fit
 _ON_TIME_SHARE = 0.75  # of the final tolerance a re-planned route may miss in the mean wind
-#: A re-planned route aims to reach its final point this long after the mission's end: still
-#: approaching it then (a few dozen feet short), never circling it after an early arrival.
-ARRIVE_LATE_S = 1.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -331,7 +328,8 @@ def replan_route(world: World, task, start_state: np.ndarray, t0: int, position,
     order = tuple(ids.index(d) for d in drs if d in ids)
     t = dataclasses.replace(task, dr_order=order)
     settings = world.scenario.planner.survey
-    spec = RouteSpec(lo + speed_fraction * (hi - lo), 0.0, 0.0, float(hi))
+    lane_v = lo + speed_fraction * (hi - lo)
+    spec = RouteSpec(lane_v, 0.0, 0.0, lane_v)  # transits too: tighter corners past FRs
     best = None
     for _ in range(_FIT_TRIES):
         ctx = RouteContext(t, _Envelope((float(lo), float(hi)), float(arrays.min_agl_ft)),
@@ -347,7 +345,7 @@ def replan_route(world: World, task, start_state: np.ndarray, t0: int, position,
                 route = _prepend(route, [pos], float(hi))
             else:  # from the position, a turn about where the first leg lies behind
                 turn_pts = _turn_about(world.area, pos, course_rad, route.points_ft[1], radius)
-                route = _prepend(route, [], float(hi), after_first=turn_pts)
+                route = _prepend(route, [], float(lo), after_first=turn_pts)  # tightest turn
             miss, early = (0.0, False) if check is None else check(route)
             if best is None or miss < best[0]:
                 best = (miss, route)
@@ -367,8 +365,7 @@ def replan_route(world: World, task, start_state: np.ndarray, t0: int, position,
 def _prepend(route: Route, head, speed: float, after_first=()) -> Route:
     """``route`` led by the waypoints ``head``, with ``after_first`` after its first point.
 
-    The added waypoints are flown at ``speed`` and the first leg's heights; the final point
-    is aimed at :data:`ARRIVE_LATE_S` after the mission's end.
+    The added waypoints are flown at ``speed`` and the first leg's heights.
     """
     p = route.points_ft
     pts = np.vstack([np.asarray(head, dtype=np.float64).reshape(-1, 2), p[:1],
@@ -380,7 +377,7 @@ def _prepend(route: Route, head, speed: float, after_first=()) -> Route:
 
     return Route(pts, np.concatenate([np.full(extra, speed), route.airspeed_fps]),
                  first(route.alt_ft), first(route.agl_ft),
-                 arrive_s=route.arrive_s + ARRIVE_LATE_S)
+                 arrive_s=route.arrive_s)
 
 
 def rest_of(old: Route, vertex_s: np.ndarray, t_s: float, position) -> Route:

@@ -75,15 +75,14 @@ def test_after_the_event_every_uav_keeps_out_and_the_popup_dr_is_imaged(flown):
 
 
 @slow
-@pytest.mark.xfail(reason="known gaps: a re-planned route's arrival is fitted by whole loiter "
-                          "loops (about 50 s each), so a UAV re-planned late in a short mission "
-                          "can end early and circle, or late; the follower can cut a transit's "
-                          "corner into an FR's margin strip", strict=False)
 def test_every_uav_keeps_every_tolerance_after_every_event(flown):
     run, _schedule, replans, _executed = flown
     tol = load_plan(run).tasks[0].tolerances
     assert (replans.forbidden_s == 0.0).all()  # every FR, the margin strip included
+    assert (replans.outside_roi_s == 0.0).all() and replans.dr_ok.all()
     assert (replans.final_error_ft <= tol.final_horizontal_ft).all()
+    assert (replans.final_alt_error_ft <= tol.final_alt_ft).all() and replans.agl_ok.all()
+    assert replans.ok.all()
 
 
 @slow
