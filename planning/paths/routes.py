@@ -54,6 +54,11 @@ __all__ = ["GAIN_SHARE", "LOITER_RADIUS_TURNS", "DrSpec", "RouteContext", "Route
            "RouteStart", "SurveyArea", "build_survey_area", "fit_grids", "fits_full_grid",
            "lanes_flown", "plan_genome", "route_of", "to_gain"]
 
+#: Denser passes, in the order they are added: lanes halfway between the first pass's (a
+#: footprint's best ring over the cells the first pass saw at its edge), then at the quarters.
+#: A UAV with time to spare after the first (one DR in a long mission) flies them rather than
+#: loiter loops.
+_DENSER_PHASES = (1.0, 0.75, 1.25)
 #: Loiter loops and the circle after the last waypoint, in tightest-turn radii.
 LOITER_RADIUS_TURNS = 1.3
 _MORE_AREA = 0.03  # a sweep direction covering this much more area wins
@@ -302,7 +307,7 @@ class _Grid:
     spec: RouteSpec  # the lanes' airspeed, AGL and spacing
     d: np.ndarray  # unit lane direction (east, north)
     lanes: list[Lane]  # first pass, across-track order
-    extra: list[Lane]  # denser pass (between the first pass's lanes)
+    extra: list[Lane]  # denser passes (between the first pass's lanes), by _DENSER_PHASES
     keep: list[bool]
     keep_extra: list[bool]
 
@@ -353,8 +358,9 @@ def _grid(ctx: RouteContext, k: int, spec: RouteSpec, direction: int = -1) -> _G
     if not first:  # the DR is too small or too close to the keep-out area: one lane anyway
         first = lane_lines(poly, d0, spacing, keep_out=area.keep_out, turn_reach_ft=0.0)
         d = d0
-    extra = lane_lines(poly, d, spacing, keep_out=area.keep_out, turn_reach_ft=reach,
-                       phase=1.0, lead_ft=lead)
+    extra = [ln for phase in _DENSER_PHASES
+             for ln in lane_lines(poly, d, spacing, keep_out=area.keep_out, turn_reach_ft=reach,
+                                  phase=phase, lead_ft=lead)]
     if ctx.start.covered is not None:
         first = _trim_to_new(ctx, first, d, spacing, spec.agl)
         extra = _trim_to_new(ctx, extra, d, spacing, spec.agl)
@@ -714,8 +720,9 @@ def _drop_fairly(ctx: RouteContext, grids: list[_Grid], seconds: float) -> bool:
     saved = 0.0
     while saved < seconds:
         extra = [(g, i) for g in grids for i, k in enumerate(g.keep_extra) if k]
-        if extra:  # a denser pass goes before any lane of the first
-            g, i = max(extra, key=lambda gi: (sum(gi[0].keep_extra), -gi[0].k))
+        if extra:  # a denser pass goes before any lane of the first, the densest first
+            g, _ = max(extra, key=lambda gi: (sum(gi[0].keep_extra), -gi[0].k))
+            i = max(i for gg, i in extra if gg is g)
             g.keep_extra[i] = False
             saved += _lane_s(ctx, g.extra[i].length_ft, 1, g.d, g.spec.speed)
             continue

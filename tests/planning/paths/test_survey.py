@@ -158,3 +158,14 @@ def test_a_dr_at_the_roi_edge_and_a_final_point_on_its_corner_keep_the_edge_marg
     assert edge_clearance_ft(e, nn, (SIDE, SIDE), task.start, task.final, 100.0) >= 100.0
     assert ev.dr_collected_ft2[0] / arrays.dr_areas_ft2[0] > 0.8  # still images the edge DR
     assert ev.final_horizontal_ft <= 200.0
+
+
+def test_time_to_spare_goes_into_denser_passes_beyond_the_halfway_lanes(world):
+    # one DR and a long mission: after the first pass and the lanes halfway between its
+    # lanes, the quarter lanes (routes._DENSER_PHASES) take the time loiter loops would
+    plan, ev, task, _area = _plan(world, mission_s=2400)
+    assert plan.densify and plan.lanes_kept[0] > 2 * plan.lanes_total[0]
+    assert feasible_rows(plan.row[None], task.tolerances, task.min_agl_ft)[0]
+    assert ev.final_horizontal_ft <= 200.0 and ev.final_alt_error_ft <= 100.0
+    shorter, ev_short, _task, _area = _plan(world, mission_s=1500)
+    assert ev.components.info > 1.02 * ev_short.components.info
