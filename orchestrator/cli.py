@@ -163,6 +163,7 @@ _BENCHES = {
     "eval": "benchmarks.eval",
     "children": "benchmarks.children",
     "faults": "benchmarks.faults",
+    "fly": "benchmarks.fly",
     "load": "benchmarks.load",
     "mtsp": "benchmarks.mtsp",
     "operators": "benchmarks.operators",
