@@ -17,8 +17,9 @@ The draws run in a local process pool (``--cpus`` workers, loopback only: no net
 one draw, or ``--cpus 1``, runs in this process. Exit status: 0 done, 2 bad input (not a
 finished run, a bad events file: every problem named, nothing written), 1 failure.
 
-Not here (SPEC §14, later): the final GA warm-started after the re-plan (``--replan-s``),
-``bench fly``, the clairvoyant comparison.
+Not here (SPEC §14, later): the final GA warm-started after the re-plan (``--replan-s``).
+The study's figures, with the comparison against a plan made knowing every event from the
+start, are ``uavplan bench fly``'s (:mod:`benchmarks.fly`).
 """
 
 from __future__ import annotations
