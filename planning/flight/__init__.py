@@ -7,7 +7,13 @@
 - :mod:`~planning.flight.autopilot` — LQR designs with integral action, gain-scheduled by
   airspeed;
 - :mod:`~planning.flight.simulator` — the numba closed-loop simulator (20 Hz digital
-  autopilot) and its ``solve_ivp`` reference;
+  autopilot) flying a command schedule, built from :mod:`~planning.flight.inputs` (checks,
+  trimmed start, wind), :mod:`~planning.flight.integrators` (the Runge-Kutta steps),
+  :mod:`~planning.flight.closed_loop` (one second of flight with the autopilot) and
+  :mod:`~planning.flight.trajectory` (samples and columns); its ``solve_ivp`` reference is
+  :mod:`~planning.flight.reference`;
+- :mod:`~planning.flight.guidance`, :mod:`~planning.flight.l1` — the route followers
+  (pursuit and L1) flying waypoint routes on the simulator;
 - :mod:`~planning.flight.wind` — mean wind (the aircraft moves with the air mass) and the
   course loop's crab angle (SPEC §13);
 - :mod:`~planning.flight.dryden` — Dryden turbulence of MIL-F-8785C, sampled exactly at the

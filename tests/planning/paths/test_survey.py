@@ -167,5 +167,5 @@ def test_time_to_spare_goes_into_denser_passes_beyond_the_halfway_lanes(world):
     assert plan.densify and plan.lanes_kept[0] > 2 * plan.lanes_total[0]
     assert feasible_rows(plan.row[None], task.tolerances, task.min_agl_ft)[0]
     assert ev.final_horizontal_ft <= 200.0 and ev.final_alt_error_ft <= 100.0
-    shorter, ev_short, _task, _area = _plan(world, mission_s=1500)
+    _shorter, ev_short, _task, _area = _plan(world, mission_s=1500)
     assert ev.components.info > 1.02 * ev_short.components.info
