@@ -10,8 +10,8 @@ from pathlib import Path
 
 from scenarios.loader import ScenarioError, load_scenario
 
-__all__ = ["SHIPPED_EVENTS", "ScenarioError", "load_scenario", "shipped", "shipped_names",
-           "small_tiny"]
+__all__ = ["SHIPPED_EVENTS", "SMALL_SURVEY", "ScenarioError", "load_scenario", "shipped",
+           "shipped_names", "small_tiny"]
 
 _HERE = Path(__file__).resolve().parent
 #: Shipped events files (SPEC §14, :mod:`scenarios.events`), not scenarios: ``shipped`` finds
@@ -40,14 +40,21 @@ def shipped_names() -> list[str]:
     return sorted(p.stem for p in _HERE.glob("*.yaml") if p.stem not in SHIPPED_EVENTS)
 
 
+#: :func:`small_tiny`'s survey: two airspeeds x (the full grid, one finer grid) per UAV, with
+#: and without denser passes, where tiny.yaml's flies some fifty candidates (most of a small
+#: run's planning time). What the end-to-end tests check does not depend on how many
+#: candidates the survey flies.
+SMALL_SURVEY = {"speed_fractions": [1.0, 0.6], "spacing_factors": [1.0, 0.8]}
+
+
 def small_tiny(dest: Path, *, seed_generations: int = 4, final_generations: int | None = None,
                same_result_limit: int = 10) -> Path:
     """Write ``tiny.yaml`` with a small GA to ``dest``: a whole run in seconds, many epochs.
 
     For the tests and benchmarks that run the planner end to end again and again: mTSP of
     20 x 40 generations, populations of 8, two islands per UAV migrating every 2 generations,
-    weights adapting every 5 generations (or at the last one of the longer stage), a route
-    search of 12 candidates per UAV.
+    weights adapting every 5 generations (or at the last one of the longer stage), the survey
+    of :data:`SMALL_SURVEY`, a route search of 12 candidates per UAV.
     ``final_generations`` ``None`` keeps tiny.yaml's final stage as it is.
     """
     import yaml
@@ -62,6 +69,7 @@ def small_tiny(dest: Path, *, seed_generations: int = 4, final_generations: int 
                                 same_result_limit=same_result_limit)
     planner["islands"].update(per_uav=2, migration_interval=2, migrants=2)
     planner["final"]["route_evaluations"] = 12  # the route search runs, briefly
+    planner["survey"] = {**planner.get("survey", {}), **SMALL_SURVEY}
     # weights adapt at least once (the scenario's count checks)
     longest = max(planner["seed_path"]["max_generations"], planner["final"]["max_generations"])
     planner["weights"]["adapt_every"] = min(planner["weights"]["adapt_every"], longest)

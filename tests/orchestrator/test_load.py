@@ -9,16 +9,14 @@ neither deadlock nor change a result. How long they take against their solo runs
 
 The jobs plan ``uavplan bench load``'s scenario file (``scenarios/load.yaml``, the same
 entrypoint) with settings of this test's own, smaller than the benchmark's: the GA stages
-still run two epochs each (migration, weight adaptation and team turns all happen) but the
-survey tries a few candidate grids instead of about fifty per UAV, which is most of a job's
-planning time. What is checked, four jobs at once versus each alone, does not depend on how
-many candidates are flown.
+still run two epochs each (migration, weight adaptation and team turns all happen); the survey
+is :func:`scenarios.small_tiny`'s few candidate grids. What is checked, four jobs at once
+versus each alone, does not depend on how many candidates are flown.
 """
 
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
-import yaml
 from run_compare import assert_same_run
 
 import results
@@ -29,21 +27,10 @@ pytestmark = pytest.mark.slow  # its own cluster: not the shared local Ray
 
 #: ``scenarios/load.yaml`` of this test: :func:`scenarios.small_tiny`'s arguments.
 SCENARIO = {"load.yaml": {"seed_generations": 4, "final_generations": 4}}
-#: ... and its survey: 2 airspeeds x (full grid, one finer grid) per UAV.
-SURVEY = {"speed_fractions": [1.0, 0.6], "spacing_factors": [1.0, 0.8]}
-
-
-def _working_dir(tmp_path):
-    wd = working_dir(tmp_path, SCENARIO)
-    path = wd / "scenarios" / "load.yaml"
-    data = yaml.safe_load(path.read_text())
-    data["planner"]["survey"] = SURVEY
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
-    return wd
 
 
 def test_four_jobs_at_once_on_two_cpus(tmp_path):
-    wd = _working_dir(tmp_path)
+    wd = working_dir(tmp_path, SCENARIO)
     with Cluster(tmp_path, cpus=2) as cluster:
         solo = {seed: tmp_path / f"solo-{seed}" for seed in SEEDS}
         for seed in SEEDS:
