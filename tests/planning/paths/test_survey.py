@@ -43,7 +43,8 @@ def world():
     return arrays, resources, turn
 
 
-def _plan(world, mission_s=900, start=(1000.0, 1000.0, 1000.0), final=(1000.0, 1500.0, 1100.0)):
+def _plan(world, mission_s=900, start=(1000.0, 1000.0, 1000.0), final=(1000.0, 1500.0, 1100.0),
+          settings=None):
     arrays, resources, turn = world
     task = UavTask("U1", start, math.pi / 4, 75.0, final, mission_s, (0,), min_agl_ft=300.0,
                    tolerances=Tolerances())
@@ -54,7 +55,7 @@ def _plan(world, mission_s=900, start=(1000.0, 1000.0, 1000.0), final=(1000.0, 1
     weights = Weights(final_point=arrays.mean_dr_area_ft2, final_unit=arrays.final_unit)
     area = build_survey_area([DR], [FR], (SIDE, SIDE), 160.0, CELL)
     final_task = FinalPathTask(layout, task, weights)
-    plan = plan_survey(final_task, area, turn, resources, SurveySettings())
+    plan = plan_survey(final_task, area, turn, resources, settings or SurveySettings())
     ev = final_task.fly(resources, plan.genome, keep=True)
     return plan, ev, task, area
 
@@ -163,9 +164,11 @@ def test_a_dr_at_the_roi_edge_and_a_final_point_on_its_corner_keep_the_edge_marg
 def test_time_to_spare_goes_into_denser_passes_beyond_the_halfway_lanes(world):
     # one DR and a long mission: after the first pass and the lanes halfway between its
     # lanes, the quarter lanes (routes._DENSER_PHASES) take the time loiter loops would
-    plan, ev, task, _area = _plan(world, mission_s=2400)
+    # (the slow airspeeds the survey picks here, and the full grid: a few candidates)
+    few = SurveySettings(speed_fractions=(0.3, 0.0), spacing_factors=(1.0,))
+    plan, ev, task, _area = _plan(world, mission_s=2400, settings=few)
     assert plan.densify and plan.lanes_kept[0] > 2 * plan.lanes_total[0]
     assert feasible_rows(plan.row[None], task.tolerances, task.min_agl_ft)[0]
     assert ev.final_horizontal_ft <= 200.0 and ev.final_alt_error_ft <= 100.0
-    _shorter, ev_short, _task, _area = _plan(world, mission_s=1500)
+    _shorter, ev_short, _task, _area = _plan(world, mission_s=1500, settings=few)
     assert ev.components.info > 1.02 * ev_short.components.info
