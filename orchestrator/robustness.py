@@ -43,8 +43,17 @@ import numpy as np
 from orchestrator.options import add_ray_arguments, command_args
 from orchestrator.run import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, problems_to_stderr
 
-__all__ = ["Plan", "RobustnessError", "add_robustness_arguments", "load_plan",
-           "robustness_command", "run_robustness", "study_rows"]
+__all__ = ["AGL_GUARD_FT", "ARRIVAL_WINDOW_S", "Plan", "RobustnessError",
+           "add_robustness_arguments", "load_plan", "robustness_command", "run_robustness",
+           "study_rows"]
+
+#: The executed missions' autopilot holds at least this far above the UAV's lowest AGL (a
+#: terrain-following floor, :meth:`planning.flight.guidance.Route.above`): plans fly down to
+#: 20 ft above it, and light gusts move the altitude loop by some 40 ft.
+AGL_GUARD_FT = 50.0
+#: ... and flies its last this many seconds to a required time of arrival, the mission's end
+#: (:meth:`planning.flight.guidance.Route.on_time`).
+ARRIVAL_WINDOW_S = 300.0
 
 
 class RobustnessError(ValueError):
@@ -217,16 +226,17 @@ def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *
     """The :class:`~planning.objective.executed.MissionRobustnessTask` of a run's plan.
 
     The missions are the export's (default tolerance; timed in the scenario's mean wind), flown
-    by the export check's default follower (:data:`results.export.check.FOLLOWERS`), the last
-    :data:`~results.export.check.END_WINDOW_S` of each to a required time of arrival, the
-    mission's end (:meth:`~planning.flight.guidance.Route.on_time`).
+    by the export check's default follower (:data:`results.export.check.FOLLOWERS`) with the
+    autopilot's floor of :data:`AGL_GUARD_FT` over the lowest AGL
+    (:meth:`~planning.flight.guidance.Route.above`), the last :data:`ARRIVAL_WINDOW_S` of each
+    to a required time of arrival, the mission's end
+    (:meth:`~planning.flight.guidance.Route.on_time`).
     """
     from planning.flight.guidance import LOITER_TURNS
     from planning.objective.executed import MissionRobustnessTask, MissionStart
     from planning.paths.simplify import Keepout
     from results.export import DEFAULT_TOLERANCE_FT
     from results.export.check import (
-        END_WINDOW_S,
         FOLLOWERS,
         MISSION_LEAD_S,
         MISSION_LOOKAHEAD_S,
@@ -250,7 +260,8 @@ def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *
         m = timed_mission(rp, build_mission(task.uav_id, rp.paths[task.uav_id],
                                             DEFAULT_TOLERANCE_FT, keepout, v_range,
                                             final_ft=uav.final), model=model)
-        routes.append(mission_route(m).on_time(uav.mission_time_s, END_WINDOW_S))
+        routes.append(mission_route(m).on_time(uav.mission_time_s, ARRIVAL_WINDOW_S)
+                      .above(task.min_agl_ft + AGL_GUARD_FT))
         e, n, a = uav.start
         starts.append(MissionStart(e, n, a, uav.start_heading_rad, uav.start_airspeed_fps,
                                    int(np.ceil(uav.mission_time_s - 1e-9))))

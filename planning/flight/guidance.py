@@ -135,6 +135,16 @@ class Route:
         """Length of the polyline."""
         return float(np.hypot(*np.diff(self.points_ft, axis=0).T).sum())
 
+    def above(self, agl_ft: float) -> Route:
+        """The route with a floor of ``agl_ft`` over the terrain ahead on every segment.
+
+        An autopilot's minimum height above the terrain (terrain following as a floor): the
+        segments' altitudes are held where they are higher, so a mission planned close to
+        its lowest AGL keeps a guard against the altitude loop's excursions in gusts.
+        """
+        agl = np.where(np.isnan(self.agl_ft), agl_ft, np.maximum(self.agl_ft, agl_ft))
+        return Route(self.points_ft, self.airspeed_fps, self.alt_ft, agl, arrive_s=self.arrive_s)
+
     def on_time(self, arrive_s: float, window_s: float) -> Route:
         """The route whose last ``window_s`` of flight fly time to go to ``arrive_s``.
 

@@ -47,6 +47,10 @@ from planning.paths.online import (
 __all__ = ["DrawOutcome", "FlyTask", "switch_time"]
 
 _LATENCY_TRIES = 4  # re-plans per event when the latency is the re-plan's own wall time
+#: A team-mate takes on a given-up DR only if its route, flown from its state in the mean
+#: wind, ends within this share of the final tolerances (the prediction starts from a trimmed
+#: state, not the aircraft's own: its end can be some 100 ft off in altitude).
+_TAKE_SHARE = 0.5
 
 
 def switch_time(at_s: float, latency_s: float) -> int:
@@ -218,6 +222,8 @@ class FlyTask:
                    for k, d in enumerate(world.dr_ids)}
         new_assigned = reassign(now, popups, centres, imaging, float(hi))
         plans = []
+        fit = {}  # per re-planned UAV: (task from its state, state, position, course)
+        given_up = []
         col = {c: i for i, c in enumerate(flights[0].trajectory.columns)}
         for j, task in enumerate(m.uav_tasks):
             s = states[j]
@@ -231,32 +237,66 @@ class FlyTask:
             state = initial_state(resources.flight_model, east_ft=pos[0], north_ft=pos[1],
                                   alt_ft=float(s[col["alt_ft"]]), heading_rad=course,
                                   airspeed_fps=v, wind=m.wind.mean())
+            start = (float(pos[0]), float(pos[1]), float(s[col["alt_ft"]]))
+            t = dataclasses.replace(task, start=start, start_heading_rad=course,
+                                    start_airspeed_fps=v)
+            fit[j] = (t, state, pos, course)
             if tuple(new_assigned[j]) == now[j].drs and self._still_good(
                     world, task, resources, rest_of(m.routes[j], flights[j].vertex_s,
                                                     t_switch, pos), state, t_switch):
                 plans.append((None, False, pos))  # the old plan holds: kept as it is
                 continue
-            start = (float(pos[0]), float(pos[1]), float(s[col["alt_ft"]]))
-            t = dataclasses.replace(task, start=start, start_heading_rad=course,
-                                    start_airspeed_fps=v)
-
-            def check(r, st=state, tk=task):
-                return self._end_miss(resources, r, st, t_switch, tk)
-
-            drs = list(new_assigned[j])
-            while True:  # a DR the time left cannot take (the route ends late) is given up
-                route, escaping = replan_route(world, t, state, t_switch, pos, drs, covered,
-                                               m.turn_model, resources.flight_model,
-                                               resources.terrain, course_rad=course,
-                                               speed_fraction=self.speed_fraction,
-                                               check=check)
-                miss, alt, early = self._end_errors(resources, route, state, t_switch, task)
-                if not drs or early or bool(task.tolerances.final_ok(miss, alt)):
-                    break
-                drs.pop()  # the last of the order: the one the route reaches latest
+            route, escaping, drs = self._fit(world, resources, covered, t_switch, task,
+                                             fit[j], list(new_assigned[j]))
+            given_up += [(d, j) for d in new_assigned[j] if d not in drs]
             new_assigned[j] = tuple(drs)
             plans.append((route, escaping, pos))
+        for d, giver in given_up:  # to the team-mate with the most time whose route fits it
+            for j in sorted(fit, key=lambda j: -now[j].left_s):
+                if j == giver:
+                    continue
+                task = m.uav_tasks[j]
+                route, escaping, drs = self._fit(world, resources, covered, t_switch, task,
+                                                 fit[j], [*new_assigned[j], d], drop=False)
+                if drs:
+                    new_assigned[j] = tuple(drs)
+                    plans[j] = (route, escaping, fit[j][2])
+                    break
         return plans, [tuple(d) for d in new_assigned]
+
+    def _fit(self, world, resources, covered, t_switch: int, task, fit, drs, *,
+             drop: bool = True):
+        """A route over ``drs`` from the UAV's state: ``(route, escaping, DRs kept)``.
+
+        A route that, flown in the mean wind, misses the final point gives up its last DR and
+        is fitted again (``drop``), until it ends on time or has none left; without ``drop`` a
+        route ending beyond :data:`_TAKE_SHARE` of the tolerances is refused
+        (``(None, False, [])``).
+        """
+        m = self.mission
+        t, state, pos, course = fit
+
+        def check(r):
+            return self._end_miss(resources, r, state, t_switch, task)
+
+        drs = list(drs)
+        while True:
+            route, escaping = replan_route(world, t, state, t_switch, pos, drs, covered,
+                                           m.turn_model, resources.flight_model,
+                                           resources.terrain, course_rad=course,
+                                           speed_fraction=self.speed_fraction, check=check)
+            miss, alt, early = self._end_errors(resources, route, state, t_switch, task)
+            tol = task.tolerances
+            if not drop:  # a DR taken on must leave the prediction's error a margin
+                if miss <= _TAKE_SHARE * tol.final_horizontal_ft and (
+                        alt <= _TAKE_SHARE * tol.final_alt_ft):
+                    return route, escaping, drs
+                return None, False, []
+            if early or bool(tol.final_ok(miss, alt)):
+                return route, escaping, drs
+            if not drs:
+                return route, escaping, drs
+            drs.pop()  # the last of the order: the one the route reaches latest
 
     def _predict(self, resources, route, state, t_switch: int, task):
         """``route`` flown from ``state`` at ``t_switch`` in the mean wind to the mission's end."""

@@ -61,14 +61,17 @@ def test_after_the_event_every_uav_keeps_out_and_the_popup_dr_is_imaged(flown):
     assert (rows.fr_clearance_ft > 0.0).all() and (rows.agl_ok).all()
     assert (rows.t0_s == 5 * np.ceil((fr_event.at_s + 5) / 5)).all()
     assert (rows.final_alt_error_ft >= 0).all() and np.isfinite(rows.final_error_ft).all()
-    # the team imaged the pop-up DR: a UAV was given it, unless it was imaged already
+    # the pop-up DR: given to one UAV (and imaged), unless imaged already, or given up where
+    # no UAV's route could take it and still end on its final point
     dr_event = next(e for e in schedule if e.region_kind == "desired")
     over = executed[executed.region_id == dr_event.id]
     assert len(over)  # the team flew over it
-    if not (over.t_s < dr_event.at_s).any():  # not imaged before it popped up: given to one
+    if not (over.t_s < dr_event.at_s).any():  # not imaged before it popped up
         given = replans[replans.at_s == dr_event.at_s]
         holders = given[given.drs.str.split(",").apply(lambda d: dr_event.id in d)]
-        assert len(holders) == 1 and holders.dr_ok.all()
+        assert len(holders) <= 1 and holders.dr_ok.all()
+        if not len(holders):
+            assert given.final_ok.all()
     # the tracks switch plans at the switch times
     for _uav, g in executed.groupby("uav_id"):
         assert g.plan_id.min() == 0 and np.all(np.diff(g.sort_values("t_s").plan_id) >= 0)

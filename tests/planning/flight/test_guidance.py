@@ -124,3 +124,31 @@ def test_a_flight_continued_from_state_after_starts_where_the_flight_is(model):
     assert d.max() < 30.0  # the same lanes, planned afresh from that state
     assert np.isclose(tail.vertex_s[-1], whole.vertex_s[-1], atol=3.0)
     assert abs(tail.heading_cmd_rad[0] - whole.heading_cmd_rad[149]) < np.pi  # continuous
+
+
+def test_on_time_makes_the_last_segments_time_to_go_and_the_aircraft_is_there_on_time(model):
+    pts = _lanes(3)
+    n = len(pts) - 1
+    route = Route(pts, np.full(n, 80.0), np.nan, 400.0)
+    seg_s = np.hypot(*np.diff(pts, axis=0).T) / 80.0
+    reached = _fly(model, route, 600).vertex_s[-1]  # at 80 ft/s all the way
+    arrive = float(reached + 10.0)  # the last lane (37.5 s at 80 ft/s) flown 10 s slower
+    timed = route.on_time(arrive_s=arrive, window_s=float(seg_s[-1]))
+    assert np.isnan(timed.airspeed_fps[-1]) and np.isfinite(timed.airspeed_fps[:-1]).all()
+    assert timed.arrive_s == arrive
+    # time to go counts from the aircraft, not from its look-ahead point, and as flown: the
+    # aircraft reaches the end when arrive_s says, not a look-ahead early or late
+    flight = _fly(model, timed, int(timed.arrive_s))
+    end = np.hypot(flight.trajectory["east_ft"][-1] - pts[-1, 0],
+                   flight.trajectory["north_ft"][-1] - pts[-1, 1])
+    assert end < 60.0
+
+
+def test_above_is_a_floor_over_the_terrain_under_every_segment():
+    pts = _lanes(2)
+    n = len(pts) - 1
+    agl = np.full(n, np.nan)
+    agl[0] = 500.0
+    route = Route(pts, 80.0, 900.0, agl).above(350.0)
+    assert route.agl_ft[0] == 500.0 and (route.agl_ft[1:] == 350.0).all()
+    np.testing.assert_array_equal(route.alt_ft, 900.0)
