@@ -260,13 +260,14 @@ def write_clairvoyant(scenario_path, events_path, dest) -> dict:
     """
     from planning.world.files import copy_named_files
     from scenarios.events import load_events
-    from scenarios.loader import _safe_load, load_scenario
+    from scenarios.loader import load_scenario
+    from scenarios.yaml_guard import safe_load
 
     scenario_path, dest = Path(scenario_path), Path(dest)
     scenario = load_scenario(scenario_path, check_environment=False)
     schedule = load_events(events_path, scenario)
     desired, forbidden = schedule.regions_at(scenario, math.inf)
-    doc = _safe_load(scenario_path.read_text())
+    doc = safe_load(scenario_path.read_text())
     out = clairvoyant_document(doc, desired, forbidden)
     dest.parent.mkdir(parents=True, exist_ok=True)
     copy_named_files(scenario_path.parent, out, dest.parent)
@@ -293,9 +294,9 @@ def _run_info(run_dir: Path) -> dict | None:
 
 
 def _scenario_name(path: Path) -> str:
-    from scenarios.loader import _safe_load
+    from scenarios.yaml_guard import safe_load
 
-    doc = _safe_load(Path(path).read_text())
+    doc = safe_load(Path(path).read_text())
     return str(doc.get("name") or Path(path).stem)
 
 

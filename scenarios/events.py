@@ -307,9 +307,9 @@ def load_events(source, scenario: Scenario) -> EventSchedule:
         that cannot be read, is too large or is not plain YAML is refused at once.
     """
     if isinstance(source, str | Path):
-        from scenarios.loader import _read_bounded
+        from scenarios.yaml_guard import read_bounded
 
-        return _from_text(_read_bounded(Path(source)), scenario)
+        return _from_text(read_bounded(Path(source)), scenario)
     return _from_document(source, scenario)
 
 
@@ -327,10 +327,10 @@ def scenario_events(scenario: Scenario) -> EventSchedule:
     """
     if scenario.source_path is None:
         return EventSchedule()
-    from scenarios.loader import _read_bounded
+    from scenarios.yaml_guard import read_bounded
 
     path = Path(scenario.source_path)
-    raw = _read_bounded(path)
+    raw = read_bounded(path)
     if scenario.sha256 is not None and hashlib.sha256(raw).hexdigest() != scenario.sha256:
         raise ScenarioError([f"{path}: changed since the scenario was loaded; load it again"])
     return _from_text(raw, scenario)
@@ -391,9 +391,9 @@ def paths_from_table(paths, stage: str | None = None) -> dict[str, np.ndarray]:
 
 
 def _from_text(raw: bytes, scenario: Scenario) -> EventSchedule:
-    from scenarios.loader import _safe_load
+    from scenarios.yaml_guard import safe_load
 
-    return _from_document(_safe_load(raw.decode("utf-8", errors="replace")), scenario)
+    return _from_document(safe_load(raw.decode("utf-8", errors="replace")), scenario)
 
 
 def _from_document(doc, scenario: Scenario) -> EventSchedule:

@@ -6,7 +6,8 @@
   `__init__`;
 - the product (`planning`, `orchestrator`, `workers`, `results`, `scenarios`) never imports the
   bench (`benchmarks/`);
-- no import circle anywhere in `planning/`: every `import` statement counts, at module level,
+- no import circle anywhere in the product or the bench (`planning/` alone too): every `import`
+  statement counts, at module level,
   inside functions and under `TYPE_CHECKING` alike;
 - no module imports the `__init__` of its own package (or of a package above it): inside a
   package, names come from the module that defines them (`from planning.world.geometry import
@@ -43,14 +44,14 @@ def _module_name(path: Path) -> str:
     return ".".join(parts)
 
 
-def _planning_modules() -> dict[str, Path]:
-    return {_module_name(p): p for p in (ROOT / "planning").rglob("*.py")}
+def _modules(packages=("planning",)) -> dict[str, Path]:
+    return {_module_name(p): p for pkg in packages for p in (ROOT / pkg).rglob("*.py")}
 
 
-def _import_graph() -> dict[str, set[str]]:
-    """``module -> planning modules it imports`` (a ``from pkg import name`` of a submodule
+def _import_graph(packages=("planning",)) -> dict[str, set[str]]:
+    """``module -> modules of packages it imports`` (a ``from pkg import name`` of a submodule
     points at the submodule, else at ``pkg``)."""
-    modules = _planning_modules()
+    modules = _modules(packages)
     graph: dict[str, set[str]] = {m: set() for m in modules}
     for name, path in modules.items():
         for node in ast.walk(ast.parse(path.read_text())):
@@ -146,6 +147,12 @@ def test_planning_is_one_subpackage_per_part_of_the_paper():
 def test_no_import_circles_in_planning():
     graph = _import_graph()
     assert len(graph) > 30
+    assert _cycles(graph) == []
+
+
+def test_no_import_circles_in_the_product_or_the_bench():
+    graph = _import_graph((*PACKAGES, "benchmarks"))
+    assert len(graph) > 150
     assert _cycles(graph) == []
 
 

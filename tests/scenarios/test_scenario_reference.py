@@ -18,7 +18,7 @@ import pytest
 import yaml
 
 from planning.world import scenario as model
-from scenarios import loader
+from scenarios import yaml_guard
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "scenario.md"
 TOP = "(top level)"
@@ -180,6 +180,6 @@ def test_input_limits_match_the_code():
     public = {n for n in model.__all__ if n.startswith(("MAX_", "EDGE_"))} | {"MAX_FILE_BYTES"}
     assert public <= set(LIMITS), sorted(public - set(LIMITS))
     for name, cells in LIMITS.items():
-        owner = model if hasattr(model, name) else loader
+        owner = model if hasattr(model, name) else yaml_guard
         value = yaml.safe_load(cells[1].strip("`"))
         assert value == getattr(owner, name), (name, value)
