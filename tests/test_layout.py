@@ -7,8 +7,7 @@
 - the product (`planning`, `orchestrator`, `workers`, `results`, `scenarios`) never imports the
   bench (`benchmarks/`);
 - no import circle anywhere in the product or the bench (`planning/` alone too): every `import`
-  statement counts, at module level,
-  inside functions and under `TYPE_CHECKING` alike;
+  statement counts, at module level, inside functions and under `TYPE_CHECKING` alike;
 - no module imports the `__init__` of its own package (or of a package above it): inside a
   package, names come from the module that defines them (`from planning.world.geometry import
   ...`, not `from planning.world import geometry`), so a package's `__init__` is only ever the
