@@ -164,6 +164,7 @@ _BENCHES = {
     "children": "benchmarks.children",
     "faults": "benchmarks.faults",
     "fly": "benchmarks.fly",
+    "architecture": "benchmarks.architecture",
     "load": "benchmarks.load",
     "mtsp": "benchmarks.mtsp",
     "operators": "benchmarks.operators",
