@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
-from shapely.geometry import Point, Polygon, box
+from shapely.geometry import Polygon, box
 
 from planning.flight.commands import COMMAND_PERIOD_S, TERRAIN_MARGIN_FT
 from planning.flight.guidance import (
@@ -47,6 +47,7 @@ from planning.paths.final.chromosome import FinalLayout, decode, repair
 from planning.paths.final.detours import DetourGraph, build_detour_graph
 from planning.paths.final.kinematics import KinState, TurnModel, steer
 from planning.paths.lanes import Lane, lane_lines, lane_pattern, skip_order, sweep_direction
+from planning.paths.loops import loops_at
 from planning.world.arrays import ScenarioArrays
 from planning.world.scenario import SurveySettings
 
@@ -62,7 +63,6 @@ _DENSER_PHASES = (1.0, 0.75, 1.25)
 #: Loiter loops and the circle after the last waypoint, in tightest-turn radii.
 LOITER_RADIUS_TURNS = 1.3
 _MORE_AREA = 0.03  # a sweep direction covering this much more area wins
-_LOOP_VERTICES = 24  # a loiter loop's polygon
 _REFIT = 4  # rounds of fitting a grid to the time
 _FLOOR_ROUNDS = 6  # rounds of raising altitude floors until the decoder keeps them
 _NEW_SHARE = 0.3  # a lane is flown where this share of the cells under its swath are new
@@ -509,41 +509,6 @@ def _transit(area: SurveyArea, p: np.ndarray, q: np.ndarray) -> np.ndarray:
     return np.vstack([path[first:last], q[None]])
 
 
-def _loop_at(area: SurveyArea, leg: np.ndarray, radius: float,
-             loops: int) -> np.ndarray | None:
-    """``leg`` with loiter loops inserted before its end, or None if none fits.
-
-    The loops start and end at a point ``Q`` of one of the leg's last segments (walking back
-    from the end) and lie to one side of it; sides and distances along the segment are
-    tried until the circle stays clear of the keep-out area.
-    """
-    if loops <= 0 or len(leg) < 2:
-        return None
-    t = np.arange(1, _LOOP_VERTICES + 1) / _LOOP_VERTICES * 2 * math.pi
-    for i in range(len(leg) - 1, 0, -1):
-        a, b = leg[i - 1], leg[i]
-        d = b - a
-        length = float(np.hypot(*d))
-        if length < 1e-6:
-            continue
-        u = d / length
-        n = np.array([-u[1], u[0]])
-        for back in (2.0 * radius, 3.5 * radius, 1.2 * radius, 5.0 * radius):
-            if back > length:
-                continue
-            q = b - back * u
-            for side in (1.0, -1.0):
-                c = q + side * radius * n
-                if not area.free(Point(c).buffer(radius, quad_segs=8)):
-                    continue
-                # the circle from q, counter-clockwise for side=+1 (left), clockwise else
-                a0 = math.atan2(q[1] - c[1], q[0] - c[0])
-                ang = a0 + side * t
-                circle = c + radius * np.stack([np.cos(ang), np.sin(ang)], axis=1)
-                return np.vstack([leg[:i], q[None], np.tile(circle, (loops, 1)), leg[i:]])
-    return None
-
-
 # --------------------------------------------------------------------------- routes
 
 
@@ -575,7 +540,7 @@ def _route(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec, loops: int,
     i_final = sum(len(p) for p in pts) - 1  # the final leg starts at this vertex
     leg = np.vstack([pos[None], _transit(area, pos, final)])
     if loops > 0:
-        looped = _loop_at(area, leg, LOITER_RADIUS_TURNS * _loop_radius(ctx, spec), loops)
+        looped = loops_at(area.free, leg, LOITER_RADIUS_TURNS * _loop_radius(ctx, spec), loops)
         if looped is not None:
             leg = looped
     pts.append(leg[1:])
