@@ -5,7 +5,7 @@
 - :mod:`~planning.flight.dynamics` — the twelve-state rigid-body equations of motion;
 - :mod:`~planning.flight.trim` — level trim and the trimmed envelope;
 - :mod:`~planning.flight.autopilot` — LQR designs with integral action, gain-scheduled by
-  airspeed;
+  airspeed, on the model's Jacobians (:mod:`~planning.flight.linearize`);
 - :mod:`~planning.flight.simulator` — the numba closed-loop simulator (20 Hz digital
   autopilot) flying a command schedule, built from :mod:`~planning.flight.inputs` (checks,
   trimmed start, wind), :mod:`~planning.flight.integrators` (the Runge-Kutta steps),

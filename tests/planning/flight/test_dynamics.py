@@ -6,7 +6,7 @@ import pytest
 from planning.flight import dynamics as dyn
 from planning.flight.aircraft import P_RHO, load_aircraft
 from planning.flight.atmosphere import density_ratio
-from planning.flight.autopilot import _eom_nb
+from planning.flight.linearize import _eom_nb
 
 
 @pytest.fixture(scope="module")
