@@ -1,7 +1,7 @@
 """``uavplan fly RUN_DIR``: the mission as flown, re-planned online when regions pop up (SPEC §14).
 
 Each gust draw flies every UAV's waypoint mission of the run's final plan (the robustness
-study's missions and follower, :func:`orchestrator.robustness.mission_task`) on the 6-DOF in
+study's missions and follower, :func:`orchestrator.missions.mission_task`) on the 6-DOF in
 the scenario's mean wind and Dryden gusts (streams spawned from the run seed, or ``--seed``);
 at each event time of the events (``--events FILE``, else the scenario's own ``events:`` key)
 the UAVs are re-planned from their executed states (:mod:`planning.objective.replan`) and fly
@@ -85,7 +85,7 @@ def _event_lines(schedule) -> list[tuple[float, str, tuple]]:
 
 def build_fly_task(plan, schedule, gusts: str, seed: int, latency_s=None):
     """The :class:`~planning.objective.replan.FlyTask` of a run's plan and events."""
-    from orchestrator.robustness import mission_task
+    from orchestrator.missions import mission_task
     from orchestrator.streams import gust_spawn_key
     from planning.flight.wind import Wind
     from planning.objective.replan import FlyTask
@@ -246,7 +246,7 @@ def summary_lines(outs, task) -> list[str]:
 
 def _inputs(args):
     """``(plan, schedule, gusts, seed)`` or :class:`FlyError`."""
-    from orchestrator.robustness import RobustnessError, load_plan
+    from orchestrator.run_plan import RobustnessError, load_plan
     from planning.world.scenario import ScenarioError
     from scenarios.events import load_events, scenario_events
 

@@ -35,127 +35,15 @@ import argparse
 import hashlib
 import sys
 import time
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from orchestrator.missions import mission_task
 from orchestrator.options import add_ray_arguments, command_args
 from orchestrator.run import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, problems_to_stderr
+from orchestrator.run_plan import Plan, RobustnessError, load_plan
 
-__all__ = ["AGL_GUARD_FT", "ARRIVAL_WINDOW_S", "Plan", "RobustnessError",
-           "add_robustness_arguments", "load_plan", "robustness_command", "run_robustness",
-           "study_rows"]
-
-#: The executed missions' autopilot holds at least this far above the UAV's lowest AGL (a
-#: terrain-following floor, :meth:`planning.flight.guidance.Route.above`): plans fly down to
-#: 20 ft above it, and light gusts move the altitude loop by some 40 ft.
-AGL_GUARD_FT = 50.0
-#: ... and flies its last this many seconds to a required time of arrival, the mission's end
-#: (:meth:`planning.flight.guidance.Route.on_time`).
-ARRIVAL_WINDOW_S = 300.0
-
-
-class RobustnessError(ValueError):
-    """The run directory or the arguments do not allow the study (the message says why)."""
-
-
-@dataclass
-class Plan:
-    """A finished run's final plan, ready to re-fly.
-
-    Attributes
-    ----------
-    run_dir : pathlib.Path
-    info : dict
-        ``run.json``.
-    scenario : planning.world.scenario.Scenario
-        After the run's budget and seed.
-    arrays : planning.world.arrays.ScenarioArrays
-    tasks : list of planning.objective.task.UavTask
-    commands : list of planning.objective.task.Commands
-    weights : planning.objective.weights.Weights
-        The scenario's base weights.
-    """
-
-    run_dir: Path
-    info: dict
-    scenario: object
-    arrays: object
-    tasks: list
-    commands: list
-    weights: object
-
-
-def load_plan(run_dir) -> Plan:
-    """The plan of a finished run: its scenario copy, checkpoint and plan genomes.
-
-    The plan is the final stage's best path of every UAV (the checkpoint's), or for a
-    ``--planner survey`` run the survey grid (the ``elites`` table's survey row), decoded by
-    the final stage's layout as the run decoded it.
-
-    Raises
-    ------
-    RobustnessError
-        If the folder is not a finished run or its checkpoint is gone.
-    """
-    import results
-    from orchestrator.checkpoint import Checkpoint, CheckpointError
-    from orchestrator.options import STAGE_FINAL, STAGE_SEED, RunOptions
-    from orchestrator.prepare import configure
-    from orchestrator.rundir import read_run
-    from orchestrator.setups import DecoderTerrain, final_tasks, seed_setup, seed_setups
-    from planning.objective import Weights
-    from planning.world.arrays import build_scenario_arrays
-    from planning.world.terrain import Terrain
-    from scenarios.loader import ScenarioError, load_scenario
-
-    run_dir, info = read_run(run_dir, RobustnessError)
-    if info.get("status") != "done":
-        raise RobustnessError(f"{run_dir}: the run is not finished (status "
-                              f"{info.get('status')!r}); there is no plan to re-fly")
-    ckpt = Checkpoint(run_dir)
-    try:
-        table, mtsp = ckpt.load_prepared()
-    except CheckpointError as exc:
-        raise RobustnessError(f"{run_dir}: no usable checkpoint ({exc})") from None
-    stage = (info.get("result") or {}).get("stage", STAGE_FINAL)
-    if stage == STAGE_FINAL:
-        done = ckpt.load_done(STAGE_FINAL)
-        if done is None:
-            raise RobustnessError(f"{run_dir}: the checkpoint holds no finished final stage")
-        genomes = {u: b["genome"] for u, b in done[0].items()}
-    else:  # a survey-only run: its one plan per UAV is in the elites table
-        try:
-            el = results.load(run_dir, "elites")
-        except FileNotFoundError:
-            raise RobustnessError(f"{run_dir}: no elites table") from None
-        el = el[(el.stage == stage) & (el["rank"] == 0)]
-        genomes = {r.uav_id: np.asarray(r.genome, dtype=np.float32)
-                   for r in el.itertuples(index=False)}
-    options = RunOptions(run_dir / "scenario.yaml", budget=info.get("budget"),
-                         seed=info.get("seed"), planner=info.get("planner", "ga"))
-    try:
-        scenario, _shares = configure(load_scenario(options.scenario), options)
-    except ScenarioError as exc:
-        raise RobustnessError(f"{run_dir}/scenario.yaml: " + "; ".join(exc.problems)) from None
-    arrays = build_scenario_arrays(scenario)
-    terrain = Terrain(arrays.heights_ft, arrays.cell_ft)
-    weights0 = Weights.from_settings(scenario.planner.weights, arrays)
-    setups = seed_setups(scenario, table, mtsp, arrays, terrain)
-    refined = ckpt.load_setups(STAGE_SEED)
-    if refined is not None:  # the plans the run re-aimed (layouts are the same either way)
-        setups = [seed_setup(t, s.model, weights0, 1) for t, s in zip(refined, setups,
-                                                                      strict=True)]
-    tasks, commands = [], []
-    for final in final_tasks(scenario, setups, weights0):
-        uav = final.uav_task
-        if uav.uav_id not in genomes:
-            raise RobustnessError(f"{run_dir}: no {stage} plan of {uav.uav_id}")
-        tasks.append(uav)
-        commands.append(final.commands(DecoderTerrain(terrain), genomes[uav.uav_id]))
-    return Plan(run_dir, info, scenario, arrays, tasks, commands, weights0)
-
+__all__ = ["add_robustness_arguments", "robustness_command", "run_robustness", "study_rows"]
 
 def _study_part(gusts: str, draws: int, east: float, north: float,
                 follower: str = "open-loop") -> str:
@@ -219,61 +107,6 @@ def run_robustness(plan: Plan, draws: int, gusts: str, wind_fps=None, *, pool=No
     return study_rows(summary, gusts=gusts, draws=draws, wind=wind, seed=seed,
                       wind_seed=sc.wind.seed, plan_wind=(sc.wind.east_fps, sc.wind.north_fps),
                       wall_s=wall)
-
-
-def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *,
-                 progress=None):
-    """The :class:`~planning.objective.executed.MissionRobustnessTask` of a run's plan.
-
-    The missions are the export's (default tolerance; timed in the scenario's mean wind), flown
-    by the export check's default follower (:data:`results.export.check.FOLLOWERS`) with the
-    autopilot's floor of :data:`AGL_GUARD_FT` over the lowest AGL
-    (:meth:`~planning.flight.guidance.Route.above`), the last :data:`ARRIVAL_WINDOW_S` of each
-    to a required time of arrival, the mission's end
-    (:meth:`~planning.flight.guidance.Route.on_time`).
-    """
-    from planning.flight.guidance import LOITER_TURNS
-    from planning.objective.executed import MissionRobustnessTask, MissionStart
-    from planning.paths.simplify import Keepout
-    from results.export import DEFAULT_TOLERANCE_FT
-    from results.export.check import (
-        FOLLOWERS,
-        MISSION_LEAD_S,
-        MISSION_LOOKAHEAD_S,
-        _model,
-        _turn_model,
-        mission_route,
-        timed_mission,
-    )
-    from results.export.mission import build_mission
-    from results.export.plan import read_plan
-
-    t0 = time.perf_counter()
-    rp = read_plan(plan.run_dir)
-    sc = rp.scenario
-    model = _model(rp.arrays)
-    keepout = Keepout(rp.arrays.fr_labels, rp.arrays.cell_ft)
-    v_range = sc.aircraft.airspeed_fps
-    routes, starts = [], []
-    for task in plan.tasks:
-        uav = sc.uavs[sc.uav_index(task.uav_id)]
-        m = timed_mission(rp, build_mission(task.uav_id, rp.paths[task.uav_id],
-                                            DEFAULT_TOLERANCE_FT, keepout, v_range,
-                                            final_ft=uav.final), model=model)
-        routes.append(mission_route(m).on_time(uav.mission_time_s, ARRIVAL_WINDOW_S)
-                      .above(task.min_agl_ft + AGL_GUARD_FT))
-        e, n, a = uav.start
-        starts.append(MissionStart(e, n, a, uav.start_heading_rad, uav.start_airspeed_fps,
-                                   int(np.ceil(uav.mission_time_s - 1e-9))))
-    lo, hi = v_range
-    turn = _turn_model(model, lo, hi)
-    if progress:
-        progress.log(f"robustness: waypoint missions timed in {time.perf_counter() - t0:.1f} s")
-    return MissionRobustnessTask(tuple(plan.tasks), tuple(routes), tuple(starts), turn,
-                                 (float(lo), float(hi)), LOITER_TURNS * turn.turn_radius_ft(hi),
-                                 wind, entropy, key, forbidden, plan.weights,
-                                 follower=FOLLOWERS[0],
-                                 pursuit_s=(MISSION_LOOKAHEAD_S, MISSION_LEAD_S))
 
 
 def add_robustness_arguments(parser: argparse.ArgumentParser) -> None:

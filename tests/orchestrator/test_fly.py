@@ -8,8 +8,8 @@ import yaml
 
 import results
 from orchestrator.fly import fly_command
-from orchestrator.robustness import load_plan
 from orchestrator.run import EXIT_BAD_INPUT, EXIT_OK
+from orchestrator.run_plan import load_plan
 from planning.paths.online import reassign, splice_route
 from results.schemas import TABLES
 from scenarios.events import paths_from_table, random_events

@@ -5,8 +5,9 @@ import pytest
 import yaml
 
 import results
-from orchestrator.robustness import load_plan, robustness_command
+from orchestrator.robustness import robustness_command
 from orchestrator.run import EXIT_BAD_INPUT, EXIT_OK, run_command
+from orchestrator.run_plan import load_plan
 from planning.objective.evaluator import Evaluator
 from results.schemas import TABLES
 from scenarios import small_tiny

@@ -1,0 +1,79 @@
+"""A run's plan as the aircraft fly it: the export's waypoint missions under the executed autopilot.
+
+:func:`mission_task` builds the :class:`~planning.objective.executed.MissionRobustnessTask`
+that ``robustness`` and ``fly`` fly: each UAV's exported mission (timed in the mean wind),
+the follower, the terrain-following floor and the required time of arrival below.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from orchestrator.run_plan import Plan
+
+__all__ = ["AGL_GUARD_FT", "ARRIVAL_WINDOW_S", "mission_task"]
+
+#: The executed missions' autopilot holds at least this far above the UAV's lowest AGL (a
+#: terrain-following floor, :meth:`planning.flight.guidance.Route.above`): plans fly down to
+#: 20 ft above it, and light gusts move the altitude loop by some 40 ft.
+AGL_GUARD_FT = 50.0
+#: ... and flies its last this many seconds to a required time of arrival, the mission's end
+#: (:meth:`planning.flight.guidance.Route.on_time`).
+ARRIVAL_WINDOW_S = 300.0
+
+
+def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *,
+                 progress=None):
+    """The :class:`~planning.objective.executed.MissionRobustnessTask` of a run's plan.
+
+    The missions are the export's (default tolerance; timed in the scenario's mean wind), flown
+    by the export check's default follower (:data:`results.export.check.FOLLOWERS`) with the
+    autopilot's floor of :data:`AGL_GUARD_FT` over the lowest AGL
+    (:meth:`~planning.flight.guidance.Route.above`), the last :data:`ARRIVAL_WINDOW_S` of each
+    to a required time of arrival, the mission's end
+    (:meth:`~planning.flight.guidance.Route.on_time`).
+    """
+    from planning.flight.guidance import LOITER_TURNS
+    from planning.objective.executed import MissionRobustnessTask, MissionStart
+    from planning.paths.simplify import Keepout
+    from results.export import DEFAULT_TOLERANCE_FT
+    from results.export.check import (
+        FOLLOWERS,
+        MISSION_LEAD_S,
+        MISSION_LOOKAHEAD_S,
+        _model,
+        _turn_model,
+        mission_route,
+        timed_mission,
+    )
+    from results.export.mission import build_mission
+    from results.export.plan import read_plan
+
+    t0 = time.perf_counter()
+    rp = read_plan(plan.run_dir)
+    sc = rp.scenario
+    model = _model(rp.arrays)
+    keepout = Keepout(rp.arrays.fr_labels, rp.arrays.cell_ft)
+    v_range = sc.aircraft.airspeed_fps
+    routes, starts = [], []
+    for task in plan.tasks:
+        uav = sc.uavs[sc.uav_index(task.uav_id)]
+        m = timed_mission(rp, build_mission(task.uav_id, rp.paths[task.uav_id],
+                                            DEFAULT_TOLERANCE_FT, keepout, v_range,
+                                            final_ft=uav.final), model=model)
+        routes.append(mission_route(m).on_time(uav.mission_time_s, ARRIVAL_WINDOW_S)
+                      .above(task.min_agl_ft + AGL_GUARD_FT))
+        e, n, a = uav.start
+        starts.append(MissionStart(e, n, a, uav.start_heading_rad, uav.start_airspeed_fps,
+                                   int(np.ceil(uav.mission_time_s - 1e-9))))
+    lo, hi = v_range
+    turn = _turn_model(model, lo, hi)
+    if progress:
+        progress.log(f"robustness: waypoint missions timed in {time.perf_counter() - t0:.1f} s")
+    return MissionRobustnessTask(tuple(plan.tasks), tuple(routes), tuple(starts), turn,
+                                 (float(lo), float(hi)), LOITER_TURNS * turn.turn_radius_ft(hi),
+                                 wind, entropy, key, forbidden, plan.weights,
+                                 follower=FOLLOWERS[0],
+                                 pursuit_s=(MISSION_LOOKAHEAD_S, MISSION_LEAD_S))
