@@ -103,18 +103,19 @@ class Cluster:
     """A head node on 127.0.0.1 with ``cpus`` CPUs, token authentication and a dashboard.
 
     Use as a context manager; :attr:`env` is the environment of every process that talks to
-    it (its token included), :attr:`dash` the dashboard's port, :attr:`spare_ports` four more
-    free ports (for a second node).
+    it (its token included, and ``env``'s entries: Ray's ``RAY_<setting>`` overrides),
+    :attr:`dash` the dashboard's port, :attr:`spare_ports` four more free ports (for a second
+    node).
     """
 
-    def __init__(self, tmp_path: Path, cpus: int):
+    def __init__(self, tmp_path: Path, cpus: int, env: dict[str, str] | None = None):
         self.tmp_path, self.cpus = tmp_path, cpus
         self.token = secrets.token_hex(16)
         self.env = dict(os.environ, RAY_AUTH_MODE="token", RAY_AUTH_TOKEN=self.token,
                         RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0", RAY_USAGE_STATS_ENABLED="0",
                         # Ray gives its dashboard 60 s to start: not enough on a loaded
                         # 2-core machine
-                        RAY_DASHBOARD_STARTUP_TIMEOUT_S="300")
+                        RAY_DASHBOARD_STARTUP_TIMEOUT_S="300", **(env or {}))
         self.env.pop("RAY_ADDRESS", None)
         self.head = None
         self.temp = None

@@ -21,6 +21,12 @@ from benchmarks.cluster import Cluster, Node, wait_for, working_dir
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
 
+#: The GCS checks every node once a second and marks it dead after three failed checks (Ray's
+#: defaults, 3 s and 5, took some 15 s to notice the killed node); a live node answers a check
+#: within its 10 s timeout, so a busy one is not taken for dead.
+FAST_HEALTH_CHECK = {"RAY_health_check_period_ms": "1000",
+                     "RAY_health_check_failure_threshold": "3"}
+
 
 def test_job_survives_the_loss_of_a_node(small_scenario, small_run, tmp_path):
     # the job plans the session's shrunken tiny.yaml (tests/conftest.py: two seed epochs,
@@ -30,7 +36,7 @@ def test_job_survives_the_loss_of_a_node(small_scenario, small_run, tmp_path):
     reference = small_run
 
     worker = None
-    with Cluster(tmp_path, cpus=1) as cluster:
+    with Cluster(tmp_path, cpus=1, env=FAST_HEALTH_CHECK) as cluster:
         try:
             worker = Node([sys.executable, str(Path(__file__).with_name("loopback_node.py")),
                            f"127.0.0.1:{cluster.gcs}", "1", str(cluster.temp),

@@ -1,22 +1,22 @@
 """Four ``ray job submit`` jobs at once on one loopback cluster of 2 CPUs (load).
 
-Two small runs (``scenarios.small_tiny``, seeds 1 and 2) are first submitted alone, one after
-the other: their tables are the reference. Then each is submitted twice more, the four
-submissions at once, each with its own ``--out``. Every job must succeed and hold exactly its
-seed's solo tables (``wall_s`` aside): four jobs asking for four times the CPUs there are
-neither deadlock nor change a result. How long they take against their solo runs (target
-4.5x) is ``uavplan bench load``'s figure (``benchmarks.load``), not this test's.
+Two small runs (the session's small scenario, seeds 1 and 2) are the reference: seed 1's is
+the session's shared run, seed 2's is submitted alone first. Then each is submitted twice,
+the four submissions at once, each with its own ``--out``. Every job must succeed and hold
+exactly its seed's solo tables (``wall_s`` aside): four jobs asking for four times the CPUs
+there are neither deadlock nor change a result. How long they take against their solo runs
+(target 4.5x) is ``uavplan bench load``'s figure (``benchmarks.load``), not this test's.
 
 The jobs plan ``uavplan bench load``'s scenario file (``scenarios/load.yaml``, the same
-entrypoint) with settings of this test's own, smaller than the benchmark's: the GA stages
-still run two epochs each (migration, weight adaptation and team turns all happen); the survey
-is :func:`scenarios.small_tiny`'s few candidate grids. What is checked, four jobs at once
-versus each alone, does not depend on how many candidates are flown.
+entrypoint) as the session's small scenario (``tests/conftest.py``): the GA stages run
+several epochs each (migration, weight adaptation and team turns all happen); the survey is
+:func:`scenarios.small_tiny`'s few candidate grids.
 """
 
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
+from conftest import SMALL
 from run_compare import assert_same_run
 
 import results
@@ -25,15 +25,19 @@ from benchmarks.load import SEEDS, entrypoint
 
 pytestmark = pytest.mark.slow  # its own cluster: not the shared local Ray
 
-#: ``scenarios/load.yaml`` of this test: :func:`scenarios.small_tiny`'s arguments.
-SCENARIO = {"load.yaml": {"seed_generations": 4, "final_generations": 4}}
+#: ``scenarios/load.yaml`` of this test: the session's small scenario (``tests/conftest.py``).
+SCENARIO = {"load.yaml": SMALL}
 
 
-def test_four_jobs_at_once_on_two_cpus(tmp_path):
+def test_four_jobs_at_once_on_two_cpus(small_scenario, small_run, tmp_path):
     wd = working_dir(tmp_path, SCENARIO)
+    assert (wd / "scenarios" / "load.yaml").read_text() == small_scenario.read_text()
+    # seed 1's run alone is the session's shared run (the scenario's own seed, on the local
+    # Ray); seed 2's is planned alone on the cluster first
+    assert SEEDS[0] == results.read_run_json(small_run)["seed"]
+    solo = {SEEDS[0]: small_run, **{seed: tmp_path / f"solo-{seed}" for seed in SEEDS[1:]}}
     with Cluster(tmp_path, cpus=2) as cluster:
-        solo = {seed: tmp_path / f"solo-{seed}" for seed in SEEDS}
-        for seed in SEEDS:
+        for seed in SEEDS[1:]:
             job = cluster.submit(wd, entrypoint(seed, solo[seed]))
             status = cluster.status(job, timeout_s=900)
             assert status == "SUCCEEDED", cluster.logs(job)[-4000:]
