@@ -82,8 +82,12 @@ def _recover(u: UavStage, uavs: list[UavStage], evaluators, island_cls, exc, fau
     restore_epoch(u, island_cls, exc, faults)
 
 
-def _share_team(active: list[UavStage], maps: list) -> None:
-    """Hand each UAV of ``active`` its team map (the other UAVs' best plans, SPEC §11)."""
+def _share_team(active: list[UavStage], maps: list, recover) -> None:
+    """Hand each UAV of ``active`` its team map (the other UAVs' best plans, SPEC §11).
+
+    A UAV whose island was lost meanwhile (its node's death noticed only now) is restored by
+    ``recover(u, exc)``, which loads its epoch's start and this team map again.
+    """
     import ray
 
     from workers.evaluator import TaskHandle
@@ -92,17 +96,23 @@ def _share_team(active: list[UavStage], maps: list) -> None:
     for u, m in zip(active, maps, strict=True):
         ref = ray.put(m)
         u.team = (TaskHandle(ref), ref)
-        calls += [h.set_team.remote(*u.team) for h in u.islands]
-    ray.get(calls)
+        calls.append((u, [h.set_team.remote(*u.team) for h in u.islands]))
+    for u, refs in calls:
+        try:
+            ray.get(refs)
+        except Exception as exc:
+            if not is_fault(exc) or u.retries >= MAX_RETRIES:
+                raise
+            recover(u, exc)
 
 
 def _start_turn(turns, uavs: list[UavStage], gens: int, stage: str, evaluators,
-                injector) -> dict:
+                injector, recover) -> dict:
     """Maps for the next class with a UAV still running, and its epoch launched."""
     active = turns.next_class(uavs)
     if not active:
         return {}
-    _share_team(active, turns.maps(uavs, active))
+    _share_team(active, turns.maps(uavs, active), recover)
     pending = {}
     for u in active:
         pending[u.uav_id] = _launch(u, gens)
@@ -145,8 +155,13 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
     lockstep = turns is not None
     held: list = []  # a turn's (UAV, states) whose checkpoints wait for the team rows
     turn_reports: dict = {}
+
+    def recover(u, exc):
+        _recover(u, uavs, evaluators, island_cls, exc, faults)
+
     if lockstep:
-        pending = _start_turn(turns, uavs, gens_per_epoch, stage, evaluators, injector)
+        pending = _start_turn(turns, uavs, gens_per_epoch, stage, evaluators, injector,
+                              recover)
     else:
         pending = {u.uav_id: _launch(u, gens_per_epoch) for u in uavs if not u.stopped}
         for u in uavs:
@@ -227,7 +242,8 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                         checkpoint.save_epoch(stage, v.uav_id, ep, st, stopped)
                     checkpoint.seconds += time.perf_counter() - t_ck
                 held, turn_reports = [], {}
-                pending = _start_turn(turns, uavs, gens_per_epoch, stage, evaluators, injector)
+                pending = _start_turn(turns, uavs, gens_per_epoch, stage, evaluators,
+                                      injector, recover)
             if progress:
                 wall = time.perf_counter() - t0
                 left = sum(v.params.max_generations - max(v.generation, 0)
