@@ -18,7 +18,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["PACKAGES", "main", "measure"]
+__all__ = ["PACKAGES", "cycles", "import_graph", "main", "measure"]
 
 #: The product's packages, then the bench.
 PACKAGES = ("planning", "orchestrator", "workers", "results", "scenarios", "benchmarks")
@@ -55,7 +55,7 @@ def _any_uses(tree: ast.AST) -> int:
                or (isinstance(n, ast.Attribute) and n.attr == "Any"))
 
 
-def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     """The strongly connected components of more than one module (Tarjan)."""
     index, low, stack, on, out = {}, {}, [], set(), []
 
@@ -63,7 +63,7 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
         index[v] = low[v] = len(index)
         stack.append(v)
         on.add(v)
-        for w in graph[v]:
+        for w in sorted(graph[v]):
             if w not in index:
                 visit(w)
                 low[v] = min(low[v], low[w])
@@ -87,14 +87,27 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     return sorted(out)
 
 
+def _files(repo: Path, packages: Sequence[str]) -> dict[str, Path]:
+    return {_module_name(repo, p): p for pkg in packages if (repo / pkg).is_dir()
+            for p in sorted((repo / pkg).rglob("*.py"))}
+
+
+def import_graph(repo: Path, packages: Sequence[str] = PACKAGES) -> dict[str, set[str]]:
+    """``module -> modules of packages it imports``, every import statement counted.
+
+    A ``from pkg import name`` of a submodule points at the submodule, else at ``pkg``.
+    """
+    files = _files(repo, packages)
+    names = set(files)
+    return {m: _targets(ast.parse(p.read_text()), names) - {m} for m, p in files.items()}
+
+
 def measure(repo: Path) -> dict:
     """The figures of the checkout at ``repo`` (module docstring)."""
-    files = {_module_name(repo, p): p for pkg in PACKAGES if (repo / pkg).is_dir()
-             for p in sorted((repo / pkg).rglob("*.py"))}
+    files = _files(repo, PACKAGES)
     trees = {m: ast.parse(p.read_text()) for m, p in files.items()}
     lines = {m: len(p.read_text().splitlines()) for m, p in files.items()}
-    names = set(files)
-    graph = {m: _targets(t, names) - {m} for m, t in trees.items()}
+    graph = import_graph(repo)
     functions = []
     for m, t in trees.items():
         for n in ast.walk(t):
@@ -118,7 +131,7 @@ def measure(repo: Path) -> dict:
         "fan_out_max": max((len(graph[m]), m) for m in product),
         "over_line_limit": over_lines,
         "over_fan_out_limit": over_fan,
-        "cycles": _cycles(graph),
+        "cycles": cycles(graph),
         "any_in_code": sum(_any_uses(trees[m]) for m in product),
     }
 

@@ -2,7 +2,7 @@
 
 import json
 
-from benchmarks.architecture import _cycles, main, measure
+from benchmarks.architecture import cycles, main, measure
 
 
 def test_the_checkout_has_no_circles_and_one_any(tmp_path, capsys):
@@ -26,4 +26,4 @@ def test_a_circle_and_an_any_in_a_made_up_tree_are_found(tmp_path):
 
 
 def test_the_cycle_finder():
-    assert _cycles({"a": {"b"}, "b": {"a"}, "c": {"a"}}) == [["a", "b"]]
+    assert cycles({"a": {"b"}, "b": {"a"}, "c": {"a"}}) == [["a", "b"]]

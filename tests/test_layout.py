@@ -20,6 +20,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from benchmarks.architecture import cycles, import_graph
+
 ROOT = Path(__file__).resolve().parents[1]
 SUBPACKAGES = ("world", "flight", "objective", "assignment", "ga", "paths")
 PACKAGES = ("planning", "orchestrator", "workers", "results", "scenarios")
@@ -43,59 +45,9 @@ def _module_name(path: Path) -> str:
     return ".".join(parts)
 
 
-def _modules(packages=("planning",)) -> dict[str, Path]:
-    return {_module_name(p): p for pkg in packages for p in (ROOT / pkg).rglob("*.py")}
-
-
 def _import_graph(packages=("planning",)) -> dict[str, set[str]]:
-    """``module -> modules of packages it imports`` (a ``from pkg import name`` of a submodule
-    points at the submodule, else at ``pkg``)."""
-    modules = _modules(packages)
-    graph: dict[str, set[str]] = {m: set() for m in modules}
-    for name, path in modules.items():
-        for node in ast.walk(ast.parse(path.read_text())):
-            targets = []
-            if isinstance(node, ast.Import):
-                targets = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                targets = [f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in modules
-                           else node.module for a in node.names]
-            for t in targets:
-                if t in modules and t != name:
-                    graph[name].add(t)
-    return graph
-
-
-def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
-    """Strongly connected components with more than one module (Tarjan)."""
-    index, low, stack, on, out = {}, {}, [], set(), []
-
-    def visit(v):
-        index[v] = low[v] = len(index)
-        stack.append(v)
-        on.add(v)
-        for w in sorted(graph[v]):
-            if w not in index:
-                visit(w)
-                low[v] = min(low[v], low[w])
-            elif w in on:
-                low[v] = min(low[v], index[w])
-        if low[v] == index[v]:
-            comp = []
-            while True:
-                w = stack.pop()
-                on.discard(w)
-                comp.append(w)
-                if w == v:
-                    break
-            if len(comp) > 1:
-                out.append(sorted(comp))
-
-    sys.setrecursionlimit(10_000)
-    for v in sorted(graph):
-        if v not in index:
-            visit(v)
-    return out
+    """``module -> modules of packages it imports`` (the bench's own graph)."""
+    return import_graph(ROOT, packages)
 
 
 def test_planning_and_scenarios_never_import_ray():
@@ -146,17 +98,17 @@ def test_planning_is_one_subpackage_per_part_of_the_paper():
 def test_no_import_circles_in_planning():
     graph = _import_graph()
     assert len(graph) > 30
-    assert _cycles(graph) == []
+    assert cycles(graph) == []
 
 
 def test_no_import_circles_in_the_product_or_the_bench():
     graph = _import_graph((*PACKAGES, "benchmarks"))
     assert len(graph) > 150
-    assert _cycles(graph) == []
+    assert cycles(graph) == []
 
 
 def test_the_cycle_finder_finds_a_circle():
-    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
 
 def test_no_public_name_shadows_a_submodule():
