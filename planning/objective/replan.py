@@ -275,9 +275,16 @@ class FlyTask:
         """
         m = self.mission
         t, state, pos, course = fit
+        flown = {}  # id(route) -> its predicted end errors: each route is flown once
+
+        def errors(r):
+            if id(r) not in flown:
+                flown[id(r)] = (r, self._end_errors(resources, r, state, t_switch, task))
+            return flown[id(r)][1]
 
         def check(r):
-            return self._end_miss(resources, r, state, t_switch, task)
+            miss, _alt, early = errors(r)
+            return miss, early
 
         drs = list(drs)
         while True:
@@ -285,7 +292,7 @@ class FlyTask:
                                            m.turn_model, resources.flight_model,
                                            resources.terrain, course_rad=course,
                                            speed_fraction=self.speed_fraction, check=check)
-            miss, alt, early = self._end_errors(resources, route, state, t_switch, task)
+            miss, alt, early = errors(route)
             tol = task.tolerances
             if not drop:  # a DR taken on must leave the prediction's error a margin
                 if miss <= _TAKE_SHARE * tol.final_horizontal_ft and (
@@ -317,17 +324,12 @@ class FlyTask:
                          lead_s=m.pursuit_s[1], state=state, t0_s=int(t_switch),
                          wind=m.wind.mean())
 
-    def _end_miss(self, resources, route, state, t_switch: int, task) -> tuple[float, bool]:
-        """``(distance of the predicted end from the final point, arrived early)``.
+    def _end_errors(self, resources, route, state, t_switch: int,
+                    task) -> tuple[float, float, bool]:
+        """``(horizontal, altitude error at the predicted end, arrived early)``.
 
         Early: the route's end was reached more than a command period before the mission's.
         """
-        miss, _alt, early = self._end_errors(resources, route, state, t_switch, task)
-        return miss, early
-
-    def _end_errors(self, resources, route, state, t_switch: int,
-                    task) -> tuple[float, float, bool]:
-        """``(horizontal, altitude error at the predicted end, arrived early)``."""
         f = self._fly(resources, route, state, t_switch, task)
         tr = f.trajectory
         if tr.diverged:
