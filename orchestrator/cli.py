@@ -170,6 +170,7 @@ _BENCHES = {
     "operators": "benchmarks.operators",
     "plan": "benchmarks.plan",
     "runtime": "benchmarks.runtime",
+    "scale": "benchmarks.scale",
     "wind": "benchmarks.wind",
 }
 

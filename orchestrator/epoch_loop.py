@@ -8,6 +8,14 @@ start epoch ``e + 1`` while other UAVs' islands keep the evaluators busy. Within
 migration is epoch-synchronous, so the result does not depend on timing. A UAV stops when all
 its islands met the SameResult rule or ``max_generations``. A UAV epoch that fails because an
 actor was lost is run again from its start (:func:`orchestrator.islands.restore_epoch`).
+
+The driver's own seconds in the loop are timed by part (``perf_counter``; the stage's
+``serial_s`` in ``run.json``, SPEC §16): ``reports`` (a finished epoch's island reports
+fetched), ``team_map`` (a turn's maps handed out and its epoch launched, the turn's end: team
+rows and standings), ``migration`` (migrants exchanged, the next epoch launched),
+``checkpoint`` (the islands' states fetched and saved), ``tables`` (table rows built and their
+parts written); ``total`` their sum. ``waited`` (not in ``total``) is the time blocked in
+``ray.wait`` for islands, so ``wall_s - waited - total`` is the loop's untimed rest.
 """
 
 from __future__ import annotations
@@ -23,7 +31,10 @@ from orchestrator.tables import elite_rows as elites_of
 from orchestrator.tables import generation_rows, operator_rows
 from planning.objective.rows import ROW, ROW_COLUMNS
 
-__all__ = ["run_stage"]
+__all__ = ["SERIAL_PARTS", "run_stage"]
+
+#: The parts of the driver's serial seconds of a stage (module docstring).
+SERIAL_PARTS = ("reports", "team_map", "migration", "checkpoint", "tables")
 
 
 def _progress_row(u: UavStage, rep) -> dict:
@@ -155,13 +166,17 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
     lockstep = turns is not None
     held: list = []  # a turn's (UAV, states) whose checkpoints wait for the team rows
     turn_reports: dict = {}
+    serial = dict.fromkeys(SERIAL_PARTS, 0.0)  # the driver's own seconds by part
+    waited = 0.0  # blocked in ray.wait
 
     def recover(u, exc):
         _recover(u, uavs, evaluators, island_cls, exc, faults)
 
     if lockstep:
+        t_s = time.perf_counter()
         pending = _start_turn(turns, uavs, gens_per_epoch, stage, evaluators, injector,
                               recover)
+        serial["team_map"] += time.perf_counter() - t_s
     else:
         pending = {u.uav_id: _launch(u, gens_per_epoch) for u in uavs if not u.stopped}
         for u in uavs:
@@ -171,7 +186,9 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
     while pending:
         waiting = [r for refs in pending.values() for r in refs if r not in ready]
         if waiting:  # block (no polling) until at least one more island finishes its epoch
+            t_s = time.perf_counter()
             done, _ = ray.wait(waiting, num_returns=1)
+            waited += time.perf_counter() - t_s
             ready.update(done)
             done, _ = ray.wait(waiting, num_returns=len(waiting), timeout=0)
             ready.update(done)
@@ -182,17 +199,22 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
             ready.difference_update(refs)
             u = by_id[uav_id]
             try:
+                t_s = time.perf_counter()
                 reports = ray.get(refs)
+                serial["reports"] += time.perf_counter() - t_s
                 u.generation = min(rep.generation for rep in reports)
                 u.stopped = all(rep.stopped for rep in reports)
+                t_s = time.perf_counter()
                 following, state_refs = _migrate_and_continue(u, islands_cfg, sources[uav_id],
                                                               gens_per_epoch, go=not lockstep)
+                serial["migration"] += time.perf_counter() - t_s
             except Exception as exc:
                 if not is_fault(exc) or u.retries >= MAX_RETRIES:
                     raise
                 _recover(u, uavs, evaluators, island_cls, exc, faults)
                 pending[uav_id] = _launch(u, gens_per_epoch)
                 continue
+            t_s = time.perf_counter()
             rows, elite_rows, op_rows, shown = [], [], [], []
             for rep in reports:
                 rows += generation_rows(stage, uav_id, rep.records)
@@ -210,6 +232,7 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
             writer.write("elites", elite_rows, part=part)
             writer.write("operators", op_rows, part=f"{uav_id}-{part}")
             t_ck = time.perf_counter()
+            serial["tables"] += t_ck - t_s
             try:
                 states = [get_owned(r) for r in state_refs]
             except Exception as exc:
@@ -224,6 +247,7 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                     held.append((u, states, u.epoch, u.stopped))
                 else:
                     checkpoint.save_epoch(stage, uav_id, u.epoch, states, u.stopped)
+            serial["checkpoint"] += time.perf_counter() - t_ck
             u.states, u.epoch, u.retries = states, u.epoch + 1, 0
             if following is not None:
                 pending[uav_id] = following
@@ -233,17 +257,24 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                 turn_reports[uav_id] = reports
             if lockstep and not pending:  # the class's turn is over: team rows, next class
                 turn, epoch = turns.turn, u.epoch - 1
-                writer.write("generations", turns.close_turn(uavs, turn_reports),
-                             part=f"c{turn}-e{epoch:05d}")
+                t_s = time.perf_counter()
+                team_rows = turns.close_turn(uavs, turn_reports)
+                t_w = time.perf_counter()
+                writer.write("generations", team_rows, part=f"c{turn}-e{epoch:05d}")
+                t_ck = time.perf_counter()
+                serial["team_map"] += t_w - t_s
+                serial["tables"] += t_ck - t_w
                 if checkpoint is not None:  # the team kept, then the class's epochs
-                    t_ck = time.perf_counter()
                     checkpoint.save_team(stage, epoch, turns.saved())
                     for v, st, ep, stopped in held:
                         checkpoint.save_epoch(stage, v.uav_id, ep, st, stopped)
                     checkpoint.seconds += time.perf_counter() - t_ck
+                    serial["checkpoint"] += time.perf_counter() - t_ck
                 held, turn_reports = [], {}
+                t_s = time.perf_counter()
                 pending = _start_turn(turns, uavs, gens_per_epoch, stage, evaluators,
                                       injector, recover)
+                serial["team_map"] += time.perf_counter() - t_s
             if progress:
                 wall = time.perf_counter() - t0
                 left = sum(v.params.max_generations - max(v.generation, 0)
@@ -263,4 +294,5 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
             "team_serial_s": turns.serial_s if lockstep else 0.0,
             "team_turns": turns.turns_run if lockstep else 0,
             "team_turns_rejected": turns.rejected if lockstep else 0,
-            "team_info_mismatch": turns.mismatch if lockstep else 0.0}
+            "team_info_mismatch": turns.mismatch if lockstep else 0.0,
+            "serial_s": {**serial, "total": sum(serial.values()), "waited": waited}}
