@@ -38,7 +38,11 @@ The printed JSON object (:func:`assemble`, from the run directories alone):
     (:func:`benchmarks.plan.read_run`: ``met``, ``failures``), ``load`` (1-minute load
     average: ``before``, ``after``, ``mean``, ``max`` over the samples) and
     ``projected_efficiency_64`` (Amdahl on :data:`PROJECT_CPUS` CPUs from the run's
-    ``serial_fraction``: ``1 / (P s + 1 - s)``).
+    ``serial_fraction``: ``1 / (P s + 1 - s)``); for the whole run, ``driver_steps_s`` (the
+    :data:`DRIVER_STEPS` of ``timings``, which the driver runs alone), ``run_serial_s`` (those
+    and the GA stages' serial seconds), ``run_serial_fraction`` (over the end-to-end wall: a
+    lower bound, the survey's and the route search's driver seconds not being timed) and
+    ``run_projected_efficiency_64``.
 ``speedup``
     The ``--cpus-compare`` pair: per step (end to end, ``survey``, ``route_search``, ``seed``,
     ``final``, the two GA stages) the 1-CPU wall over the 2-CPU wall; ``karp_flatt`` = ``2 /
@@ -97,6 +101,8 @@ PROJECT_CPUS = 64
 SERIAL_TARGET, EFFICIENCY_TARGET = 0.01, 0.6
 GA_STAGES = ("seed", "final")
 SERIAL_PARTS = ("reports", "team_map", "migration", "checkpoint", "tables", "total", "waited")
+#: ``run.json`` ``timings`` of the steps the driver runs alone (no evaluator works meanwhile).
+DRIVER_STEPS = ("load_s", "distances_s", "mtsp_s", "arrays_s", "final_setup_s", "tables_s")
 _GB = 1024.0 ** 3
 
 
@@ -180,6 +186,8 @@ def read_scale_run(run_dir) -> dict:
     ga_wall = sum(s["wall_s"] or 0.0 for s in stages.values()) if stages else None
     epochs = sum(s["epochs"] or 0 for s in stages.values()) if stages else None
     fraction = _ratio(serial_total, ga_wall)
+    steps = sum(walls.get(k) or 0.0 for k in DRIVER_STEPS)
+    run_serial = None if serial_total is None else serial_total + steps
     quality = read_run(run_dir)
     return {
         "name": run_dir.name, "run_dir": str(run_dir), "uavs": uavs, "cpus": cpus,
@@ -190,6 +198,9 @@ def read_scale_run(run_dir) -> dict:
         "ga_wall_s": ga_wall, "serial_s": serial_total,
         "serial_s_per_epoch": _ratio(serial_total, epochs), "serial_fraction": fraction,
         "projected_efficiency_64": amdahl_efficiency(fraction),
+        "driver_steps_s": steps, "run_serial_s": run_serial,
+        "run_serial_fraction": _ratio(run_serial, bench.get("wall_s")),
+        "run_projected_efficiency_64": amdahl_efficiency(_ratio(run_serial, bench.get("wall_s"))),
         "memory": _memory(bench, uavs),
         "tolerances": {"met": bool(quality["meets_tolerances"]),
                        "failures": quality["failures"]},

@@ -36,7 +36,7 @@ def make_run(out, uavs, cpus, *, walls=(100.0, 200.0), serial=(1.0, 4.0), status
             runtime[st]["serial_s"] = _serial(ser / 2, ser / 8, ser / 4, ser / 8)
     info = {"status": status, "runtime": runtime,
             "timings": {"survey_s": 50.0 * 2 / cpus, "route_search_s": 40.0, "seed_s": walls[0],
-                        "final_s": walls[1]},
+                        "final_s": walls[1], "mtsp_s": 2.0, "tables_s": 3.0},
             "kernels": {"waited_s": 0.5}}
     if status != "done":
         info["error"] = "RuntimeError: boom"
@@ -99,6 +99,8 @@ def test_assemble_reports_walls_serial_memory_speedup_and_targets(tmp_path):
     assert r["serial_s_per_epoch"] == pytest.approx(6.0 / 8)
     assert r["serial_fraction"] == pytest.approx(0.01)
     assert r["projected_efficiency_64"] == pytest.approx(scale.amdahl_efficiency(0.01))
+    assert r["driver_steps_s"] == pytest.approx(5.0) and r["run_serial_s"] == pytest.approx(11.0)
+    assert r["run_serial_fraction"] == pytest.approx(11.0 / 700.0)
     m = r["memory"]
     assert m["tree_rss_peak_gb"] == pytest.approx(2.0) and m["tree_pss_per_uav_gb"] == 0.25
     assert m["driver_rss_peak_gb"] == pytest.approx(0.5)
