@@ -40,7 +40,17 @@ from numba import njit
 
 from planning.flight.autopilot import ClosedLoopModel
 from planning.flight.commands import COMMAND_PERIOD_S
-from planning.flight.dynamics import X_PE, X_PN, X_PSI
+from planning.flight.dynamics import (
+    X_PE,
+    X_PHI,
+    X_PN,
+    X_PSI,
+    X_THETA,
+    X_U,
+    X_V,
+    X_W,
+    _relative_velocity,
+)
 from planning.flight.pursuit import _point_at, _project, _wrap
 from planning.flight.simulator import (
     COLUMNS,
@@ -74,6 +84,8 @@ TERRAIN_AHEAD_S = 60.0
 CLIMB_SHARE = 0.8
 #: After the last waypoint the aircraft circles it at this many tightest-turn radii.
 LOITER_TURNS = 1.2
+#: Time constant of the wind estimate that time to go flies in gusts (:func:`_wind_estimate`).
+WIND_ESTIMATE_S = 5.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -213,7 +225,7 @@ def _terrain_floor(heights, cell_ft, x, y, cum, seg, s, reach, east, north, clim
 
 
 @njit(inline="always")
-def _block_commands(k, seg, s_proj, cmd, east, north, speed, path, limits, wind0, windy,
+def _block_commands(k, seg, s_proj, cmd, east, north, speed, path, limits, wind_ne, windy,
                     heights, v_out, h_out):
     """The airspeed and altitude commands of the 5 s block starting at second ``k``.
 
@@ -228,7 +240,8 @@ def _block_commands(k, seg, s_proj, cmd, east, north, speed, path, limits, wind0
     the route left from the aircraft itself, so that it is the aircraft, not that point,
     which reaches the route's end at ``arrive_s``; and it counts it as flown: ``progress`` is
     the route's length made per foot of flight lately (:func:`_progress`; above 1 where the
-    aircraft flies loops inside their polygon).
+    aircraft flies loops inside their polygon). ``wind_ne`` is the wind ``(east, north)`` [ft/s]
+    the ground speed is made good in (:func:`_wind_estimate`).
     """
     x, y, cum, seg_v, seg_alt, seg_agl, h_floor = path
     arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0, ahead_ft, progress = limits
@@ -239,8 +252,7 @@ def _block_commands(k, seg, s_proj, cmd, east, north, speed, path, limits, wind0
         left = arrive_s - (t0 + k)
         v = v_hi if left <= 1.0 else ((cum[nv - 1] - s_proj) / progress + ahead_ft) / left
         if windy and left > 1.0:  # that is a ground speed: the airspeed making it good
-            v = math.hypot(v * math.sin(cmd) - wind0[W_E] * FT_PER_M,
-                           v * math.cos(cmd) - wind0[W_N] * FT_PER_M)
+            v = math.hypot(v * math.sin(cmd) - wind_ne[0], v * math.cos(cmd) - wind_ne[1])
     v = min(max(v, v_lo), v_hi)
     alt = seg_alt[j]
     agl = seg_agl[j]
@@ -258,6 +270,37 @@ def _block_commands(k, seg, s_proj, cmd, east, north, speed, path, limits, wind0
     v_out[b] = v_ft
     h_out[b] = h_ft
     return v_ft, h_ft
+
+
+@njit(inline="always")
+def _wind_estimate(est, x, wind, gusty):
+    """The wind ``(east, north)`` [ft/s] time to go makes its ground speed good in; updates ``est``.
+
+    In still air and a steady mean wind ``est`` holds the mean wind as it was set. In gusts it
+    is what an autopilot's wind estimator gives: the velocity over the ground (GPS) less the
+    velocity through the air (air data, rotated to the ground by the attitude), low-passed
+    with a :data:`WIND_ESTIMATE_S` time constant — so a gust that lasts (Dryden gusts are
+    correlated over tens of seconds) is flown off by the required time of arrival at once
+    instead of being found at the final point.
+    """
+    if gusty:
+        ur, vr, wr = _relative_velocity(x, wind)
+        we, wn = _body_to_ne(x, x[X_U] - ur, x[X_V] - vr, x[X_W] - wr)
+        a = 1.0 / WIND_ESTIMATE_S
+        est[0] += a * (we * FT_PER_M - est[0])
+        est[1] += a * (wn * FT_PER_M - est[1])
+    return est
+
+
+@njit(inline="always")
+def _body_to_ne(x, u, v, w):
+    """``(east, north)`` components of the body-axes vector ``(u, v, w)`` of the state ``x``."""
+    sp, cp = math.sin(x[X_PHI]), math.cos(x[X_PHI])
+    st, ct = math.sin(x[X_THETA]), math.cos(x[X_THETA])
+    ss, cs = math.sin(x[X_PSI]), math.cos(x[X_PSI])
+    vn = ct * cs * u + (sp * st * cs - cp * ss) * v + (cp * st * cs + sp * ss) * w
+    ve = ct * ss * u + (sp * st * ss + cp * cs) * v + (cp * st * ss - sp * cs) * w
+    return ve, vn
 
 
 @njit(inline="always")
@@ -339,9 +382,12 @@ def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise
     v_ft = 0.5 * (v_lo + v_hi)
     track = np.zeros(6)  # _progress's
     track[5] = 1.0
+    wind_ne = np.array([wind0[W_E] * FT_PER_M, wind0[W_N] * FT_PER_M])
+    gusty = windy and noise.shape[0] > 0
     for k in range(n_sec):
         east = state[X_PE] * FT_PER_M
         north = state[X_PN] * FT_PER_M
+        _wind_estimate(wind_ne, state, wind, gusty and k > 0)
         if k == 0:
             course = cmd0 if t0 > 0 else state[X_PSI]
         else:
@@ -385,7 +431,7 @@ def _route(x0, path, n_sec, heights, limits, start, P, A, S, wind0, windy, noise
             v_ft, h_ft = _block_commands(k, seg, s_proj, cmd, east, north, speed, path,
                                          (arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0,
                                           lead_s * speed, progress),
-                                         wind0, windy, heights, v_out, h_out)
+                                         wind_ne, windy, heights, v_out, h_out)
             v_c = v_ft * M_PER_FT
             h_c = h_ft * M_PER_FT
         if _fly_second(state, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft,

@@ -55,17 +55,19 @@ from numba import njit
 
 from planning.flight.autopilot import ClosedLoopModel
 from planning.flight.commands import COMMAND_PERIOD_S
-from planning.flight.dynamics import X_PE, X_PHI, X_PN, X_PSI, X_THETA, X_U, X_V, X_W
+from planning.flight.dynamics import X_PE, X_PN, X_PSI, X_U, X_V, X_W
 from planning.flight.guidance import (
     LOITER_TURNS,
     TERRAIN_AHEAD_S,
     Route,
     RouteFlight,
     _block_commands,
+    _body_to_ne,
     _climb_fps,
     _Grid,
     _hold_commands,
     _progress,
+    _wind_estimate,
 )
 from planning.flight.pursuit import _project, _wrap
 from planning.flight.simulator import (
@@ -84,7 +86,7 @@ from planning.flight.simulator import (
     flight_wind,
     initial_state,
 )
-from planning.flight.wind import W_ON, Wind
+from planning.flight.wind import W_E, W_N, W_ON, Wind
 
 __all__ = ["L1_DAMPING", "L1_LEAD_S", "L1_PERIOD_S", "L1_TURN_LAG_S", "L1Gains", "fly_l1"]
 
@@ -154,13 +156,7 @@ class L1Gains:
 @njit(inline="always")
 def _ground_velocity(x):
     """``(east, north)`` velocity over the ground [m/s] of the state (body -> NED)."""
-    sp, cp = math.sin(x[X_PHI]), math.cos(x[X_PHI])
-    st, ct = math.sin(x[X_THETA]), math.cos(x[X_THETA])
-    ss, cs = math.sin(x[X_PSI]), math.cos(x[X_PSI])
-    u, v, w = x[X_U], x[X_V], x[X_W]
-    vn = ct * cs * u + (sp * st * cs - cp * ss) * v + (cp * st * cs + sp * ss) * w
-    ve = ct * ss * u + (sp * st * ss + cp * cs) * v + (cp * st * ss - sp * cs) * w
-    return ve, vn
+    return _body_to_ne(x, x[X_U], x[X_V], x[X_W])
 
 
 @njit(inline="always")
@@ -259,9 +255,12 @@ def _l1_body(x0, path, n_sec, heights, limits, l1p, turn, start, P, A, S, wind0,
     v_ft = 0.5 * (v_lo + v_hi)
     track = np.zeros(6)  # _progress's
     track[5] = 1.0
+    wind_ne = np.array([wind0[W_E] * FT_PER_M, wind0[W_N] * FT_PER_M])
+    gusty = windy and noise.shape[0] > 0
     for k in range(n_sec):
         east = state[X_PE] * FT_PER_M
         north = state[X_PN] * FT_PER_M
+        _wind_estimate(wind_ne, state, wind, gusty and k > 0)
         ve, vn = _ground_velocity(state)
         ve *= FT_PER_M
         vn *= FT_PER_M
@@ -313,7 +312,7 @@ def _l1_body(x0, path, n_sec, heights, limits, l1p, turn, start, P, A, S, wind0,
             v_ft, h_ft = _block_commands(k, seg, s_proj, cmd, east, north, speed, path,
                                          (arrive_s, cell_ft, v_lo, v_hi, terrain_s, climb, t0,
                                           lead_s * vg, progress),
-                                         wind0, windy, heights, v_out, h_out)
+                                         wind_ne, windy, heights, v_out, h_out)
             v_c = v_ft * M_PER_FT
             h_c = h_ft * M_PER_FT
         if _fly_second(state, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft,

@@ -69,6 +69,11 @@ class MissionRobustnessTask:
         :func:`planning.flight.l1.fly_l1`.
     pursuit_s : tuple of float
         The pursuit follower's carrot and lead seconds (the export check's).
+    capture_ft : float
+        The last waypoint counts as reached this far before it (the followers' ``capture_ft``):
+        0, so that a required time of arrival flies to the final point itself — with the
+        default capture (a second at the top speed) and the follower's lead the aircraft
+        turned onto its circle some 3 s and 150 ft early, and ended a circle's radius away.
 
     Raises
     ------
@@ -89,6 +94,7 @@ class MissionRobustnessTask:
     weights: object
     follower: str = "pursuit"
     pursuit_s: tuple = (2.0, 2.0)
+    capture_ft: float = 0.0
 
     def __post_init__(self):
         n = len(self.uav_tasks)
@@ -115,7 +121,8 @@ class MissionRobustnessTask:
                   heading_rad=s.heading_rad, airspeed_fps=s.airspeed_fps, duration_s=n,
                   heights_ft=arrays.heights_ft, cell_ft=arrays.cell_ft,
                   airspeed_range_fps=tuple(self.airspeed_range_fps),
-                  loiter_radius_ft=self.loiter_radius_ft, wind=self.wind, gust_noise=noise)
+                  loiter_radius_ft=self.loiter_radius_ft, capture_ft=self.capture_ft,
+                  wind=self.wind, gust_noise=noise)
         if self.follower == "l1":
             return fly_l1(resources.flight_model, self.routes[uav], self.turn_model, **kw)
         return fly_route(resources.flight_model, self.routes[uav], lookahead_s=self.pursuit_s[0],

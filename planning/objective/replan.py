@@ -320,7 +320,8 @@ class FlyTask:
                          heading_rad=0.0, airspeed_fps=float(m.airspeed_range_fps[0]),
                          duration_s=n, heights_ft=arrays.heights_ft, cell_ft=arrays.cell_ft,
                          airspeed_range_fps=tuple(m.airspeed_range_fps),
-                         loiter_radius_ft=m.loiter_radius_ft, lookahead_s=m.pursuit_s[0],
+                         loiter_radius_ft=m.loiter_radius_ft, capture_ft=m.capture_ft,
+                         lookahead_s=m.pursuit_s[0],
                          lead_s=m.pursuit_s[1], state=state, t0_s=int(t_switch),
                          wind=m.wind.mean())
 

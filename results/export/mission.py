@@ -7,7 +7,9 @@ turns a UAV's final path (``tables/paths``, 0.1 s samples) into one:
 - waypoints: the samples :func:`planning.paths.simplify.simplify` keeps (the polyline stays
   within the tolerance of the flown path, never meets an FR cell nor leaves the ROI), with the
   path's altitude at each, and the UAV's final point last (the plan ends within the SPEC §7
-  tolerance of it; the mission ends on it); a waypoint's altitude is the one to reach there
+  tolerance of it; the mission ends on it: where the path passed nearest it in its last
+  :data:`FINAL_HOOK_S` and then turned away, the samples after that pass go, so the mission
+  does not end on a hook back to the point); a waypoint's altitude is the one to reach there
   (MAVLink ``NAV_WAYPOINT``), so a segment flies at its end's altitude;
 - airspeeds: timed like the plan. Segment ``k`` should end when the plan passed its end
   waypoint, so its speed is its length over the time left to then, given the speeds already
@@ -34,6 +36,8 @@ __all__ = ["SPEED_QUANTUM_MPS", "SPEED_STEP_FPS", "Mission", "build_mission", "q
 SPEED_STEP_FPS = 3.0
 #: Airspeeds are written to 0.1 m/s.
 SPEED_QUANTUM_MPS = 0.1
+#: The mission's end looks this far back along the path for its nearest pass to the final point.
+FINAL_HOOK_S = 30.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,8 +124,11 @@ def build_mission(uav_id: str, path, tolerance_ft: float, keepout: Keepout | Non
         Smallest airspeed change worth a ``DO_CHANGE_SPEED`` item.
     final_ft : (float, float, float), optional
         The UAV's final point. The mission ends on it, not where the plan ended (within the
-        final-point tolerance of it): it is added after the path's last sample, at the
-        path's end time, before the simplification.
+        final-point tolerance of it): it is added at the path's end time, before the
+        simplification, after the path's last sample, or after the sample of the last
+        :data:`FINAL_HOOK_S` horizontally nearest it where the path then turns away (a plan that
+        passed its final point and came back: an autopilot flying that hook cuts it and arrives
+        early).
 
     Returns
     -------
@@ -132,12 +139,20 @@ def build_mission(uav_id: str, path, tolerance_ft: float, keepout: Keepout | Non
                            for c in ("east_ft", "north_ft", "alt_ft")])
     n_samples = len(pts)
     if final_ft is not None and np.linalg.norm(pts[-1] - np.asarray(final_ft)) > 1e-6:
-        pts = np.vstack([pts, np.asarray(final_ft, dtype=np.float64)])
-        t = np.r_[t, t[-1]]
+        end = _nearest_pass(t, pts, final_ft)
+        pts = np.vstack([pts[:end + 1], np.asarray(final_ft, dtype=np.float64)])
+        t = np.r_[t[:end + 1], t[-1]]
     keep = simplify(pts, tolerance_ft, keepout)
     wp, tw = pts[keep], t[keep]
     speeds = timed_speeds(wp, tw, airspeed_range_fps, speed_step_fps)
     return Mission(uav_id, wp, tw, speeds, n_samples, float(tolerance_ft), float(speed_step_fps))
+
+
+def _nearest_pass(t: np.ndarray, pts: np.ndarray, final_ft) -> int:
+    """Index of the last sample the mission keeps before its final point (:func:`build_mission`)."""
+    late = np.flatnonzero(t >= t[-1] - FINAL_HOOK_S)
+    d = np.hypot(pts[late, 0] - final_ft[0], pts[late, 1] - final_ft[1])
+    return int(late[np.argmin(d)])
 
 
 def retimed(mission: Mission, airspeed_range_fps: tuple[float, float], aim_s) -> Mission:

@@ -527,3 +527,19 @@ def test_export_reads_runs_latest(hand_run, tmp_path, monkeypatch, capsys):
     assert main(["export", "runs/latest", "--format", "geojson"]) == 0
     written = runs / "tiny-dem-20261223-120000-0a1b2c3d" / "export" / "tiny-dem.geojson"
     assert f"wrote {written.resolve()}" in capsys.readouterr().out and written.is_file()
+
+
+def test_a_plan_that_passed_its_final_point_and_turned_back_ends_at_its_nearest_pass():
+    # The plan flies north over its final point (0, 0), 100 ft past it, and turns back for the
+    # last second: the mission keeps the samples up to the pass nearest the point, then the
+    # point itself at the plan's end time — no hook for an autopilot to cut and arrive early.
+    from results.export.mission import build_mission
+
+    t = np.arange(0.0, 30.05, 0.1)
+    north = np.where(t <= 29.0, -2900.0 + 100.0 * t, -100.0 * (t - 29.0))
+    path = {"t_s": t, "east_ft": np.full_like(t, 30.0), "north_ft": north,
+            "alt_ft": np.full_like(t, 1000.0)}
+    m = build_mission("UAV1", path, 10.0, None, (55.0, 95.0), final_ft=(0.0, 0.0, 1000.0))
+    np.testing.assert_allclose(m.points_ft[-1], (0.0, 0.0, 1000.0))
+    assert m.points_ft[-2, 1] == pytest.approx(0.0, abs=1e-6)  # the pass at t = 29 s
+    assert m.points_ft[-2, 0] == 30.0 and (np.diff(m.points_ft[:, 1]) >= 0).all()

@@ -152,3 +152,29 @@ def test_above_is_a_floor_over_the_terrain_under_every_segment():
     route = Route(pts, 80.0, 900.0, agl).above(350.0)
     assert route.agl_ft[0] == 500.0 and (route.agl_ft[1:] == 350.0).all()
     np.testing.assert_array_equal(route.alt_ft, 900.0)
+
+
+def test_time_to_go_in_gusts_flies_the_measured_wind_to_the_point_itself(model):
+    # Into and across an 18 ft/s wind in light gusts, the last 300 s timed to a required time
+    # of arrival: time to go makes its ground speed good in the wind the aircraft measures
+    # (GPS less air data, low-passed), and with capture 0 the aircraft flies to the end itself
+    # rather than turning onto its circle a capture early. Measured: at most 77 ft off in 12
+    # draws (the mean wind's triangle with the default capture: up to 117 ft).
+    from planning.flight.simulator import DEFAULT_STEPS_PER_SECOND
+    from planning.flight.wind import Wind
+
+    pts = np.array([(0.0, 0.0), (0.0, 4000.0), (6000.0, 4000.0), (6000.0, 8000.0)])
+    n = 300
+    timed = Route(pts, np.full(3, 72.0), 600.0, np.nan).on_time(arrive_s=float(n), window_s=1e9)
+    wind = Wind(0.0, -18.0, "light")
+    ends = []
+    for draw in range(12):
+        noise = wind.noise(np.random.default_rng(draw), n, DEFAULT_STEPS_PER_SECOND)
+        tr = fly_route(model, timed, east_ft=0.0, north_ft=-200.0, alt_ft=600.0,
+                       heading_rad=0.0, airspeed_fps=70.0, duration_s=n,
+                       heights_ft=np.full((600, 600), 100.0), cell_ft=20.0,
+                       airspeed_range_fps=(55.0, 95.0), loiter_radius_ft=600.0, wind=wind,
+                       gust_noise=noise, capture_ft=0.0).trajectory
+        ends.append(math.hypot(tr["east_ft"][-1] - pts[-1, 0], tr["north_ft"][-1] - pts[-1, 1]))
+    assert max(ends) < 100.0
+    assert np.median(ends) < 40.0
