@@ -16,9 +16,13 @@ from orchestrator.run_plan import Plan
 __all__ = ["AGL_GUARD_FT", "ARRIVAL_WINDOW_S", "mission_task"]
 
 #: The executed missions' autopilot holds at least this far above the UAV's lowest AGL (a
-#: terrain-following floor, :meth:`planning.flight.guidance.Route.above`): plans fly down to
-#: 20 ft above it, and light gusts move the altitude loop by some 40 ft.
-AGL_GUARD_FT = 50.0
+#: terrain-following floor, :meth:`planning.flight.guidance.Route.above`), the decoder's own
+#: terrain margin: plans fly down to 20 ft above the lowest AGL, light gusts move the altitude
+#: loop by some 40 ft, and the floor follows the route's centre line while the aircraft
+#: overshoots its corners (on paper-s1-wind UAV1 over a ridge 20 ft higher than the route's):
+#: at 50 ft the lowest AGL of 40 light draws came within 4 ft of the limit (3 of 40 below it),
+#: at 100 ft 35 ft above it.
+AGL_GUARD_FT = 100.0
 #: ... and flies its last this many seconds to a required time of arrival, the mission's end
 #: (:meth:`planning.flight.guidance.Route.on_time`).
 ARRIVAL_WINDOW_S = 300.0
