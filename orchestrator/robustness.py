@@ -22,7 +22,7 @@ exported waypoint mission (:func:`results.export.build_mission`, timed in the me
 :func:`results.export.check.timed_mission`) flown by the export check's waypoint follower
 (:mod:`planning.objective.executed`; the pursuit follower until the L1 one holds dense
 missions); with ``--open-loop`` the genome's commands re-flown as
-they are (:class:`planning.paths.tasks.RobustnessTask`). The follower is in the study's part
+they are (:class:`planning.objective.executed.RobustnessTask`). The follower is in the study's part
 name (``part-<follower>-<gusts>-<draws>-<hash>``; ``follower`` or ``open-loop``) and printed.
 
 Exit status: 0 done, 2 bad input (not a finished run, no checkpoint, bad arguments), 1
@@ -81,8 +81,8 @@ def run_robustness(plan: Plan, draws: int, gusts: str, wind_fps=None, *, pool=No
     """
     from orchestrator.streams import gust_spawn_key
     from planning.flight.wind import Wind
+    from planning.objective.executed import RobustnessTask
     from planning.objective.robustness import summarize_draws
-    from planning.paths.tasks import RobustnessTask
     from workers.evaluator import Evaluator, LocalPool
 
     sc = plan.scenario

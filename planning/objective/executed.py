@@ -6,7 +6,8 @@ each UAV's exported waypoint mission (:mod:`results.export`, timed in the mean w
 each flight is scored by the objective as the planner scores its paths
 (:func:`planning.objective.kernel.objective_from_trajectory`) and the draw's row is
 :func:`planning.objective.robustness.draw_row`'s, so the study's figures are the open-loop
-study's (:class:`planning.paths.tasks.RobustnessTask`), flown closed loop on position.
+study's (:class:`RobustnessTask`: each UAV's planned commands re-flown open loop, ``--open-loop``),
+flown closed loop on position.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MissionRobustnessTask", "MissionStart"]
+__all__ = ["MissionRobustnessTask", "MissionStart", "RobustnessTask"]
 
 
 @dataclass(frozen=True)
@@ -151,3 +152,87 @@ class MissionRobustnessTask:
     def warm_up(self, resources) -> None:
         """Compile (or load) the follower's kernel with a short flight of the first UAV."""
         self.fly(resources, 0, 0, duration_s=5)
+
+
+@dataclass(frozen=True, eq=False)
+class RobustnessTask:
+    """Re-fly a plan under gust realisations: one row of figures per draw (SPEC §13).
+
+    Draw ``d`` flies every UAV's commands in ``wind`` (mean wind and gust level), UAV ``j``'s
+    white noise from ``SeedSequence(entropy, spawn_key=(*spawn_key, d, j))``: a draw is the
+    same whichever evaluator flies it and however the draws are chunked.
+
+    Parameters
+    ----------
+    uav_tasks : tuple of UavTask
+        The UAVs, in scenario order.
+    commands : tuple of Commands
+        Each UAV's planned commands (course, airspeed, altitude).
+    wind : planning.flight.wind.Wind
+        Mean wind and gust level of the re-flights.
+    entropy : int
+        Entropy of the run's seed sequence (``SeedSequence(run seed).entropy``).
+    spawn_key : tuple of int
+        The gust streams' place in the run's spawn tree (:mod:`orchestrator.streams`).
+    forbidden : tuple of numpy.ndarray
+        FR polygons, for the FR clearance.
+    weights : Weights
+        Whatever weights (only the components are read).
+
+    Raises
+    ------
+    ValueError
+        If the UAVs and commands disagree in number.
+    """
+
+    uav_tasks: tuple
+    commands: tuple
+    wind: object
+    entropy: int
+    spawn_key: tuple
+    forbidden: tuple
+    weights: object
+
+    def __post_init__(self):
+        if len(self.uav_tasks) != len(self.commands) or not self.uav_tasks:
+            raise ValueError("robustness: one Commands per UAV task, at least one")
+
+    def generator(self, draw: int, uav: int) -> np.random.Generator:
+        """The white-noise Generator of UAV ``uav`` in draw ``draw``."""
+        from planning.objective.robustness import gust_generator
+
+        return gust_generator(self.entropy, self.spawn_key, draw, uav)
+
+    def fly_draw(self, resources, draw: int) -> np.ndarray:
+        """One draw's row (:func:`planning.objective.robustness.draw_row`)."""
+        from planning.flight.simulator import DEFAULT_STEPS_PER_SECOND
+        from planning.objective.robustness import score_draw
+
+        flown = []
+        for j, (task, cmd) in enumerate(zip(self.uav_tasks, self.commands, strict=True)):
+            noise = self.wind.noise(self.generator(draw, j), cmd.heading_cmd_rad.size,
+                                    DEFAULT_STEPS_PER_SECOND)
+            flown.append(resources.objective.evaluate_flight(
+                task, cmd, self.weights, keep_coverage=True, wind=self.wind, gust_noise=noise))
+        return score_draw(resources.arrays, self.uav_tasks, flown, self.forbidden,
+                          self.weights)
+
+    def evaluate(self, resources, genomes: np.ndarray):
+        """Rows of the draws whose numbers are ``genomes[:, 0]``."""
+        from planning.ga.engine import Evaluations
+
+        draws = np.asarray(genomes).reshape(len(genomes), -1)[:, 0]
+        return Evaluations(np.stack([self.fly_draw(resources, int(d)) for d in draws]))
+
+    def warm_up(self, resources) -> None:
+        """Compile (or load) the kernels with one short flight of the first UAV."""
+        from planning.flight.simulator import DEFAULT_STEPS_PER_SECOND
+        from planning.objective.clearance import fr_clearance_ft
+        from planning.objective.task import Commands
+
+        task, cmd = self.uav_tasks[0], self.commands[0]
+        short = Commands(cmd.heading_cmd_rad[:5], cmd.airspeed_cmd_fps[:1], cmd.alt_cmd_ft[:1])
+        noise = self.wind.noise(self.generator(0, 0), 5, DEFAULT_STEPS_PER_SECOND)
+        _ev, traj = resources.objective.evaluate_flight(task, short, self.weights,
+                                                        wind=self.wind, gust_noise=noise)
+        fr_clearance_ft(traj["east_ft"], traj["north_ft"], self.forbidden)

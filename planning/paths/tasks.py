@@ -14,8 +14,8 @@ stage's operators read (:mod:`planning.paths.final.summary`). :class:`SurveyTask
 UAV's survey grid (SPEC §11, :mod:`planning.paths.survey`) on an evaluator; its plan is a
 final-stage genome, flown and scored as one. Every stage flies every path in the
 scenario's mean wind (the objective evaluator's default, SPEC §13), so the GA plans for it.
-:class:`RobustnessTask` re-flies a finished plan: its "genomes" are draw numbers, each one
-realisation of the gusts for every UAV (``uavplan robustness``).
+The robustness studies' tasks, which re-fly a finished plan under gust draws, are in
+:mod:`planning.objective.executed`.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from planning.world.terrain import Terrain
 if TYPE_CHECKING:
     from planning.flight.autopilot import ClosedLoopModel
 
-__all__ = ["EvalResources", "FinalPathTask", "PathTask", "RobustnessTask", "RouteSearchTask",
+__all__ = ["EvalResources", "FinalPathTask", "PathTask", "RouteSearchTask",
            "SeedPathTask", "SurveyTask", "build_resources", "refine_seed_task"]
 
 
@@ -266,84 +266,3 @@ def refine_seed_task(task: SeedPathTask, resources: EvalResources) -> SeedPathTa
     old = task.fly(resources, task.layout.plan).fitness
     new = refined.fly(resources, refined.layout.plan).fitness
     return refined if new > old else task
-
-
-@dataclass(frozen=True, eq=False)
-class RobustnessTask:
-    """Re-fly a plan under gust realisations: one row of figures per draw (SPEC §13).
-
-    Draw ``d`` flies every UAV's commands in ``wind`` (mean wind and gust level), UAV ``j``'s
-    white noise from ``SeedSequence(entropy, spawn_key=(*spawn_key, d, j))``: a draw is the
-    same whichever evaluator flies it and however the draws are chunked.
-
-    Parameters
-    ----------
-    uav_tasks : tuple of UavTask
-        The UAVs, in scenario order.
-    commands : tuple of Commands
-        Each UAV's planned commands (course, airspeed, altitude).
-    wind : planning.flight.wind.Wind
-        Mean wind and gust level of the re-flights.
-    entropy : int
-        Entropy of the run's seed sequence (``SeedSequence(run seed).entropy``).
-    spawn_key : tuple of int
-        The gust streams' place in the run's spawn tree (:mod:`orchestrator.streams`).
-    forbidden : tuple of numpy.ndarray
-        FR polygons, for the FR clearance.
-    weights : Weights
-        Whatever weights (only the components are read).
-
-    Raises
-    ------
-    ValueError
-        If the UAVs and commands disagree in number.
-    """
-
-    uav_tasks: tuple
-    commands: tuple
-    wind: object
-    entropy: int
-    spawn_key: tuple
-    forbidden: tuple
-    weights: Weights
-
-    def __post_init__(self):
-        if len(self.uav_tasks) != len(self.commands) or not self.uav_tasks:
-            raise ValueError("robustness: one Commands per UAV task, at least one")
-
-    def generator(self, draw: int, uav: int) -> np.random.Generator:
-        """The white-noise Generator of UAV ``uav`` in draw ``draw``."""
-        from planning.objective.robustness import gust_generator
-
-        return gust_generator(self.entropy, self.spawn_key, draw, uav)
-
-    def fly_draw(self, resources: EvalResources, draw: int) -> np.ndarray:
-        """One draw's row (:func:`planning.objective.robustness.draw_row`)."""
-        from planning.flight.simulator import DEFAULT_STEPS_PER_SECOND
-        from planning.objective.robustness import score_draw
-
-        flown = []
-        for j, (task, cmd) in enumerate(zip(self.uav_tasks, self.commands, strict=True)):
-            noise = self.wind.noise(self.generator(draw, j), cmd.heading_cmd_rad.size,
-                                    DEFAULT_STEPS_PER_SECOND)
-            flown.append(resources.objective.evaluate_flight(
-                task, cmd, self.weights, keep_coverage=True, wind=self.wind, gust_noise=noise))
-        return score_draw(resources.arrays, self.uav_tasks, flown, self.forbidden,
-                          self.weights)
-
-    def evaluate(self, resources: EvalResources, genomes: np.ndarray) -> Evaluations:
-        """Rows of the draws whose numbers are ``genomes[:, 0]``."""
-        draws = np.asarray(genomes).reshape(len(genomes), -1)[:, 0]
-        return Evaluations(np.stack([self.fly_draw(resources, int(d)) for d in draws]))
-
-    def warm_up(self, resources: EvalResources) -> None:
-        """Compile (or load) the kernels with one short flight of the first UAV."""
-        from planning.flight.simulator import DEFAULT_STEPS_PER_SECOND
-        from planning.objective.clearance import fr_clearance_ft
-
-        task, cmd = self.uav_tasks[0], self.commands[0]
-        short = Commands(cmd.heading_cmd_rad[:5], cmd.airspeed_cmd_fps[:1], cmd.alt_cmd_ft[:1])
-        noise = self.wind.noise(self.generator(0, 0), 5, DEFAULT_STEPS_PER_SECOND)
-        _ev, traj = resources.objective.evaluate_flight(task, short, self.weights,
-                                                        wind=self.wind, gust_noise=noise)
-        fr_clearance_ft(traj["east_ft"], traj["north_ft"], self.forbidden)

@@ -7,9 +7,10 @@ import pytest
 from planning.flight.wind import Wind
 from planning.objective import Weights
 from planning.objective.clearance import fr_clearance_ft
+from planning.objective.executed import RobustnessTask
 from planning.objective.robustness import METRICS, summarize_draws
 from planning.objective.task import Commands, UavTask
-from planning.paths.tasks import RobustnessTask, build_resources
+from planning.paths.tasks import build_resources
 
 
 def test_summarize_draws_shares_percentiles_and_worst():
