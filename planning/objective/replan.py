@@ -134,7 +134,7 @@ class FlyTask:
                 t_switch = switch_time(world.t_s, latency)
                 wall0 = time.perf_counter()
                 plans, new_assigned = self._replan(world, resources, flights, assigned,
-                                                   t_switch)
+                                                   t_switch, m.routes)
                 wall = time.perf_counter() - wall0
                 if self.latency_s is not None or wall <= latency:
                     break
@@ -176,8 +176,12 @@ class FlyTask:
 
     # ----------------------------------------------------------------- pieces
 
-    def _replan(self, world, resources, flights, assigned, t_switch: int):
-        """Per UAV ``(route, escaping, position)`` (None if it cannot re-plan) and the DRs."""
+    def _replan(self, world, resources, flights, assigned, t_switch: int, routes):
+        """Per UAV ``(route, escaping, position)`` (None if it cannot re-plan) and the DRs.
+
+        ``routes`` are the routes being flown (``flights``' own: the mission's, spliced at
+        every earlier re-plan), whose rest a UAV keeps where it still holds.
+        """
         from planning.flight.simulator import initial_state
         from planning.objective.kernel import objective_from_trajectory
         from planning.objective.weights import Weights
@@ -242,7 +246,7 @@ class FlyTask:
                                     start_airspeed_fps=v)
             fit[j] = (t, state, pos, course)
             if tuple(new_assigned[j]) == now[j].drs and self._still_good(
-                    world, task, resources, rest_of(m.routes[j], flights[j].vertex_s,
+                    world, task, resources, rest_of(routes[j], flights[j].vertex_s,
                                                     t_switch, pos), state, t_switch):
                 plans.append((None, False, pos))  # the old plan holds: kept as it is
                 continue
