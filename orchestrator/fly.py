@@ -12,6 +12,8 @@ Tables (new parts in the run directory; the same study again replaces its own pa
 ``executed`` (the flown tracks of the first ``--tracks`` draws, like ``paths``, with ``draw`` and
 ``plan_id``) and ``replans`` (one row per draw, event time and UAV). A study is named by its gust
 level, draws, latency, seed and the events' digest (the ``study`` column, the part names).
+Its validated events document is kept beside them as ``fly/<study>.events.yaml``
+(:func:`results.runinfo.fly_events_path`): the report draws the pop-ups from the run alone.
 
 The draws run in a local process pool (``--cpus`` workers, loopback only: no network at all);
 one draw, or ``--cpus 1``, runs in this process. Exit status: 0 done, 2 bad input (not a
@@ -36,7 +38,7 @@ import numpy as np
 from orchestrator.options import command_args
 from orchestrator.run import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, problems_to_stderr
 
-__all__ = ["add_fly_arguments", "build_fly_task", "fly_command", "run_draws"]
+__all__ = ["add_fly_arguments", "build_fly_task", "fly_command", "run_draws", "write_events"]
 
 #: Draws whose flown tracks go to the ``executed`` table by default.
 DEFAULT_TRACKS = 10
@@ -179,6 +181,18 @@ def study_name(gusts: str, draws: int, latency_s, seed: int, schedule) -> str:
     return f"{gusts}-{draws}-L{lat}-s{seed}-{digest[:10]}"
 
 
+def write_events(run_dir, study: str, schedule) -> None:
+    """Keep the study's validated events (:meth:`EventSchedule.to_dict`, an events file)."""
+    import yaml
+
+    from results.runinfo import fly_events_path
+    from results.writer import atomic_write_bytes
+
+    text = f"# uavplan fly: the events of study {study}\n" + yaml.safe_dump(
+        {"version": 1, **schedule.to_dict()}, sort_keys=False)
+    atomic_write_bytes(fly_events_path(run_dir, study), text.encode("utf-8"))
+
+
 def executed_columns(study: str, out, task, terrain) -> list[dict]:
     """``executed`` columns of one draw, per UAV."""
     from planning.objective.kernel import sample_regions
@@ -306,6 +320,7 @@ def fly_command(args) -> int:
         outs = run_draws(task, plan.arrays, args.draws, cpus=cpus, tracks=args.tracks,
                          progress=progress)
         study = study_name(gusts, args.draws, args.latency_s, seed, schedule)
+        write_events(plan.run_dir, study, schedule)  # before the tables that name it
         writer = ResultsWriter(plan.run_dir)
         terrain = build_resources(plan.arrays).terrain
         for o in outs:

@@ -25,8 +25,8 @@ import numpy as np
 
 from results.writer import atomic_write_bytes
 
-__all__ = ["LATEST", "LATEST_FILE", "RUN_JSON", "JsonValue", "read_run_json", "resolve_run_dir",
-           "utc_now", "versions", "write_run_json"]
+__all__ = ["LATEST", "LATEST_FILE", "RUN_JSON", "JsonValue", "fly_events_path", "read_run_json",
+           "resolve_run_dir", "utc_now", "versions", "write_run_json"]
 
 #: A value JSON can hold (what ``json.loads`` returns; the type of ``run.json``'s entries).
 JsonValue: TypeAlias = (
@@ -38,6 +38,15 @@ RUN_JSON = "run.json"
 LATEST = "latest"
 #: Its stand-in where symbolic links cannot be made: a text file holding the directory's name.
 LATEST_FILE = "LATEST"
+
+#: Folder of a run directory holding each ``uavplan fly`` study's events document.
+FLY_DIR = "fly"
+
+
+def fly_events_path(run_dir, study: str) -> Path:
+    """Where ``uavplan fly`` keeps a study's events: ``RUN_DIR/fly/<study>.events.yaml``."""
+    return Path(run_dir) / FLY_DIR / f"{study}.events.yaml"
+
 
 _PACKAGES = ("uavplan", "numpy", "scipy", "numba", "pyarrow", "ray", "control", "pandas")
 

@@ -37,10 +37,15 @@ class Part:
         or ``(figure, note)`` (``kind == "figure"``).
     kind : str
         ``"table"`` or ``"figure"``.
+    needs : tuple of str
+        Tables written by a later command (:data:`results.schemas.LATER_TABLES`) without
+        which the part is left off the page altogether (no section, no note).
     """
 
-    def __init__(self, key: str, title: str, caption: str, ref: str, kind: str):
+    def __init__(self, key: str, title: str, caption: str, ref: str, kind: str,
+                 needs: tuple[str, ...] = ()):
         self.key, self.title, self.caption, self.ref, self.kind = key, title, caption, ref, kind
+        self.needs = tuple(needs)
 
     def function(self):
         """The function drawing the part."""
@@ -102,6 +107,22 @@ PARTS: tuple[Part, ...] = (
          "percentile and median of the information, the worst signed FR clearance (< 0: "
          "inside an FR) and the 95th percentiles of the final errors.",
          "robustness:robustness_table_html", "table"),
+    Part("flown", "Mission as flown",
+         "From the `executed` and `replans` tables (`uavplan fly`), per study, latest first: "
+         "each UAV's planned path (the final plan, faint and wide) and its executed tracks "
+         "of the kept draws over it (thin); on each track a dot at every event time's switch "
+         "t0 (the executed state the new plan is flown from; filled: the UAV re-planned, "
+         "hollow: it kept its plan), numbered by event; the regions as they are at the end "
+         "of the mission, pop-up DRs and FRs with their at_s, removed ones dashed.",
+         "flown:flown_map", "figure", needs=("executed", "replans")),
+    Part("flown_events", "Mission as flown: the events",
+         "From the `replans` table, per study (latest first) and event time, over the "
+         "draws: the switch t0 = at_s + latency; the team's re-plan wall time; the UAVs "
+         "re-planned (in how many draws); the longest escape from a pop-up FR; the share of "
+         "draws whose every UAV keeps every tolerance from at_s on against the regions "
+         "then (red below 95 %), and each tolerance on its own; the team's information "
+         "(median) flying the old plan's rest against the new plan.",
+         "flown:flown_events_table_html", "table", needs=("replans",)),
     Part("convergence", "Convergence",
          "Best (solid) and mean (dashed) fitness per island under the island's own weights, "
          "and the reference best (base weights, comparable across islands); stages end to "
@@ -158,8 +179,11 @@ def build(run_dir, out=None) -> Path:
     notes += [_missing_note(k, v) for k, v in data.missing.items() if k not in _OPTIONAL]
     sections = []
     for part in PARTS:
-        result, why = _attempt(part, data)
         png = out / f"{part.key}.png"
+        if any(data.table(t) is None for t in part.needs):  # left off the page
+            png.unlink(missing_ok=True)
+            continue
+        result, why = _attempt(part, data)
         if result is None:
             if part.kind == "figure":
                 png.unlink(missing_ok=True)  # no stale figure from an earlier report

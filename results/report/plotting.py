@@ -71,19 +71,25 @@ def terrain_rgb(terrain, lighten: float = 0.0) -> np.ndarray:
 
 
 def draw_background(ax, data, *, lighten: float = 0.0, labels: bool = True,
-                    region_alpha: float = 0.35) -> None:
-    """Terrain shading, the ROI outline and the regions (DRs blue, FRs red) on a map axes."""
+                    region_alpha: float = 0.35, regions=None) -> None:
+    """Terrain shading, the ROI outline and the regions (DRs blue, FRs red) on a map axes.
+
+    ``regions``: ``(desired, forbidden)`` to draw instead of the scenario's own (the regions
+    as they are after some events).
+    """
     sc = data.scenario
     if sc is None:
         return
+    if regions is None:
+        regions = (sc.regions.desired, sc.regions.forbidden)
     width, height = sc.roi.width_ft, sc.roi.height_ft
     if data.terrain is not None:
         ax.imshow(terrain_rgb(data.terrain, lighten), origin="lower", interpolation="bilinear",
                   extent=(0, width, 0, height), zorder=0)
     ax.add_patch(Rectangle((0, 0), width, height, fill=False, edgecolor="black",
                            linestyle="--", linewidth=0.7, zorder=1))
-    for regions, color in ((sc.regions.desired, DR_COLOR), (sc.regions.forbidden, FR_COLOR)):
-        for r in regions:
+    for group, color in zip(regions, (DR_COLOR, FR_COLOR), strict=True):
+        for r in group:
             ax.add_patch(Polygon(np.asarray(r.polygon), closed=True, facecolor=color,
                                  edgecolor=color, alpha=region_alpha, linewidth=1.0, zorder=1))
             if labels:

@@ -26,7 +26,8 @@ from results.report.coverage import coverage_grid, once_per_second
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = ROOT / "scenarios" / "tiny.yaml"
-FIGURE_KEYS = [p.key for p in PARTS if p.kind == "figure"]
+#: Figures of every run (not those needing a later command's tables, like `fly`'s).
+FIGURE_KEYS = [p.key for p in PARTS if p.kind == "figure" and not p.needs]
 
 
 # ------------------------------------------------------------------ fixtures
@@ -158,7 +159,8 @@ class _Page(HTMLParser):
         elif tag == "table":
             self._table = a.get("class")
         elif tag == "tr" and self._table:
-            key = (self._table, a.get("data-stage"), a.get("data-uav") or a.get("data-operator"))
+            key = (self._table, a.get("data-stage") or a.get("data-study"),
+                   a.get("data-uav") or a.get("data-operator") or a.get("data-event"))
             self._row = self.rows.setdefault(key, {})
         elif tag == "td" and self._row is not None and "data-col" in a:
             self._cell = [a["data-col"], a["data-value"], ""]
@@ -498,3 +500,215 @@ def test_cli_report_without_matplotlib_exits_1(tmp_path, capsys, monkeypatch):
     assert main(["report", str(tmp_path)]) == 1
     assert "uavplan report needs matplotlib: pip install 'uavplan[plot]'" in (
         capsys.readouterr().err)
+
+
+# ------------------------------------------------------------------ the mission as flown
+
+
+FLOWN = "none-2-L5-s1-aaaaaaaaaa"  # a hand-made study with its events document
+OLDER = "light-1-Lauto-s2-bbbbbbbbbb"  # an older one without it, and without tracks
+POPUP = [[2000.0, 800.0], [2600.0, 800.0], [2600.0, 1400.0], [2000.0, 1400.0]]
+
+
+def _replan_row(study, draw, event, uav_id, **over):
+    row = {"study": study, "gusts": study.split("-")[0], "draws": int(study.split("-")[1]),
+           "seed": 1, "draw": draw, "event": event, "uav_id": uav_id,
+           "events": "add forbidden PFR1" if event == 1 else "remove FR2",
+           "at_s": 20.0 if event == 1 else 30.0, "latency_s": 5.0,
+           "t0_s": 25.0 if event == 1 else 35.0, "wall_s": 1.0, "replanned": False,
+           "escaping": False, "drs": "DR1", "info_old": 50.0, "info_new": 60.0,
+           "old_forbidden_s": 0.0, "team_info_old": 100.0, "team_info_new": 120.0,
+           "escape_s": 0.0, "forbidden_s": 0.0, "outside_roi_s": 0.0,
+           "fr_clearance_ft": 300.0, "dr_ok": True, "final_error_ft": 50.0,
+           "final_alt_error_ft": 10.0, "final_ok": True, "min_agl_ft": 800.0, "agl_ok": True,
+           "ok": True, "info": 55.0, "team_info": 110.0}
+    row.update(over)
+    return row
+
+
+def _flown_run(folder: Path, events_doc=True) -> Path:
+    """The hand-made run and two `fly` studies: FLOWN (2 draws, tracks, events document),
+    OLDER (1 draw, no tracks, no document), FLOWN written last."""
+    import os
+
+    import yaml
+
+    run = _make_run(folder)
+    w = ResultsWriter(run)
+    rows = []
+    for draw in (0, 1):
+        for uav in ("UAV1", "UAV2"):
+            e1 = {"wall_s": 1.0 + 2 * draw, "team_info_old": 100.0 + 10 * draw,
+                  "team_info_new": 120.0 + 10 * draw, "replanned": uav == "UAV1" or draw == 1}
+            if (draw, uav) == (1, "UAV1"):
+                e1["escape_s"] = 4.5
+            if (draw, uav) == (1, "UAV2"):
+                e1.update(final_ok=False, ok=False)
+            rows.append(_replan_row(FLOWN, draw, 1, uav, **e1))
+            rows.append(_replan_row(FLOWN, draw, 2, uav, latency_s=5.0 + 5 * draw,
+                                    t0_s=35.0 + 5 * draw, team_info_old=120.0 + 10 * draw,
+                                    team_info_new=121.0 + 10 * draw))
+    w.write("replans", [_replan_row(OLDER, 0, 1, u) for u in ("UAV1", "UAV2")], part=OLDER)
+    w.write("replans", rows, part=FLOWN)
+    old = run / "tables" / "replans" / f"part-{OLDER}.parquet"
+    os.utime(old, (old.stat().st_mtime - 60,) * 2)
+    east = START[0] + np.linspace(0.0, 4800.0, N_SAMPLES)
+    for draw in (0, 1):
+        cols = _path_columns("x", "UAV1", east, np.full(N_SAMPLES, START[1] + 40.0 * draw),
+                             np.full(N_SAMPLES, 1000.0), math.pi / 2)
+        del cols["stage"]
+        t = cols["t_s"]
+        cols.update(study=[FLOWN] * N_SAMPLES, draw=np.full(N_SAMPLES, draw, dtype=np.int32),
+                    plan_id=np.where(t >= 35.0, 2, np.where(t >= 25.0, 1, 0)).astype(np.int32))
+        w.write("executed", cols, part=f"{FLOWN}-d{draw:05d}")
+    if events_doc:
+        (run / "fly").mkdir()
+        (run / "fly" / f"{FLOWN}.events.yaml").write_text(yaml.safe_dump({"events": [
+            {"at_s": 20, "add": {"forbidden": {"id": "PFR1", "polygon": POPUP}}},
+            {"at_s": 30, "remove": "FR2"}]}))
+    return run
+
+
+def _polygons(ax):
+    from matplotlib.patches import Polygon
+
+    return [p for p in ax.patches if isinstance(p, Polygon)]
+
+
+def test_the_mission_as_flown_is_absent_without_the_fly_tables(hand_run):
+    page_path = build_report(hand_run)
+    text = page_path.read_text()
+    assert 'id="flown' not in text and "Mission as flown" not in text
+    assert not (page_path.parent / "flown.png").exists()
+
+
+def test_the_mission_as_flown_per_event_from_the_replans_rows(tmp_path):
+    from results.report.flown import event_rows, flown_studies
+
+    run = _flown_run(tmp_path / "run")
+    page_path = build_report(run)
+    text = page_path.read_text()
+    assert 'id="flown"' in text and 'id="flown_events"' in text
+    _assert_real_image(page_path.parent / "flown.png")
+    page = _page(page_path)
+    # latest study first, each with its heading row
+    assert text.index(f'data-study="{FLOWN}"') < text.index(f'data-study="{OLDER}"')
+    e1 = page.rows[("flown", FLOWN, "1")]
+    assert e1["events"][0] == "add forbidden PFR1"
+    assert float(e1["at_s"][0]) == 20.0 and float(e1["t0_s"][0]) == 25.0
+    assert float(e1["wall_p50_s"][0]) == pytest.approx(2.0)
+    assert float(e1["wall_max_s"][0]) == pytest.approx(3.0)
+    assert e1["replanned"][1] == "UAV1 2/2, UAV2 1/2"
+    assert e1["escape_max_s"][1] == "4.5 (UAV1)"
+    assert float(e1["share_ok"][0]) == 0.5 and float(e1["share_final_ok"][0]) == 0.5
+    assert float(e1["share_fr_free"][0]) == 1.0 and float(e1["share_agl_ok"][0]) == 1.0
+    assert float(e1["team_info_old"][0]) == 105.0 and float(e1["team_info_new"][0]) == 125.0
+    assert float(e1["team_info_change"][0]) == pytest.approx(20.0 / 105.0)
+    e2 = page.rows[("flown", FLOWN, "2")]
+    assert e2["latency_s"][1] == "5–10" and e2["t0_s"][1] == "35–40"
+    assert e2["replanned"][1] == "none" and float(e2["share_ok"][0]) == 1.0
+    assert set(page.rows) >= {("flown", OLDER, "1")}
+    (study, older) = flown_studies(load_run(run))
+    assert (study.name, study.kept_draws, older.kept_draws) == (FLOWN, [0, 1], [])
+    assert [r["event"] for r in event_rows(study)] == [1, 2]
+
+
+def test_the_flown_map_draws_the_popups_removals_and_switches(tmp_path):
+    from results.report.flown import flown_map
+
+    fig, note = flown_map(load_run(_flown_run(tmp_path / "run")))
+    assert note == ""  # the older study has no tracks: in the table only
+    (ax,) = fig.axes
+    polys = _polygons(ax)
+    popup = [p for p in polys if np.allclose(p.get_xy()[:4], POPUP)]
+    assert len(popup) == 1 and popup[0].get_fill()
+    fr2 = [p for p in polys if np.allclose(p.get_xy()[0], [1000.0, 4000.0])]
+    assert len(fr2) == 1 and not fr2[0].get_fill() and fr2[0].get_linestyle() not in ("-", "solid")
+    labels = {t.get_text() for t in ax.texts}
+    assert {"PFR1 +20 s", "FR2 removed 30 s", "1", "2"} <= labels
+    # a switch marker per kept draw and event on UAV1's track (UAV2 has none), at t0
+    dots = [ln for ln in ax.lines if ln.get_marker() == "o"]
+    assert len(dots) == 4
+    at = sorted((float(d.get_xdata()[0]), float(d.get_ydata()[0])) for d in dots)
+    assert at[0] == pytest.approx((START[0] + 4800.0 * 250 / 480, START[1]))
+    filled = [d for d in dots if d.get_markerfacecolor() != "white"]
+    assert len(filled) == 2  # UAV1 re-planned at event 1 in both draws, kept its plan at 2
+
+
+def test_a_study_without_its_events_document_is_drawn_without_the_popups(tmp_path):
+    from results.report.flown import flown_map
+
+    fig, note = flown_map(load_run(_flown_run(tmp_path / "run", events_doc=False)))
+    assert "pop-up outlines not drawn" in note and FLOWN in note
+    polys = _polygons(fig.axes[0])
+    assert not [p for p in polys if np.allclose(p.get_xy()[:4], POPUP)]
+    fr2 = [p for p in polys if np.allclose(p.get_xy()[0], [1000.0, 4000.0])]
+    assert len(fr2) == 1 and not fr2[0].get_fill()  # the removal, from the events column
+
+
+@pytest.fixture(scope="module")
+def flown_real(small_run, tmp_path_factory):
+    """The session's small run copied and flown once: one pop-up FR across its paths and
+    one pop-up DR, no gusts, one draw; its report."""
+    import yaml
+
+    from orchestrator.fly import fly_command
+    from orchestrator.run import EXIT_OK
+    from orchestrator.run_plan import load_plan
+    from scenarios.events import paths_from_table, random_events
+
+    run = tmp_path_factory.mktemp("flown") / "run"
+    shutil.copytree(small_run, run)
+    shutil.rmtree(run / "report", ignore_errors=True)
+    plan = load_plan(run)
+    schedule = random_events(plan.scenario, paths_from_table(results.load(run, "paths")),
+                             np.random.default_rng(5), 1, 1)
+    events = run.parent / "events.yaml"
+    events.write_text(yaml.safe_dump(schedule.to_dict(), sort_keys=False))
+    assert fly_command([str(run), "--events", str(events), "--gusts", "none", "--draws", "1",
+                        "--latency-s", "5", "--cpus", "1", "--quiet"]) == EXIT_OK
+    return run, schedule, build_report(run)
+
+
+@pytest.mark.ray
+@pytest.mark.slow
+def test_the_mission_as_flown_on_a_real_fly_study(flown_real):
+    from results.runinfo import fly_events_path
+    from scenarios.events import load_events
+
+    run, schedule, page_path = flown_real
+    replans = results.load(run, "replans")
+    (study,) = replans["study"].unique()
+    # fly kept the validated events beside the tables
+    kept = fly_events_path(run, study)
+    assert kept == run / "fly" / f"{study}.events.yaml"
+    assert load_events(kept, load_run(run).scenario) == schedule
+    text = page_path.read_text()
+    assert 'id="flown"' in text and 'id="flown_events"' in text
+    _assert_self_contained(text, _page(page_path))
+    _assert_real_image(page_path.parent / "flown.png")
+    page = _page(page_path)
+    events = sorted(replans["event"].unique())
+    assert {k for (t, s, k) in page.rows if t == "flown" and s == study and k} == {
+        str(k) for k in events}  # one row per event time, besides the study's heading
+    for k in events:
+        ev = replans[replans.event == k]
+        row = page.rows[("flown", study, str(k))]
+        assert row["events"][0] == ev.events.iloc[0]
+        assert float(row["at_s"][0]) == ev.at_s.iloc[0]
+        assert float(row["t0_s"][0]) == ev.t0_s.iloc[0]
+        assert float(row["wall_p50_s"][0]) == pytest.approx(ev.wall_s.iloc[0])
+        assert float(row["share_ok"][0]) == float(ev.ok.all())
+        assert float(row["team_info_old"][0]) == pytest.approx(ev.team_info_old.iloc[0])
+        assert float(row["team_info_new"][0]) == pytest.approx(ev.team_info_new.iloc[0])
+        again = sorted(ev[ev.replanned].uav_id)
+        assert row["replanned"][1] == (", ".join(f"{u} 1/1" for u in again) or "none")
+    # every pop-up outlined on the map with its at_s
+    from results.report.flown import flown_map
+
+    fig, note = flown_map(load_run(run))
+    labels = {t.get_text() for t in fig.axes[0].texts}
+    for e in schedule:
+        if e.kind == "add":
+            assert f"{e.id} +{e.at_s:g} s" in labels
+    assert note == ""
