@@ -49,8 +49,11 @@ INFO_TARGET = 0.90
 TIMING_PASSES = 4
 #: Share of a waypoint's lateness the next pass aims earlier by.
 TIMING_GAIN = 0.7
-#: The arrival is timed on the segments of the plan's last this many seconds.
-END_WINDOW_S = 180.0
+#: The arrival is timed on the segments of the plan's last this many seconds, each window tried
+#: (the one ending nearest the final point kept): a plan ending at the bottom or the top of the
+#: airspeed range has little speed to give in the last 180 s (paper-s3 quick seed 3 UAV1 came
+#: 41 s early and circled outside the ROI, paper-s1-wind UAV2 and UAV3 ended 324–376 ft off).
+END_WINDOWS_S = (180.0, 400.0, 600.0)
 #: Bisection steps of the arrival timing.
 ARRIVAL_STEPS = 10
 #: The check's waypoint follower: carrot and lead seconds (the planner's route follower flies
@@ -261,8 +264,8 @@ def fly_mission(plan: RunPlan, mission: Mission, *, model=None, follower: str = 
               airspeed_fps=uav.start_airspeed_fps,
               duration_s=math.ceil(uav.mission_time_s - 1e-9), heights_ft=arrays.heights_ft,
               cell_ft=arrays.cell_ft, airspeed_range_fps=(lo, hi),
-              loiter_radius_ft=LOITER_TURNS * turn.turn_radius_ft(hi), wind=wind,
-              gust_noise=gust_noise)
+              loiter_radius_ft=LOITER_TURNS * turn.turn_radius_ft(hi), capture_ft=0.0,
+              wind=wind, gust_noise=gust_noise)
     if follower == "l1":
         return fly_l1(model, mission_route(mission), turn, **kw)
     return fly_route(model, mission_route(mission), lookahead_s=MISSION_LOOKAHEAD_S,
@@ -314,7 +317,7 @@ def timed_mission(plan: RunPlan, mission: Mission, *, passes: int = TIMING_PASSE
        lateness earlier and choose the airspeeds again
        (:func:`results.export.mission.retimed`); keep the pass with the least mean lateness.
     2. The arrival: scale the airspeeds of the segments of the plan's last
-       :data:`END_WINDOW_S` seconds by one factor in [0.8, 1.25], found by bisection on the
+       :data:`END_WINDOWS_S` seconds by one factor in [0.8, 1.25], found by bisection on the
        arrival time (late: route left over the speed; early: seconds circling), so that the
        mission reaches its last waypoint as the mission time runs out; keep, of the flights
        that stay out of FR cells and inside the ROI (if any do), the one that ends nearest
@@ -350,17 +353,27 @@ def timed_mission(plan: RunPlan, mission: Mission, *, passes: int = TIMING_PASSE
 def _time_arrival(plan: RunPlan, mission: Mission, model, follower: str) -> Mission:
     """Step 2 of :func:`timed_mission`."""
     from planning.paths.simplify import Keepout
-    from results.export.mission import quantized
 
     scenario = plan.scenario
     uav = scenario.uavs[scenario.uav_index(mission.uav_id)]
     final = np.asarray(uav.final)
-    v_range = scenario.aircraft.airspeed_fps
     t_end = math.ceil(uav.mission_time_s - 1e-9)
-    tail = np.flatnonzero(mission.t_s[1:] > mission.t_s[-1] - END_WINDOW_S)
-    tail = tail if tail.size else np.array([len(mission.airspeed_fps) - 1])
     keepout = Keepout(plan.arrays.fr_labels, plan.arrays.cell_ft)
-    tried: dict[float, tuple[bool, float, Mission]] = {}
+    tried: dict[tuple[float, float], tuple[bool, float, Mission]] = {}
+    for window in END_WINDOWS_S:
+        tail = np.flatnonzero(mission.t_s[1:] > mission.t_s[-1] - window)
+        tail = tail if tail.size else np.array([len(mission.airspeed_fps) - 1])
+        _bisect_arrival(plan, mission, model, follower, tail, keepout, final, t_end, window,
+                        tried)
+    return min(tried.values(), key=lambda item: item[:2])[2]
+
+
+def _bisect_arrival(plan, mission, model, follower, tail, keepout, final, t_end, window,
+                    tried) -> None:
+    """One window of :func:`_time_arrival`: its flights go to ``tried``."""
+    from results.export.mission import quantized
+
+    v_range = plan.scenario.aircraft.airspeed_fps
 
     def fly(scale: float) -> float:
         v = mission.airspeed_fps.copy()
@@ -370,7 +383,7 @@ def _time_arrival(plan: RunPlan, mission: Mission, model, follower: str) -> Miss
         traj = flight.trajectory
         end = np.array([traj["east_ft"][-1], traj["north_ft"][-1], traj["alt_ft"][-1]])
         blocked = keepout.blocked(traj["east_ft"], traj["north_ft"]).any()
-        tried[scale] = (bool(blocked), float(np.linalg.norm(end - final)), m)
+        tried[window, scale] = (bool(blocked), float(np.linalg.norm(end - final)), m)
         arrival = float(flight.vertex_s[-1])
         if math.isfinite(arrival):
             return arrival - t_end
@@ -386,7 +399,6 @@ def _time_arrival(plan: RunPlan, mission: Mission, model, follower: str) -> Miss
                 lo = mid
             else:
                 hi = mid
-    return min(tried.values(), key=lambda item: item[:2])[2]
 
 
 def _lateness(mission: Mission, flight, v_max: float) -> np.ndarray:
