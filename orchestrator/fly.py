@@ -87,18 +87,14 @@ def _event_lines(schedule) -> list[tuple[float, str, tuple]]:
 
 def build_fly_task(plan, schedule, gusts: str, seed: int, latency_s=None):
     """The :class:`~planning.objective.replan.FlyTask` of a run's plan and events."""
-    from orchestrator.missions import mission_task
-    from orchestrator.streams import gust_spawn_key
-    from planning.flight.wind import Wind
+    from orchestrator.missions import mission_task, study_world
     from planning.objective.replan import FlyTask
     from planning.paths.online import world_at
     from scenarios.events import EventSchedule
 
     sc = plan.scenario
-    wind = Wind(float(sc.wind.east_fps), float(sc.wind.north_fps), gusts)
-    entropy, key = gust_spawn_key(seed, sc.wind.seed)
-    forbidden = tuple(r.polygon for r in sc.regions.forbidden)
-    mission = mission_task(plan, wind, entropy, key, forbidden)
+    w = study_world(plan, gusts, seed)
+    mission = mission_task(plan, w.wind, w.entropy, w.key, w.forbidden)
     turn = mission.turn_model
     lines = _event_lines(schedule)
     worlds = [world_at(sc, EventSchedule(), 0.0, turn)]

@@ -8,12 +8,13 @@ the follower, the terrain-following floor and the required time of arrival below
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from orchestrator.run_plan import Plan
 
-__all__ = ["AGL_GUARD_FT", "ARRIVAL_WINDOW_S", "mission_task"]
+__all__ = ["AGL_GUARD_FT", "ARRIVAL_WINDOW_S", "StudyWorld", "mission_task", "study_world"]
 
 #: The executed missions' autopilot holds at least this far above the UAV's lowest AGL (a
 #: terrain-following floor, :meth:`planning.flight.guidance.Route.above`), the decoder's own
@@ -26,6 +27,44 @@ AGL_GUARD_FT = 100.0
 #: ... and flies its last this many seconds to a required time of arrival, the mission's end
 #: (:meth:`planning.flight.guidance.Route.on_time`).
 ARRIVAL_WINDOW_S = 300.0
+
+
+@dataclass(frozen=True)
+class StudyWorld:
+    """What a gust study of a run flies in: the wind, the gusts' streams, the FR polygons.
+
+    Attributes
+    ----------
+    wind : planning.flight.wind.Wind
+        Mean wind and gust level.
+    entropy : int
+    key : tuple of int
+        The gust streams' entropy and place in the run's spawn tree
+        (:func:`orchestrator.streams.gust_spawn_key`).
+    forbidden : tuple of numpy.ndarray
+        The scenario's FR polygons (for the FR clearance).
+    """
+
+    wind: object
+    entropy: int
+    key: tuple
+    forbidden: tuple
+
+
+def study_world(plan: Plan, gusts: str, seed: int, wind_fps=None) -> StudyWorld:
+    """The :class:`StudyWorld` of ``robustness`` and ``fly`` on a run's plan.
+
+    ``wind_fps`` ``(east, north)`` replaces the scenario's mean wind; ``seed`` is the gust
+    streams' run seed.
+    """
+    from orchestrator.streams import gust_spawn_key
+    from planning.flight.wind import Wind
+
+    sc = plan.scenario
+    east, north = (sc.wind.east_fps, sc.wind.north_fps) if wind_fps is None else wind_fps
+    entropy, key = gust_spawn_key(seed, sc.wind.seed)
+    return StudyWorld(Wind(float(east), float(north), gusts), entropy, key,
+                      tuple(r.polygon for r in sc.regions.forbidden))
 
 
 def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *,

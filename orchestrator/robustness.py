@@ -38,7 +38,7 @@ import time
 
 import numpy as np
 
-from orchestrator.missions import mission_task
+from orchestrator.missions import mission_task, study_world
 from orchestrator.options import add_ray_arguments, command_args
 from orchestrator.run import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, problems_to_stderr
 from orchestrator.run_plan import Plan, RobustnessError, load_plan
@@ -79,23 +79,19 @@ def run_robustness(plan: Plan, draws: int, gusts: str, wind_fps=None, *, pool=No
         Re-fly the genomes' commands (the default flies the waypoint missions through the
         follower, :func:`mission_task`).
     """
-    from orchestrator.streams import gust_spawn_key
-    from planning.flight.wind import Wind
     from planning.objective.executed import RobustnessTask
     from planning.objective.robustness import summarize_draws
     from workers.evaluator import Evaluator, LocalPool
 
     sc = plan.scenario
-    east, north = (sc.wind.east_fps, sc.wind.north_fps) if wind_fps is None else wind_fps
-    wind = Wind(float(east), float(north), gusts)
     seed = sc.planner.seed
-    entropy, key = gust_spawn_key(seed, sc.wind.seed)
-    forbidden = tuple(r.polygon for r in sc.regions.forbidden)
+    w = study_world(plan, gusts, seed, wind_fps)
+    wind = w.wind
     if open_loop:
-        task = RobustnessTask(tuple(plan.tasks), tuple(plan.commands), wind, entropy, key,
-                              forbidden, plan.weights)
+        task = RobustnessTask(tuple(plan.tasks), tuple(plan.commands), wind, w.entropy, w.key,
+                              w.forbidden, plan.weights)
     else:
-        task = mission_task(plan, wind, entropy, key, forbidden, progress=progress)
+        task = mission_task(plan, wind, w.entropy, w.key, w.forbidden, progress=progress)
     pool = LocalPool([Evaluator(plan.arrays)]) if pool is None else pool
     t0 = time.perf_counter()
     rows = pool.evaluate(task, np.arange(draws, dtype=np.float64).reshape(-1, 1)).components
