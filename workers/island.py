@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from planning.ga import engine as ga
+from planning.ga import island as isl
 
 if TYPE_CHECKING:
     from planning.paths.final.problem import FinalProblem
@@ -175,16 +176,12 @@ class IslandRunner:
             records.append(rec)
             elites.extend(ga.elite_rows(s, self.n_elites_rows))
 
-        if s.generation < 0:
-            keep(ga.evaluate_initial(s, self.model, self._evaluate))
-        elif self._team_changed:  # the objective changed: the population's rows are stale
-            ga.reevaluate(s, self.model, self._evaluate)
+        strategy = isl.IslandGA(p, self.model, self.problem, self._evaluate, self.adapt_every,
+                                self.breeder)
+        if s.generation >= 0 and self._team_changed:  # the objective changed: rows are stale
+            ga.reevaluate(s, strategy)
         self._team_changed = False
-        for _ in range(n_generations):
-            if s.generation >= p.max_generations:
-                break
-            keep(ga.step(s, p, self.model, self.problem, self._evaluate, self.adapt_every,
-                         self.breeder))
+        ga.evolve(s, strategy, n_generations, on_record=keep)
         report.records = records
         report.elites = elites
         report.generation = self.state.generation
@@ -200,17 +197,17 @@ class IslandRunner:
         report.dead_evaluators = sorted(getattr(self.pool, "dead", ()))
         return report
 
-    def emigrants(self, k: int) -> ga.Migrants:
+    def emigrants(self, k: int) -> isl.Migrants:
         """Copies of the island's best ``k`` individuals."""
-        return ga.emigrants(self.state, k)
+        return isl.emigrants(self.state, k)
 
-    def immigrate(self, *arrivals: ga.Migrants) -> int:
+    def immigrate(self, *arrivals: isl.Migrants) -> int:
         """Let ``arrivals`` replace the worst individuals; return how many came in.
 
-        Each sender's :class:`~planning.ga.engine.Migrants` is a separate argument so that Ray
+        Each sender's :class:`~planning.ga.island.Migrants` is a separate argument so that Ray
         resolves their ObjectRefs (it does not look inside containers).
         """
-        return ga.immigrate(self.state, self.model, list(arrivals))
+        return isl.immigrate(self.state, self.model, list(arrivals))
 
     def get_state(self) -> ga.IslandState:
         """The island's whole state (for checkpoints and the final result)."""

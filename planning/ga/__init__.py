@@ -1,8 +1,11 @@
 """The genetic-algorithm machinery every stage shares (§5.3.7, §5.4, §5.5.7), paths aside.
 
-- :mod:`~planning.ga.engine` — the generational GA engine of the seed-path and final stages:
-  operations by name, elitism, SameResult, adaptive weights, migration, picklable island
-  state;
+- :mod:`~planning.ga.engine` — the one generational loop all three GAs run (mTSP, seed path,
+  final), each supplying a :class:`~planning.ga.engine.Strategy`; elitism, SameResult,
+  re-ranking after adaptation and one record per generation in one place; picklable
+  population state, and the path GAs' operations by name;
+- :mod:`~planning.ga.island` — the path GAs' strategy on one island
+  (:class:`~planning.ga.island.IslandGA`) and migration;
 - :mod:`~planning.ga.registry` — the one operator table of all three GAs (mTSP, seed path,
   final), with descriptive names and the paper's acronyms as aliases.
 
@@ -17,10 +20,12 @@ from planning.ga.engine import (
     FitnessModel,
     GaParams,
     IslandState,
-    Migrants,
     Operation,
     Parent,
+    Strategy,
+    evolve,
 )
+from planning.ga.island import IslandGA, Migrants
 from planning.ga.registry import OPERATORS, OperatorRegistry, OperatorSpec
 
 __all__ = [
@@ -30,10 +35,13 @@ __all__ = [
     "Evaluations",
     "FitnessModel",
     "GaParams",
+    "IslandGA",
     "IslandState",
     "Migrants",
     "Operation",
     "OperatorRegistry",
     "OperatorSpec",
     "Parent",
+    "Strategy",
+    "evolve",
 ]

@@ -1,6 +1,19 @@
-"""Generic generational GA engine shared by the seed-path and the final stage (§5.4, §5.5.7).
+"""The one generational GA loop of the three GAs (§5.3.7, §5.4, §5.5.7), and its parts.
 
-The engine knows nothing about paths, Ray or files. A stage supplies
+The loop (:func:`evolve`: :func:`initialize`, then :func:`generation` after generation) is
+the same for the mTSP, the seed-path and the final stage; each GA supplies a
+:class:`Strategy`: its genome, operators and scoring. One generation follows the paper's
+pseudo-code (§5.5.7, lines 11-49): the strategy's survivors (elitism) and its evaluated brood
+form the next population, which the strategy ranks best first; the SameResult counter is
+reset if the best improved and incremented otherwise; when the strategy adapts its ranking
+(a path island's weights, SPEC §5) the population is ranked again and the SameResult
+reference restarts from its best; every generation gives one record (a table row). The loop
+stops at the strategy's generation cap, and where asked at its SameResult limit or a
+deadline. The whole population is one picklable :class:`IslandState` (genomes, components,
+fitnesses, weights, RNG state, generation, SameResult counter), so a checkpoint is a pickle
+of it and a restarted island continues bit-for-bit.
+
+The path GAs' parts live here too (their strategy is :class:`planning.ga.island.IslandGA`):
 
 - genomes as rows of a ``float32`` array (so a genome stored in the ``elites`` table as
   ``list<float32>`` is bit-identical to the one that was flown);
@@ -10,26 +23,19 @@ The engine knows nothing about paths, Ray or files. A stage supplies
           -> list[numpy.ndarray]
 
   looked up by name in the one operator table, :data:`planning.ga.registry.OPERATORS`
-  (kind ``engine``); a stage's
-  *operations* are pipelines of operator names with a selection weight (``(("seed_crossover",
-  "seed_mutation"), 1.0)``): the first operator takes ``arity`` parents chosen in proportion to
-  fitness, every later one is applied to each child in turn;
+  (kind ``engine``); a stage's *operations* are pipelines of operator names with a
+  selection weight (``(("seed_crossover", "seed_mutation"), 1.0)``): the first operator
+  takes ``arity`` parents chosen in proportion to fitness (:func:`roulette`), every later one
+  is applied to each child in turn (:func:`breed`, :func:`classical_breeder`);
 - a :class:`FitnessModel` turning the evaluator's components into a fitness under the island's
   current weights, adapting those weights (SPEC §5 adaptive weights), and ranking paths by the
   reference rule (feasible first, then fitness under the scenario's base weights, SPEC §5);
+  the best ``elites`` (three) survive, and with them the population's best under the
+  reference rule (:func:`survivors`), so the island's reference best never decreases although
+  its weights adapt;
 - an evaluation callback ``evaluate(genomes (K, G)) -> Evaluations``.
 
-One generation follows the paper's pseudo-code (§5.5.7, lines 11-49): the population is
-evaluated, sorted (by fitness, or feasible paths first when the model says so:
-:func:`rank_order`), the best ``elites`` (three) are kept — and with them the population's
-best under the reference rule, if it is not among them, so the island's reference best never
-decreases although its weights adapt — the SameResult counter is reset if the best objective
-value improved and incremented otherwise, and the rest of the next population is bred by the
-operations. The whole island is one picklable :class:`IslandState` (population,
-components, fitnesses, weights, RNG state, generation, SameResult counter), so a checkpoint is a
-pickle of it and a restarted island continues bit-for-bit.
-
-All randomness comes from the island's :class:`numpy.random.Generator`, whose
+All randomness comes from the state's :class:`numpy.random.Generator`, whose
 ``bit_generator.state`` lives in the state; no function here touches ``numpy.random``'s global
 state.
 """
@@ -38,6 +44,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol
@@ -58,27 +65,28 @@ __all__ = [
     "FitnessModel",
     "GaParams",
     "IslandState",
-    "Migrants",
     "Operation",
     "Parent",
-    "advance",
+    "Strategy",
     "better",
     "breed",
     "classical_breeder",
     "elite_rows",
-    "emigrants",
-    "evaluate_initial",
+    "evolve",
+    "feasible_rows",
+    "generation",
     "generation_record",
-    "immigrate",
+    "initialize",
     "new_state",
+    "next_generation",
     "rank_order",
+    "reevaluate",
     "reference_index",
     "roulette",
-    "run_generations",
     "same_result",
-    "step",
     "stopped",
     "survivors",
+    "tally",
 ]
 
 GENOME_DTYPE = np.float32
@@ -343,21 +351,6 @@ def same_result(best_so_far: float, new_best: float, counter: int) -> tuple[floa
     return best_so_far, counter + 1
 
 
-def _same_result(state: IslandState, model: FitnessModel) -> None:
-    """:func:`same_result` on the island's best.
-
-    Under feasible-first ranking the first feasible best is an improvement, and the fitness
-    reference restarts from it.
-    """
-    feasible = _top_feasible(state, model)
-    if feasible and not state.best_feasible:
-        state.best_fitness, state.same_result = float(state.fitness[0]), 0
-    else:
-        state.best_fitness, state.same_result = same_result(
-            state.best_fitness, float(state.fitness[0]), state.same_result)
-    state.best_feasible = feasible
-
-
 def stopped(state: IslandState, params: GaParams) -> bool:
     """Whether the island met its stopping rule (SameResult limit or max generations)."""
     return (state.generation >= params.max_generations
@@ -376,6 +369,16 @@ def better(fitness: float, feasible: bool, than_fitness: float, than_feasible: b
     return fitness > than_fitness
 
 
+def feasible_rows(model: FitnessModel, rows: np.ndarray) -> np.ndarray:
+    """``(K,)`` feasibility of component rows under the reference rule, as an island ranks.
+
+    All ``False`` unless ``model.feasible_first`` (then feasibility is no part of the ranking).
+    """
+    if model.feasible_first:
+        return np.asarray(model.reference(rows)[0], dtype=bool)
+    return np.zeros(len(rows), dtype=bool)
+
+
 def rank_order(model: FitnessModel, components: np.ndarray, fitness: np.ndarray) -> np.ndarray:
     """Indices best first: by fitness, or feasible first if ``model.feasible_first``.
 
@@ -386,58 +389,6 @@ def rank_order(model: FitnessModel, components: np.ndarray, fitness: np.ndarray)
         return reference_order(model.reference(components)[0], fitness)
     key = np.where(np.isfinite(fitness), -fitness, np.inf)
     return np.argsort(key, kind="stable")
-
-
-# --------------------------------------------------------------------------- one generation
-
-
-def _top_feasible(state: IslandState, model: FitnessModel) -> bool:
-    """Whether the island's best is feasible (always ``False`` unless feasible first)."""
-    return bool(model.feasible_first and model.reference(state.components[:1])[0][0])
-
-
-def _sort(state: IslandState, model: FitnessModel) -> None:
-    order = rank_order(model, state.components, state.fitness)
-    state.genomes = state.genomes[order]
-    state.components = state.components[order]
-    state.fitness = state.fitness[order]
-    if state.summaries is not None:
-        state.summaries = [state.summaries[i] for i in order]
-
-
-def _rescore(state: IslandState, model: FitnessModel) -> None:
-    state.fitness = np.asarray(model.score(state.components, state.weights), dtype=np.float64)
-    _sort(state, model)
-
-
-def evaluate_initial(state: IslandState, model: FitnessModel,
-                     evaluate: Callable[[np.ndarray], Evaluations]) -> dict:
-    """Evaluate the initial population (generation 0) and return its record."""
-    ev = evaluate(state.genomes)
-    state.evaluations += len(state.genomes)
-    state.components = np.asarray(ev.components, dtype=np.float64)
-    state.summaries = ev.summaries
-    state.generation = 0
-    _rescore(state, model)
-    state.best_fitness, state.same_result = float(state.fitness[0]), 0
-    state.best_feasible = _top_feasible(state, model)
-    return generation_record(state, model)
-
-
-def reevaluate(state: IslandState, model: FitnessModel,
-               evaluate: Callable[[np.ndarray], Evaluations]) -> None:
-    """Evaluate the population again: the objective changed under it (a new team map).
-
-    The population is re-sorted and SameResult's reference restarts from the new best (its
-    counter is kept: a new team map is not an improvement of the path).
-    """
-    ev = evaluate(state.genomes)
-    state.evaluations += len(state.genomes)
-    state.components = np.asarray(ev.components, dtype=np.float64)
-    state.summaries = ev.summaries
-    _rescore(state, model)
-    state.best_fitness = float(state.fitness[0])
-    state.best_feasible = _top_feasible(state, model)
 
 
 def survivors(state: IslandState, params: GaParams, model: FitnessModel) -> np.ndarray:
@@ -459,15 +410,18 @@ def reference_index(state: IslandState, model: FitnessModel) -> int:
     return reference_best(*model.reference(state.components))
 
 
+# --------------------------------------------------------------------------- breeding
+
+
 def breed(state: IslandState, params: GaParams, problem: object,
           n_children: int | None = None, lineage: list | None = None) -> np.ndarray:
     """Breed the non-surviving part of the next population: ``(n_children, G)`` float32.
 
     Each child comes from an operation drawn by weight; its first operator gets ``arity``
     parents drawn by :func:`roulette` from the whole current population. ``n_children``
-    defaults to ``population - elites``; :func:`step` passes
-    ``population - len(survivors(...))``. If ``lineage`` is a list, one
-    ``(operator names, best parent fitness)`` pair per child is appended to it.
+    defaults to ``population - elites``; the loop passes ``population - len(survivors(...))``.
+    If ``lineage`` is a list, one ``(operator names, best parent fitness)`` pair per child is
+    appended to it.
 
     Raises
     ------
@@ -501,6 +455,15 @@ def breed(state: IslandState, params: GaParams, problem: object,
     return np.stack(children[:n_children])
 
 
+def _parent(state: IslandState, i: int) -> Parent:
+    return Parent(
+        genome=state.genomes[i],
+        fitness=float(state.fitness[i]),
+        components=state.components[i],
+        summary=None if state.summaries is None else state.summaries[i],
+    )
+
+
 @dataclass
 class Brood:
     """The evaluated children of one generation and what the operators did.
@@ -508,14 +471,14 @@ class Brood:
     Parameters
     ----------
     genomes : numpy.ndarray
-        ``(K, G)`` float32 children.
+        ``(K, G)`` children (float32 path genomes; the mTSP's int64 chromosomes).
     evaluations : Evaluations
         Their evaluation (components rows and, where the stage needs them, summaries).
     operator_stats : dict
         ``{operator name: [applications, improved]}``: how many children an operator made
         or changed, and how many of those beat their parent (the better parent of a
         crossover) under the island's weights after (re-)simulation — the ``operators``
-        table of SPEC §9.
+        table of SPEC §9 (:func:`tally`).
     """
 
     genomes: np.ndarray
@@ -523,9 +486,17 @@ class Brood:
     operator_stats: dict[str, list[int]] = field(default_factory=dict)
 
 
-#: A stage's breeding step: ``breeder(state, params, problem, model, n_children, evaluate)``
-#: returns the evaluated children as a :class:`Brood`. :func:`classical_breeder` breeds with
-#: :func:`breed` and evaluates once; the final stage's breeder re-simulates between
+def tally(stats: dict[str, list[int]], names: Sequence[str], improved: bool) -> None:
+    """Count one child in ``stats`` for each of its operators ``names`` (:class:`Brood`)."""
+    for name in names:
+        s = stats.setdefault(name, [0, 0])
+        s[0] += 1
+        s[1] += int(improved)
+
+
+#: A path stage's breeding step: ``breeder(state, params, problem, model, n_children,
+#: evaluate)`` returns the evaluated children as a :class:`Brood`. :func:`classical_breeder`
+#: breeds with :func:`breed` and evaluates once; the final stage's breeder re-simulates between
 #: successive applications of its proposed operators (§5.5.7).
 Breeder = Callable[..., Brood]
 
@@ -540,143 +511,164 @@ def classical_breeder(state: IslandState, params: GaParams, problem: object, mod
     fitness = np.asarray(model.score(ev.components, state.weights), dtype=np.float64)
     stats: dict[str, list[int]] = {}
     for (names, parent_fitness), f in zip(lineage, fitness, strict=True):
-        for name in names:
-            s = stats.setdefault(name, [0, 0])
-            s[0] += 1
-            s[1] += int(f > parent_fitness)
+        tally(stats, names, f > parent_fitness)
     return Brood(children, ev, stats)
 
 
-def step(state: IslandState, params: GaParams, model: FitnessModel, problem: object,
-         evaluate: Callable[[np.ndarray], Evaluations], adapt_every: int | None = None,
-         breeder: Breeder = classical_breeder) -> dict:
-    """One generation: breed and evaluate the children, form the next population.
+# --------------------------------------------------------------------------- the one loop
 
-    Returns the generation record (:func:`generation_record`) with the brood's
-    ``operators`` statistics and its ``eval_busy_s`` / ``eval_cpu_s``.
+
+class Strategy(Protocol):
+    """What one GA supplies to the one generational loop (:func:`evolve`).
+
+    The loop owns the order of a generation and what every GA shares: survivors and brood
+    joined into the next population, the evaluation count, the SameResult counter and the
+    stopping rules, ranking again after adaptation, one record per generation. The strategy
+    owns its genome, operators and scoring:
+
+    - mTSP (:class:`planning.assignment.mtsp.MtspStrategy`, §5.3.7): int64 chromosomes;
+      every parent survives (mu + lambda); Deb's binary tournament, chains of the four
+      operators and the memetic local search breed; Deb's rules rank, and the best distinct
+      ``mu`` stay; no adaptation;
+    - seed path (:class:`planning.ga.island.IslandGA` with :func:`classical_breeder`, §5.4):
+      float32 genomes; the elites and the reference best survive; roulette, crossover then
+      mutation breed; fitness under the island's weights ranks, and the weights adapt;
+    - final path (:class:`~planning.ga.island.IslandGA` with
+      :func:`planning.paths.final.breeder.final_breeder`, §5.5.7): as the seed path, but a
+      random parent and operation per child, proposed operators re-simulated between uses,
+      and feasible paths ranked first.
     """
-    n_children = params.population - len(survivors(state, params, model))
-    brood = breeder(state, params, problem, model, n_children, evaluate)
-    rec = advance(state, params, model, brood.genomes, brood.evaluations, adapt_every)
-    rec["operators"] = brood.operator_stats
-    return rec
+
+    max_generations: int
+    same_result_limit: int
+
+    def initial(self, state: IslandState) -> Brood:
+        """Generation 0, evaluated (a path island: its population as it stands)."""
+
+    def survivors(self, state: IslandState) -> np.ndarray:
+        """Indices of the current population that go into the next one unchanged."""
+
+    def brood_size(self, kept: int) -> int:
+        """Children to breed when ``kept`` individuals survive."""
+
+    def breed(self, state: IslandState, n_children: int) -> Brood:
+        """Select parents, apply operators and evaluate ``n_children`` children."""
+
+    def rank(self, state: IslandState) -> None:
+        """Score the population (survivors then brood) and sort it best first, cut to size."""
+
+    def improved(self, state: IslandState) -> bool:
+        """Whether the best beats the SameResult reference (which then moves to it)."""
+
+    def restart(self, state: IslandState) -> None:
+        """Restart the SameResult reference from the present best (its counter untouched)."""
+
+    def adapt(self, state: IslandState) -> bool:
+        """Adapt the ranking after a generation; whether the population needs re-ranking."""
+
+    def record(self, state: IslandState, brood: Brood | None) -> dict:
+        """The generation's row (``brood``: its children; ``None`` for generation 0)."""
 
 
-def _parent(state: IslandState, i: int) -> Parent:
-    return Parent(
-        genome=state.genomes[i],
-        fitness=float(state.fitness[i]),
-        components=state.components[i],
-        summary=None if state.summaries is None else state.summaries[i],
-    )
+_NONE = np.zeros(0, dtype=np.int64)
 
 
-def advance(state: IslandState, params: GaParams, model: FitnessModel, children: np.ndarray,
-            ev: Evaluations, adapt_every: int | None = None) -> dict:
-    """Form the next generation from the survivors and the evaluated children; return its record.
-
-    Elitism (:func:`survivors`): the best ``params.elites`` of the current population and its
-    reference best survive unchanged, so under fixed weights an island's best never decreases,
-    and its reference best never does. Every ``adapt_every`` generations the weights adapt to
-    the best individual (SPEC §5) and the population is re-scored; the SameResult reference is
-    then the re-scored best.
-    """
-    keep = survivors(state, params, model)
-    state.genomes = np.concatenate([state.genomes[keep], np.asarray(children, GENOME_DTYPE)])
-    state.components = np.concatenate([state.components[keep],
-                                       np.asarray(ev.components, float)])
-    if state.summaries is not None and ev.summaries is not None:
-        state.summaries = [state.summaries[i] for i in keep] + list(ev.summaries)
+def _replace(state: IslandState, strategy: Strategy, keep: np.ndarray, brood: Brood,
+             generation: int) -> None:
+    """The next population: the survivors ``keep``, then the brood, ranked by the strategy."""
+    ev = brood.evaluations
+    children = np.asarray(brood.genomes, dtype=state.genomes.dtype)
+    comps = np.asarray(ev.components, dtype=np.float64)
+    if len(keep):
+        state.genomes = np.concatenate([state.genomes[keep], children])
+        comps = np.concatenate([state.components[keep], comps])
+        if state.summaries is not None and ev.summaries is not None:
+            state.summaries = [state.summaries[i] for i in keep] + list(ev.summaries)
+        else:
+            state.summaries = None
     else:
-        state.summaries = None
+        state.genomes = children
+        state.summaries = ev.summaries
+    state.components = comps
     state.evaluations += len(children)
-    state.generation += 1
-    _rescore(state, model)
-    _same_result(state, model)
-    if adapt_every and state.generation % adapt_every == 0:
-        new_weights = model.adapt(state.weights, state.components[0], state.generation)
-        if new_weights != state.weights:
-            state.weights = new_weights
-            _rescore(state, model)
-            state.best_fitness = float(state.fitness[0])
-            state.best_feasible = _top_feasible(state, model)
-    return generation_record(state, model)
+    state.generation = generation
+    strategy.rank(state)
 
 
-def run_generations(state: IslandState, params: GaParams, model: FitnessModel, problem: object,
-                    evaluate: Callable[[np.ndarray], Evaluations], n: int,
-                    adapt_every: int | None = None,
-                    breeder: Breeder = classical_breeder) -> list[dict]:
-    """Run up to ``n`` generations serially (evaluating generation 0 first if needed).
+def initialize(state: IslandState, strategy: Strategy) -> dict:
+    """Evaluate generation 0; SameResult starts from its best. Returns its record."""
+    _replace(state, strategy, _NONE, strategy.initial(state), 0)
+    strategy.restart(state)
+    state.same_result = 0
+    return strategy.record(state, None)
 
-    Stops early at ``params.max_generations``; the SameResult rule is left to the caller (the
-    island driver applies it per UAV at epoch boundaries). Returns the generation records.
+
+def generation(state: IslandState, strategy: Strategy) -> dict:
+    """One generation (§5.5.7 lines 11-49): survivors, brood, next population, SameResult.
+
+    Elitism: the strategy's survivors go into the next population unchanged. The SameResult
+    counter is reset when the best beats the reference (:meth:`Strategy.improved`) and counts
+    up otherwise. When the strategy adapts its ranking (a path island's weights, SPEC §5), the
+    population is ranked again and the SameResult reference restarts from its new best.
+    Returns the generation's record.
+    """
+    keep = strategy.survivors(state)
+    brood = strategy.breed(state, strategy.brood_size(len(keep)))
+    return next_generation(state, strategy, keep, brood)
+
+
+def next_generation(state: IslandState, strategy: Strategy, keep: np.ndarray,
+                    brood: Brood) -> dict:
+    """The second half of :func:`generation`, from the survivors ``keep`` and an evaluated brood."""
+    _replace(state, strategy, keep, brood, state.generation + 1)
+    state.same_result = 0 if strategy.improved(state) else state.same_result + 1
+    if strategy.adapt(state):
+        strategy.rank(state)
+        strategy.restart(state)
+    return strategy.record(state, brood)
+
+
+def evolve(state: IslandState, strategy: Strategy, n: int, *, until_same_result: bool = False,
+           deadline: float | None = None,
+           on_record: Callable[[dict], None] | None = None) -> list[dict]:
+    """Run up to ``n`` generations (evaluating generation 0 first if needed): the one loop.
+
+    Stops early at ``strategy.max_generations``; with ``until_same_result`` also at the
+    SameResult limit (the mTSP; a path island leaves that rule to the driver, which applies
+    it per UAV at epoch boundaries), and before a generation that would end after
+    ``deadline`` (a :func:`time.perf_counter` time; the last generation's duration is the
+    estimate). ``on_record(record)`` is called after each generation. Returns the records.
     """
     records = []
+
+    def keep(rec):
+        records.append(rec)
+        if on_record is not None:
+            on_record(rec)
+
     if state.generation < 0:
-        records.append(evaluate_initial(state, model, evaluate))
+        keep(initialize(state, strategy))
+    last = 0.0  # duration of the last generation: do not start one that would overrun
     for _ in range(n):
-        if state.generation >= params.max_generations:
+        if state.generation >= strategy.max_generations or (
+                until_same_result and state.same_result >= strategy.same_result_limit):
             break
-        records.append(step(state, params, model, problem, evaluate, adapt_every, breeder))
+        started = time.perf_counter()
+        if deadline is not None and started + last >= deadline:
+            break
+        keep(generation(state, strategy))
+        last = time.perf_counter() - started
     return records
 
 
-# --------------------------------------------------------------------------- migration
+def reevaluate(state: IslandState, strategy: Strategy) -> None:
+    """Evaluate the population again: the objective changed under it (a new team map).
 
-
-@dataclass
-class Migrants:
-    """Best individuals sent from one island to a neighbour (SPEC §8)."""
-
-    source: int
-    genomes: np.ndarray
-    components: np.ndarray
-    summaries: list | None = None
-
-    def __len__(self) -> int:
-        return len(self.genomes)
-
-
-def emigrants(state: IslandState, k: int) -> Migrants:
-    """Return copies of the best ``k`` individuals of ``state``."""
-    k = min(k, len(state.genomes))
-    return Migrants(
-        source=state.island,
-        genomes=state.genomes[:k].copy(),
-        components=state.components[:k].copy(),
-        summaries=None if state.summaries is None else list(state.summaries[:k]),
-    )
-
-
-def immigrate(state: IslandState, model: FitnessModel, arrivals: Sequence[Migrants]) -> int:
-    """Replace the worst individuals of ``state`` by ``arrivals``; return how many came in.
-
-    Arrivals are re-scored under the receiver's own weights. With several senders (fully
-    connected topology) they are taken in the order given and replace the worst, second worst,
-    ... individuals; never more than ``population - 1``, so the receiver keeps its best.
+    The population is ranked again and SameResult's reference restarts from the new best (its
+    counter is kept: a new team map is not an improvement of the path).
     """
-    genomes = [g for m in arrivals for g in m.genomes]
-    if not genomes:
-        return 0
-    comps = [c for m in arrivals for c in m.components]
-    has_summaries = state.summaries is not None and all(m.summaries is not None for m in arrivals)
-    sums = [s for m in arrivals for s in m.summaries] if has_summaries else None
-    n = min(len(genomes), len(state.genomes) - 1)
-    p = len(state.genomes)
-    slots = np.arange(p - 1, p - 1 - n, -1)  # worst first (population is sorted best first)
-    for j, slot in enumerate(slots):
-        state.genomes[slot] = genomes[j]
-        state.components[slot] = comps[j]
-        if sums is not None:
-            state.summaries[slot] = sums[j]
-    if sums is None:
-        state.summaries = None
-    _rescore(state, model)
-    # the SameResult reference is not reset: an immigrant better than the island's best is an
-    # improvement the next generation's comparison will count.
-    state.immigrants += n
-    return n
+    _replace(state, strategy, _NONE, strategy.initial(state), state.generation)
+    strategy.restart(state)
 
 
 # --------------------------------------------------------------------------- records

@@ -7,6 +7,7 @@ import pytest
 from final_world import make_world
 
 from planning.ga import engine as ga
+from planning.ga import island as isl
 from planning.objective import ObjectiveFitness
 from planning.objective.rows import ROW
 from planning.paths.final import defects, final_breeder, initial_population, propose
@@ -39,7 +40,7 @@ def _setup(repeats, proposed=None):
     state = ga.new_state("final", "U1", 0, initial_population(g0, w.layout, 8, rng),
                          w.weights, rng)
     pool = CountingPool(w)
-    ga.evaluate_initial(state, model, pool)
+    isl.evaluate_initial(state, model, pool)
     return w, problem, model, params, state, pool
 
 
@@ -113,6 +114,6 @@ def test_final_stage_converges_to_a_good_plan_in_process():
     _w, problem, model, params, state, pool = _setup(3)
     params = ga.GaParams(population=8, elites=2, max_generations=6, same_result_limit=9,
                          operations=params.operations)
-    ga.run_generations(state, params, model, problem, pool, 6, breeder=final_breeder)
+    isl.run_generations(state, params, model, problem, pool, 6, breeder=final_breeder)
     ok, _ = model.reference(state.components)
     assert ok.any()  # some plan meets every tolerance: no FR, DR1 visited, end on the point

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from planning.ga import engine as ga
+from planning.ga import island as isl
 from planning.ga.registry import KIND_ENGINE, OPERATORS, OperatorSpec
 
 TARGET = np.linspace(-1, 1, 8)
@@ -64,7 +65,7 @@ def make_state(seed=0, island=0):
 
 def test_elitism_never_lowers_best_and_converges():
     s = make_state()
-    recs = ga.run_generations(s, PARAMS, Model(), {"sigma": 0.1}, evaluate, 30)
+    recs = isl.run_generations(s, PARAMS, Model(), {"sigma": 0.1}, evaluate, 30)
     best = [r["best_fitness"] for r in recs]
     assert [r["generation"] for r in recs] == list(range(31))
     assert all(b2 >= b1 for b1, b2 in itertools.pairwise(best))
@@ -74,10 +75,10 @@ def test_elitism_never_lowers_best_and_converges():
 
 def test_same_seed_same_result_and_resume_from_copy():
     a, b = make_state(5), make_state(5)
-    ga.run_generations(a, PARAMS, Model(), {"sigma": 0.1}, evaluate, 10)
-    ga.run_generations(b, PARAMS, Model(), {"sigma": 0.1}, evaluate, 4)
+    isl.run_generations(a, PARAMS, Model(), {"sigma": 0.1}, evaluate, 10)
+    isl.run_generations(b, PARAMS, Model(), {"sigma": 0.1}, evaluate, 4)
     snap = pickle.loads(pickle.dumps(b.copy()))  # a checkpoint
-    ga.run_generations(snap, PARAMS, Model(), {"sigma": 0.1}, evaluate, 6)
+    isl.run_generations(snap, PARAMS, Model(), {"sigma": 0.1}, evaluate, 6)
     np.testing.assert_array_equal(a.genomes, snap.genomes)
     assert a.rng_state == snap.rng_state and a.generation == snap.generation == 10
 
@@ -86,7 +87,7 @@ def test_max_generations_stops():
     p = ga.GaParams(population=6, elites=1, max_generations=3, same_result_limit=99,
                     operations=PARAMS.operations)
     s = ga.new_state("seed", "U", 0, np.zeros((6, 8)), (1.0, 0.0), np.random.default_rng(0))
-    recs = ga.run_generations(s, p, Model(), {"sigma": 0.1}, evaluate, 10)
+    recs = isl.run_generations(s, p, Model(), {"sigma": 0.1}, evaluate, 10)
     assert len(recs) == 4 and ga.stopped(s, p)
 
 
@@ -129,18 +130,18 @@ def test_same_result_restarts_at_the_first_feasible_best():
     p = ga.GaParams(population=4, elites=1, max_generations=9, same_result_limit=9,
                     operations=PARAMS.operations)
     s = ga.new_state("final", "U", 0, np.zeros((4, 2)), (1.0, 0.0), np.random.default_rng(0))
-    ga.evaluate_initial(s, model, lambda g: ga.Evaluations(
+    isl.evaluate_initial(s, model, lambda g: ga.Evaluations(
         np.array([[10.0, 0.0], [8.0, 0.0], [7.0, 0.0], [6.0, 0.0]])))
     assert not s.best_feasible and s.best_fitness == 10.0
     # the next generation: the old best survives, a worse but feasible child arrives
-    ga.advance(s, p, model, np.zeros((3, 2)), ga.Evaluations(
+    isl.advance(s, p, model, np.zeros((3, 2)), ga.Evaluations(
         np.array([[4.0, 1.0], [3.0, 0.0], [2.0, 0.0]])))
     assert s.best_feasible and s.best_fitness == 4.0 and s.same_result == 0
     assert s.components[0].tolist() == [4.0, 1.0]  # the feasible path leads the island
-    ga.advance(s, p, model, np.zeros((3, 2)), ga.Evaluations(
+    isl.advance(s, p, model, np.zeros((3, 2)), ga.Evaluations(
         np.array([[20.0, 0.0], [3.0, 0.0], [2.0, 0.0]])))  # fitter, infeasible: no progress
     assert s.best_fitness == 4.0 and s.same_result == 1
-    ga.advance(s, p, model, np.zeros((3, 2)), ga.Evaluations(
+    isl.advance(s, p, model, np.zeros((3, 2)), ga.Evaluations(
         np.array([[5.0, 1.0], [3.0, 0.0], [2.0, 0.0]])))
     assert s.best_fitness == 5.0 and s.same_result == 0
 
@@ -160,12 +161,12 @@ def test_migration_moves_best_and_drops_worst():
     model = Model()
     src, dst = make_state(1, island=0), make_state(2, island=1)
     for s in (src, dst):
-        ga.evaluate_initial(s, model, evaluate)
+        isl.evaluate_initial(s, model, evaluate)
     src_best = src.genomes[:2].copy()
     dst_keep = dst.genomes[:-2].copy()
     dst_worst = dst.genomes[-2:].copy()
-    m = ga.emigrants(src, 2)
-    assert ga.immigrate(dst, model, [m]) == 2
+    m = isl.emigrants(src, 2)
+    assert isl.immigrate(dst, model, [m]) == 2
     for g in src_best:
         assert any(np.array_equal(g, h) for h in dst.genomes)
     for g in dst_worst:
@@ -180,8 +181,8 @@ def test_migration_moves_best_and_drops_worst():
 
 def test_pickle_roundtrip_of_exchanged_types():
     s = make_state()
-    ga.evaluate_initial(s, Model(), evaluate)
-    for obj in (s, ga.emigrants(s, 2), evaluate(s.genomes), ga.Parent(s.genomes[0], 1.0)):
+    isl.evaluate_initial(s, Model(), evaluate)
+    for obj in (s, isl.emigrants(s, 2), evaluate(s.genomes), ga.Parent(s.genomes[0], 1.0)):
         back = pickle.loads(pickle.dumps(obj))
         assert type(back) is type(obj)
     back = pickle.loads(pickle.dumps(s))
@@ -211,7 +212,7 @@ def test_registry_and_params_validation():
 
 def test_elite_rows_float32():
     s = make_state()
-    ga.evaluate_initial(s, Model(), evaluate)
+    isl.evaluate_initial(s, Model(), evaluate)
     rows = ga.elite_rows(s, 3)
     assert [r["rank"] for r in rows] == [0, 1, 2]
     assert rows[0]["genome"].dtype == np.float32
@@ -241,7 +242,7 @@ def evaluate_two(genomes):
 def test_reference_best_survives_weight_adaptation_and_never_gets_worse():
     s = make_state(3)
     model = DriftingModel()
-    recs = ga.run_generations(s, PARAMS, model, {"sigma": 0.3}, evaluate_two, 25, adapt_every=1)
+    recs = isl.run_generations(s, PARAMS, model, {"sigma": 0.3}, evaluate_two, 25, adapt_every=1)
     keys = [(r["best_feasible"], r["best_fitness_ref"]) for r in recs]
     assert all(k2 >= k1 for k1, k2 in itertools.pairwise(keys))
     # by the end the island's weights chase the second component, yet its reference best
@@ -254,7 +255,7 @@ def test_reference_best_survives_weight_adaptation_and_never_gets_worse():
 
 def test_classical_breeder_counts_operator_use():
     s = make_state(4)
-    recs = ga.run_generations(s, PARAMS, Model(), {"sigma": 0.1}, evaluate, 3)
+    recs = isl.run_generations(s, PARAMS, Model(), {"sigma": 0.1}, evaluate, 3)
     for r in recs[1:]:
         stats = r["operators"]
         assert set(stats) == {"test_blend", "test_jitter"}
