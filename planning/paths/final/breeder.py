@@ -1,17 +1,19 @@
 """The final stage's main loop (§5.5.7, SPEC §7): proposed operators, re-simulated between uses.
 
-One generation of the paper's pseudo-code (lines 24-49), as a
-:data:`planning.ga.engine.Breeder`: until the new generation is full, a path is drawn from
-the present population at random (line 25) and an operation at random among {proposed
-operators, crossover, mutation} (line 26; without proposed operators in use, the two classical
-ones). "Proposed" applies the proposed operators in the pseudo-code's order (lines 28-43,
-:func:`propose`): PFFR and CALT if the path flies through an FR (or leaves the ROI), ATES if
-its AGL is at the critical level, SRDR if it wanders from the next DR, PTDR and CALT for a DR
-it misses (and PTDR2 on leaving the DR before it), RIDR if it enters a DR, PTFP and CALT if it
-ends out of tolerance. The result is re-simulated, and while it still has a defect those
-operators apply again, at most ``operator_repeats`` times in a row (line 28: "the proposed
-operators may cause unintentional effects"); the child is the best of its versions. Every
-re-simulation of a round is one batch for the evaluator pool.
+One generation's breeding in the paper's pseudo-code (lines 24-49), as a
+:data:`planning.ga.engine.Breeder` that the final stage's strategy
+(:class:`planning.ga.island.IslandGA`) hands the one loop of :mod:`planning.ga.engine`; the
+loop keeps the survivors, ranks and counts SameResult. Until the new generation is full, a path
+is drawn from the present population at random (line 25) and an operation at random among
+{proposed operators, crossover, mutation} (line 26; without proposed operators in use, the two
+classical ones). "Proposed" applies the proposed operators in the pseudo-code's order (lines
+28-43, :func:`propose`): PFFR and CALT if the path flies through an FR (or leaves the ROI),
+ATES if its AGL is at the critical level, SRDR if it wanders from the next DR, PTDR and CALT
+for a DR it misses (and PTDR2 on leaving the DR before it), RIDR if it enters a DR, PTFP and
+CALT if it ends out of tolerance. The result is re-simulated, and while it still has a defect
+those operators apply again, at most ``operator_repeats`` times in a row (line 28: "the
+proposed operators may cause unintentional effects"); the child is the best of its versions.
+Every re-simulation of a round is one batch for the evaluator pool.
 
 Two operators of one round never rewrite overlapping stretches of headings (each reads the
 parent's flown path, which the first one already changed there): the later one is skipped
@@ -21,8 +23,9 @@ within a round it is applied only where nothing else is changed after it, and no
 changed after it. Operator use is counted per name: an *application* is a child an
 operator changed, *improved* a child that beat what the operator started from (its parent,
 or its previous version) after re-simulation, under the island's ranking (its weights, and
-feasible first when the model ranks so, :func:`planning.ga.engine.better`); "the best of its
-versions" is by the same ranking.
+feasible first when the model ranks so, :func:`planning.ga.engine.better` and
+:func:`~planning.ga.engine.feasible_rows`), tallied as the classical breeder tallies
+(:func:`~planning.ga.engine.tally`); "the best of its versions" is by the same ranking.
 """
 
 from __future__ import annotations
@@ -31,7 +34,15 @@ import math
 
 import numpy as np
 
-from planning.ga.engine import GENOME_DTYPE, Brood, Evaluations, IslandState, better
+from planning.ga.engine import (
+    GENOME_DTYPE,
+    Brood,
+    Evaluations,
+    IslandState,
+    better,
+    feasible_rows,
+    tally,
+)
 from planning.ga.registry import KIND_INFORMATION, OPERATORS
 from planning.objective.rows import ROW
 from planning.paths.final.operators.altitude import ates, calt, critical_stretch
@@ -160,20 +171,6 @@ def inform(genome: np.ndarray, summary: FlightSummary, problem: FinalProblem,
     return np.array(genome, dtype=GENOME_DTYPE), []
 
 
-def _count(stats: dict, names, improved: bool) -> None:
-    for name in names:
-        s = stats.setdefault(name, [0, 0])
-        s[0] += 1
-        s[1] += int(improved)
-
-
-def _feasible(model, rows: np.ndarray) -> np.ndarray:
-    """Feasibility of rows under the reference rule when the model ranks feasible first."""
-    if model.feasible_first:
-        return np.asarray(model.reference(rows)[0], dtype=bool)
-    return np.zeros(len(rows), dtype=bool)
-
-
 def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_children: int,
                   evaluate) -> Brood:
     """Breed and evaluate one generation of the final stage (module docstring)."""
@@ -188,7 +185,7 @@ def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_ch
     failed: list[str] = []
     lineage: list[tuple[tuple[str, ...], int]] = []  # operators and the parent they beat
     proposed: list[int] = []  # kids made by the proposed operators
-    feasible = _feasible(model, state.components)
+    feasible = feasible_rows(model, state.components)
 
     def ranks_above(f, ok, g, g_ok) -> bool:
         return better(f, ok, g, g_ok, model.feasible_first)
@@ -223,10 +220,10 @@ def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_ch
     rows = np.array(ev.components, dtype=np.float64)
     summaries = list(ev.summaries)
     fitness = np.asarray(model.score(rows, state.weights), dtype=np.float64)
-    ok = _feasible(model, rows)
+    ok = feasible_rows(model, rows)
     stats: dict[str, list[int]] = {}
     for k, (names, parent) in enumerate(lineage):
-        _count(stats, names, ranks_above(fitness[k], ok[k], state.fitness[parent],
+        tally(stats, names, ranks_above(fitness[k], ok[k], state.fitness[parent],
                                          feasible[parent]))
     busy, cpu = ev.busy_s, ev.cpu_s
     latest = {k: (genomes[k], summaries[k], rows[k], fitness[k], ok[k]) for k in proposed}
@@ -246,10 +243,10 @@ def final_breeder(state: IslandState, params, problem: FinalProblem, model, n_ch
         cpu += ev2.cpu_s
         rows2 = np.asarray(ev2.components, dtype=np.float64)
         f2 = np.asarray(model.score(rows2, state.weights), dtype=np.float64)
-        ok2 = _feasible(model, rows2)
+        ok2 = feasible_rows(model, rows2)
         for (k, child), names, row, summ, f, f_ok in zip(batch, used, rows2, ev2.summaries, f2,
                                                          ok2, strict=True):
-            _count(stats, names, ranks_above(f, f_ok, latest[k][3], latest[k][4]))
+            tally(stats, names, ranks_above(f, f_ok, latest[k][3], latest[k][4]))
             latest[k] = (child, summ, row, f, f_ok)
             if ranks_above(f, f_ok, fitness[k], ok[k]):  # the child is the best of its versions
                 genomes[k], summaries[k], rows[k], fitness[k], ok[k] = child, summ, row, f, f_ok
