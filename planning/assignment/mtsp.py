@@ -6,6 +6,10 @@ tournament, and a (mu + lambda) survivor selection that keeps the best distinct 
 (elitism). Our addition: a memetic local search on the best offspring of every generation
 (:func:`planning.assignment.operators.local_search`). The instance and its objective are
 :class:`planning.assignment.problem.MtspProblem`.
+
+It runs the one generational loop of the path GAs (:func:`planning.ga.engine.evolve`), with
+:class:`MtspStrategy` supplying the genome (the chromosomes as int64 rows, their eq. 7 cost
+and constraint violation as the two component columns), the operators and Deb's ranking.
 """
 
 from __future__ import annotations
@@ -20,12 +24,14 @@ from planning.assignment.chromosome import decode, encode
 from planning.assignment.kernels import _local_search_kernel
 from planning.assignment.operators import local_search, random_chromosome
 from planning.assignment.problem import InfeasibleAssignmentError, MtspProblem, check_feasibility
+from planning.ga.engine import Brood, Evaluations, IslandState, evolve
 from planning.ga.registry import KIND_MTSP, OPERATORS
 
 __all__ = [
     "GenerationStats",
     "MtspGaParams",
     "MtspResult",
+    "MtspStrategy",
     "UavAssignment",
     "rescored",
     "settings_from_scenario",
@@ -164,6 +170,8 @@ class MtspResult:
 
 # --------------------------------------------------------------------------- the GA
 
+_COST, _VIOLATION = 0, 1  # the component columns of a chromosome
+
 
 @dataclass
 class _Population:
@@ -171,9 +179,20 @@ class _Population:
     cost: np.ndarray
     violation: np.ndarray
 
+    @classmethod
+    def of(cls, state: IslandState) -> _Population:
+        """The population of ``state`` (rows of its arrays)."""
+        return cls(list(state.genomes), state.components[:, _COST],
+                   state.components[:, _VIOLATION])
+
     def rank_key(self) -> np.ndarray:
         """Deb's rules as one sort order: feasible by cost, then infeasible by violation."""
         return np.lexsort((self.cost, self.violation))
+
+    def brood(self) -> Brood:
+        """The chromosomes as a brood of the loop: int64 rows, (cost, violation) columns."""
+        return Brood(np.stack(self.chromosomes),
+                     Evaluations(np.stack([self.cost, self.violation], axis=1)))
 
 
 def _score(problem: MtspProblem, chromosomes: list[np.ndarray]) -> _Population:
@@ -196,10 +215,10 @@ def _tournament(pop: _Population, rng: np.random.Generator) -> np.ndarray:
     return pop.chromosomes[a if _deb_better(pop, a, b) else b]
 
 
-def _offspring(pop: _Population, problem: MtspProblem, settings: MtspGaParams,
+def _offspring(pop: _Population, problem: MtspProblem, settings: MtspGaParams, n: int,
                rng: np.random.Generator) -> list[np.ndarray]:
     kids = []
-    for _ in range(settings.population):
+    for _ in range(n):
         child = _tournament(pop, rng)
         for _ in range(int(rng.integers(1, settings.max_operator_chain + 1))):
             op = OPERATORS[settings.operators[int(rng.integers(len(settings.operators)))]].func
@@ -222,11 +241,8 @@ def _educate(kids: _Population, problem: MtspProblem, fraction: float) -> _Popul
     return kids
 
 
-def _survivors(pop: _Population, kids: _Population, size: int) -> _Population:
-    """(mu + lambda): the best ``size`` distinct individuals of parents and offspring."""
-    allc = pop.chromosomes + kids.chromosomes
-    cost = np.concatenate([pop.cost, kids.cost])
-    viol = np.concatenate([pop.violation, kids.violation])
+def _distinct_best(cost: np.ndarray, viol: np.ndarray, size: int) -> list[int]:
+    """(mu + lambda): indices of the best ``size`` distinct individuals by Deb's rules."""
     order = np.lexsort((cost, viol))
     keep, seen = [], set()
     for i in order:
@@ -242,13 +258,89 @@ def _survivors(pop: _Population, kids: _Population, size: int) -> _Population:
             break
         if int(i) not in chosen:
             keep.append(int(i))
-    return _Population([allc[i] for i in keep], cost[keep], viol[keep])
+    return keep
 
 
-def _stats(gen: int, pop: _Population) -> GenerationStats:
-    feasible = pop.violation == 0
-    best = float(pop.cost[feasible].min()) if feasible.any() else math.nan
-    return GenerationStats(gen, best, float(pop.cost.mean()), float(feasible.mean()))
+class MtspStrategy:
+    """The mTSP GA as a :class:`planning.ga.engine.Strategy` of the one loop (§5.3.7).
+
+    Generation 0 is ``population`` random chromosomes; each generation breeds ``population``
+    children, each a Deb tournament winner after 1..``max_operator_chain`` random operators,
+    and improves the best ``local_search_fraction`` of them (memetic, our addition). Every
+    parent survives into the pool (mu + lambda), and the best ``population`` distinct ones by
+    Deb's rules stay. SameResult counts generations whose best ``(violation, cost)`` is not
+    lower than the best so far (by more than 1e-9 in cost); no adaptation. The records are
+    :class:`GenerationStats` rows. The reference is kept here, not in the state: the mTSP is
+    solved in one call and never checkpointed.
+
+    Parameters
+    ----------
+    problem : MtspProblem
+        The instance.
+    settings : MtspGaParams
+        GA parameters.
+    """
+
+    def __init__(self, problem: MtspProblem, settings: MtspGaParams):
+        self.problem = problem
+        self.settings = settings
+        self.max_generations = settings.max_generations
+        self.same_result_limit = settings.same_result_limit
+        self.best: tuple[float, float] | None = None  # (violation, cost) of the best so far
+
+    def initial(self, state: IslandState) -> Brood:
+        """``population`` random chromosomes, the best of them educated."""
+        rng = state.rng()
+        pop = _score(self.problem, [random_chromosome(self.problem, rng)
+                                    for _ in range(self.settings.population)])
+        state.keep(rng)
+        return _educate(pop, self.problem, self.settings.local_search_fraction).brood()
+
+    def survivors(self, state: IslandState) -> np.ndarray:
+        """Every parent (mu + lambda)."""
+        return np.arange(len(state.genomes))
+
+    def brood_size(self, kept: int) -> int:
+        """``population`` children (lambda = mu)."""
+        return self.settings.population
+
+    def breed(self, state: IslandState, n_children: int) -> Brood:
+        """Tournament winners through operator chains, the best of them educated."""
+        rng = state.rng()
+        kids = _offspring(_Population.of(state), self.problem, self.settings, n_children, rng)
+        state.keep(rng)
+        kids = _score(self.problem, kids)
+        return _educate(kids, self.problem, self.settings.local_search_fraction).brood()
+
+    def rank(self, state: IslandState) -> None:
+        """The best ``population`` distinct individuals, best first by Deb's rules."""
+        keep = _distinct_best(state.components[:, _COST], state.components[:, _VIOLATION],
+                              self.settings.population)
+        state.genomes, state.components = state.genomes[keep], state.components[keep]
+
+    def improved(self, state: IslandState) -> bool:
+        """Whether the best's ``(violation, cost)`` is below the best so far's."""
+        head = (state.components[0, _VIOLATION], state.components[0, _COST])
+        if head < (self.best[0], self.best[1] - 1e-9):
+            self.best = head
+            return True
+        return False
+
+    def restart(self, state: IslandState) -> None:
+        """The reference is the present best's ``(violation, cost)``."""
+        self.best = (state.components[0, _VIOLATION], state.components[0, _COST])
+
+    def adapt(self, state: IslandState) -> bool:
+        """No adaptation."""
+        return False
+
+    def record(self, state: IslandState, brood: Brood | None) -> dict:
+        """The ``mtsp_generations`` row (:class:`GenerationStats`)."""
+        cost = state.components[:, _COST].copy()
+        feasible = state.components[:, _VIOLATION] == 0
+        best = float(cost[feasible].min()) if feasible.any() else math.nan
+        return {"generation": state.generation, "best_cost": best,
+                "mean_cost": float(cost.mean()), "feasible_fraction": float(feasible.mean())}
 
 
 def solve_mtsp(problem: MtspProblem, settings: MtspGaParams | None = None,
@@ -263,7 +355,7 @@ def solve_mtsp(problem: MtspProblem, settings: MtspGaParams | None = None,
         GA parameters (defaults as SPEC §3).
     rng : numpy.random.Generator
         The only source of randomness; the same seed gives the same result (unless a
-        ``time_limit_s`` stops the run).
+        ``time_limit_s`` stops the run). It is left where the GA's draws end.
 
     Returns
     -------
@@ -282,29 +374,14 @@ def solve_mtsp(problem: MtspProblem, settings: MtspGaParams | None = None,
     _warm_up_kernels(problem)
     t0 = time.perf_counter()
     deadline = None if settings.time_limit_s is None else t0 + settings.time_limit_s
-    pop = _score(problem, [random_chromosome(problem, rng) for _ in range(settings.population)])
-    pop = _educate(pop, problem, settings.local_search_fraction)
-    pop = _survivors(pop, _Population([], np.zeros(0), np.zeros(0)), settings.population)
-    history = [_stats(0, pop)]
-    best, stale = (pop.violation[0], pop.cost[0]), 0
-    last = 0.0  # duration of the last generation: do not start one that would overrun
-    for gen in range(1, settings.max_generations + 1):
-        started = time.perf_counter()
-        if deadline is not None and started + last >= deadline:
-            break
-        kids = _score(problem, _offspring(pop, problem, settings, rng))
-        kids = _educate(kids, problem, settings.local_search_fraction)
-        pop = _survivors(pop, kids, settings.population)
-        history.append(_stats(gen, pop))
-        last = time.perf_counter() - started
-        head = (pop.violation[0], pop.cost[0])
-        if head < (best[0], best[1] - 1e-9):
-            best, stale = head, 0
-        else:
-            stale += 1
-            if stale >= settings.same_result_limit:
-                break
-    return _result(problem, pop.chromosomes[0], history, time.perf_counter() - t0)
+    genes = problem.n_drs + problem.n_uavs
+    state = IslandState("mtsp", "", 0, np.zeros((0, genes), dtype=np.int64),
+                        rng_state=rng.bit_generator.state)
+    records = evolve(state, MtspStrategy(problem, settings), settings.max_generations,
+                     until_same_result=True, deadline=deadline)
+    rng.bit_generator.state = state.rng_state
+    history = [GenerationStats(**r) for r in records]
+    return _result(problem, state.genomes[0], history, time.perf_counter() - t0)
 
 
 def rescored(result: MtspResult, problem: MtspProblem) -> MtspResult:
