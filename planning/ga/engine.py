@@ -351,10 +351,10 @@ def same_result(best_so_far: float, new_best: float, counter: int) -> tuple[floa
     return best_so_far, counter + 1
 
 
-def stopped(state: IslandState, params: GaParams) -> bool:
-    """Whether the island met its stopping rule (SameResult limit or max generations)."""
-    return (state.generation >= params.max_generations
-            or state.same_result >= params.same_result_limit)
+def stopped(state: IslandState, limits: GaParams | Strategy) -> bool:
+    """Whether the population met its stopping rule (SameResult limit or max generations)."""
+    return (state.generation >= limits.max_generations
+            or state.same_result >= limits.same_result_limit)
 
 
 def better(fitness: float, feasible: bool, than_fitness: float, than_feasible: bool,
@@ -650,8 +650,8 @@ def evolve(state: IslandState, strategy: Strategy, n: int, *, until_same_result:
         keep(initialize(state, strategy))
     last = 0.0  # duration of the last generation: do not start one that would overrun
     for _ in range(n):
-        if state.generation >= strategy.max_generations or (
-                until_same_result and state.same_result >= strategy.same_result_limit):
+        if (stopped(state, strategy) if until_same_result
+                else state.generation >= strategy.max_generations):
             break
         started = time.perf_counter()
         if deadline is not None and started + last >= deadline:
