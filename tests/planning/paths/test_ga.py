@@ -91,6 +91,24 @@ def test_max_generations_stops():
     assert len(recs) == 4 and ga.stopped(s, p)
 
 
+def test_the_one_loop_stops_at_same_result_when_asked_and_before_a_deadline():
+    p = ga.GaParams(population=6, elites=1, max_generations=50, same_result_limit=4,
+                    operations=PARAMS.operations)
+
+    def flat(genomes):  # nothing ever improves
+        return ga.Evaluations(np.zeros((len(genomes), 2)))
+
+    s = ga.new_state("seed", "U", 0, np.zeros((6, 8)), (1.0, 0.0), np.random.default_rng(0))
+    seen = []
+    recs = ga.evolve(s, isl.IslandGA(p, Model(), {"sigma": 0.1}, flat), 50,
+                     until_same_result=True, on_record=seen.append)
+    assert [r["generation"] for r in recs] == list(range(5)) and seen == recs
+    assert s.same_result == 4 and ga.stopped(s, p)
+    s = ga.new_state("seed", "U", 0, np.zeros((6, 8)), (1.0, 0.0), np.random.default_rng(0))
+    assert len(ga.evolve(s, isl.IslandGA(p, Model(), {"sigma": 0.1}, flat), 50,
+                         deadline=0.0)) == 1  # generation 0 only
+
+
 def test_same_result_rule():
     assert ga.same_result(1.0, 2.0, 7) == (2.0, 0)
     assert ga.same_result(1.0, 1.0, 7) == (1.0, 8)
