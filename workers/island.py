@@ -1,11 +1,12 @@
 """Island actors: light coordinators that hold one GA population and its random stream (SPEC §8).
 
 An :class:`IslandRunner` owns one :class:`planning.ga.engine.IslandState` and runs whole epochs
-of ``migration_interval`` generations: it breeds children with its own Generator (cheap, on the
-island; the stage's *breeder*, :data:`planning.ga.engine.Breeder`) and sends them to the
-evaluator pool (:class:`workers.evaluator.PoolClient`), where the simulation and objective
-run. The final stage's breeder sends a proposed child back to the pool after each application
-of its operators (§5.5.7). Islands request no CPU (``num_cpus=0``): they sleep in
+of ``migration_interval`` generations of the one GA loop (:func:`planning.ga.engine.evolve`,
+with the stage's :class:`planning.ga.island.IslandGA`): it breeds children with its own
+Generator (cheap, on the island; the stage's *breeder*, :data:`planning.ga.engine.Breeder`) and
+sends them to the evaluator pool (:class:`workers.evaluator.PoolClient`), where the simulation
+and objective run. The final stage's breeder sends a proposed child back to the pool after each
+application of its operators (§5.5.7). Islands request no CPU (``num_cpus=0``): they sleep in
 ``ray.get`` while the evaluators work.
 
 The class is plain Python (usable in-process, as the tests and a serial runner do);
