@@ -138,10 +138,10 @@ class IslandGA:
         if not (self.adapt_every and state.generation % self.adapt_every == 0):
             return False
         new_weights = self.model.adapt(state.weights, state.components[0], state.generation)
-        if new_weights == state.weights:
-            return False
-        state.weights = new_weights
-        return True
+        if new_weights != state.weights:
+            state.weights = new_weights
+            return True
+        return False
 
     def record(self, state: IslandState, brood: Brood | None) -> dict:
         """:func:`generation_record`, with the brood's ``operators`` statistics."""
