@@ -35,7 +35,7 @@ from orchestrator.options import (
     RunOptions,
     RunOutcome,
 )
-from orchestrator.prepare import configure, prepare
+from orchestrator.prepare import configure, prepare, wait_for_kernels
 from orchestrator.route_stage import search_routes
 from orchestrator.session import RaySession, StageContext, reflown, start_workers
 from orchestrator.setups import (
@@ -147,8 +147,7 @@ class _World:
     def build(cls, prep: Prepared, info: dict, progress) -> _World:
         """Arrays, terrain, base weights and seed setups; then wait for the kernels."""
         from planning.objective import Weights
-        from planning.world.arrays import build_scenario_arrays
-        from planning.world.terrain import Terrain
+        from planning.world import Terrain, build_scenario_arrays
 
         t0 = time.perf_counter()
         sc = prep.scenario
@@ -158,7 +157,7 @@ class _World:
                     seed_setups(sc, prep.table, prep.mtsp, arrays, terrain),
                     [r.polygon for r in sc.regions.forbidden])
         info["timings"]["arrays_s"] = time.perf_counter() - t0
-        info["kernels"] = _wait_for_kernels(prep, progress)
+        info["kernels"] = wait_for_kernels(prep, progress)
         return world
 
 
@@ -268,18 +267,3 @@ def _result(plan: _Plan, summaries: dict) -> dict:
                  for k, v in plan.best.items()},
         "summary": {st: rows for st, rows in summaries.items()},
     }
-
-
-def _wait_for_kernels(prep: Prepared, progress) -> dict:
-    """Wait for the kernel warm-up (or warm the kernels here); its timings."""
-    t0 = time.perf_counter()
-    if prep.warm_up is not None:
-        timings = prep.warm_up.result()
-    else:
-        from planning.warmup import warm_kernels
-
-        timings = warm_kernels(wind=prep.scenario.wind.speed_fps > 0.0)
-    waited = time.perf_counter() - t0
-    progress and progress.log(f"kernels: compiled or loaded in {timings['total_s']:.1f} s "
-                              f"(waited {waited:.1f} s)")
-    return {**timings, "waited_s": waited}

@@ -12,7 +12,7 @@ import time
 from orchestrator.options import Prepared, RunOptions
 from orchestrator.streams import mtsp_stream
 
-__all__ = ["configure", "prepare"]
+__all__ = ["configure", "prepare", "wait_for_kernels"]
 
 
 def prepare(options: RunOptions, progress=None, *, warm: bool = False) -> Prepared:
@@ -68,3 +68,18 @@ def configure(scenario, options: RunOptions):
     from planning.assignment.shares import split_large_drs
 
     return split_large_drs(apply_budget(scenario, options.budget, options.seed))
+
+
+def wait_for_kernels(prep: Prepared, progress) -> dict:
+    """Wait for the kernel warm-up :func:`prepare` started (or warm them here); its timings."""
+    t0 = time.perf_counter()
+    if prep.warm_up is not None:
+        timings = prep.warm_up.result()
+    else:
+        from planning.warmup import warm_kernels
+
+        timings = warm_kernels(wind=prep.scenario.wind.speed_fps > 0.0)
+    waited = time.perf_counter() - t0
+    progress and progress.log(f"kernels: compiled or loaded in {timings['total_s']:.1f} s "
+                              f"(waited {waited:.1f} s)")
+    return {**timings, "waited_s": waited}

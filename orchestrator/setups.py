@@ -98,7 +98,7 @@ def stage_params(settings, operations: tuple[ga.Operation, ...] = ()) -> ga.GaPa
 
 def seed_stage(scenario, setups: list[UavSetup]) -> Stage:
     """The seed-path stage (§5.4): the classical breeder with crossover then mutation."""
-    from planning.paths.seed_path import seed_operations
+    from planning.paths import seed_operations
 
     return Stage(STAGE_SEED, STREAM_SEED, setups,
                  stage_params(scenario.planner.seed_path, seed_operations()))
@@ -109,7 +109,7 @@ def final_stage(scenario, setups: list[UavSetup], problems: list, arrays) -> Sta
 
     A team-aware stage steps its UAVs by the conflict classes of :func:`team_coordination`.
     """
-    from planning.paths.final.breeder import final_breeder
+    from planning.paths.final import final_breeder
 
     cfg = scenario.planner.final
     coordination = None
@@ -142,8 +142,7 @@ def team_coordination(scenario, arrays, uav_tasks) -> Coordination:
 def seed_setups(scenario, table, mtsp_result, arrays, terrain) -> list[UavSetup]:
     """Per UAV: the seed-path stage's task, layout, fitness model and initial population."""
     from planning.objective import ObjectiveFitness, Weights, task_from_scenario
-    from planning.paths import seed_path
-    from planning.paths.tasks import SeedPathTask
+    from planning.paths import SeedPathTask, seed_path
 
     weights0 = Weights.from_settings(scenario.planner.weights, arrays)
     dr_ids = {u.uav_id: list(u.dr_ids) for u in mtsp_result.uavs}
@@ -165,7 +164,7 @@ def seed_setups(scenario, table, mtsp_result, arrays, terrain) -> list[UavSetup]
 
 def seed_setup(task, model, weights0, population: int) -> UavSetup:
     """A UAV's seed-stage setup around ``task`` (its layout is the operators' problem)."""
-    from planning.paths.seed_path import initial_population
+    from planning.paths import initial_population
 
     layout = task.layout
     return UavSetup(layout.uav_id, task, layout, model, weights0,
@@ -184,7 +183,7 @@ def final_layout(seed: UavSetup, cfg):
 
 def final_tasks(scenario, seed_setups: list[UavSetup], weights0) -> list:
     """Per UAV: the final stage's evaluation task (its layout, the UAV's task)."""
-    from planning.paths.tasks import FinalPathTask
+    from planning.paths import FinalPathTask
 
     cfg = scenario.planner.final
     return [FinalPathTask(final_layout(s, cfg), s.task.uav_task, weights0) for s in seed_setups]
@@ -204,8 +203,7 @@ def final_setups(scenario, arrays, seed_setups: list[UavSetup], seed_best: dict,
     Returns the setups and the operators' problems (put in the object store by the caller).
     """
     from planning.flight.autopilot import closed_loop_model
-    from planning.paths.final import build_problem, seed_genome
-    from planning.paths.final.summary import summarize
+    from planning.paths.final import build_problem, seed_genome, summarize
 
     cfg = scenario.planner.final
     flight_model = closed_loop_model(arrays.aircraft_model)

@@ -18,10 +18,17 @@ from planning.paths.seed_path import (
     route_legs,
     seed_operations,
 )
-from planning.paths.tasks import EvalResources, SeedPathTask, build_resources, refine_seed_task
+from planning.paths.tasks import (
+    EvalResources,
+    FinalPathTask,
+    SeedPathTask,
+    build_resources,
+    refine_seed_task,
+)
 
 __all__ = [
     "EvalResources",
+    "FinalPathTask",
     "SeedLayout",
     "SeedPathTask",
     "build_layout",
