@@ -736,8 +736,9 @@ def random_events(scenario: Scenario, paths_by_uav: Mapping[str, np.ndarray],
     """Draw a valid schedule of pop-up FRs across planned paths and pop-up DRs in free area.
 
     Each pop-up FR is centred on a sample of a planned path flown at least a minute after
-    the FR's ``at_s`` (drawn in the first 60 % of that UAV's path), away from every region
-    and from the UAV's position at ``at_s``: the UAV would fly through it under its old plan.
+    the FR's ``at_s`` (drawn in the first 60 % of that UAV's path), away from every region,
+    from the UAV's position at ``at_s`` and from every start and final point
+    (:data:`END_CLEARANCE_SHARE`): the UAV would fly through it under its old plan.
     Each pop-up DR lies in the free area (``regions.fr_margin_ft`` from every region ever
     present, ``roi.edge_margin_ft`` inside the ROI), popping up in the first half of the
     shortest mission. Removals take a region present at their time (an FR of the scenario or
@@ -797,6 +798,13 @@ def random_events(scenario: Scenario, paths_by_uav: Mapping[str, np.ndarray],
     if problems:  # pragma: no cover - every event was checked as it was accepted
         raise AssertionError("random_events drew an invalid schedule: " + "; ".join(problems))
     return schedule
+
+
+#: A drawn pop-up FR keeps this share of the ROI's shorter side from every start and final
+#: point (2,000 ft on the paper's ROI): an FR drawn across a homeward leg 676 ft from a final
+#: point on the ROI's corner (paper-s3) left a fixed-wing aircraft no room to approach and
+#: circle it, a different kind of event than a path blocked on the way.
+END_CLEARANCE_SHARE = 0.1
 
 
 class _Drawer:
@@ -882,6 +890,10 @@ class _Drawer:
         here = path[min(int(np.searchsorted(t, at_s)), len(path) - 1), 1:]
         if point_in_polygon(here, poly) or distance_to_polygon(here, poly) < 2 * margin:
             return None  # ahead of the UAV, not under it
+        keep = END_CLEARANCE_SHARE * min(sc.roi.width_ft, sc.roi.height_ft)
+        ends = [p[:2] for u in sc.uavs for p in (u.start, u.final)]
+        if any(point_in_polygon(e, poly) or distance_to_polygon(e, poly) < keep for e in ends):
+            return None  # across a path, not across a start's climb-out or a final approach
         return _event(at_s, "forbidden", self._new_id("PFR"), poly)
 
     def dr_candidate(self, radius) -> Event | None:

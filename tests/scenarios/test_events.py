@@ -466,7 +466,7 @@ S1_LEGS = [("DR4", "DR10", "DR1", "DR3"), ("DR8", "DR11", "DR13", "DR12"),
 
 
 def test_random_events_always_validate(s1):
-    from planning.world.geometry import points_in_polygon
+    from planning.world.geometry import distance_to_polygon, points_in_polygon
 
     paths = _synthetic_paths(s1, S1_LEGS)
     for seed in range(50):
@@ -481,6 +481,10 @@ def test_random_events_always_validate(s1):
             crossed = [a[(a[:, 0] > e.at_s)
                          & points_in_polygon(a[:, 1], a[:, 2], e.polygon)] for a in paths.values()]
             assert any(len(c) for c in crossed), (seed, e.id)  # across a path, after at_s
+            # and not across a climb-out or a final approach: 2,000 ft on paper-s1's ROI
+            for u in s1.uavs:
+                for end in (u.start, u.final):
+                    assert distance_to_polygon(np.asarray(end[:2]), e.polygon) >= 2000.0
 
 
 def test_random_events_are_reproducible_and_fit_tiny():
