@@ -18,6 +18,7 @@ no figures elsewhere): the tree's summed RSS and summed PSS (shared pages, such 
 store's, counted once), the driver's own RSS and its peak (``VmHWM``), and the 1-minute load.
 The maxima, the load's mean and range and the run's end-to-end wall time go to the run
 directory's ``bench.json`` (its keys also those :func:`benchmarks.plan.read_run` reads).
+``--collect-only`` reads the run directories already under ``--out`` and runs nothing.
 
 The printed JSON object (:func:`assemble`, from the run directories alone):
 
@@ -63,6 +64,7 @@ import argparse
 import json
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -174,7 +176,9 @@ def read_scale_run(run_dir) -> dict:
         bench = json.loads((run_dir / BENCH_JSON).read_text())
     except (OSError, ValueError):
         bench = {}
-    uavs, cpus = int(bench.get("uavs", 0)), int(bench.get("cpus", 0))
+    name = re.fullmatch(r"fleet(\d+)-c(\d+)", run_dir.name)  # a run still going has no bench.json
+    uavs = int(bench.get("uavs", name[1] if name else 0))
+    cpus = int(bench.get("cpus", name[2] if name else 0))
     runtime = info.get("runtime") or {}
     walls = dict(info.get("timings") or {})
     if (info.get("kernels") or {}).get("waited_s") is not None:
@@ -446,6 +450,21 @@ def run(sizes: Sequence[int] = DEFAULT_SIZES, *, cpus: int = 2, cpus_compare: in
     return _plain(report)
 
 
+def collect(out, cpus: int = 2, cpus_compare: int | None = 4) -> dict:
+    """The JSON object of the run directories already under ``out`` (nothing is run).
+
+    A run still going (``run.json`` ``running``, no ``bench.json`` yet) is reported with its
+    status and what its ``run.json`` holds so far.
+    """
+    out = Path(out).resolve()
+    dirs = [d for d in sorted(out.iterdir()) if d.is_dir() and d.name.startswith("fleet")
+            and ((d / "run.json").exists() or (d / BENCH_JSON).exists())]
+    report = assemble(dirs, cpus, cpus_compare)
+    report["machine"] = {"cpu_count": os.cpu_count(), "out": str(out),
+                         "load_now": load_average()}
+    return _plain(report)
+
+
 def _sizes(text: str) -> list[int]:
     sizes = [int(x) for x in text.split(",") if x.strip()]
     if not sizes or min(sizes) < 1:
@@ -464,15 +483,21 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario-seed", type=int, default=7, help="generator seed")
     p.add_argument("--out", metavar="DIR", help="default runs/bench-scale")
     p.add_argument("--reuse", action="store_true", help="keep runs whose run.json exists")
+    p.add_argument("--collect-only", action="store_true",
+                   help="only read the run directories under --out")
     return p
 
 
 def main(argv=None) -> int:
     """Command-line entry: print the benchmark's JSON object (also ``OUT/scale.json``)."""
     args = _parser().parse_args(argv)
-    report = run(args.sizes, cpus=args.cpus, cpus_compare=args.cpus_compare or None,
-                 seed=args.seed, scenario_seed=args.scenario_seed, out=args.out,
-                 reuse=args.reuse)
+    if args.collect_only:
+        report = collect(args.out or ROOT / "runs" / "bench-scale", args.cpus,
+                         args.cpus_compare or None)
+    else:
+        report = run(args.sizes, cpus=args.cpus, cpus_compare=args.cpus_compare or None,
+                     seed=args.seed, scenario_seed=args.scenario_seed, out=args.out,
+                     reuse=args.reuse)
     text = json.dumps(report, indent=2)
     (Path(report["machine"]["out"]) / "scale.json").write_text(text + "\n")
     print(text)

@@ -151,3 +151,15 @@ def test_the_bench_is_registered():
     from orchestrator.cli import _BENCHES
 
     assert _BENCHES["scale"] == "benchmarks.scale"
+
+
+def test_collect_reads_a_run_still_going(tmp_path):
+    make_run(tmp_path, 2, 2)
+    going = tmp_path / scale.run_name(16, 2)
+    write_run_json(going, {"status": "running", "runtime": {}, "timings": {"survey_s": 9.0}})
+    report = scale.collect(tmp_path)
+    runs = {r["name"]: r for r in report["runs"]}
+    assert runs["fleet16-c2"]["uavs"] == 16 and runs["fleet16-c2"]["status"] == "running"
+    assert runs["fleet16-c2"]["walls"] == {"survey_s": 9.0}
+    assert not runs["fleet16-c2"]["tolerances"]["met"]
+    assert report["targets"]["uavs"] == 16 and not report["targets"]["completes"]
