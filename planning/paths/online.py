@@ -394,15 +394,25 @@ def splice_route(old: Route, vertex_s: np.ndarray, t_s: float, position, new: Ro
     """The old route's waypoints passed by ``t_s``, the position there, then ``new``.
 
     ``vertex_s`` is the second each of ``old``'s waypoints was passed in its flight (NaN if
-    never); the segment to ``position`` keeps the settings of the old segment it was on, so
-    the follower flies the old mission up to the switch. ``new`` starts at ``position``.
+    never). The old segment the aircraft was on is kept up to ``position``'s projection on
+    it, then joined to ``position`` (both with that segment's settings), so the follower
+    flies the old mission up to the switch: joined straight from the last waypoint passed,
+    a long segment became a chord the follower took from that waypoint on (on paper-s1-wind
+    a UAV came to its switch 600 ft from where the re-plan had it, turned toward the new
+    route's first leg and crossed an FR). ``new`` starts at ``position``.
     """
     passed = np.flatnonzero(np.isfinite(vertex_s) & (vertex_s <= t_s))
     i = int(passed[-1]) if len(passed) else 0
     j = min(i, len(old.points_ft) - 2)
-    pts = [old.points_ft[:i + 1], new.points_ft]
+    a, b = old.points_ft[j], old.points_ft[j + 1]
+    here = np.asarray(position, dtype=np.float64)[:2]
+    ab = b - a
+    u = float(np.clip((here - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
+    on_old = (a + u * ab)[None] if i == j else old.points_ft[:0]
+    pts = [old.points_ft[:i + 1], on_old, new.points_ft]
+    same = (old.airspeed_fps[j:j + 1], old.alt_ft[j:j + 1], old.agl_ft[j:j + 1])
     segs = [(old.airspeed_fps[:i], old.alt_ft[:i], old.agl_ft[:i]),
-            (old.airspeed_fps[j:j + 1], old.alt_ft[j:j + 1], old.agl_ft[j:j + 1]),
+            *([same] if len(on_old) else []), same,
             (new.airspeed_fps, new.alt_ft, new.agl_ft)]
     points = np.vstack(pts)
     v, alt, agl = (np.concatenate([s[c] for s in segs]) for c in range(3))

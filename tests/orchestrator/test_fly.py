@@ -144,6 +144,9 @@ def test_splice_keeps_the_passed_waypoints_then_the_new_route():
     old = Route(np.array([[0.0, 0], [1000, 0], [2000, 0], [3000, 0]]), 80.0, 1000.0, np.nan)
     new = Route(np.array([[1500.0, 10], [1500, 900]]), np.nan, np.nan, 400.0, arrive_s=300.0)
     r = splice_route(old, np.array([0.0, 12, 25, np.nan]), 18.0, (1500.0, 10.0), new)
-    np.testing.assert_array_equal(r.points_ft, [[0, 0], [1000, 0], [1500, 10], [1500, 900]])
-    assert r.airspeed_fps[:2].tolist() == [80.0, 80.0] and np.isnan(r.airspeed_fps[2])
+    # the old segment up to the position's projection on it (1500, 0), then the position:
+    # the follower flies the old line up to the switch, not a chord from (1000, 0)
+    np.testing.assert_array_equal(r.points_ft, [[0, 0], [1000, 0], [1500, 0], [1500, 10],
+                                                [1500, 900]])
+    assert r.airspeed_fps[:3].tolist() == [80.0, 80.0, 80.0] and np.isnan(r.airspeed_fps[3])
     assert r.arrive_s == 300.0
