@@ -19,6 +19,27 @@ import numpy as np
 __all__ = ["MissionRobustnessTask", "MissionStart", "RobustnessTask"]
 
 
+class _GustDraws:
+    """What both gust studies share: a draw's noise streams and the pool's ``evaluate``.
+
+    A subclass has ``entropy`` and ``spawn_key`` and flies one draw in ``fly_draw``; its
+    "genomes" are draw numbers, so a draw is the same whichever evaluator flies it.
+    """
+
+    def generator(self, draw: int, uav: int) -> np.random.Generator:
+        """The white-noise Generator of UAV ``uav`` in draw ``draw``."""
+        from planning.objective.robustness import gust_generator
+
+        return gust_generator(self.entropy, self.spawn_key, draw, uav)
+
+    def evaluate(self, resources, genomes: np.ndarray):
+        """Rows of the draws whose numbers are ``genomes[:, 0]``."""
+        from planning.ga.engine import Evaluations
+
+        draws = np.asarray(genomes).reshape(len(genomes), -1)[:, 0]
+        return Evaluations(np.stack([self.fly_draw(resources, int(d)) for d in draws]))
+
+
 @dataclass(frozen=True)
 class MissionStart:
     """A UAV's start and the length of its flight.
@@ -40,7 +61,7 @@ class MissionStart:
 
 
 @dataclass(frozen=True, eq=False)
-class MissionRobustnessTask:
+class MissionRobustnessTask(_GustDraws):
     """Gust draws of the waypoint missions flown by a waypoint follower (module docstring).
 
     Draw ``d`` of UAV ``j`` takes its white noise from ``SeedSequence(entropy,
@@ -102,12 +123,6 @@ class MissionRobustnessTask:
         if not n or len(self.routes) != n or len(self.starts) != n:
             raise ValueError("mission robustness: one route and start per UAV, at least one")
 
-    def generator(self, draw: int, uav: int) -> np.random.Generator:
-        """The white-noise Generator of UAV ``uav`` in draw ``draw``."""
-        from planning.objective.robustness import gust_generator
-
-        return gust_generator(self.entropy, self.spawn_key, draw, uav)
-
     def fly(self, resources, draw: int, uav: int, duration_s: int | None = None):
         """The flight (a :class:`~planning.flight.guidance.RouteFlight`) of one UAV, one draw."""
         from planning.flight.guidance import fly_route
@@ -142,20 +157,13 @@ class MissionRobustnessTask:
         return score_draw(resources.arrays, self.uav_tasks, flown, self.forbidden,
                           self.weights)
 
-    def evaluate(self, resources, genomes: np.ndarray):
-        """Rows of the draws whose numbers are ``genomes[:, 0]``."""
-        from planning.ga.engine import Evaluations
-
-        draws = np.asarray(genomes).reshape(len(genomes), -1)[:, 0]
-        return Evaluations(np.stack([self.fly_draw(resources, int(d)) for d in draws]))
-
     def warm_up(self, resources) -> None:
         """Compile (or load) the follower's kernel with a short flight of the first UAV."""
         self.fly(resources, 0, 0, duration_s=5)
 
 
 @dataclass(frozen=True, eq=False)
-class RobustnessTask:
+class RobustnessTask(_GustDraws):
     """Re-fly a plan under gust realisations: one row of figures per draw (SPEC §13).
 
     Draw ``d`` flies every UAV's commands in ``wind`` (mean wind and gust level), UAV ``j``'s
@@ -197,12 +205,6 @@ class RobustnessTask:
         if len(self.uav_tasks) != len(self.commands) or not self.uav_tasks:
             raise ValueError("robustness: one Commands per UAV task, at least one")
 
-    def generator(self, draw: int, uav: int) -> np.random.Generator:
-        """The white-noise Generator of UAV ``uav`` in draw ``draw``."""
-        from planning.objective.robustness import gust_generator
-
-        return gust_generator(self.entropy, self.spawn_key, draw, uav)
-
     def fly_draw(self, resources, draw: int) -> np.ndarray:
         """One draw's row (:func:`planning.objective.robustness.draw_row`)."""
         from planning.flight.simulator import DEFAULT_STEPS_PER_SECOND
@@ -216,13 +218,6 @@ class RobustnessTask:
                 task, cmd, self.weights, keep_coverage=True, wind=self.wind, gust_noise=noise))
         return score_draw(resources.arrays, self.uav_tasks, flown, self.forbidden,
                           self.weights)
-
-    def evaluate(self, resources, genomes: np.ndarray):
-        """Rows of the draws whose numbers are ``genomes[:, 0]``."""
-        from planning.ga.engine import Evaluations
-
-        draws = np.asarray(genomes).reshape(len(genomes), -1)[:, 0]
-        return Evaluations(np.stack([self.fly_draw(resources, int(d)) for d in draws]))
 
     def warm_up(self, resources) -> None:
         """Compile (or load) the kernels with one short flight of the first UAV."""
