@@ -359,18 +359,21 @@ def _time_arrival(plan: RunPlan, mission: Mission, model, follower: str) -> Miss
     final = np.asarray(uav.final)
     t_end = math.ceil(uav.mission_time_s - 1e-9)
     keepout = Keepout(plan.arrays.fr_labels, plan.arrays.cell_ft)
-    tried: dict[tuple[float, float], tuple[bool, float, Mission]] = {}
+    tried: dict[bytes, tuple[bool, float, Mission, float]] = {}  # by airspeeds: flown once
     for window in END_WINDOWS_S:
         tail = np.flatnonzero(mission.t_s[1:] > mission.t_s[-1] - window)
         tail = tail if tail.size else np.array([len(mission.airspeed_fps) - 1])
-        _bisect_arrival(plan, mission, model, follower, tail, keepout, final, t_end, window,
-                        tried)
+        _bisect_arrival(plan, mission, model, follower, tail, keepout, final, t_end, tried)
     return min(tried.values(), key=lambda item: item[:2])[2]
 
 
-def _bisect_arrival(plan, mission, model, follower, tail, keepout, final, t_end, window,
+def _bisect_arrival(plan, mission, model, follower, tail, keepout, final, t_end,
                     tried) -> None:
-    """One window of :func:`_time_arrival`: its flights go to ``tried``."""
+    """One window of :func:`_time_arrival`: its flights go to ``tried``.
+
+    ``tried`` is keyed by the airspeeds flown, so a mission another window (or scale 1)
+    already flew is not flown again: ``(blocked, end's distance, mission, lateness)``.
+    """
     from results.export.mission import quantized
 
     v_range = plan.scenario.aircraft.airspeed_fps
@@ -378,16 +381,18 @@ def _bisect_arrival(plan, mission, model, follower, tail, keepout, final, t_end,
     def fly(scale: float) -> float:
         v = mission.airspeed_fps.copy()
         v[tail] = quantized(v[tail] * scale, v_range)
-        m = replace(mission, airspeed_fps=v)
-        flight = fly_mission(plan, m, model=model, follower=follower)
-        traj = flight.trajectory
-        end = np.array([traj["east_ft"][-1], traj["north_ft"][-1], traj["alt_ft"][-1]])
-        blocked = keepout.blocked(traj["east_ft"], traj["north_ft"]).any()
-        tried[window, scale] = (bool(blocked), float(np.linalg.norm(end - final)), m)
-        arrival = float(flight.vertex_s[-1])
-        if math.isfinite(arrival):
-            return arrival - t_end
-        return float(np.hypot(*(end[:2] - final[:2]))) / max(float(v[-1]), 1.0)
+        key = v.tobytes()
+        if key not in tried:
+            m = replace(mission, airspeed_fps=v)
+            flight = fly_mission(plan, m, model=model, follower=follower)
+            traj = flight.trajectory
+            end = np.array([traj["east_ft"][-1], traj["north_ft"][-1], traj["alt_ft"][-1]])
+            blocked = keepout.blocked(traj["east_ft"], traj["north_ft"]).any()
+            arrival = float(flight.vertex_s[-1])
+            late = (arrival - t_end if math.isfinite(arrival)
+                    else float(np.hypot(*(end[:2] - final[:2]))) / max(float(v[-1]), 1.0))
+            tried[key] = (bool(blocked), float(np.linalg.norm(end - final)), m, late)
+        return tried[key][3]
 
     lo, hi = 0.8, 1.25
     f_lo, f_hi = fly(lo), fly(hi)
