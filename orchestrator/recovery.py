@@ -261,3 +261,42 @@ class EvaluatorSet:
             if log is not None and not late:
                 log.add("evaluator_replaced", actor=i)
         return changed
+
+    def spread(self, keys, call, log: FaultLog | None = None) -> dict:
+        """Run ``call(handle, key)`` for every key, one call at a time per evaluator.
+
+        A call starts on the first free evaluator, and evaluators still warming up join as
+        they come (a run goes on after the first: :meth:`start`), so the per-UAV work of the
+        survey and the route search uses every CPU, not the one evaluator ready at the start.
+        A call lost with its evaluator (:func:`is_fault`) is checked (:meth:`check`) and run
+        again on a live one, up to :data:`MAX_RETRIES` times per key; any other error is
+        raised. Results, ``{key: result}``, are the process's own (:func:`owned`); they do not
+        depend on which evaluator ran them (the calls are deterministic).
+        """
+        import ray
+
+        todo, tries, done = list(keys), {}, {}
+        busy: dict = {}  # call ref -> (key, evaluator id)
+        while todo or busy:
+            self.ready(log)
+            taken = {i for _, i in busy.values()}
+            for h in [h for h in self.handles if actor_id(h) not in taken]:
+                if not todo:
+                    break
+                k = todo.pop(0)
+                busy[call(h, k)] = (k, actor_id(h))
+            if not busy:  # none alive: wait for a replacement (or fail)
+                self.check(log)
+                continue
+            ready, _ = ray.wait([*busy, *(r for _, r in self._starting)], num_returns=1)
+            for ref in (r for r in ready if r in busy):
+                k, _ = busy.pop(ref)
+                try:
+                    done[k] = get_owned(ref)
+                except Exception as exc:
+                    tries[k] = tries.get(k, 0) + 1
+                    if not is_fault(exc) or tries[k] > MAX_RETRIES:
+                        raise
+                    todo.insert(0, k)
+                    self.check(log)
+        return done

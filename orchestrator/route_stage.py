@@ -76,8 +76,8 @@ def search_routes(evaluators, tasks, surveys, survey_flights, area, turn, settin
     """
     import ray
 
-    from orchestrator.recovery import retry_lost
     from orchestrator.session import reflown
+    from orchestrator.survey_stage import longest_first
 
     n = len(tasks)
     coverages = [f.coverage for f in survey_flights]
@@ -90,11 +90,8 @@ def search_routes(evaluators, tasks, surveys, survey_flights, area, turn, settin
         search.append(ray.put(RouteSearchTask(SurveyTask(tasks[j], area, turn, settings),
                                               start, evaluations, rngs[j], team)))
 
-    def launch(j):
-        handles = evaluators.handles
-        return handles[j % len(handles)].route_search.remote(search[j])
-
-    found = retry_lost(range(n), launch, lambda failed: evaluators.check(faults))
+    found = evaluators.spread(longest_first(tasks),
+                              lambda h, j: h.route_search.remote(search[j]), faults)
     results = [found[j] for j in range(n)]
     flights = reflown(evaluators, [ray.put(t) for t in tasks], [r.genome for r in results],
                       faults)

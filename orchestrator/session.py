@@ -127,6 +127,7 @@ def start_workers(prep: Prepared, arrays, seed_setups: list, session: RaySession
                for _ in seed_setups]
     evaluators.wait_for_one(faults)  # on a shared cluster the others may come later
     handles, warm = evaluators.handles, evaluators.warm_up_s
+    info["timings"]["first_evaluator_s"] = time.perf_counter() - t1
     refined = checkpoint.load_setups(STAGE_SEED) if resume else None
     if refined is None:  # re-aim each UAV's plan on the evaluators: refine_plan
         refined = owned(ray.get([handles[j % len(handles)].refine.remote(s.task)
@@ -150,11 +151,6 @@ def reflown(evaluators, task_refs, genomes, faults=None) -> list:
     ``evaluators`` is the run's :class:`~orchestrator.recovery.EvaluatorSet`: a flight whose
     evaluator was lost is flown again on a live one (the dead replaced first).
     """
-    from orchestrator.recovery import retry_lost
-
-    def launch(j):
-        handles = evaluators.handles
-        return handles[j % len(handles)].fly.remote(task_refs[j], genomes[j])
-
-    flights = retry_lost(range(len(genomes)), launch, lambda failed: evaluators.check(faults))
+    flights = evaluators.spread(range(len(genomes)),
+                                lambda h, j: h.fly.remote(task_refs[j], genomes[j]), faults)
     return [flights[j] for j in range(len(genomes))]

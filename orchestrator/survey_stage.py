@@ -14,7 +14,7 @@ from planning.objective.reference import reference_scores
 from planning.paths.survey import SurveyPlan
 from planning.paths.tasks import FinalPathTask, SurveyTask
 
-__all__ = ["STAGE_SURVEY", "plan_surveys", "survey_picks"]
+__all__ = ["STAGE_SURVEY", "longest_first", "plan_surveys", "survey_picks"]
 
 STAGE_SURVEY = "survey"
 
@@ -23,21 +23,26 @@ def plan_surveys(evaluators, final_tasks: list[FinalPathTask], area, turn, setti
                  faults=None) -> list[SurveyPlan]:
     """Every UAV's survey plan, planned on the run's evaluators (one UAV per call).
 
-    ``evaluators`` is the run's :class:`~orchestrator.recovery.EvaluatorSet`; a plan whose
-    evaluator was lost is planned again on a live one (plans are deterministic).
+    ``evaluators`` is the run's :class:`~orchestrator.recovery.EvaluatorSet`: the UAVs go to
+    every evaluator as it becomes free (:meth:`~orchestrator.recovery.EvaluatorSet.spread`),
+    and a plan whose evaluator was lost is planned again on a live one (plans are
+    deterministic).
     """
     import ray
 
-    from orchestrator.recovery import retry_lost
-
     tasks = [ray.put(SurveyTask(t, area, turn, settings)) for t in final_tasks]
-
-    def launch(j):
-        handles = evaluators.handles
-        return handles[j % len(handles)].survey.remote(tasks[j])
-
-    plans = retry_lost(range(len(tasks)), launch, lambda failed: evaluators.check(faults))
+    plans = evaluators.spread(longest_first(final_tasks),
+                              lambda h, j: h.survey.remote(tasks[j]), faults)
     return [plans[j] for j in range(len(tasks))]
+
+
+def longest_first(final_tasks: list[FinalPathTask]) -> list[int]:
+    """UAV indices by mission time, longest first: the order per-UAV work is handed out.
+
+    On fewer evaluators than UAVs the longest pieces start first, so none is left for last.
+    """
+    return sorted(range(len(final_tasks)),
+                  key=lambda j: (-final_tasks[j].uav_task.mission_time_s, j))
 
 
 def survey_picks(plans: list[SurveyPlan], weights0, tolerances,

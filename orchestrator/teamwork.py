@@ -25,7 +25,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from orchestrator.recovery import retry_lost
 from orchestrator.tables import generation_row
 from planning.objective.coordination import TeamStanding, team_standing
 from planning.objective.information import team_coverage
@@ -111,17 +110,10 @@ class TeamTurns:
 
     def _fly(self, plans: dict) -> dict:
         """``{uav index: _Member}`` of ``{uav index: genome}``, flown on the evaluators."""
-        keys = list(plans)
-
-        def launch(k):
-            handles = self.evaluators.handles
-            j = keys[k]
-            return handles[k % len(handles)].member.remote(self.task_refs[j], plans[j])
-
-        got = retry_lost(range(len(keys)), launch,
-                         lambda failed: self.evaluators.check(self.faults))
-        return {j: _Member(np.asarray(plans[j]).copy(), np.asarray(got[k][0]),
-                           np.asarray(got[k][1])) for k, j in enumerate(keys)}
+        got = self.evaluators.spread(
+            list(plans), lambda h, j: h.member.remote(self.task_refs[j], plans[j]), self.faults)
+        return {j: _Member(np.asarray(plans[j]).copy(), np.asarray(got[j][0]),
+                           np.asarray(got[j][1])) for j in plans}
 
     def _standing(self, uavs: list, which: list[int]) -> TeamStanding | None:
         if not which:
