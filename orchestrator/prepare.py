@@ -42,7 +42,8 @@ def prepare(options: RunOptions, progress=None, *, warm: bool = False) -> Prepar
     if warm:
         from planning.warmup import start_warm_up
 
-        future = start_warm_up(wind=scenario.wind.speed_fps > 0.0, workers=options.cpus)
+        future = start_warm_up(wind=scenario.wind.speed_fps > 0.0, workers=options.cpus,
+                               skip_warmed=True)
     t1 = time.perf_counter()
     a = assign(scenario, lambda: mtsp_stream(scenario.planner.seed))
     table, result = a.table, a.result
@@ -80,6 +81,9 @@ def wait_for_kernels(prep: Prepared, progress) -> dict:
 
         timings = warm_kernels(wind=prep.scenario.wind.speed_fps > 0.0)
     waited = time.perf_counter() - t0
-    progress and progress.log(f"kernels: compiled or loaded in {timings['total_s']:.1f} s "
-                              f"(waited {waited:.1f} s)")
+    if progress and timings.get("warmed") and not timings["compile_cpu_s"]:  # all skipped
+        progress.log(f"kernels: in the cache already (waited {waited:.1f} s)")
+    elif progress:
+        progress.log(f"kernels: compiled or loaded in {timings['total_s']:.1f} s "
+                     f"(waited {waited:.1f} s)")
     return {**timings, "waited_s": waited}

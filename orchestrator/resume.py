@@ -122,7 +122,8 @@ def _prepare(options, checkpoint):
     scenario, shares = configure(load_scenario(options.scenario), options)
     table, mtsp = checkpoint.load_prepared()
     return Prepared(options, scenario, table, mtsp, {},
-                    start_warm_up(wind=scenario.wind.speed_fps > 0.0), shares=shares)
+                    start_warm_up(wind=scenario.wind.speed_fps > 0.0, skip_warmed=True),
+                    shares=shares)
 
 
 if __name__ == "__main__":  # pragma: no cover

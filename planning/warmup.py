@@ -41,17 +41,20 @@ warms a machine's cache by hand.
 from __future__ import annotations
 
 import os
+import platform
+import sys
 import threading
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from functools import lru_cache
 from multiprocessing import get_context
+from pathlib import Path
 
 import numpy as np
 
 __all__ = ["GROUPS", "Group", "groups_for", "plan_lanes", "start_warm_up", "warm_kernels",
-           "warm_lane"]
+           "warm_lane", "warmed"]
 
 
 @dataclass(frozen=True)
@@ -294,7 +297,44 @@ def warm_lane(names) -> dict[str, float]:
         t0 = time.perf_counter()
         warm()
         out[f"{name}_s"] = time.perf_counter() - t0
+        _mark_warmed(name)
     return out
+
+
+def _marker(name: str) -> Path:
+    """The file that says group ``name`` is in this cache folder, for this numba and machine.
+
+    Under the fingerprint's folder (:func:`planning._jitcache.fingerprint`: the kernels'
+    sources), named with numba's version, the Python version and the machine type, none of
+    which the fingerprint covers.
+    """
+    import numba
+
+    from planning._jitcache import cache_root, fingerprint
+
+    tag = (f"{name}-numba{numba.__version__}-py{sys.version_info[0]}{sys.version_info[1]}-"
+           f"{platform.machine()}")
+    return cache_root() / "numba" / fingerprint() / "warmed" / tag
+
+
+def _mark_warmed(name: str) -> None:
+    try:
+        path = _marker(name)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.touch()
+    except OSError:  # a read-only cache: the next run warms up again (slower, never wrong)
+        pass
+
+
+def warmed(names) -> tuple[str, ...]:
+    """Those of the groups ``names`` a warm-up already compiled into this cache folder.
+
+    A group's kernels are in numba's cache once one warm-up of it finished here
+    (:func:`warm_lane` marks it); a run skips those groups, so a second run starts no
+    warm-up process at all. If the cache was emptied by hand, numba compiles a kernel on
+    its first call instead (slower, never wrong).
+    """
+    return tuple(n for n in names if _marker(n).is_file())
 
 
 def plan_lanes(names, workers: int) -> list[list[str]]:
@@ -367,12 +407,15 @@ def warm_up_workers(workers: int | None = None) -> int:
     return max(1, min(workers or cores, cores))
 
 
-def start_warm_up(wind: bool = False, workers: int | None = None, groups=None) -> Future:
+def start_warm_up(wind: bool = False, workers: int | None = None, groups=None, *,
+                  skip_warmed: bool = False) -> Future:
     """Compile the groups a run needs in child processes side by side; one future for all.
 
     The groups (:func:`groups_for`, or ``groups``) are split into lanes (:func:`plan_lanes`),
     one ``spawn``-ed process each (no state shared with a driver that may start Ray later);
-    each lane's executor shuts down when its work is done.
+    each lane's executor shuts down when its work is done. With ``skip_warmed`` the groups
+    already in the cache (:func:`warmed`) are left out: with all of them there, no process
+    starts and the future is resolved already (``warmed`` lists them).
 
     Parameters
     ----------
@@ -388,12 +431,20 @@ def start_warm_up(wind: bool = False, workers: int | None = None, groups=None) -
     concurrent.futures.Future
         Resolves to :func:`warm_kernels`' dict: each group's seconds (in its process),
         ``total_s`` (wall seconds from the start until the last lane finished) and
-        ``compile_cpu_s`` (the groups' seconds summed); it raises what a lane raised.
+        ``compile_cpu_s`` (the groups' seconds summed); it raises what a lane raised. With
+        ``skip_warmed``, also ``warmed``: the groups skipped.
     """
     t0 = time.perf_counter()
-    lanes = plan_lanes(groups_for(wind) if groups is None else groups, warm_up_workers(workers))
+    names = groups_for(wind) if groups is None else tuple(groups)
+    skipped = warmed(names) if skip_warmed else ()
+    extra = {"warmed": list(skipped)} if skip_warmed else {}
+    names = tuple(n for n in names if n not in skipped)
     done: Future = Future()
     done.set_running_or_notify_cancel()
+    if not names:
+        done.set_result({**_summary({}, time.perf_counter() - t0), **extra})
+        return done
+    lanes = plan_lanes(names, warm_up_workers(workers))
     results: list[dict | None] = [None] * len(lanes)
     lock = threading.Lock()
     pending = [len(lanes)]
@@ -414,7 +465,7 @@ def start_warm_up(wind: bool = False, workers: int | None = None, groups=None) -
             merged.update(lane)
         order = groups_for(True)
         merged = dict(sorted(merged.items(), key=lambda kv: order.index(kv[0][:-2])))
-        done.set_result(_summary(merged, time.perf_counter() - t0))
+        done.set_result({**_summary(merged, time.perf_counter() - t0), **extra})
 
     for i, lane in enumerate(lanes):
         pool = ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn"))

@@ -108,3 +108,24 @@ def test_uavplan_warmup_command_exits_0():
                            "terrain"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "terrain" in done.stdout and "wall" in done.stdout
+
+
+def test_a_second_run_starts_no_warm_up_for_groups_already_in_the_cache(monkeypatch, tmp_path):
+    monkeypatch.setenv("UAVPLAN_CACHE", str(tmp_path))
+    assert warmup.warmed(("terrain", "wind")) == ()
+    warmup._mark_warmed("terrain")
+    assert warmup.warmed(("terrain", "wind")) == ("terrain",)
+
+    def no_process(*args, **kwargs):
+        raise AssertionError("a warm-up process started for a group in the cache")
+
+    monkeypatch.setattr(warmup, "ProcessPoolExecutor", no_process)
+    future = warmup.start_warm_up(groups=("terrain",), skip_warmed=True)
+    assert future.done()
+    assert future.result() == {"total_s": pytest.approx(0.0, abs=0.1), "compile_cpu_s": 0.0,
+                               "warmed": ["terrain"]}
+    with pytest.raises(AssertionError, match="warm-up process started"):
+        warmup.start_warm_up(groups=("terrain", "wind"), skip_warmed=True)
+    # the marker names numba's version: another numba compiles again
+    monkeypatch.setattr("numba.__version__", "0.0.0")
+    assert warmup.warmed(("terrain",)) == ()
