@@ -25,8 +25,11 @@ from __future__ import annotations
 
 import ast
 import hashlib
+import json
 import os
+import re
 import shutil
+import tempfile
 from pathlib import Path
 
 from numba.core.caching import CacheImpl, InTreeCacheLocator
@@ -37,6 +40,8 @@ __all__ = ["KEEP", "PlanningCacheLocator", "cache_root", "fingerprint", "install
 KEEP = 8
 
 _PACKAGE = Path(__file__).resolve().parent
+#: A module defines a kernel: ``@njit``, ``@numba.njit`` or ``njit(...)`` assigned.
+_KERNEL = re.compile(r"@(?:numba\.)?njit\b|=\s*(?:numba\.)?njit\(")
 _FINGERPRINT: str | None = None
 
 
@@ -52,7 +57,7 @@ def fingerprint(package_dir: Path = _PACKAGE) -> str:
     if package_dir == _PACKAGE and _FINGERPRINT is not None:
         return _FINGERPRINT
     digest = hashlib.sha256()
-    for path in kernel_sources(package_dir):
+    for path in _known_sources(package_dir):
         digest.update(path.relative_to(package_dir).as_posix().encode())
         digest.update(b"\0")
         digest.update(path.read_bytes())
@@ -72,7 +77,7 @@ def kernel_sources(package_dir: Path = _PACKAGE) -> list[Path]:
         if parts[-1] == "__init__":
             parts.pop()
         by_module[".".join([name, *parts])] = p
-    todo = [p for p, text in files.items() if "njit" in text]
+    todo = [p for p, text in files.items() if _KERNEL.search(text)]
     seen = set(todo)
     while todo:
         for target in _imported(files[todo.pop()], name, by_module):
@@ -80,6 +85,44 @@ def kernel_sources(package_dir: Path = _PACKAGE) -> list[Path]:
                 seen.add(target)
                 todo.append(target)
     return sorted(seen)
+
+
+def _known_sources(package_dir: Path) -> list[Path]:
+    """:func:`kernel_sources`, remembered across processes while no source file changes.
+
+    Finding the sources parses every module of the package (about 0.4 s, in every process
+    that imports :mod:`planning`: each evaluator and island of each run); the list is kept in
+    ``<cache root>/numba/sources.json`` under the package's folder, with a key made of every
+    module's path, size and modification time. Any edit changes the key, and the list is
+    found again; the fingerprint itself is always hashed from the files' bytes.
+    """
+    index = cache_root() / "numba" / "sources.json"
+    h = hashlib.sha256()
+    for path in sorted(package_dir.rglob("*.py")):
+        st = path.stat()
+        h.update(f"{path.relative_to(package_dir).as_posix()}\0{st.st_size}\0"
+                 f"{st.st_mtime_ns}\n".encode())
+    key, folder = h.hexdigest(), str(package_dir)
+    try:
+        known = json.loads(index.read_text())
+    except (OSError, ValueError):
+        known = {}
+    entry = known.get(folder) if isinstance(known, dict) else None
+    if isinstance(entry, dict) and entry.get("key") == key:
+        return [package_dir / rel for rel in entry["sources"]]
+    sources = kernel_sources(package_dir)
+    known = known if isinstance(known, dict) else {}
+    known[folder] = {"key": key,
+                     "sources": [p.relative_to(package_dir).as_posix() for p in sources]}
+    try:  # whole or not at all: processes that start together may all write it
+        index.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=index.parent, prefix=".sources-")
+        with os.fdopen(fd, "w") as f:
+            json.dump(known, f)
+        os.replace(tmp, index)
+    except OSError:
+        pass
+    return sources
 
 
 def _imported(text: str, package: str, by_module: dict[str, Path]) -> set[Path]:

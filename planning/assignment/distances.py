@@ -26,8 +26,6 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import shortest_path
 
 from planning.world.geometry import as_polygon, points_in_polygon
 
@@ -313,6 +311,9 @@ def _convex_vertices(polys: list[np.ndarray]) -> np.ndarray:
 
 
 def _visibility(pts: np.ndarray, polys: list[np.ndarray]):
+    from scipy.sparse import csr_matrix  # scipy's import is 0.2-0.6 s: only where used
+    from scipy.sparse.csgraph import shortest_path
+
     nodes = np.concatenate([pts, _convex_vertices(polys)])
     n = len(nodes)
     i, j = np.triu_indices(n, k=1)

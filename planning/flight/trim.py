@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
-from scipy.optimize import least_squares
 
 from planning.flight.aircraft import (
     P_ALPHA0,
@@ -200,6 +199,7 @@ def trim_level(
     z0 = np.array([0.05, 0.0, 0.5, 0.0, 0.0, 0.0]) if guess is None else np.array(guess, float)
     z0 = np.clip(z0, lo + 1e-9, hi - 1e-9)
     va, h = float(airspeed_mps), float(altitude_m)
+    from scipy.optimize import least_squares  # scipy's import is 0.2-0.6 s: only where used
     sol = least_squares(
         lambda z: _trim_residual_nb(z, va, h, P), z0, bounds=(lo, hi),
         xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=400,

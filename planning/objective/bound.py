@@ -28,7 +28,6 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 from shapely.geometry import LineString, Point, Polygon
 
 from planning.world.arrays import ScenarioArrays
@@ -40,6 +39,8 @@ _ROUNDS = 50
 
 def _best_on_hull(hull: Polygon, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The point of convex ``hull`` that minimises ``|a x| + |x b|``."""
+    from scipy.optimize import minimize_scalar  # scipy's import is 0.2-0.6 s: only where used
+
     seg = LineString([a, b]) if np.hypot(*(b - a)) > 1e-9 else Point(a)
     if seg.intersects(hull):  # the straight line already passes: any point on it
         inter = seg.intersection(hull)

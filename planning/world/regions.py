@@ -12,7 +12,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from planning.world.scenario import Region, Roi, Scenario
 
@@ -123,6 +122,8 @@ def taxicab_depth(mask: np.ndarray) -> np.ndarray:
     Cells beyond the grid count as outside, so a region touching the ROI edge still has depth 1
     there (§3.1, Fig. 3a).
     """
+    from scipy import ndimage  # scipy's import is 0.2-0.6 s: only where used
+
     padded = np.pad(mask, 1, constant_values=False)
     depth = ndimage.distance_transform_cdt(padded, metric="taxicab")
     return depth[1:-1, 1:-1].astype(np.float64)
@@ -185,6 +186,8 @@ def penalty_base(labels: np.ndarray, count: int) -> np.ndarray:
 
     Each FR on its own, so that two FRs a cell apart keep their borders.
     """
+    from scipy import ndimage  # scipy's import is 0.2-0.6 s: only where used
+
     base = np.zeros(labels.shape)
     for k, box in enumerate(ndimage.find_objects(labels + 1, max_label=count)):
         if box is not None:

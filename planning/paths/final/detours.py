@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse.csgraph import shortest_path
 
 from planning.assignment.distances import _blocked_length, _convex_vertices, inflate_polygon
 from planning.world.geometry import points_in_polygon
@@ -153,6 +152,8 @@ def build_detour_graph(forbidden, roi_ft: tuple[float, float], margin_ft: float,
         w[i[free], j[free]] = w[j[free], i[free]] = np.maximum(seg[free], 1e-9)
         np.fill_diagonal(w, 0.0)
         graph = np.where(np.isfinite(w), w, 0.0)
+        from scipy.sparse.csgraph import shortest_path  # only where used: 0.2-0.6 s
+
         dist, pred = shortest_path(graph, method="D", directed=False, return_predecessors=True)
         np.fill_diagonal(pred, np.arange(nv))
     return DetourGraph(polys, nodes, dist, pred, box, float(margin_ft),

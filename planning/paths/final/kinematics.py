@@ -40,7 +40,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from scipy.optimize import least_squares
 
 from planning.flight.pursuit import _max, _min, _point_at, _project, _wrap
 
@@ -542,6 +541,7 @@ def _fit_heading_loop(flight_model, v: float) -> tuple[float, float, float]:
         return np.concatenate([_response(p, chi, v, len(h) - 1) - h
                                for chi, h in zip(cases, flown, strict=True)])
 
+    from scipy.optimize import least_squares  # scipy's import is 0.2-0.6 s: only where used
     fit = least_squares(residual, [0.8, 0.2, 0.5], bounds=([0.05, 0.02, 0.05], [5.0, 1.0, 5.0]))
     return tuple(float(x) for x in fit.x)
 
