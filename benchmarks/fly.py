@@ -30,7 +30,7 @@ stderr), so the numba kernels stay warm from one study to the next.
     every ``replans`` row ``ok``), per events file: the shipped events (``--shipped
     SCENARIO=EVENTS``, default paper-s1 with ``scenarios/paper-s1-popup.yaml``) and events
     drawn across the planned paths of other scenarios' runs (``--generate SCENARIO ...``,
-    default paper-s2, paper-s3, paper-s1-wind: :func:`scenarios.events.random_events` with
+    default paper-s2, paper-s3, paper-s1-wind: :func:`scenarios.drawn_events.random_events` with
     ``--n-frs`` pop-up FRs, ``--n-drs`` pop-up DRs and ``--n-removals`` removals, the rng
     ``numpy.random.default_rng(seed)``, written under ``--work``/events). ``--seeds K`` seeds
     ``0 .. K-1`` each: the seed is the fly study's gust seed (``--seed``) and, for a drawn
@@ -483,7 +483,7 @@ def bench_replan(args, runs: Runs, shared: dict) -> dict:
 def _generated_events(run: Path, seed: int, args, dest: Path) -> Path:
     """Draw an events file across the run's planned paths (rng ``default_rng(seed)``)."""
     import results
-    from scenarios.events import paths_from_table, random_events
+    from scenarios.drawn_events import paths_from_table, random_events
     from scenarios.loader import load_scenario
 
     scenario = load_scenario(run / "scenario.yaml", check_environment=False)
@@ -492,8 +492,9 @@ def _generated_events(run: Path, seed: int, args, dest: Path) -> Path:
                              args.n_drs, n_removals=args.n_removals)
     dest.parent.mkdir(parents=True, exist_ok=True)
     head = (f"# Drawn by `uavplan bench fly events` across the planned paths of {run}:\n"
-            f"# scenarios.events.random_events(scenario, paths, numpy.random.default_rng({seed}),"
-            f" {args.n_frs}, {args.n_drs}, n_removals={args.n_removals})\n")
+            f"# scenarios.drawn_events.random_events(scenario, paths, "
+            f"numpy.random.default_rng({seed}), {args.n_frs}, {args.n_drs}, "
+            f"n_removals={args.n_removals})\n")
     dest.write_text(head + yaml.safe_dump(schedule.to_dict(), sort_keys=False,
                                           default_flow_style=None, width=100))
     return dest

@@ -12,7 +12,7 @@ from orchestrator.run import EXIT_BAD_INPUT, EXIT_OK
 from orchestrator.run_plan import load_plan
 from planning.paths.online import reassign, splice_route
 from results.schemas import TABLES
-from scenarios.events import paths_from_table, random_events
+from scenarios.drawn_events import paths_from_table, random_events
 
 SLOW = (pytest.mark.ray, pytest.mark.slow)
 

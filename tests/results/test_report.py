@@ -655,7 +655,7 @@ def flown_real(small_run, tmp_path_factory):
     from orchestrator.fly import fly_command
     from orchestrator.run import EXIT_OK
     from orchestrator.run_plan import load_plan
-    from scenarios.events import paths_from_table, random_events
+    from scenarios.drawn_events import paths_from_table, random_events
 
     run = tmp_path_factory.mktemp("flown") / "run"
     shutil.copytree(small_run, run)

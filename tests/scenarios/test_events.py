@@ -15,12 +15,12 @@ import yaml
 
 from orchestrator.cli import main
 from scenarios import SHIPPED_EVENTS, load_scenario, shipped, shipped_names
+from scenarios.drawn_events import random_events
 from scenarios.events import (
     MAX_EVENTS,
     Event,
     EventSchedule,
     load_events,
-    random_events,
     scenario_events,
     schedule_problems,
 )
