@@ -19,9 +19,16 @@ The draws run in a local process pool (``--cpus`` workers, loopback only: no net
 one draw, or ``--cpus 1``, runs in this process. Exit status: 0 done, 2 bad input (not a
 finished run, a bad events file: every problem named, nothing written), 1 failure.
 
-Not here (SPEC §14, later): the final GA warm-started after the re-plan (``--replan-s``).
-The study's figures, with the comparison against a plan made knowing every event from the
-start, are ``uavplan bench fly``'s (:mod:`benchmarks.fly`).
+After each route-engine re-plan the final GA runs warm-started from the route, in process,
+within ``--replan-s`` wall seconds per event time, route engine included (default 10, SPEC §14;
+0: no GA, the route engine's re-plan alone), and its result is kept only where the route it
+gives keeps every tolerance the route kept and gathers more information
+(:mod:`planning.objective.replan_ga`). With the default latency the first try's latency is the
+budget rounded up to the 5 s command period. ``--replan-generations N`` caps the GA at N
+generations and no longer stops it on the wall budget: with a fixed ``--latency-s`` the study
+is then the same on every machine (with the wall budget alone it depends on the machine's
+speed). The study's figures, with the comparison against a plan made knowing every event from
+the start, are ``uavplan bench fly``'s (:mod:`benchmarks.fly`).
 """
 
 from __future__ import annotations
@@ -42,6 +49,8 @@ __all__ = ["add_fly_arguments", "build_fly_task", "fly_command", "run_draws", "w
 
 #: Draws whose flown tracks go to the ``executed`` table by default.
 DEFAULT_TRACKS = 10
+#: The GA's wall budget per event time, s (SPEC §14).
+DEFAULT_REPLAN_S = 10.0
 
 
 def add_fly_arguments(parser: argparse.ArgumentParser) -> None:
@@ -56,6 +65,12 @@ def add_fly_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--latency-s", type=float, metavar="L",
                         help="fixed re-plan latency, s (default: the re-plan's own wall time "
                              "rounded up to the next 5 s command period)")
+    parser.add_argument("--replan-s", type=float, default=DEFAULT_REPLAN_S, metavar="S",
+                        help=f"wall budget of the GA after each re-plan, s per event time "
+                             f"(default {DEFAULT_REPLAN_S:g}; 0: no GA)")
+    parser.add_argument("--replan-generations", type=int, metavar="N",
+                        help="cap the GA at N generations and not on the wall budget "
+                             "(reproducible; default: the run's final-stage cap)")
     parser.add_argument("--seed", type=int, metavar="S",
                         help="seed of the gust streams (default: the run's seed)")
     parser.add_argument("--tracks", type=int, default=DEFAULT_TRACKS, metavar="K",
@@ -85,9 +100,10 @@ def _event_lines(schedule) -> list[tuple[float, str, tuple]]:
     return out
 
 
-def build_fly_task(plan, schedule, gusts: str, seed: int, latency_s=None):
+def build_fly_task(plan, schedule, gusts: str, seed: int, latency_s=None, replan_s=0.0,
+                   replan_generations=None):
     """The :class:`~planning.objective.replan.FlyTask` of a run's plan and events."""
-    from orchestrator.missions import mission_task, study_world
+    from orchestrator.missions import mission_task, replan_ga, study_world
     from planning.objective.replan import FlyTask
     from planning.paths.online import world_at
     from scenarios.events import EventSchedule
@@ -99,7 +115,8 @@ def build_fly_task(plan, schedule, gusts: str, seed: int, latency_s=None):
     lines = _event_lines(schedule)
     worlds = [world_at(sc, EventSchedule(), 0.0, turn)]
     worlds += [world_at(sc, schedule, t, turn, popups=ids) for t, _what, ids in lines]
-    return FlyTask(mission, tuple(worlds), tuple(w for _t, w, _i in lines), latency_s)
+    return FlyTask(mission, tuple(worlds), tuple(w for _t, w, _i in lines), latency_s,
+                   ga=replan_ga(replan_s, replan_generations, seed))
 
 
 # --------------------------------------------------------------------------- the draws
@@ -158,10 +175,13 @@ def _log_draw(progress, task, out) -> None:
         r0 = rows[0]
         kept = sum(r["ok"] for r in rows)
         esc = sum(r["escape_s"] for r in rows)
+        ga = [r for r in rows if np.isfinite(r["ga_info_before"])]
+        ga_note = (f", GA {sum(r['ga_generations'] for r in ga)} generation(s) kept "
+                   f"{sum(r['ga_kept'] for r in ga)}/{len(ga)}" if ga else "")
         progress.log(f"fly: draw {out.draw} event {k} at {r0['at_s']:g} s ({r0['events']}): "
-                     f"re-plan {r0['wall_s']:.1f} s, latency {r0['latency_s']:g} s, switch at "
-                     f"{r0['t0_s']:g} s; {kept}/{len(rows)} UAVs keep every tolerance after it"
-                     f"{f', {esc:.1f} s escaping' if esc else ''}")
+                     f"re-plan {r0['wall_s']:.1f} s{ga_note}, latency {r0['latency_s']:g} s, "
+                     f"switch at {r0['t0_s']:g} s; {kept}/{len(rows)} UAVs keep every "
+                     f"tolerance after it{f', {esc:.1f} s escaping' if esc else ''}")
     progress.log(f"fly: draw {out.draw} done: team info {out.team_info:.0f}, "
                  f"{'every tolerance kept' if out.ok else 'a tolerance missed'}")
 
@@ -169,12 +189,16 @@ def _log_draw(progress, task, out) -> None:
 # --------------------------------------------------------------------------- tables
 
 
-def study_name(gusts: str, draws: int, latency_s, seed: int, schedule) -> str:
-    """The study's name: its settings and the events' digest."""
+def study_name(gusts: str, draws: int, latency_s, seed: int, schedule, replan_s=0.0,
+               replan_generations=None) -> str:
+    """The study's name: its settings and the events' digest (the GA's where it is on)."""
     doc = json.dumps(schedule.to_dict(), sort_keys=True)
-    digest = hashlib.sha256(f"{gusts}:{draws}:{latency_s!r}:{seed}:{doc}".encode()).hexdigest()
+    ga = f":{replan_s!r}:{replan_generations!r}" if replan_s > 0 else ""
+    digest = hashlib.sha256(f"{gusts}:{draws}:{latency_s!r}:{seed}:{doc}{ga}".encode())
     lat = "auto" if latency_s is None else f"{latency_s:g}"
-    return f"{gusts}-{draws}-L{lat}-s{seed}-{digest[:10]}"
+    gen = "" if replan_generations is None else f"g{replan_generations}"
+    tag = f"-G{replan_s:g}{gen}" if replan_s > 0 else ""
+    return f"{gusts}-{draws}-L{lat}{tag}-s{seed}-{digest.hexdigest()[:10]}"
 
 
 def write_events(run_dir, study: str, schedule) -> None:
@@ -266,6 +290,10 @@ def _inputs(args):
     if args.latency_s is not None and not (np.isfinite(args.latency_s)
                                            and args.latency_s >= 0):
         problems.append(f"--latency-s: must be a finite number >= 0, got {args.latency_s:g}")
+    if not (np.isfinite(args.replan_s) and args.replan_s >= 0):
+        problems.append(f"--replan-s: must be a finite number >= 0, got {args.replan_s:g}")
+    if args.replan_generations is not None and args.replan_generations < 0:
+        problems.append(f"--replan-generations: must be >= 0, got {args.replan_generations}")
     if args.cpus is not None and args.cpus < 1:
         problems.append(f"--cpus: must be >= 1, got {args.cpus}")
     if args.tracks < 0:
@@ -307,7 +335,8 @@ def fly_command(args) -> int:
 
         t0 = time.perf_counter()
         progress.log(f"fly: kernels ready in {warm_kernels(wind=True)['total_s']:.1f} s")
-        task = build_fly_task(plan, schedule, gusts, seed, args.latency_s)
+        task = build_fly_task(plan, schedule, gusts, seed, args.latency_s, args.replan_s,
+                              args.replan_generations)
         progress.log(f"fly: missions and {len(task.worlds) - 1} event world(s) ready in "
                      f"{time.perf_counter() - t0:.1f} s")
         for line in schedule.summary_lines(plan.scenario):
@@ -315,7 +344,8 @@ def fly_command(args) -> int:
         cpus = args.cpus or os.cpu_count() or 1
         outs = run_draws(task, plan.arrays, args.draws, cpus=cpus, tracks=args.tracks,
                          progress=progress)
-        study = study_name(gusts, args.draws, args.latency_s, seed, schedule)
+        study = study_name(gusts, args.draws, args.latency_s, seed, schedule, args.replan_s,
+                           args.replan_generations)
         write_events(plan.run_dir, study, schedule)  # before the tables that name it
         writer = ResultsWriter(plan.run_dir)
         terrain = build_resources(plan.arrays).terrain

@@ -3,6 +3,8 @@
 :func:`mission_task` builds the :class:`~planning.objective.executed.MissionRobustnessTask`
 that ``robustness`` and ``fly`` fly: each UAV's exported mission (timed in the mean wind),
 the follower, the terrain-following floor and the required time of arrival below.
+:func:`rest_route` makes the same kind of mission of a re-planned rest's flown path (the GA
+after ``fly``'s re-plans, :func:`replan_ga`).
 """
 
 from __future__ import annotations
@@ -14,7 +16,8 @@ import numpy as np
 
 from orchestrator.run_plan import Plan
 
-__all__ = ["AGL_GUARD_FT", "ARRIVAL_WINDOW_S", "StudyWorld", "mission_task", "study_world"]
+__all__ = ["AGL_GUARD_FT", "ARRIVAL_WINDOW_S", "StudyWorld", "mission_task", "replan_ga",
+           "rest_route", "study_world"]
 
 #: The executed missions' autopilot holds at least this far above the UAV's lowest AGL (a
 #: terrain-following floor, :meth:`planning.flight.guidance.Route.above`), the decoder's own
@@ -120,3 +123,51 @@ def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *
                                  wind, entropy, key, forbidden, plan.weights,
                                  follower=FOLLOWERS[0],
                                  pursuit_s=(MISSION_LOOKAHEAD_S, MISSION_LEAD_S))
+
+
+def rest_route(path, task, world):
+    """The waypoint route of a re-planned rest's flown path, as :func:`mission_task` makes one.
+
+    The export's mission (:func:`results.export.mission.build_mission`: the default
+    tolerance, never into an FR cell of ``world``'s regions nor out of the ROI, the final
+    point last, airspeeds timed like the path), its segments at their end waypoints'
+    altitudes (:func:`results.export.check.mission_route`), the last
+    :data:`ARRIVAL_WINDOW_S` to a required time of arrival at the mission's end and the floor
+    :data:`AGL_GUARD_FT` over the lowest AGL. Not timed again on the 6-DOF (the export's
+    :func:`~results.export.check.timed_mission`): the re-plan flies it once from the state
+    to check it.
+
+    Parameters
+    ----------
+    path : mapping
+        ``t_s, east_ft, north_ft, alt_ft`` of the rest as flown (from the switch).
+    task : planning.objective.task.UavTask
+        The UAV's task (final point, mission time, lowest AGL).
+    world : planning.paths.online.World
+        The regions as they are then.
+    """
+    from planning.paths.simplify import Keepout
+    from results.export import DEFAULT_TOLERANCE_FT
+    from results.export.check import mission_route
+    from results.export.mission import build_mission
+
+    arrays = world.arrays
+    m = build_mission(task.uav_id, path, DEFAULT_TOLERANCE_FT,
+                      Keepout(arrays.fr_labels, arrays.cell_ft),
+                      tuple(world.scenario.aircraft.airspeed_fps), final_ft=task.final)
+    return (mission_route(m).on_time(task.mission_time_s, ARRIVAL_WINDOW_S)
+            .above(task.min_agl_ft + AGL_GUARD_FT))
+
+
+def replan_ga(wall_s: float, generations, seed: int):
+    """The :class:`~planning.objective.replan_ga.ReplanGa` of ``fly --replan-s``.
+
+    Its streams are the study seed's (:func:`orchestrator.streams.replan_spawn_key`), its
+    routes :func:`rest_route`'s.
+    """
+    from orchestrator.streams import replan_spawn_key
+    from planning.objective.replan_ga import ReplanGa
+
+    entropy, key = replan_spawn_key(seed)
+    return ReplanGa(float(wall_s), None if generations is None else int(generations), entropy,
+                    key, rest_route)

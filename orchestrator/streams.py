@@ -4,7 +4,9 @@ Every random stream is spawned from ``numpy.random.SeedSequence(planner.seed)`` 
 order: child :data:`STREAM_MTSP` feeds the mTSP, :data:`STREAM_SEED` the seed-path stage,
 :data:`STREAM_FINAL` the final stage, :data:`STREAM_WIND` the gusts of ``uavplan robustness``
 (its child ``wind.seed``, then one per draw, then one per UAV: :func:`gust_spawn_key`),
-:data:`STREAM_ROUTE` the route search (one child per UAV: :func:`route_streams`). A
+:data:`STREAM_ROUTE` the route search (one child per UAV: :func:`route_streams`),
+:data:`STREAM_REPLAN` the GA after ``uavplan fly``'s re-plans (one child per draw, event time
+and UAV: :func:`replan_spawn_key`). A
 stage's sequence is spawned into one child per UAV (scenario order) and each of those into one
 per island (island order). Migration is epoch-synchronous and evaluation results do not
 depend on the evaluator, so a run's result depends only on its seed and settings — not on the
@@ -19,17 +21,23 @@ __all__ = [
     "STREAMS_NOTE",
     "STREAM_FINAL",
     "STREAM_MTSP",
+    "STREAM_REPLAN",
     "STREAM_ROUTE",
     "STREAM_SEED",
     "STREAM_WIND",
     "gust_spawn_key",
     "migration_sources",
     "mtsp_stream",
+    "replan_spawn_key",
     "route_streams",
     "stage_streams",
 ]
 
-STREAM_MTSP, STREAM_SEED, STREAM_FINAL, STREAM_WIND, STREAM_ROUTE, _N_STREAMS = 0, 1, 2, 3, 4, 5
+STREAM_MTSP, STREAM_SEED, STREAM_FINAL, STREAM_WIND, STREAM_ROUTE = 0, 1, 2, 3, 4
+#: ``uavplan fly``'s GA: a child of its own, after the run's five (which ``run.json``'s
+#: ``streams`` note describes; they are spawned as before).
+STREAM_REPLAN = 5
+_N_STREAMS = 5
 STREAMS_NOTE = ("SeedSequence(seed).spawn(5): 0 mtsp, 1 seed stage, 2 final stage, 3 gusts, "
                 "4 route search; stage -> spawn(#uav) -> spawn(islands.per_uav); "
                 "gusts -> child wind.seed -> child draw -> child uav; route -> spawn(#uav)")
@@ -64,6 +72,17 @@ def gust_spawn_key(seed: int, wind_seed: int) -> tuple[int, tuple[int, ...]]:
     """
     root = np.random.SeedSequence(seed)
     return root.entropy, (*root.spawn_key, STREAM_WIND, int(wind_seed))
+
+
+def replan_spawn_key(seed: int) -> tuple[int, tuple[int, ...]]:
+    """``(entropy, spawn_key)`` of the re-plan GA's streams under seed ``seed``.
+
+    UAV ``j`` at event time ``k`` of draw ``d`` uses ``SeedSequence(entropy, spawn_key=(
+    *spawn_key, d, k, j))`` (:meth:`planning.objective.replan_ga.ReplanGa.generator`): child
+    :data:`STREAM_REPLAN` of the seed's sequence, then one child per draw, event time and UAV.
+    """
+    root = np.random.SeedSequence(seed)
+    return root.entropy, (*root.spawn_key, STREAM_REPLAN)
 
 
 def migration_sources(topology: str, n: int) -> list[list[int]]:

@@ -273,6 +273,12 @@ TABLES: dict[str, TableSpec] = {
                 ("info_old", _F64), ("info_new", _F64),
                 ("old_forbidden_s", _F64),  # FR seconds the old plan's rest would have flown
                 ("team_info_old", _F64), ("team_info_new", _F64),
+                # the GA warm-started from the route (--replan-s; 0 and NaN where none ran)
+                ("ga_generations", _I32),  # generations after generation 0
+                ("ga_wall_s", _F64),  # its wall seconds, acceptance flights included
+                ("ga_kept", pa.bool_()),  # its route replaced the route engine's
+                # predicted information on the team map: the route's, the GA route's
+                ("ga_info_before", _F64), ("ga_info_after", _F64),
                 # tolerances from at_s to the end, regions as they are at each moment
                 ("escape_s", _F64),  # seconds leaving a pop-up FR it was caught in (apart)
                 ("forbidden_s", _F64), ("outside_roi_s", _F64),  # escape excepted

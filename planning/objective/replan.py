@@ -12,7 +12,11 @@ seed) and, at each event time ``at_s`` (:mod:`scenarios.events`):
    executed coverage up to ``T`` on the regions as they are then
    (:func:`planning.paths.online.world_at`), the DRs re-assigned
    (:func:`planning.paths.online.reassign`), a route-engine route of the rest from each state
-   (:func:`planning.paths.online.replan_route`);
+   (:func:`planning.paths.online.replan_route`), then, with the GA on (:attr:`FlyTask.ga`,
+   ``--replan-s``), the final GA warm-started from each new route within the event's wall
+   budget, its route kept only where it keeps every tolerance the route kept and gathers more
+   information (:mod:`planning.objective.replan_ga`); with the re-plan's own latency the first
+   try is at the budget rounded up to the command period;
 3. each UAV's mission becomes the old one up to ``T`` followed by the new route
    (:func:`planning.paths.online.splice_route`), and the whole mission is flown again from the
    start in the same gusts: up to ``T`` it is the old flight (the follower's look-ahead sees
@@ -35,6 +39,7 @@ import numpy as np
 
 from planning.flight.commands import COMMAND_PERIOD_S, TERRAIN_MARGIN_FT
 from planning.objective.after_event import score_events, world_task
+from planning.objective.replan_ga import NO_GA, GaResult, ReplanGa
 from planning.paths.online import (
     UavNow,
     dr_done,
@@ -102,6 +107,9 @@ class FlyTask:
         Fixed latency, s; None: the re-plan's own wall time, rounded up.
     speed_fraction : float
         Lane airspeed of the re-planned routes, as a share of the range.
+    ga : ReplanGa
+        The final GA warm-started from each re-planned route (default: off,
+        :mod:`planning.objective.replan_ga`).
     """
 
     mission: object
@@ -109,6 +117,7 @@ class FlyTask:
     events: tuple
     latency_s: float | None = None
     speed_fraction: float = 0.7
+    ga: ReplanGa = NO_GA
 
     def __post_init__(self):
         if len(self.events) != len(self.worlds) - 1:
@@ -129,12 +138,13 @@ class FlyTask:
         for k, world in enumerate(self.worlds[1:], start=1):
             if world.t_s >= end_s - COMMAND_PERIOD_S:
                 break
-            latency = COMMAND_PERIOD_S if self.latency_s is None else float(self.latency_s)
+            latency = self._first_latency()
             for _ in range(_LATENCY_TRIES):
                 t_switch = switch_time(world.t_s, latency)
                 wall0 = time.perf_counter()
-                plans, new_assigned = self._replan(world, resources, flights, assigned,
-                                                   t_switch, m.routes)
+                plans, new_assigned, ga = self._replan(world, resources, flights, assigned,
+                                                       t_switch, m.routes, draw, k,
+                                                       self._deadline(wall0, latency))
                 wall = time.perf_counter() - wall0
                 if self.latency_s is not None or wall <= latency:
                     break
@@ -155,11 +165,11 @@ class FlyTask:
                                 wall=wall, assigned=new_assigned,
                                 escaping=[p is not None and p[1] for p in plans]))
             rows += self._replan_rows(k, world, t_switch, latency, wall, old, flights,
-                                      new_assigned, plans)
+                                      new_assigned, plans, ga)
             assigned = new_assigned
             if progress is not None:
                 progress(f"draw {draw}: event {k} at {world.t_s:g} s ({self.events[k - 1]}): "
-                         f"re-planned in {wall:.1f} s, switch at {t_switch} s")
+                         f"re-planned in {wall:.1f} s, switch at {t_switch} s{_ga_note(ga)}")
         scores, team_info, ok = score_events(self.worlds, m.uav_tasks, flights, history,
                                              resources.terrain)
         by_key = {(s["event"], s["uav_id"]): s for s in scores}
@@ -176,11 +186,39 @@ class FlyTask:
 
     # ----------------------------------------------------------------- pieces
 
-    def _replan(self, world, resources, flights, assigned, t_switch: int, routes):
-        """Per UAV ``(route, escaping, position)`` (None if it cannot re-plan) and the DRs.
+    def _first_latency(self) -> float:
+        """The latency of an event's first re-plan: fixed, else 5 s, or the GA's budget.
+
+        With the GA the re-plan's wall is about its budget: the budget rounded up to the
+        command period, so that the re-plan is not run again at every 5 s up to it.
+        """
+        if self.latency_s is not None:
+            return float(self.latency_s)
+        if self.ga.on:
+            return float(switch_time(0.0, self.ga.wall_s))
+        return COMMAND_PERIOD_S
+
+    def _deadline(self, wall0: float, latency: float) -> float | None:
+        """When the GA of a re-plan started at ``wall0`` must end (None: no wall budget).
+
+        The budget, and with the re-plan's own latency at most that latency (the re-plan
+        must end before the switch it is planned for).
+        """
+        if not (self.ga.on and self.ga.timed):
+            return None
+        budget = self.ga.wall_s if self.latency_s is not None else min(self.ga.wall_s, latency)
+        return wall0 + budget
+
+    def _replan(self, world, resources, flights, assigned, t_switch: int, routes, draw: int = 0,
+                event: int = 0, deadline: float | None = None):
+        """Per UAV ``(route, escaping, position)`` (None if it cannot re-plan), the DRs, the GA.
 
         ``routes`` are the routes being flown (``flights``' own: the mission's, spliced at
-        every earlier re-plan), whose rest a UAV keeps where it still holds.
+        every earlier re-plan), whose rest a UAV keeps where it still holds. With the GA on
+        (:attr:`ga`), each route-engine route is handed to it
+        (:func:`planning.objective.replan_ga.warm_start_event`, ``deadline`` its wall
+        deadline); the third value is its :class:`~planning.objective.replan_ga.GaResult` per
+        UAV.
         """
         from planning.flight.simulator import initial_state
         from planning.objective.kernel import objective_from_trajectory
@@ -266,7 +304,44 @@ class FlyTask:
                     new_assigned[j] = tuple(drs)
                     plans[j] = (route, escaping, fit[j][2])
                     break
-        return plans, [tuple(d) for d in new_assigned]
+        new_assigned = [tuple(d) for d in new_assigned]
+        ga = [GaResult() for _ in m.uav_tasks]
+        if self.ga.on:
+            ga = self._warm_start(world, resources, flights, routes, plans, fit, covered,
+                                  t_switch, new_assigned, (draw, event, deadline))
+        return plans, new_assigned, ga
+
+    def _warm_start(self, world, resources, flights, routes, plans, fit, covered,
+                    t_switch: int, assigned, when) -> list:
+        """The GA after the re-plan (:func:`~planning.objective.replan_ga.warm_start_event`).
+
+        A kept GA route replaces the UAV's plan in ``plans``; ``when`` is ``(draw, event,
+        deadline)``.
+        """
+        from planning.objective.replan_ga import UavRest, warm_start_event
+
+        rests = []
+        for j, task in enumerate(self.mission.uav_tasks):
+            if j not in fit or plans[j] is None:
+                rests.append(None)
+                continue
+            start_task, state, pos, _course = fit[j]
+            route, escaping, _pos = plans[j]
+            replanned = route is not None
+            if not replanned:
+                route = rest_of(routes[j], flights[j].vertex_s, t_switch, pos)
+
+            def fly(r, state=state, task=task):
+                return self._fly(resources, r, state, t_switch, task)
+
+            rests.append(UavRest(task, start_task, tuple(assigned[j]), route, fly,
+                                 replanned and not escaping))
+        out = warm_start_event(self.ga, world, resources, rests, covered, t_switch,
+                               self.mission.turn_model, *when)
+        for j, (route, _result) in enumerate(out):
+            if route is not None:
+                plans[j] = (route, False, plans[j][2])
+        return [result for _route, result in out]
 
     def _fit(self, world, resources, covered, t_switch: int, task, fit, drs, *,
              drop: bool = True):
@@ -359,8 +434,11 @@ class FlyTask:
         end = np.hypot(tr["east_ft"][-1] - task.final[0], tr["north_ft"][-1] - task.final[1])
         return bool((fr < 0).all() and end <= task.tolerances.final_horizontal_ft)
 
-    def _replan_rows(self, k, world, t_switch, latency, wall, old, new, assigned, plans):
-        """The ``replans`` rows of one event time: information of the old rest and the new."""
+    def _replan_rows(self, k, world, t_switch, latency, wall, old, new, assigned, plans, ga):
+        """The ``replans`` rows of one event time: information of the old rest and the new.
+
+        ``ga``: per UAV, its :class:`~planning.objective.replan_ga.GaResult`.
+        """
         from planning.objective.kernel import objective_from_trajectory
         from planning.objective.team import combine_team
         from planning.objective.weights import Weights
@@ -389,5 +467,15 @@ class FlyTask:
                 "info_old": float(ev_old[j].components.info),
                 "info_new": float(ev_new[j].components.info),
                 "old_forbidden_s": float(ev_old[j].forbidden_s),
-                "team_info_old": float(team_old), "team_info_new": float(team_new)})
+                "team_info_old": float(team_old), "team_info_new": float(team_new),
+                **ga[j].row()})
         return rows
+
+
+def _ga_note(ga) -> str:
+    """The progress line's GA part (empty where no GA ran)."""
+    ran = [g for g in ga if not math.isnan(g.info_before)]
+    if not ran:
+        return ""
+    return (f"; GA {sum(g.generations for g in ran)} generation(s), kept "
+            f"{sum(g.kept for g in ran)}/{len(ran)}")
