@@ -3,6 +3,7 @@
 import shutil
 
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 
@@ -23,6 +24,9 @@ def slow(f):
         f = mark(f)
     return f
 LATENCY = ["--latency-s", "5", "--cpus", "1", "--quiet"]
+NO_GA = ["--replan-s", "0"]  # the tests of the route engine's re-plan alone
+#: The GA after the re-plan, reproducible: a generation cap and no wall budget.
+GA = ["--replan-s", "10", "--replan-generations", "2"]
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +46,7 @@ def fly_run(small_run, tmp_path_factory):
 def flown(fly_run):
     run, events, schedule = fly_run
     assert fly_command([str(run), "--events", str(events), "--gusts", "none", "--draws", "1",
-                        *LATENCY]) == EXIT_OK
+                        *LATENCY, *NO_GA]) == EXIT_OK
     return run, schedule, results.load(run, "replans"), results.load(run, "executed")
 
 
@@ -104,7 +108,7 @@ def test_reproducible_for_a_seed_with_a_fixed_latency(fly_run, tmp_path):
         dst = tmp_path / name
         shutil.copytree(run, dst)
         assert fly_command([str(dst), "--events", str(events), "--gusts", "light", "--draws",
-                            "1", "--seed", "11", *LATENCY]) == EXIT_OK
+                            "1", "--seed", "11", *LATENCY, *NO_GA]) == EXIT_OK
         copies.append(dst)
     a, b = (results.load(c, "replans").drop(columns=["wall_s"]) for c in copies)
     assert a.equals(b)
@@ -121,10 +125,90 @@ def test_a_bad_events_file_exits_2_and_writes_nothing(fly_run, tmp_path, capsys)
                                                                     [100, 100]]}}},
         {"at_s": 20, "remove": "NOPE"}]}))
     before = sorted(p.relative_to(run) for p in run.rglob("*"))
-    assert fly_command([str(run), "--events", str(bad), *LATENCY]) == EXIT_BAD_INPUT
+    assert fly_command([str(run), "--events", str(bad), *LATENCY, *NO_GA]) == EXIT_BAD_INPUT
     err = capsys.readouterr().err
     assert "events[0]" in err and "events[1]" in err
     assert sorted(p.relative_to(run) for p in run.rglob("*")) == before
+
+
+# ------------------------------------------------------------------ the GA after the re-plan
+
+
+def _fly_ga(run, events, dst, *extra):
+    """A copy of ``run`` flown with the GA (fixed latency, no gusts); its two tables."""
+    shutil.copytree(run, dst)
+    assert fly_command([str(dst), "--events", str(events), "--gusts", "none", "--draws", "1",
+                        *LATENCY, *GA, *extra]) == EXIT_OK
+    replans, executed = results.load(dst, "replans"), results.load(dst, "executed")
+    study = replans.study.str.contains("-G10g2-")  # this study's, not those of the copied run
+    assert replans[study].study.nunique() == 1
+    return (replans[study].reset_index(drop=True),
+            executed[executed.study.isin(replans[study].study)].sort_values(["uav_id", "t_s"]))
+
+
+@pytest.fixture(scope="module")
+def ga_flown(fly_run, tmp_path_factory):
+    run, events, _schedule = fly_run
+    return _fly_ga(run, events, tmp_path_factory.mktemp("ga") / "run")
+
+
+@slow
+def test_the_ga_runs_on_each_replanned_uav_and_a_kept_result_is_safe_and_better(ga_flown,
+                                                                                 fly_run):
+    replans, _executed = ga_flown
+    tol = load_plan(fly_run[0]).tasks[0].tolerances
+    ran = replans[replans.ga_info_before.notna()]
+    assert len(ran) and (ran.replanned & ~ran.escaping).all()  # only where the route is new
+    assert (ran.ga_generations >= 0).all() and (ran.ga_generations <= 2).all()
+    assert (ran.ga_wall_s > 0).all()
+    idle = replans[replans.ga_info_before.isna()]
+    assert (idle.ga_generations == 0).all() and not idle.ga_kept.any()
+    kept = ran[ran.ga_kept]
+    assert len(kept)  # on this run the GA's route is kept at the pop-up FR's event time
+    assert (kept.ga_info_after > kept.ga_info_before).all()
+    # the safety net: whatever the GA gave, every tolerance after every event
+    assert replans.ok.all() and (replans.forbidden_s == 0.0).all()
+    assert (replans.final_error_ft <= tol.final_horizontal_ft).all()
+
+
+@slow
+def test_the_ga_with_a_generation_cap_is_reproducible(ga_flown, fly_run, tmp_path):
+    run, events, _schedule = fly_run
+    again, executed = _fly_ga(run, events, tmp_path / "again")
+    a, b = (r.drop(columns=["wall_s", "ga_wall_s"]) for r in (ga_flown[0], again))
+    pd.testing.assert_frame_equal(a, b)
+    np.testing.assert_array_equal(ga_flown[1].east_ft.to_numpy(), executed.east_ft.to_numpy())
+
+
+@slow
+def test_a_rejected_ga_leaves_the_flight_as_replan_s_0_flies_it(flown, fly_run, tmp_path,
+                                                              monkeypatch):
+    import planning.objective.replan_ga as replan_ga
+
+    # --replan-s 0 never reaches the GA (the flown fixture ran before the patch below)
+    _run, _schedule, replans0, executed0 = flown
+    replans0 = replans0[~replans0.study.str.contains("-G")].reset_index(drop=True)
+    assert replans0.ga_info_before.isna().all() and (replans0.ga_generations == 0).all()
+    # the GA run to the end but never kept: everything else is the route engine's, bit for bit
+    monkeypatch.setattr(replan_ga, "accepted", lambda *a: False)
+    run, events, _schedule = fly_run
+    replans, executed = _fly_ga(run, events, tmp_path / "rejected")
+    assert replans.ga_info_before.notna().any() and not replans.ga_kept.any()
+    same = [c for c in replans.columns if not c.startswith("ga_") and c not in ("study",
+                                                                              "wall_s")]
+    pd.testing.assert_frame_equal(replans[same], replans0[same])
+    for c in ("east_ft", "north_ft", "alt_ft"):
+        np.testing.assert_array_equal(executed[c].to_numpy(),
+                                      executed0.sort_values(["uav_id", "t_s"])[c].to_numpy())
+
+
+def test_a_negative_replan_budget_exits_2_naming_the_option(tmp_path, capsys):
+    assert fly_command([str(tmp_path), "--replan-s", "-1", "--quiet"]) == EXIT_BAD_INPUT
+    assert fly_command([str(tmp_path), "--replan-generations", "-2", "--quiet"]) == (
+        EXIT_BAD_INPUT)
+    err = capsys.readouterr().err
+    assert "--replan-s: must be a finite number >= 0, got -1" in err
+    assert "--replan-generations: must be >= 0, got -2" in err
 
 
 def test_reassign_gives_a_popup_to_the_uav_with_the_most_slack():
