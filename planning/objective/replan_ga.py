@@ -8,7 +8,8 @@ process (no Ray), and keeps its result only where it is safe and better
 
 1. **The rest as a task of its own** (:func:`rest_task`): start = the executed position,
    altitude, course and airspeed at the switch ``t0`` (trimmed flight there), mission time =
-   the time left, the UAV's DRs on the regions as they are then (``world.arrays``).
+   the time left less the route engine's reserve (the slack of its route's arrival), the
+   UAV's DRs on the regions as they are then (``world.arrays``).
 2. **Its final problem** (:func:`planning.paths.final.problem.build_problem`): the run's
    final-stage operators and repeats, the regions then, the team map (below) as
    ``team_coverage``; evaluated by :class:`planning.paths.tasks.FinalPathTask` on those
@@ -21,15 +22,18 @@ process (no Ray), and keeps its result only where it is safe and better
    (feasible first, the scenario's weights, adapted every ``weights.adapt_every``), the run's
    final-stage population, elites and SameResult limit; it stops at the first of the
    generation cap (:attr:`ReplanGa.generations`, else the run's ``final.max_generations``),
-   SameResult, or the wall deadline (a generation is not started when the last one's
-   duration would overrun it). All its randomness comes from one Generator per draw, event
-   time and UAV spawned from the study's seed (:meth:`ReplanGa.generator`).
+   SameResult, or the wall deadline (a generation is not started when the longest so far
+   would overrun it; the first is taken as twice generation 0). All its randomness comes
+   from one Generator per draw, event time and UAV spawned from the study's seed
+   (:meth:`ReplanGa.generator`).
 5. **Acceptance** (:func:`predict`, :func:`accepted`): the GA's best path (the reference
    rule's best) becomes a waypoint route by the export's simplification
-   (:attr:`ReplanGa.to_route`); flown from the executed state in the mean wind by the
+   (:attr:`ReplanGa.to_route`), and a second one holding the route engine's lane height up
+   to its last DR (:func:`lane_height`); flown from the executed state in the mean wind by the
    mission's follower, it must keep every tolerance the route-engine route's own prediction
    keeps (final point, FRs and their clearance, ROI, AGL, each DR the route visits) and
-   gather strictly more information on the team map. Otherwise the route-engine route stays.
+   gather strictly more information on the team map (the better of the two that does).
+   Otherwise the route-engine route stays.
 
 The team map of a UAV is the team's executed coverage up to ``t0`` and the predicted rests
 (flown from their states in the mean wind) of the other UAVs: a kept plan's rest, a new
@@ -59,6 +63,8 @@ __all__ = ["MIN_REST_S", "NO_GA", "GaResult", "ReplanGa", "UavRest", "accepted",
 MIN_REST_S = 60.0
 #: Seconds of the event's wall budget kept for each GA UAV's acceptance flights.
 _FINISH_S = 0.3
+#: The first generation's duration, estimated as this many times generation 0's.
+_FIRST_GENERATION = 2.0
 
 
 @dataclass(frozen=True)
@@ -161,13 +167,18 @@ def rest_task(task, world, drs, start_task, t0: int):
     """The rest of ``task`` from the switch ``t0`` as a task of its own.
 
     ``start_task`` is ``task`` with its start at the executed state (position, altitude,
-    course, airspeed at ``t0``); the mission time is what is left, the DR order ``drs`` (ids)
-    on ``world``'s DRs.
+    course, airspeed at ``t0``); the DR order is ``drs`` (ids) on ``world``'s DRs; the
+    mission time is what is left less the route engine's reserve (``survey.reserve_s``): the
+    GA's path ends on the final point that much early, and its route flies the rest of its
+    arrival window to the mission's end (:meth:`~planning.flight.guidance.Route.on_time`),
+    the slack gusts take (without it a GA route flown at the top airspeed to the end arrived
+    9 s late in light gusts, 830 ft off).
     """
     from planning.objective.after_event import world_task
 
     rest = world_task(start_task, world, drs)
-    return dataclasses.replace(rest, mission_time_s=float(task.mission_time_s - t0))
+    left = task.mission_time_s - t0 - world.scenario.planner.survey.reserve_s
+    return dataclasses.replace(rest, mission_time_s=float(max(left, 1.0)))
 
 
 def _layout(rest, arrays, terrain, mutation_rate: float):
@@ -196,8 +207,13 @@ def world_resources(world, resources):
                          Evaluator(world.arrays, resources.flight_model))
 
 
-def warm_population(world, res, rest, route, t0: int, team, turn, rng):
-    """``(layout, warm-start genome, population)`` of the rest (module docstring, 3)."""
+def warm_population(world, res, rest, route, offset_s: float, team, turn, rng):
+    """``(layout, warm-start genome, population)`` of the rest (module docstring, 3).
+
+    ``offset_s``: the route's arrival time less the rest's (mission seconds): the switch and
+    the reserve (:func:`rest_task`), so that the route, flown on the rest's clock, ends when
+    the rest does.
+    """
     from planning.paths.final.chromosome import initial_population
     from planning.paths.routes import RouteContext, RouteStart, plan_genome
 
@@ -207,17 +223,18 @@ def warm_population(world, res, rest, route, t0: int, team, turn, rng):
                        res.terrain, sc.planner.survey,
                        RouteStart(0, np.asarray(rest.start[:2], dtype=np.float64), None, None,
                                   team))
-    shifted = dataclasses.replace(route, arrive_s=route.arrive_s - t0)  # the rest's clock
+    shifted = dataclasses.replace(route, arrive_s=route.arrive_s - offset_s)
     g0 = plan_genome(ctx, shifted)
     return layout, g0, initial_population(g0, layout, sc.planner.final.population, rng)
 
 
-def evolve_rest(world, res, rest, route, t0: int, team, turn, rng, generations: int,
+def evolve_rest(world, res, rest, route, offset_s: float, team, turn, rng, generations: int,
                 deadline: float | None):
     """The GA on the rest (module docstring, 2-4): ``(best genome or None, generations, task)``.
 
     The best is the reference rule's best of the last population, None where it is the warm
-    start itself (nothing better found). ``deadline`` is a :func:`time.perf_counter` time.
+    start itself (nothing better found). ``offset_s`` as :func:`warm_population`'s;
+    ``deadline`` is a :func:`time.perf_counter` time.
     """
     from planning.ga.engine import GaParams, evolve, new_state, reference_index, stopped
     from planning.ga.island import IslandGA
@@ -230,7 +247,7 @@ def evolve_rest(world, res, rest, route, t0: int, team, turn, rng, generations: 
     sc = world.scenario
     cfg = sc.planner.final
     weights0 = Weights.from_settings(sc.planner.weights, world.arrays)
-    layout, g0, pop = warm_population(world, res, rest, route, t0, team, turn, rng)
+    layout, g0, pop = warm_population(world, res, rest, route, offset_s, team, turn, rng)
     task = FinalPathTask(layout, rest, weights0)
     first = task.evaluate(res, g0[None], team)
     problem = dataclasses.replace(build_problem(
@@ -249,13 +266,16 @@ def evolve_rest(world, res, rest, route, t0: int, team, turn, rng, generations: 
                         sc.planner.weights.adapt_every, final_breeder)
     started = time.perf_counter()
     evolve(state, strategy, 0)  # generation 0: the warm start and its perturbations
-    last = time.perf_counter() - started  # a generation's duration, estimated
+    # a generation's duration, estimated: the longest so far, the first at twice generation
+    # 0's (a brood is the population less the elites, and the proposed children are flown up
+    # to operator_repeats times)
+    longest = _FIRST_GENERATION * (time.perf_counter() - started)
     while not stopped(state, params):
         started = time.perf_counter()
-        if deadline is not None and started + last >= deadline:
+        if deadline is not None and started + longest >= deadline:
             break
         evolve(state, strategy, 1)
-        last = time.perf_counter() - started
+        longest = max(longest, time.perf_counter() - started)
     best = state.genomes[reference_index(state, model)]
     if np.array_equal(best, g0):
         return None, state.generation, task
@@ -397,7 +417,9 @@ def _one(ga, world, res, r: UavRest, flown, team, t0, turn, rng, cap, until, wei
     if until is not None and time.perf_counter() >= until:
         return None, GaResult(0, time.perf_counter() - started, False, info_before), None
     rest = rest_task(r.task, world, r.drs, r.start_task, t0)
-    best, gens, task = evolve_rest(world, res, rest, r.route, t0, team, turn, rng, cap, until)
+    offset = r.route.arrive_s - rest.mission_time_s if math.isfinite(r.route.arrive_s) else t0
+    best, gens, task = evolve_rest(world, res, rest, r.route, offset, team, turn, rng, cap,
+                                   until)
     if best is None:
         return None, GaResult(gens, time.perf_counter() - started, False, info_before), None
     path = task.fly(res, best, keep=True).trajectory
