@@ -24,7 +24,11 @@ stderr), so the numba kernels stay warm from one study to the next.
     (``--fly-cpus 1``, the default: one warm process, no pool of workers loading kernels).
     From the ``replans`` table: the re-plan wall time (one value per draw and event time)
     p50, p95 and max, overall and per event time, the latency used, and the share of draws in
-    which every UAV keeps every tolerance after every event.
+    which every UAV keeps every tolerance after every event. The fly studies run with the GA
+    after each re-plan (``--replan-s``, default ``uavplan fly``'s 10 s); with it on, the same
+    draws are flown again with ``--replan-s 0`` (the route engine alone, a few seconds) and
+    ``ga`` compares the two (:func:`ga_summary`): the team information with and without the
+    GA, the share of draws keeping every tolerance, the GA's runs, generations and kept share.
 ``events``
     The share of draws in which every UAV keeps every tolerance after every event (per draw
     every ``replans`` row ``ok``), per events file: the shipped events (``--shipped
@@ -76,6 +80,7 @@ from benchmarks.machine import ROOT, load_average
 
 __all__ = [
     "clairvoyant_document",
+    "ga_summary",
     "kept_summary",
     "main",
     "robustness_summary",
@@ -183,6 +188,29 @@ def team_info_summary(replans: pd.DataFrame) -> dict:
     return {"draws": int(per.size), "median": _num(per.median()) if per.size else None,
             "p05": _num(np.percentile(per, 5)) if per.size else None,
             "min": _num(per.min()) if per.size else None}
+
+
+def ga_summary(with_ga: pd.DataFrame, without: pd.DataFrame) -> dict:
+    """The GA's effect: one study's ``replans`` rows with the GA and the same draws without.
+
+    Returns
+    -------
+    dict
+        ``team_info`` (``with_ga``, ``without``: :func:`team_info_summary`, and ``gain`` the
+        ratio of the medians), ``share_ok`` (with, without: :func:`kept_summary`), ``runs``
+        (rows where the GA ran: ``ga_info_before`` not NaN), ``kept`` and ``kept_share``,
+        ``generations`` (percentiles over the runs) and ``wall_s`` (the GA's, per run).
+    """
+    ran = with_ga[with_ga["ga_info_before"].notna()] if len(with_ga) else with_ga
+    a, b = team_info_summary(with_ga), team_info_summary(without)
+    gain = (a["median"] / b["median"] if a["median"] is not None and b["median"] else None)
+    kept = int(ran["ga_kept"].astype(bool).sum()) if len(ran) else 0
+    return {"team_info": {"with_ga": a, "without": b, "gain": _num(gain) if gain else None},
+            "share_ok": {"with_ga": kept_summary(with_ga)["share_ok"],
+                         "without": kept_summary(without)["share_ok"]},
+            "runs": len(ran), "kept": kept, "kept_share": kept / len(ran) if len(ran) else None,
+            "generations": _percentiles(ran["ga_generations"] if len(ran) else []),
+            "wall_s": _percentiles(ran["ga_wall_s"] if len(ran) else [])}
 
 
 def robustness_summary(rows: pd.DataFrame) -> dict:
@@ -419,18 +447,19 @@ def _replans(run: Path) -> pd.DataFrame:
         return pd.DataFrame(columns=["study"])
 
 
-def _study(run: Path, events: Path, gusts: str, draws: int, seed: int) -> str:
+def _study(run: Path, events: Path, gusts: str, draws: int, seed: int,
+           replan_s: float) -> str:
     """The name ``uavplan fly`` gives the study (default latency)."""
     from orchestrator.fly import study_name
     from scenarios.events import load_events
     from scenarios.loader import load_scenario
 
     scenario = load_scenario(run / "scenario.yaml", check_environment=False)
-    return study_name(gusts, draws, None, seed, load_events(events, scenario))
+    return study_name(gusts, draws, None, seed, load_events(events, scenario), replan_s)
 
 
 def fly_study(run: Path, events: Path, *, gusts: str, draws: int, seed: int, cpus: int,
-              reuse: bool = False) -> tuple[pd.DataFrame, float | None]:
+              reuse: bool = False, replan_s: float = 10.0) -> tuple[pd.DataFrame, float | None]:
     """``uavplan fly RUN --events FILE`` in this process; the study's ``replans`` rows, seconds.
 
     The fly command's output goes to stderr (the bench prints one JSON object); no tracks
@@ -439,14 +468,15 @@ def fly_study(run: Path, events: Path, *, gusts: str, draws: int, seed: int, cpu
     from orchestrator.fly import fly_command
     from orchestrator.run import EXIT_OK
 
-    study = _study(run, events, gusts, draws, seed)
+    study = _study(run, events, gusts, draws, seed, replan_s)
     if reuse:
         df = _replans(run)
         df = df[df["study"] == study]
         if len(df):
             return df, None
     argv = [str(run), "--events", str(events), "--gusts", gusts, "--draws", str(draws),
-            "--seed", str(seed), "--tracks", "0", "--cpus", str(cpus), "--quiet"]
+            "--seed", str(seed), "--tracks", "0", "--cpus", str(cpus), "--replan-s",
+            repr(float(replan_s)), "--quiet"]
     t0 = time.perf_counter()
     with contextlib.redirect_stdout(sys.stderr):
         code = fly_command(argv)
@@ -463,9 +493,10 @@ def bench_replan(args, runs: Runs, shared: dict) -> dict:
     events = Path(args.popup_events)
     # one untimed draw first: every kernel of the re-plan compiled or loaded in this process
     fly_study(run, events, gusts=args.gusts, draws=1, seed=args.fly_seed, cpus=1,
-              reuse=args.reuse)
+              reuse=args.reuse, replan_s=args.replan_s)
     df, wall = fly_study(run, events, gusts=args.gusts, draws=args.replan_draws,
-                         seed=args.fly_seed, cpus=args.fly_cpus, reuse=args.reuse)
+                         seed=args.fly_seed, cpus=args.fly_cpus, reuse=args.reuse,
+                         replan_s=args.replan_s)
     if not len(df):
         raise RuntimeError(f"{run}: the fly study wrote no replans rows (every event after "
                            "the missions' end?)")
@@ -476,7 +507,14 @@ def bench_replan(args, runs: Runs, shared: dict) -> dict:
         "gusts": args.gusts, "draws": args.replan_draws, "seed": args.fly_seed,
         "latency": "auto (the re-plan's own wall time)", "fly_cpus": args.fly_cpus,
         **wall_summary(df), "share_ok_after_every_event": kept["share_ok"],
-        "study_s": None if wall is None else round(wall, 1)}
+        "study_s": None if wall is None else round(wall, 1), "replan_s": args.replan_s}
+    if args.replan_s > 0:  # the same draws by the route engine alone
+        df0, wall0 = fly_study(run, events, gusts=args.gusts, draws=args.replan_draws,
+                               seed=args.fly_seed, cpus=args.fly_cpus, reuse=args.reuse,
+                               replan_s=0.0)
+        shared["replan_figures"]["ga"] = {
+            **ga_summary(df, df0), "study_without": str(df0["study"].iloc[0]),
+            "study_without_s": None if wall0 is None else round(wall0, 1)}
     return shared["replan_figures"]
 
 
@@ -525,7 +563,8 @@ def bench_events(args, runs: Runs) -> dict:
             events = (Path(shipped) if shipped else _generated_events(
                 run, seed, args, runs.work / "events" / f"{name}-s{seed}.yaml"))
             df, wall = fly_study(run, events, gusts=args.gusts, draws=args.events_draws,
-                                 seed=seed, cpus=args.fly_cpus, reuse=args.reuse)
+                                 seed=seed, cpus=args.fly_cpus, reuse=args.reuse,
+                                 replan_s=args.replan_s)
             kept = kept_summary(df)
             per_seed.append({"seed": seed, "events_file": str(events),
                              "study": str(df["study"].iloc[0]) if len(df) else None,
@@ -621,6 +660,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--popup-scenario", default=POPUP_SCENARIO, metavar="SCENARIO")
     g.add_argument("--popup-events", default=POPUP_EVENTS, metavar="FILE")
     g.add_argument("--replan-draws", type=int, default=10, help="draws of the replan study (10)")
+    g.add_argument("--replan-s", type=float, default=10.0,
+                   help="the fly studies' GA budget per event time, s (10, uavplan fly's "
+                        "default; 0: the route engine alone)")
     g.add_argument("--fly-seed", type=int, default=0, help="gust seed of the replan study (0)")
     g.add_argument("--shipped", action="append", metavar="SCENARIO=EVENTS",
                    help="an events file and the scenario (or run) it is for (repeatable)")
@@ -640,6 +682,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name in ("draws", "replan_draws", "seeds", "events_draws", "cpus", "fly_cpus"):
         if getattr(args, name) < 1:
             raise SystemExit(f"uavplan bench fly: --{name.replace('_', '-')} must be >= 1")
+    if not (math.isfinite(args.replan_s) and args.replan_s >= 0):
+        raise SystemExit("uavplan bench fly: --replan-s must be a finite number >= 0")
     t0 = time.perf_counter()
     load_before = load_average()
     runs = Runs.from_args(args)

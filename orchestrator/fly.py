@@ -272,6 +272,11 @@ def summary_lines(outs, task) -> list[str]:
             if task.events else "no events: the missions flown as planned")
     lines.append(f"  {kept}; team info median {np.median(info):.0f} (p05 "
                  f"{np.percentile(info, 5):.0f})")
+    ga = [r for r in rows if np.isfinite(r["ga_info_before"])]
+    if ga:
+        lines.append(f"  GA after the re-plans: {len(ga)} run(s), kept "
+                     f"{sum(r['ga_kept'] for r in ga)}, generations p50 "
+                     f"{np.percentile([r['ga_generations'] for r in ga], 50):g}")
     return lines
 
 

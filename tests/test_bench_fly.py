@@ -11,6 +11,7 @@ import yaml
 
 from benchmarks.fly import (
     clairvoyant_document,
+    ga_summary,
     kept_summary,
     main,
     robustness_summary,
@@ -115,6 +116,25 @@ def test_team_info_summary_is_per_draw():
     assert out == {"draws": 2, "median": 2000.5, "p05": pytest.approx(2000.05), "min": 2000.0}
 
 
+def test_ga_summary_compares_the_study_with_and_without_the_ga():
+    df = _replans()
+    df = df[df.seed == 1].assign(ga_info_before=np.nan, ga_kept=False, ga_generations=0,
+                                 ga_wall_s=0.0)
+    ran = (df.event == 1) & (df.uav_id == "UAV1")  # the GA ran on UAV1 at event 1, kept once
+    df.loc[ran, "ga_info_before"] = 10.0
+    df.loc[ran, "ga_generations"] = [3, 5]
+    df.loc[ran, "ga_wall_s"] = [8.0, 9.0]
+    df.loc[ran & (df.draw == 1), "ga_kept"] = True
+    without = df.assign(team_info=df.team_info - 500.0, ok=True)
+    out = ga_summary(df, without)
+    assert out["runs"] == 2 and out["kept"] == 1 and out["kept_share"] == 0.5
+    assert out["generations"]["p50"] == 4.0 and out["wall_s"]["max"] == 9.0
+    assert out["team_info"]["with_ga"]["median"] == 2000.5
+    assert out["team_info"]["gain"] == pytest.approx(2000.5 / 1500.5)
+    assert out["share_ok"] == {"with_ga": 0.5, "without": 1.0}
+    json.dumps(out, allow_nan=False)
+
+
 def test_robustness_summary_reads_the_team_and_uav_rows():
     base = {"gusts": "light", "draws": 200, "share_fr_free": 1.0, "share_final_ok": 1.0,
             "share_dr_visited": 1.0, "share_agl_ok": 1.0, "info_p05": 10.0, "info_median": 11.0,
@@ -141,7 +161,7 @@ def test_the_events_part_on_the_small_run(small_run, tmp_path, capsys):
     out = tmp_path / "fly.json"
     assert main(["events", "--generate", str(run), "--seeds", "2", "--events-draws", "1",
                  "--n-frs", "1", "--n-drs", "1", "--work", str(tmp_path / "work"),
-                 "--out", str(out)]) == 0
+                 "--replan-s", "0", "--out", str(out)]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert json.loads(out.read_text()) == doc
     ev = doc["events"]

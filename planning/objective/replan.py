@@ -52,6 +52,10 @@ from planning.paths.online import (
 __all__ = ["DrawOutcome", "FlyTask", "switch_time"]
 
 _LATENCY_TRIES = 4  # re-plans per event when the latency is the re-plan's own wall time
+#: The GA's share of the event's wall budget (:meth:`FlyTask._deadline`): at 10 s the GA ended
+#: 0.03-0.09 s after its deadline and the acceptance flights took 0.25 s more, so a re-plan at
+#: the whole budget overran a latency of the budget and was run again at 15 s.
+_GA_SHARE = 0.9
 #: A team-mate takes on a given-up DR only if its route, flown from its state in the mean
 #: wind, ends within this share of the final tolerances (the prediction starts from a trimmed
 #: state, not the aircraft's own: its end can be some 100 ft off in altitude).
@@ -201,13 +205,15 @@ class FlyTask:
     def _deadline(self, wall0: float, latency: float) -> float | None:
         """When the GA of a re-plan started at ``wall0`` must end (None: no wall budget).
 
-        The budget, and with the re-plan's own latency at most that latency (the re-plan
-        must end before the switch it is planned for).
+        :data:`_GA_SHARE` of the budget, and with the re-plan's own latency of at most that
+        latency (the re-plan must end before the switch it is planned for): the rest is for
+        the acceptance flights and the error of the GA's estimate of a generation's duration,
+        so that one try is enough.
         """
         if not (self.ga.on and self.ga.timed):
             return None
         budget = self.ga.wall_s if self.latency_s is not None else min(self.ga.wall_s, latency)
-        return wall0 + budget
+        return wall0 + _GA_SHARE * budget
 
     def _replan(self, world, resources, flights, assigned, t_switch: int, routes, draw: int = 0,
                 event: int = 0, deadline: float | None = None):
