@@ -181,10 +181,11 @@ def rest_task(task, world, drs, start_task, t0: int):
     return dataclasses.replace(rest, mission_time_s=float(max(left, 1.0)))
 
 
-def _layout(rest, arrays, terrain, mutation_rate: float):
+def _layout(rest, world, terrain, mutation_rate: float):
     """The final genome layout of ``rest`` (one heading per second of the time left)."""
     from planning.paths.final.chromosome import FinalLayout
 
+    arrays, roi = world.arrays, world.scenario.roi
     lo, hi = arrays.airspeed_range_fps
     return FinalLayout(uav_id=rest.uav_id, start=rest.start,
                        start_heading_rad=rest.start_heading_rad,
@@ -192,8 +193,7 @@ def _layout(rest, arrays, terrain, mutation_rate: float):
                        airspeed_fps=(float(lo), float(hi)),
                        min_alt_ft=float(arrays.min_agl_ft) + float(terrain.min_ft),
                        min_agl_ft=float(arrays.min_agl_ft),
-                       roi_ft=(float(arrays.shape[1] * arrays.cell_ft),
-                               float(arrays.shape[0] * arrays.cell_ft)),
+                       roi_ft=(float(roi.width_ft), float(roi.height_ft)),
                        mutation_rate=float(mutation_rate),
                        n_steps=max(1, math.ceil(rest.mission_time_s - 1e-9)))
 
@@ -218,7 +218,7 @@ def warm_population(world, res, rest, route, offset_s: float, team, turn, rng):
     from planning.paths.routes import RouteContext, RouteStart, plan_genome
 
     sc = world.scenario
-    layout = _layout(rest, world.arrays, res.terrain, sc.planner.final.mutation_rate)
+    layout = _layout(rest, world, res.terrain, sc.planner.final.mutation_rate)
     ctx = RouteContext(rest, layout, world.area, turn, res.flight_model, world.arrays,
                        res.terrain, sc.planner.survey,
                        RouteStart(0, np.asarray(rest.start[:2], dtype=np.float64), None, None,
