@@ -6,8 +6,9 @@ pursuit follower, in the mean wind and the draw's Dryden gusts, streams spawned 
 seed) and, at each event time ``at_s`` (:mod:`scenarios.events`):
 
 1. the switch time ``T = at_s + latency`` rounded up to the 5 s command period; the latency is
-   fixed (``latency_s``) or the re-plan's own wall time (tried at 5 s, then the measured wall
-   time rounded up, until the re-plan fits it);
+   fixed (``latency_s``) or the re-plan's own wall time (tried at 5 s, or with the GA on at
+   its budget rounded up to the command period, then at the measured wall time rounded up,
+   until the re-plan fits it);
 2. every UAV's executed state at ``T`` (the flight so far, in the draw's gusts), the team's
    executed coverage up to ``T`` on the regions as they are then
    (:func:`planning.paths.online.world_at`), the DRs re-assigned
@@ -15,8 +16,7 @@ seed) and, at each event time ``at_s`` (:mod:`scenarios.events`):
    (:func:`planning.paths.online.replan_route`), then, with the GA on (:attr:`FlyTask.ga`,
    ``--replan-s``), the final GA warm-started from each new route within the event's wall
    budget, its route kept only where it keeps every tolerance the route kept and gathers more
-   information (:mod:`planning.objective.replan_ga`); with the re-plan's own latency the first
-   try is at the budget rounded up to the command period;
+   information (:mod:`planning.objective.replan_ga`);
 3. each UAV's mission becomes the old one up to ``T`` followed by the new route
    (:func:`planning.paths.online.splice_route`), and the whole mission is flown again from the
    start in the same gusts: up to ``T`` it is the old flight (the follower's look-ahead sees
