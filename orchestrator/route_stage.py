@@ -18,8 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planning.objective.coordination import team_standing
-from planning.objective.information import team_coverage
+from planning.objective.coordination import team_maps_without_each, team_standing
 from planning.objective.rows import evaluation_row
 from planning.paths.route_search import RouteChoice
 from planning.paths.tasks import RouteSearchTask, SurveyTask
@@ -81,10 +80,10 @@ def search_routes(evaluators, tasks, surveys, survey_flights, area, turn, settin
 
     n = len(tasks)
     coverages = [f.coverage for f in survey_flights]
+    teams = team_maps_without_each(coverages)
     search = []
     for j in range(n):
-        others = [coverages[i] for i in range(n) if i != j]
-        team = team_coverage(others) if others else None
+        team = teams[j]
         start = RouteChoice.uniform(surveys[j].spec, tasks[j].uav_task.dr_order,
                                     surveys[j].densify)
         search.append(ray.put(RouteSearchTask(SurveyTask(tasks[j], area, turn, settings),

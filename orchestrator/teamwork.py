@@ -26,8 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from orchestrator.tables import generation_row
-from planning.objective.coordination import TeamStanding, team_standing
-from planning.objective.information import team_coverage
+from planning.objective.coordination import TeamStanding, team_maps_without_each, team_standing
 from planning.objective.reference import reference_best
 from planning.objective.rows import ROW
 from results.schemas import COMPONENTS, TEAM_ID
@@ -135,11 +134,8 @@ class TeamTurns:
         if self.standing is None:
             self.standing = self._standing(uavs, list(range(len(uavs))))
         index = {u.uav_id: j for j, u in enumerate(uavs)}
-        out = []
-        for u in active:
-            j = index[u.uav_id]
-            out.append(team_coverage(self.members[i].coverage
-                                     for i in range(len(uavs)) if i != j))
+        others = team_maps_without_each(self.members[i].coverage for i in range(len(uavs)))
+        out = [others[index[u.uav_id]] for u in active]
         self.serial_s += time.perf_counter() - t0
         return out
 

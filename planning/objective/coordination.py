@@ -33,7 +33,7 @@ from planning.objective.rows import ROW
 from planning.world.arrays import ScenarioArrays
 
 __all__ = ["FOOTPRINT_AGL_FACTOR", "TeamStanding", "conflict_classes", "reach_mask",
-           "team_standing"]
+           "team_maps_without_each", "team_standing"]
 
 #: The footprint a reach is grown by: the outer view cone at this many times the minimum AGL
 #: (an over-estimate costs parallelism only; an under-estimate would let two UAVs of one
@@ -147,3 +147,27 @@ def team_standing(arrays: ScenarioArrays, models: Sequence, rows: Sequence[np.nd
     own = sum(float(np.sum(c, dtype=np.float64)) for c in coverages)
     return TeamStanding(info=float(team.sum() * area), fitness_ref=float(fitness),
                         feasible=bool(feasible), own_info=own * area, shares=shares)
+
+
+def team_maps_without_each(coverages) -> list[np.ndarray | None]:
+    """Per UAV, the team map of every *other* UAV's map (None for a team of one).
+
+    The leave-one-out maps of :func:`planning.objective.information.team_coverage` from
+    running maxima from both ends: ``3 N`` cell-wise maxima for ``N`` UAVs instead of
+    ``N (N - 1)``. A maximum is exact, so each map equals ``team_coverage`` of the others bit
+    for bit (the team turns' maps at 16 UAVs: 45 maxima instead of 240).
+    """
+    maps = list(coverages)
+    n = len(maps)
+    if n < 2:
+        return [None] * n
+    before = [None, maps[0].copy()]  # before[i]: the maximum of maps[:i]
+    for m in maps[1:-1]:
+        before.append(np.maximum(before[-1], m))
+    out: list[np.ndarray | None] = [None] * n
+    out[-1] = before[-1]
+    after = maps[-1].copy()  # the maximum of maps[i + 1:]
+    for i in range(n - 2, -1, -1):
+        out[i] = after.copy() if before[i] is None else np.maximum(before[i], after)
+        np.maximum(after, maps[i], out=after)
+    return out

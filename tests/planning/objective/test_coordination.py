@@ -102,3 +102,22 @@ def test_a_uavs_marginal_gain_is_the_teams_gain():
             for c in (before, after)]
     own = [2 * marginal(c) - 7.0 for c in (before, after)]
     assert team[1].fitness_ref - team[0].fitness_ref == pytest.approx(own[1] - own[0])
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 16])
+def test_leave_one_out_team_maps_equal_the_team_of_the_others(n):
+    from planning.objective.coordination import team_maps_without_each
+    from planning.objective.information import team_coverage
+
+    rng = np.random.default_rng(n)
+    maps = [rng.random(200) * (rng.random(200) < 0.4) for _ in range(n)]
+    before = [m.copy() for m in maps]
+    got = team_maps_without_each(maps)
+    assert len(got) == n
+    for j in range(n):
+        others = [maps[i] for i in range(n) if i != j]
+        if not others:
+            assert got[j] is None
+        else:
+            assert np.array_equal(got[j], team_coverage(others))  # bit for bit
+    assert all(np.array_equal(a, b) for a, b in zip(maps, before, strict=True))  # untouched
