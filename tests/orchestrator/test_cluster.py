@@ -64,6 +64,30 @@ def test_job_survives_the_loss_of_a_node(small_scenario, small_run, tmp_path):
             # numba cache, still warming up (its start failed): the run went on without it
             lost = {"evaluator_lost", "evaluator_start_failed"}
             assert any(e["event"] in lost for e in info["faults"]), info["faults"]
+            _fly_as_a_job(cluster, wd, out)
         finally:
             if worker is not None:
                 worker.stop()
+
+
+def _fly_as_a_job(cluster, wd, run):
+    """``uavplan fly`` of the job's run, submitted as a job of its own (SPEC §14: like run)."""
+    import numpy as np
+    import yaml
+
+    from orchestrator.run_plan import load_plan
+    from scenarios.drawn_events import paths_from_table, random_events
+
+    schedule = random_events(load_plan(run).scenario,
+                             paths_from_table(results.load(run, "paths")),
+                             np.random.default_rng(5), 1, 1)
+    (wd / "scenarios" / "events.yaml").write_text(yaml.safe_dump(schedule.to_dict(),
+                                                                 sort_keys=False))
+    job = cluster.submit(wd, [sys.executable, "-m", "orchestrator", "fly", str(run),
+                              "--events", "scenarios/events.yaml", "--gusts", "light",
+                              "--draws", "1", "--latency-s", "5", "--replan-s", "0",
+                              "--quiet"])
+    assert cluster.status(job, timeout_s=600) == "SUCCEEDED", cluster.logs(job)[-4000:]
+    replans = results.load(run, "replans")
+    assert len(replans) > 0 and set(replans["uav_id"]) == {"UAV1", "UAV2"}
+    assert len(results.load(run, "executed")) > 0
