@@ -44,7 +44,7 @@ def shipped_names() -> list[str]:
 #: and without denser passes, where tiny.yaml's flies some fifty candidates (most of a small
 #: run's planning time). What the end-to-end tests check does not depend on how many
 #: candidates the survey flies.
-SMALL_SURVEY = {"speed_fractions": [1.0, 0.6], "spacing_factors": [1.0, 0.8]}
+SMALL_SURVEY = {"speed_fractions": [1.0, 0.6], "spacing_factors": [1.0, 0.8], "refine": 0}
 
 
 def small_tiny(dest: Path, *, seed_generations: int = 4, final_generations: int | None = None,

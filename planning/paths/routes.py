@@ -43,10 +43,11 @@ from planning.flight.guidance import (
 )
 from planning.flight.wind import Wind, ground_speed
 from planning.objective.task import UavTask
+from planning.paths.entries import grid_patterns, route_patterns, transit_path
 from planning.paths.final.chromosome import FinalLayout, decode, repair
 from planning.paths.final.detours import DetourGraph, build_detour_graph
 from planning.paths.final.kinematics import KinState, TurnModel, steer
-from planning.paths.lanes import Lane, lane_lines, lane_pattern, skip_order, sweep_direction
+from planning.paths.lanes import Lane, lane_lines, sweep_direction
 from planning.paths.loops import loops_at
 from planning.world.arrays import ScenarioArrays
 from planning.world.scenario import SurveySettings
@@ -261,6 +262,10 @@ class RouteSpec:
         not depend on the height (SPEC §11), so lanes flown climbing still image while the
         seconds a final leg would spend circling to climb go to lanes; the cells under the
         climbing lanes hold less value (their cap falls as ``1 / agl``).
+    efficient_drop : bool
+        When the grids do not fit the time, drop the lanes with the least DR area per second
+        first (of each DR's outermost two) rather than fairly across DRs
+        (:func:`_drop_fairly`).
     """
 
     speed: float
@@ -269,6 +274,7 @@ class RouteSpec:
     transit_speed: float | None = None
     spacing_factor: float = 1.0
     climb_share: float = 0.0
+    efficient_drop: bool = False
 
     @property
     def transit(self) -> float:
@@ -474,41 +480,6 @@ def to_gain(arrays: ScenarioArrays, covered: np.ndarray, agl: float) -> np.ndarr
     return gain / np.maximum(arrays.dr_cell_counts, 1)
 
 
-def _pattern(grid: _Grid, gap: int, entry: np.ndarray, exit_to: np.ndarray) -> np.ndarray:
-    """The grid's waypoints from the entry side that makes the transits shortest."""
-    lanes = grid.flown()
-    if not lanes:
-        return np.zeros((0, 2))
-    lanes.sort(key=lambda ln: ln.offset_ft)
-    best, best_cost = None, math.inf
-    for reverse in (False, True):
-        seq = lanes[::-1] if reverse else lanes
-        order = skip_order(len(seq), gap)
-        for forward in (True, False):
-            pts = lane_pattern(seq, order, forward)
-            cost = float(np.hypot(*(pts[0] - entry)) + np.hypot(*(pts[-1] - exit_to)))
-            if cost < best_cost:
-                best, best_cost = pts, cost
-    return best
-
-
-def _transit(area: SurveyArea, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """FR-free polyline ``p -> q`` without ``p`` (straight if no detour is found).
-
-    The polyline keeps inside the margin of the ROI's edge: a ``p`` or ``q`` on the edge strip
-    (a start or final point on the ROI's corner) is left or reached straight from its nearest
-    point inside.
-    """
-    outer = area.detours.clamp(p)
-    inner = area.detours.clamp(q)
-    path = area.detours.path(outer, inner)
-    if path is None:
-        return q[None]
-    first = 0 if np.hypot(*(outer - p)) > 1e-6 else 1
-    last = len(path) if np.hypot(*(inner - q)) > 1e-6 else len(path) - 1
-    return np.vstack([path[first:last], q[None]])
-
-
 # --------------------------------------------------------------------------- routes
 
 
@@ -525,20 +496,20 @@ def _route(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec, loops: int,
     pts = [pos[None]]
     transit = [np.zeros(1, dtype=bool)]  # per vertex: the segment ending there is a transit
     lane_speed = [np.full(1, spec.speed)]  # per vertex: the airspeed of the segment there
-    for j, g in enumerate(grids):
-        nxt = (area.dr_polygons[grids[j + 1].k].mean(axis=0) if j + 1 < len(grids) else final)
-        gap = max(1, math.ceil(2.0 * ctx.radius(g.spec.speed)
-                               / ctx.spacing(g.spec.agl, g.spec.spacing_factor)))
-        pat = _pattern(g, gap, pos, nxt)
+    options = [grid_patterns(g.flown(), max(1, math.ceil(
+        2.0 * ctx.radius(g.spec.speed) / ctx.spacing(g.spec.agl, g.spec.spacing_factor))))
+        for g in grids]
+    patterns = route_patterns(pos, options, final, ctx.radius(spec.transit))
+    for g, pat in zip(grids, patterns, strict=True):
         if not len(pat):
             continue
-        to_grid = _transit(area, pos, pat[0])
+        to_grid = transit_path(area, pos, pat[0])
         pts += [to_grid, pat[1:]]
         transit += [np.ones(len(to_grid), dtype=bool), np.zeros(len(pat) - 1, dtype=bool)]
         lane_speed += [np.full(len(to_grid), spec.speed), np.full(len(pat) - 1, g.spec.speed)]
         pos = pat[-1]
     i_final = sum(len(p) for p in pts) - 1  # the final leg starts at this vertex
-    leg = np.vstack([pos[None], _transit(area, pos, final)])
+    leg = np.vstack([pos[None], transit_path(area, pos, final)])
     if loops > 0:
         looped = loops_at(area.free, leg, LOITER_RADIUS_TURNS * _loop_radius(ctx, spec), loops)
         if looped is not None:
@@ -676,11 +647,14 @@ def _final_climb_s(ctx: RouteContext, spec: RouteSpec) -> float:
     return (1.0 - spec.climb_share) * _climb_s(ctx, spec)
 
 
-def _drop_fairly(ctx: RouteContext, grids: list[_Grid], seconds: float) -> bool:
+def _drop_fairly(ctx: RouteContext, grids: list[_Grid], seconds: float,
+                 efficient: bool = False) -> bool:
     """Drop whole lanes worth ``seconds`` of flight, fairly across DRs; False if none left.
 
     A lane is worth its seconds over the ground at its grid's airspeed, its U-turn included
-    (:func:`_lane_s`).
+    (:func:`_lane_s`). ``efficient`` (:attr:`RouteSpec.efficient_drop`): of every DR's two
+    outermost lanes, the one with the least DR area per second goes first (a short lane is
+    mostly its turn), wherever it is.
     """
     saved = 0.0
     while saved < seconds:
@@ -694,13 +668,29 @@ def _drop_fairly(ctx: RouteContext, grids: list[_Grid], seconds: float) -> bool:
         open_ = [g for g in grids if sum(g.keep) > 1]
         if not open_:
             return False
-        g = max(open_, key=lambda g: (g.share, -g.k))
-        kept = [i for i, k in enumerate(g.keep) if k]
-        # outermost lane, from the side with more lanes left
-        i = kept[-1] if len(kept) % 2 == 0 else kept[0]
+        if efficient:
+            g, i = min(((g, i) for g in open_ for i in _outermost(g)),
+                       key=lambda gi: (_lane_rate(ctx, *gi), gi[0].k, gi[1]))
+        else:
+            g = max(open_, key=lambda g: (g.share, -g.k))
+            kept = [i for i, k in enumerate(g.keep) if k]
+            # outermost lane, from the side with more lanes left
+            i = kept[-1] if len(kept) % 2 == 0 else kept[0]
         g.keep[i] = False
         saved += _lane_s(ctx, g.lanes[i].length_ft, 1, g.d, g.spec.speed)
     return True
+
+
+def _outermost(g: _Grid) -> list[int]:
+    kept = [i for i, k in enumerate(g.keep) if k]
+    return sorted({kept[0], kept[-1]})
+
+
+def _lane_rate(ctx: RouteContext, g: _Grid, i: int) -> float:
+    """DR area per second of lane ``i`` of grid ``g``, its U-turn included."""
+    ln = g.lanes[i]
+    return (ln.length_ft * ctx.spacing(g.spec.agl, g.spec.spacing_factor)
+            / _lane_s(ctx, ln.length_ft, 1, g.d, g.spec.speed))
 
 
 def _add_passes(ctx: RouteContext, grids: list[_Grid], seconds: float) -> float:
@@ -740,7 +730,7 @@ def fit_grids(ctx: RouteContext, drs, spec: RouteSpec, *, densify: bool,
         end, leg = _route_time(ctx, grids, spec, kinematic)
         need = max(end, leg + _final_climb_s(ctx, spec))
         if need > budget:
-            if not _drop_fairly(ctx, grids, need - budget):
+            if not _drop_fairly(ctx, grids, need - budget, spec.efficient_drop):
                 break
         elif densify and budget - need > 60.0 and _add_passes(
                 ctx, grids, budget - need - 20.0) > 0:

@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -180,12 +180,13 @@ def plan_survey(final_task, area: SurveyArea, turn: TurnModel, resources,
             # transits at the top airspeed; at the lowest AGL a denser pass where time is left
             spec = RouteSpec(speed, agl, lead, hi, factor)
             densify = agl <= ctx.agl_min + 1e-6 and factor == 1.0
-            grids, loops = fit_grids(ctx, task.dr_order, spec, densify=densify)
-            route, points = route_of(ctx, grids, spec, loops)
-            genome = plan_genome(ctx, route)
-            ev = final_task.fly(resources, genome)
-            tried.append((spec, grids, loops, points, genome, evaluation_row(ev, task.dr_order),
-                          densify))
+            tried.append(_candidate(ctx, final_task, resources, spec, densify))
+    rows = np.stack([t[5] for t in tried])
+    ok = feasible_rows(rows, task.tolerances, task.min_agl_ft)
+    for spec, densify in _refinements(tried, ok, settings):
+        got = _candidate(ctx, final_task, resources, spec, densify, tried)
+        if got is not None:
+            tried.append(got)
     rows = np.stack([t[5] for t in tried])
     ok = feasible_rows(rows, task.tolerances, task.min_agl_ft)
     info = rows[:, ROW["info"]]
@@ -202,12 +203,58 @@ def plan_survey(final_task, area: SurveyArea, turn: TurnModel, resources,
         spec=spec, densify=densify)
 
 
+def _candidate(ctx: RouteContext, final_task, resources, spec: RouteSpec, densify: bool,
+               tried: list | None = None):
+    """One candidate fitted, flown and scored.
+
+    ``(spec, grids, loops, points, genome, row, densify)``; None when its fitted route is one
+    of ``tried`` already (it is not flown again).
+    """
+    task = final_task.uav_task
+    grids, loops = fit_grids(ctx, task.dr_order, spec, densify=densify)
+    route, points = route_of(ctx, grids, spec, loops)
+    if tried is not None and any(
+            t[6] == densify and t[2] == loops and len(t[3]) == len(points)
+            and np.array_equal(t[3], points) and t[0].climb_share == spec.climb_share
+            for t in tried):
+        return None
+    genome = plan_genome(ctx, route)
+    ev = final_task.fly(resources, genome)
+    return (spec, grids, loops, points, genome, evaluation_row(ev, task.dr_order), densify)
+
+
+def _refinements(tried: list, ok: np.ndarray, settings: SurveySettings):
+    """Variants of the best :attr:`SurveySettings.refine` feasible candidates (by information).
+
+    Each with the climb to the final altitude partly over its last lanes
+    (:attr:`SurveySettings.climb_shares`, where the final leg circles to climb:
+    :attr:`~planning.paths.routes.RouteSpec.climb_share`) and with lanes dropped by area per
+    second instead of fairly (where lanes were dropped:
+    :attr:`~planning.paths.routes.RouteSpec.efficient_drop`).
+    """
+    info = np.array([t[5][ROW["info"]] for t in tried])
+    order = [i for i in np.argsort(-info, kind="stable") if ok[i]][:settings.refine]
+    out = []
+    for i in order:
+        spec, grids, loops, _points, _genome, _row, densify = tried[i]
+        kept, total = lanes_flown(grids)
+        dropped = any(k < n for k, n in zip(kept, total, strict=True))
+        drops = (False, True) if dropped else (False,)
+        shares = [0.0] + ([c for c in settings.climb_shares if c > 0.0] if loops > 0 else [])
+        for share, efficient in itertools.product(shares, drops):
+            if share == 0.0 and not efficient:
+                continue
+            out.append((replace(spec, climb_share=share, efficient_drop=efficient), densify))
+    return out
+
+
 def _candidate_record(ctx: RouteContext, spec: RouteSpec, loops: int, row: np.ndarray,
                       feasible: bool, task: UavTask) -> dict:
     """What a candidate gave: its settings, information and the tolerances' figures."""
     return {"airspeed_fps": spec.speed, "agl_ft": spec.agl,
             "spacing_ft": ctx.spacing(spec.agl, spec.spacing_factor),
-            "lead_turns": spec.lead, "loops": loops, "info": float(row[ROW["info"]]),
+            "lead_turns": spec.lead, "climb_share": spec.climb_share,
+            "efficient_drop": spec.efficient_drop, "loops": loops, "info": float(row[ROW["info"]]),
             "feasible": bool(feasible),
             "forbidden_s": float(row[ROW["forbidden_s"]]),
             "outside_roi_s": float(row[ROW["outside_roi_s"]]),

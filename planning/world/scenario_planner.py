@@ -254,6 +254,13 @@ class SurveySettings:
         Candidate lane spacings at the lowest AGL, as shares (in (0, 1]) of the outer
         footprint's spacing; 1 is a first pass with denser-pass lanes where time is left, a
         smaller share one finer grid (:attr:`planning.paths.routes.RouteSpec.spacing_factor`).
+    refine : int
+        The best this many feasible candidates are flown again with each of
+        ``climb_shares`` (where their final leg circles to climb) and with lanes dropped by
+        area per second (where lanes were dropped); 0: none.
+    climb_shares : tuple of float
+        Shares in [0, 1] of the climb to the final altitude flown over the last lanes
+        (:attr:`planning.paths.routes.RouteSpec.climb_share`) in those variants.
 
     Raises
     ------
@@ -269,6 +276,8 @@ class SurveySettings:
     lead_turns: tuple[float, ...] = (0.0,)
     reserve_s: float = 10.0
     spacing_factors: tuple[float, ...] = (1.0, 0.9, 0.8, 0.7, 0.6, 0.5)
+    refine: int = 4
+    climb_shares: tuple[float, ...] = (0.25, 0.5)
 
     def __post_init__(self):
         p = _Problems.finite(self)
@@ -282,6 +291,9 @@ class SurveySettings:
         p.check(self.reserve_s >= 0, "reserve_s", f"must be >= 0, got {self.reserve_s}")
         p.check(bool(self.spacing_factors) and all(0.0 < f <= 1.0 for f in self.spacing_factors),
                 "spacing_factors", "must be one or more factors in (0, 1]")
+        p.check(self.refine >= 0, "refine", f"must be >= 0, got {self.refine}")
+        p.check(all(0.0 <= f <= 1.0 for f in self.climb_shares), "climb_shares",
+                "must be shares in [0, 1]")
         p.raise_if_any()
 
 
