@@ -43,8 +43,10 @@ def shipped_names() -> list[str]:
 #: :func:`small_tiny`'s survey: two airspeeds x (the full grid, one finer grid) per UAV, with
 #: and without denser passes, where tiny.yaml's flies some fifty candidates (most of a small
 #: run's planning time). What the end-to-end tests check does not depend on how many
-#: candidates the survey flies.
-SMALL_SURVEY = {"speed_fractions": [1.0, 0.6], "spacing_factors": [1.0, 0.8], "refine": 0}
+#: candidates the survey flies. No refinement and DR-by-DR entry corners: the survey of
+#: before the faster survey floor, no slower (docs/decisions.md).
+SMALL_SURVEY = {"speed_fractions": [1.0, 0.6], "spacing_factors": [1.0, 0.8], "refine": 0,
+                "route_entries": False}
 
 
 def small_tiny(dest: Path, *, seed_generations: int = 4, final_generations: int | None = None,

@@ -1,15 +1,18 @@
-"""Where a route enters and leaves each DR's grid: the entry corners of a whole route (SPEC §15).
+"""Where a route enters and leaves each DR's grid, and the transits between them (SPEC §11, §15).
 
-A grid of lanes flown in skip order (:func:`planning.paths.lanes.skip_order`) can be entered
-at four corners: from either outermost lane, flown either way along the lanes. Each choice
-fixes where the grid is left, so the corners of consecutive DRs decide the transits between
-them together. :func:`route_patterns` chooses all of them at once (dynamic programming over
-the route's DRs, four states each): the shortest sum of straight transits from the start,
-between the grids and to the final point, each transit also charged the arc of the turns at
-its ends (one turn radius times the angle turned onto the transit and onto the next lane).
-Choosing each DR's corner alone, against the next DR's centroid, leaves seconds of transit
-that no lane gets back. The transits themselves are FR-free polylines on the detour graph
-(:func:`transit_path`).
+The route engine (:mod:`planning.paths.routes`) flies each DR's lanes in skip order
+(:func:`planning.paths.lanes.skip_order`). A grid can be entered at four corners: from either
+outermost lane, flown either way along the lanes; each choice fixes where the grid is left.
+
+- :func:`grid_pattern`: DR by DR, the corner that makes the transit in plus the way on to the
+  next DR's centroid shortest (the engine's rule);
+- :func:`route_patterns`: every DR's corner at once (dynamic programming over the route's
+  DRs, four states each): the shortest sum of straight transits from the start, between the
+  grids and to the final point, each also charged the arc of the turns at its ends (one turn
+  radius per radian turned onto the transit and onto the next lane) — the survey's rule
+  (:attr:`planning.paths.routes.RouteSpec.route_entries`): its candidates are flown and
+  scored, so a corner that leads the follower too near an FR is never chosen;
+- :func:`transit_path`: the FR-free polyline of a transit on the detour graph.
 """
 
 from __future__ import annotations
@@ -22,7 +25,29 @@ import numpy as np
 
 from planning.paths.lanes import Lane, lane_pattern, skip_order
 
-__all__ = ["grid_patterns", "route_patterns", "transit_path"]
+__all__ = ["grid_pattern", "grid_patterns", "route_patterns", "transit_path"]
+
+
+def grid_pattern(lanes: Sequence[Lane], gap: int, entry: np.ndarray,
+                 exit_to: np.ndarray) -> np.ndarray:
+    """The waypoints of ``lanes`` (skip order with ``gap``) from the best of four corners.
+
+    The corner whose first waypoint is nearest ``entry`` and last nearest ``exit_to`` (the
+    sum of the two distances); ``(0, 2)`` when there are no lanes.
+    """
+    if not lanes:
+        return np.zeros((0, 2))
+    lanes = sorted(lanes, key=lambda ln: ln.offset_ft)
+    best, best_cost = None, math.inf
+    for reverse in (False, True):
+        seq = lanes[::-1] if reverse else lanes
+        order = skip_order(len(seq), gap)
+        for forward in (True, False):
+            pts = lane_pattern(seq, order, forward)
+            cost = float(np.hypot(*(pts[0] - entry)) + np.hypot(*(pts[-1] - exit_to)))
+            if cost < best_cost:
+                best, best_cost = pts, cost
+    return best
 
 
 def grid_patterns(lanes: Sequence[Lane], gap: int) -> list[np.ndarray]:
@@ -124,7 +149,6 @@ def transit_path(area, p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """FR-free polyline ``p -> q`` without ``p`` (straight if no detour is found).
 
     ``area`` is the route's :class:`~planning.paths.routes.SurveyArea` (its detour graph).
-
     The polyline keeps inside the margin of the ROI's edge: a ``p`` or ``q`` on the edge strip
     (a start or final point on the ROI's corner) is left or reached straight from its nearest
     point inside.

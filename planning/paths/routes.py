@@ -43,7 +43,7 @@ from planning.flight.guidance import (
 )
 from planning.flight.wind import Wind, ground_speed
 from planning.objective.task import UavTask
-from planning.paths.entries import grid_patterns, route_patterns, transit_path
+from planning.paths.entries import grid_pattern, grid_patterns, route_patterns, transit_path
 from planning.paths.final.chromosome import FinalLayout, decode, repair
 from planning.paths.final.detours import DetourGraph, build_detour_graph
 from planning.paths.final.kinematics import KinState, TurnModel, steer
@@ -266,6 +266,9 @@ class RouteSpec:
         When the grids do not fit the time, drop the lanes with the least DR area per second
         first (of each DR's outermost two) rather than fairly across DRs
         (:func:`_drop_fairly`).
+    route_entries : bool
+        Every grid's entry corner chosen for the whole route's transits and turns
+        (:func:`planning.paths.entries.route_patterns`) instead of DR by DR.
     """
 
     speed: float
@@ -275,6 +278,7 @@ class RouteSpec:
     spacing_factor: float = 1.0
     climb_share: float = 0.0
     efficient_drop: bool = False
+    route_entries: bool = False
 
     @property
     def transit(self) -> float:
@@ -496,11 +500,14 @@ def _route(ctx: RouteContext, grids: list[_Grid], spec: RouteSpec, loops: int,
     pts = [pos[None]]
     transit = [np.zeros(1, dtype=bool)]  # per vertex: the segment ending there is a transit
     lane_speed = [np.full(1, spec.speed)]  # per vertex: the airspeed of the segment there
-    options = [grid_patterns(g.flown(), max(1, math.ceil(
-        2.0 * ctx.radius(g.spec.speed) / ctx.spacing(g.spec.agl, g.spec.spacing_factor))))
-        for g in grids]
-    patterns = route_patterns(pos, options, final, ctx.radius(spec.transit))
-    for g, pat in zip(grids, patterns, strict=True):
+    gaps = [max(1, math.ceil(2.0 * ctx.radius(g.spec.speed)
+                             / ctx.spacing(g.spec.agl, g.spec.spacing_factor))) for g in grids]
+    chosen = (route_patterns(pos, [grid_patterns(g.flown(), gap) for g, gap in zip(
+        grids, gaps, strict=True)], final, ctx.radius(spec.transit)) if spec.route_entries
+        else None)
+    for j, g in enumerate(grids):
+        nxt = (area.dr_polygons[grids[j + 1].k].mean(axis=0) if j + 1 < len(grids) else final)
+        pat = chosen[j] if chosen is not None else grid_pattern(g.flown(), gaps[j], pos, nxt)
         if not len(pat):
             continue
         to_grid = transit_path(area, pos, pat[0])

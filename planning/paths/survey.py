@@ -16,8 +16,9 @@ How the grid is made:
   allows (:func:`~planning.paths.lanes.skip_order`): the turn radius is the one measured on
   the 6-DOF (the calibrated turn model);
 - FR-free transits between DRs and to the final point (the visibility graph around the FRs
-  grown by the margin, :mod:`planning.paths.final.detours`), the grid's entry corner and
-  direction chosen for the shortest transits;
+  grown by the margin, :mod:`planning.paths.final.detours`), every grid's entry corner and
+  direction chosen together for the shortest transits and turns of the whole route
+  (:func:`planning.paths.entries.route_patterns`);
 - the route flown by the 6-DOF route follower (:mod:`planning.flight.guidance`): lanes and
   transits at the survey airspeed, terrain-following at the survey AGL, the last leg at the
   final point's altitude with *time to go*, so the path ends on the final point at the end
@@ -34,8 +35,11 @@ How the grid is made:
   (airspeed × AGL, and at the lowest AGL × lane spacing — a finer single grid beats a first
   pass plus part of a denser one in the same seconds;
   :class:`~planning.world.scenario.SurveySettings`, the scenario's ``planner.survey``) is
-  flown and scored; the plan is the best feasible one (the reference rule's tolerances), by
-  information.
+  flown and scored; then the best few again (:attr:`SurveySettings.refine`) with part of the
+  climb to the final altitude flown over their last lanes where their final leg circles to
+  climb, and with lanes dropped by DR area per second where lanes were dropped
+  (:func:`_refinements`); the plan is the best feasible one (the reference rule's
+  tolerances), by information.
 
 The result's genome is a final-stage genome (heading per 1 s, airspeed and altitude per 5 s),
 flown and scored like any other path. The grid's geometry, its fit to the time and its flight
@@ -132,13 +136,14 @@ def _agl_for_full_grid(ctx: RouteContext, speed: float, lead: float, top: float)
     """The lowest AGL at which a full first-pass grid fits the time (bisection)."""
     lo_agl, hi_agl = ctx.agl_min, max(ctx.agl_min * 8.0, 4000.0)
     drs = ctx.task.dr_order
-    if fits_full_grid(ctx, drs, RouteSpec(speed, lo_agl, lead, top)):
+    entries = ctx.settings.route_entries
+    if fits_full_grid(ctx, drs, RouteSpec(speed, lo_agl, lead, top, route_entries=entries)):
         return lo_agl
-    if not fits_full_grid(ctx, drs, RouteSpec(speed, hi_agl, lead, top)):
+    if not fits_full_grid(ctx, drs, RouteSpec(speed, hi_agl, lead, top, route_entries=entries)):
         return hi_agl
     for _ in range(_BISECTIONS):
         mid = math.sqrt(lo_agl * hi_agl)
-        fits = fits_full_grid(ctx, drs, RouteSpec(speed, mid, lead, top))
+        fits = fits_full_grid(ctx, drs, RouteSpec(speed, mid, lead, top, route_entries=entries))
         lo_agl, hi_agl = (lo_agl, mid) if fits else (mid, hi_agl)
     return hi_agl
 
@@ -178,7 +183,8 @@ def plan_survey(final_task, area: SurveyArea, turn: TurnModel, resources,
         grids_tried += [(ctx.agl_min, f) for f in settings.spacing_factors if f < 1.0]
         for agl, factor in grids_tried:
             # transits at the top airspeed; at the lowest AGL a denser pass where time is left
-            spec = RouteSpec(speed, agl, lead, hi, factor)
+            spec = RouteSpec(speed, agl, lead, hi, factor,
+                             route_entries=settings.route_entries)
             densify = agl <= ctx.agl_min + 1e-6 and factor == 1.0
             tried.append(_candidate(ctx, final_task, resources, spec, densify))
     rows = np.stack([t[5] for t in tried])

@@ -261,6 +261,9 @@ class SurveySettings:
     climb_shares : tuple of float
         Shares in [0, 1] of the climb to the final altitude flown over the last lanes
         (:attr:`planning.paths.routes.RouteSpec.climb_share`) in those variants.
+    route_entries : bool
+        Every DR's entry corner chosen for the whole route's transits and turns
+        (:attr:`planning.paths.routes.RouteSpec.route_entries`); False: DR by DR.
 
     Raises
     ------
@@ -278,6 +281,7 @@ class SurveySettings:
     spacing_factors: tuple[float, ...] = (1.0, 0.9, 0.8, 0.7, 0.6, 0.5)
     refine: int = 4
     climb_shares: tuple[float, ...] = (0.25, 0.5)
+    route_entries: bool = True
 
     def __post_init__(self):
         p = _Problems.finite(self)

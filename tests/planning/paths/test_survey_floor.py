@@ -13,7 +13,7 @@ from planning.flight.autopilot import closed_loop_model
 from planning.objective import Tolerances, UavTask, Weights
 from planning.objective.reference import feasible_rows
 from planning.objective.rows import ROW
-from planning.paths.entries import grid_patterns, route_patterns
+from planning.paths.entries import grid_pattern, grid_patterns, route_patterns
 from planning.paths.final import FinalLayout
 from planning.paths.final.kinematics import calibrate_turn_model
 from planning.paths.lanes import Lane
@@ -29,12 +29,12 @@ SIDE = 10_000.0
 DR = np.array([[2000.0, 3000.0], [5000.0, 3000.0], [2000.0, 5200.0]])
 
 
-def _lanes(x0, x1, ys):
-    return [Lane(float(y - ys[0]), np.array([[[x0, y], [x1, y]]], dtype=np.float64)) for y in ys]
-
-
 def _kept_ft(grid):
     return sum(ln.length_ft for ln, k in zip(grid.lanes, grid.keep, strict=True) if k)
+
+
+def _lanes(x0, x1, ys):
+    return [Lane(float(y - ys[0]), np.array([[[x0, y], [x1, y]]], dtype=np.float64)) for y in ys]
 
 
 def _cost(start, pats, final, radius):
@@ -62,6 +62,11 @@ def test_route_patterns_choose_every_grids_corner_for_the_shortest_route():
     assert len(picked[1]) == 0
     best = min(_cost(start, combo, final, r) for combo in itertools.product(a, c))
     assert _cost(start, [picked[0], picked[2]], final, r) == pytest.approx(best)
+    # DR by DR (the engine's rule without RouteSpec.route_entries): the corner nearest the
+    # way in and on to the next grid's centroid, not the route's best here
+    local = grid_pattern(_lanes(1000.0, 3000.0, [1000.0, 1200.0, 1400.0]), 1, start,
+                         np.array([6500.0, 800.0]))
+    assert any(np.array_equal(local, p) for p in a)
 
 
 @pytest.fixture(scope="module")
@@ -114,7 +119,7 @@ def test_lanes_dropped_by_area_per_second_go_from_the_right_angle_first(world):
 def test_the_survey_refines_its_best_candidates_with_the_climb_over_the_last_lanes(world):
     # a short mission ending 1,800 ft above the lanes: the final leg would circle to climb
     # (7 loops) and lanes are dropped; the refinement flies half the climb over the last lanes
-    # and drops the lanes with the least area per second: 13 of 17 lanes instead of 8
+    # and drops the lanes with the least area per second: 13 of 17 lanes instead of 8, 3 loops
     final_task, area = _task(world, 600, 2200.0)
     _arrays, resources, turn = world
     few = dict(speed_fractions=(1.0, 0.6, 0.3), spacing_factors=(1.0,))
