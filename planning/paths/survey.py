@@ -16,8 +16,9 @@ How the grid is made:
   allows (:func:`~planning.paths.lanes.skip_order`): the turn radius is the one measured on
   the 6-DOF (the calibrated turn model);
 - FR-free transits between DRs and to the final point (the visibility graph around the FRs
-  grown by the margin, :mod:`planning.paths.final.detours`), the grid's entry corner and
-  direction chosen for the shortest transits;
+  grown by the margin, :mod:`planning.paths.final.detours`), every grid's entry corner and
+  direction chosen together for the shortest transits and turns of the whole route
+  (:func:`planning.paths.entries.route_patterns`);
 - the route flown by the 6-DOF route follower (:mod:`planning.flight.guidance`): lanes and
   transits at the survey airspeed, terrain-following at the survey AGL, the last leg at the
   final point's altitude with *time to go*, so the path ends on the final point at the end
@@ -34,8 +35,11 @@ How the grid is made:
   (airspeed × AGL, and at the lowest AGL × lane spacing — a finer single grid beats a first
   pass plus part of a denser one in the same seconds;
   :class:`~planning.world.scenario.SurveySettings`, the scenario's ``planner.survey``) is
-  flown and scored; the plan is the best feasible one (the reference rule's tolerances), by
-  information.
+  flown and scored; then the best few again (:attr:`SurveySettings.refine`) with part of the
+  climb to the final altitude flown over their last lanes where their final leg circles to
+  climb, and with lanes dropped by DR area per second where lanes were dropped
+  (:func:`_refinements`); the plan is the best feasible one (the reference rule's
+  tolerances), by information.
 
 The result's genome is a final-stage genome (heading per 1 s, airspeed and altitude per 5 s),
 flown and scored like any other path. The grid's geometry, its fit to the time and its flight
@@ -47,7 +51,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -132,13 +136,14 @@ def _agl_for_full_grid(ctx: RouteContext, speed: float, lead: float, top: float)
     """The lowest AGL at which a full first-pass grid fits the time (bisection)."""
     lo_agl, hi_agl = ctx.agl_min, max(ctx.agl_min * 8.0, 4000.0)
     drs = ctx.task.dr_order
-    if fits_full_grid(ctx, drs, RouteSpec(speed, lo_agl, lead, top)):
+    entries = ctx.settings.route_entries
+    if fits_full_grid(ctx, drs, RouteSpec(speed, lo_agl, lead, top, route_entries=entries)):
         return lo_agl
-    if not fits_full_grid(ctx, drs, RouteSpec(speed, hi_agl, lead, top)):
+    if not fits_full_grid(ctx, drs, RouteSpec(speed, hi_agl, lead, top, route_entries=entries)):
         return hi_agl
     for _ in range(_BISECTIONS):
         mid = math.sqrt(lo_agl * hi_agl)
-        fits = fits_full_grid(ctx, drs, RouteSpec(speed, mid, lead, top))
+        fits = fits_full_grid(ctx, drs, RouteSpec(speed, mid, lead, top, route_entries=entries))
         lo_agl, hi_agl = (lo_agl, mid) if fits else (mid, hi_agl)
     return hi_agl
 
@@ -178,14 +183,16 @@ def plan_survey(final_task, area: SurveyArea, turn: TurnModel, resources,
         grids_tried += [(ctx.agl_min, f) for f in settings.spacing_factors if f < 1.0]
         for agl, factor in grids_tried:
             # transits at the top airspeed; at the lowest AGL a denser pass where time is left
-            spec = RouteSpec(speed, agl, lead, hi, factor)
+            spec = RouteSpec(speed, agl, lead, hi, factor,
+                             route_entries=settings.route_entries)
             densify = agl <= ctx.agl_min + 1e-6 and factor == 1.0
-            grids, loops = fit_grids(ctx, task.dr_order, spec, densify=densify)
-            route, points = route_of(ctx, grids, spec, loops)
-            genome = plan_genome(ctx, route)
-            ev = final_task.fly(resources, genome)
-            tried.append((spec, grids, loops, points, genome, evaluation_row(ev, task.dr_order),
-                          densify))
+            tried.append(_candidate(ctx, final_task, resources, spec, densify))
+    rows = np.stack([t[5] for t in tried])
+    ok = feasible_rows(rows, task.tolerances, task.min_agl_ft)
+    for spec, densify in _refinements(tried, ok, settings):
+        got = _candidate(ctx, final_task, resources, spec, densify, tried)
+        if got is not None:
+            tried.append(got)
     rows = np.stack([t[5] for t in tried])
     ok = feasible_rows(rows, task.tolerances, task.min_agl_ft)
     info = rows[:, ROW["info"]]
@@ -202,12 +209,58 @@ def plan_survey(final_task, area: SurveyArea, turn: TurnModel, resources,
         spec=spec, densify=densify)
 
 
+def _candidate(ctx: RouteContext, final_task, resources, spec: RouteSpec, densify: bool,
+               tried: list | None = None):
+    """One candidate fitted, flown and scored.
+
+    ``(spec, grids, loops, points, genome, row, densify)``; None when its fitted route is one
+    of ``tried`` already (it is not flown again).
+    """
+    task = final_task.uav_task
+    grids, loops = fit_grids(ctx, task.dr_order, spec, densify=densify)
+    route, points = route_of(ctx, grids, spec, loops)
+    if tried is not None and any(
+            t[6] == densify and t[2] == loops and len(t[3]) == len(points)
+            and np.array_equal(t[3], points) and t[0].climb_share == spec.climb_share
+            for t in tried):
+        return None
+    genome = plan_genome(ctx, route)
+    ev = final_task.fly(resources, genome)
+    return (spec, grids, loops, points, genome, evaluation_row(ev, task.dr_order), densify)
+
+
+def _refinements(tried: list, ok: np.ndarray, settings: SurveySettings):
+    """Variants of the best :attr:`SurveySettings.refine` feasible candidates (by information).
+
+    Each with the climb to the final altitude partly over its last lanes
+    (:attr:`SurveySettings.climb_shares`, where the final leg circles to climb:
+    :attr:`~planning.paths.routes.RouteSpec.climb_share`) and with lanes dropped by area per
+    second instead of fairly (where lanes were dropped:
+    :attr:`~planning.paths.routes.RouteSpec.efficient_drop`).
+    """
+    info = np.array([t[5][ROW["info"]] for t in tried])
+    order = [i for i in np.argsort(-info, kind="stable") if ok[i]][:settings.refine]
+    out = []
+    for i in order:
+        spec, grids, loops, _points, _genome, _row, densify = tried[i]
+        kept, total = lanes_flown(grids)
+        dropped = any(k < n for k, n in zip(kept, total, strict=True))
+        drops = (False, True) if dropped else (False,)
+        shares = [0.0] + ([c for c in settings.climb_shares if c > 0.0] if loops > 0 else [])
+        for share, efficient in itertools.product(shares, drops):
+            if share == 0.0 and not efficient:
+                continue
+            out.append((replace(spec, climb_share=share, efficient_drop=efficient), densify))
+    return out
+
+
 def _candidate_record(ctx: RouteContext, spec: RouteSpec, loops: int, row: np.ndarray,
                       feasible: bool, task: UavTask) -> dict:
     """What a candidate gave: its settings, information and the tolerances' figures."""
     return {"airspeed_fps": spec.speed, "agl_ft": spec.agl,
             "spacing_ft": ctx.spacing(spec.agl, spec.spacing_factor),
-            "lead_turns": spec.lead, "loops": loops, "info": float(row[ROW["info"]]),
+            "lead_turns": spec.lead, "climb_share": spec.climb_share,
+            "efficient_drop": spec.efficient_drop, "loops": loops, "info": float(row[ROW["info"]]),
             "feasible": bool(feasible),
             "forbidden_s": float(row[ROW["forbidden_s"]]),
             "outside_roi_s": float(row[ROW["outside_roi_s"]]),
