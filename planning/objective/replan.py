@@ -43,10 +43,12 @@ from planning.objective.replan_ga import NO_GA, GaResult, ReplanGa
 from planning.paths.online import (
     UavNow,
     dr_done,
+    escape_point,
     reassign,
     replan_route,
     rest_of,
     splice_route,
+    wider,
 )
 
 __all__ = ["DrawOutcome", "FlyTask", "switch_time"]
@@ -60,6 +62,12 @@ _GA_SHARE = 0.9
 #: wind, ends within this share of the final tolerances (the prediction starts from a trimmed
 #: state, not the aircraft's own: its end can be some 100 ft off in altitude).
 _TAKE_SHARE = 0.5
+#: A re-planned route's flight, predicted in the mean wind, keeps this much beyond the
+#: objective's FR and ROI-edge margins (light gusts move the follower by up to ~100 ft), or is
+#: made again with the route engine's keep-out margin wider by each of :data:`WIDER_FT` in
+#: turn (:meth:`FlyTask._clear_route`).
+CLEAR_SLACK_FT = 100.0
+WIDER_FT = (150.0, 300.0)
 
 
 def switch_time(at_s: float, latency_s: float) -> int:
@@ -122,6 +130,7 @@ class FlyTask:
     latency_s: float | None = None
     speed_fraction: float = 0.7
     ga: ReplanGa = NO_GA
+    _wide: dict = dataclasses.field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self):
         if len(self.events) != len(self.worlds) - 1:
@@ -358,13 +367,13 @@ class FlyTask:
         route ending beyond :data:`_TAKE_SHARE` of the tolerances is refused
         (``(None, False, [])``).
         """
-        m = self.mission
-        t, state, pos, course = fit
+        state = fit[1]
         flown = {}  # id(route) -> its predicted end errors: each route is flown once
 
         def errors(r):
             if id(r) not in flown:
-                flown[id(r)] = (r, self._end_errors(resources, r, state, t_switch, task))
+                f = self._fly(resources, r, state, t_switch, task)
+                flown[id(r)] = (r, _end_errors(f, task), f.trajectory)
             return flown[id(r)][1]
 
         def check(r):
@@ -373,10 +382,8 @@ class FlyTask:
 
         drs = list(drs)
         while True:
-            route, escaping = replan_route(world, t, state, t_switch, pos, drs, covered,
-                                           m.turn_model, resources.flight_model,
-                                           resources.terrain, course_rad=course,
-                                           speed_fraction=self.speed_fraction, check=check)
+            route, escaping = self._clear_route(world, resources, covered, t_switch, task, fit,
+                                                drs, check, flown)
             miss, alt, early = errors(route)
             tol = task.tolerances
             if not drop:  # a DR taken on must leave the prediction's error a margin
@@ -389,6 +396,40 @@ class FlyTask:
             if not drs:
                 return route, escaping, drs
             drs.pop()  # the last of the order: the one the route reaches latest
+
+    def _clear_route(self, world, resources, covered, t_switch: int, task, fit, drs, check,
+                     flown):
+        """The route engine's route, made again in wider worlds where it flies too close.
+
+        The route over ``drs`` is flown from the state in the mean wind (``check``, whose
+        flights ``flown`` caches by ``id(route)``: ``(route, end errors, trajectory)``); if
+        that flight keeps less than :data:`CLEAR_SLACK_FT` beyond the objective's margins
+        from an FR or the ROI's edge (a lane's turn about beside an FR swung 400 ft wide on
+        paper-s3), the route is made again with the keep-out margin :data:`WIDER_FT` wider
+        (:func:`planning.paths.online.wider`), where the UAV is outside that margin; the first
+        that keeps the slack is taken, else the one keeping the most. No widening while
+        escaping an FR. ``(route, escaping)``.
+        """
+        m = self.mission
+        t, state, pos, course = fit
+        best = None
+        for extra in (0.0, *WIDER_FT):
+            w = world if extra == 0.0 else _wider(world, extra, self._wide)
+            if extra and escape_point(pos, w.fr_polygons, w.area.margin_ft) is not None:
+                break
+            route, escaping = replan_route(w, t, state, t_switch, pos, drs, covered,
+                                           m.turn_model, resources.flight_model,
+                                           resources.terrain, course_rad=course,
+                                           speed_fraction=self.speed_fraction, check=check)
+            if escaping:
+                return route, escaping
+            check(route)
+            slack = _slack(world, task, flown[id(route)][2])
+            if best is None or slack > best[0]:
+                best = (slack, route, escaping)
+            if slack >= CLEAR_SLACK_FT:
+                break
+        return best[1], best[2]
 
     def _predict(self, resources, route, state, t_switch: int, task):
         """``route`` flown from ``state`` at ``t_switch`` in the mean wind to the mission's end."""
@@ -416,14 +457,7 @@ class FlyTask:
 
         Early: the route's end was reached more than a command period before the mission's.
         """
-        f = self._fly(resources, route, state, t_switch, task)
-        tr = f.trajectory
-        if tr.diverged:
-            return math.inf, math.inf, False
-        early = bool(f.arrived and f.vertex_s[-1] < task.mission_time_s - COMMAND_PERIOD_S)
-        return (float(np.hypot(tr["east_ft"][-1] - task.final[0],
-                               tr["north_ft"][-1] - task.final[1])),
-                float(abs(tr["alt_ft"][-1] - task.final[2])), early)
+        return _end_errors(self._fly(resources, route, state, t_switch, task), task)
 
     def _still_good(self, world, task, resources, rest, state, t_switch: int) -> bool:
         """Whether the old plan's rest holds.
@@ -476,6 +510,52 @@ class FlyTask:
                 "team_info_old": float(team_old), "team_info_new": float(team_new),
                 **ga[j].row()})
         return rows
+
+
+def _end_errors(f, task) -> tuple[float, float, bool]:
+    """:meth:`FlyTask._end_errors` of the flight ``f``."""
+    tr = f.trajectory
+    if tr.diverged:
+        return math.inf, math.inf, False
+    early = bool(f.arrived and f.vertex_s[-1] < task.mission_time_s - COMMAND_PERIOD_S)
+    return (float(np.hypot(tr["east_ft"][-1] - task.final[0],
+                           tr["north_ft"][-1] - task.final[1])),
+            float(abs(tr["alt_ft"][-1] - task.final[2])), early)
+
+
+def _wider(world, extra_ft: float, cache: dict):
+    """:func:`planning.paths.online.wider`, once per world and width (``cache``)."""
+    key = (id(world), float(extra_ft))
+    if key not in cache:
+        cache[key] = (world, wider(world, extra_ft))  # the world kept: its id stays its own
+    return cache[key][1]
+
+
+def _slack(world, task, tr) -> float:
+    """Least slack, ft, of a predicted track beyond the objective's FR and ROI-edge margins.
+
+    The signed clearance to ``world``'s FR polygons less ``regions.fr_margin_ft``, and the
+    least distance to the ROI's edge (the start's and final point's discs excepted, as the
+    objective has them) less ``roi.edge_margin_ft``; -inf for a diverged flight.
+    """
+    from planning.objective.clearance import fr_clearance_ft
+    from planning.world.arrays import EDGE_EXEMPT_MARGINS
+
+    if tr.diverged:
+        return -math.inf
+    arrays = world.arrays
+    e, n = tr["east_ft"], tr["north_ft"]
+    slack = fr_clearance_ft(e, n, world.fr_polygons) - float(arrays.fr_margin_ft)
+    edge_m = float(arrays.edge_margin_ft)
+    roi = world.scenario.roi
+    free = np.ones(len(e), dtype=bool)
+    for p in (task.start, task.final):
+        free &= np.hypot(e - p[0], n - p[1]) > EDGE_EXEMPT_MARGINS * edge_m
+    if free.any():
+        edge = np.minimum(np.minimum(e[free], roi.width_ft - e[free]),
+                          np.minimum(n[free], roi.height_ft - n[free]))
+        slack = min(slack, float(edge.min()) - edge_m)
+    return float(slack)
 
 
 def _ga_note(ga) -> str:

@@ -47,7 +47,7 @@ from shapely.ops import nearest_points
 from planning.flight.guidance import Route
 
 __all__ = ["DONE_SHARE", "World", "reassign", "replan_route", "rest_of", "splice_route",
-           "world_at"]
+           "wider", "world_at"]
 
 #: A DR counts as imaged when this share of its cells hold an image in the team's coverage.
 DONE_SHARE = 0.9
@@ -117,6 +117,24 @@ def world_at(scenario, schedule, t_s: float, turn, *, popups=()) -> World:
                              (sc.roi.width_ft, sc.roi.height_ft), margin, arrays.cell_ft)
     return World(float(t_s), sc, arrays, area, tuple(r.id for r in desired),
                  tuple(r.id for r in forbidden), tuple(popups))
+
+
+def wider(world: World, extra_ft: float) -> World:
+    """``world`` with its route engine's keep-out margin ``extra_ft`` wider.
+
+    The FRs' and the ROI's edge keep-out area and the detour graph are built again with the
+    margin plus ``extra_ft``; the regions, arrays and the objective's margins are unchanged.
+    A re-planned route whose flight, predicted in the mean wind, comes too close to an FR or
+    the ROI's edge is made again in a wider world
+    (:meth:`planning.objective.replan.FlyTask._fit`).
+    """
+    from planning.paths.routes import build_survey_area
+
+    sc = world.scenario
+    area = build_survey_area([r.polygon for r in sc.regions.desired], list(world.fr_polygons),
+                             (sc.roi.width_ft, sc.roi.height_ft),
+                             world.area.margin_ft + float(extra_ft), world.arrays.cell_ft)
+    return dataclasses.replace(world, area=area)
 
 
 # --------------------------------------------------------------------------- assignment
