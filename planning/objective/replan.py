@@ -63,9 +63,11 @@ _GA_SHARE = 0.9
 #: state, not the aircraft's own: its end can be some 100 ft off in altitude).
 _TAKE_SHARE = 0.5
 #: A re-planned route's flight, predicted in the mean wind, keeps this much beyond the
-#: objective's FR and ROI-edge margins (light gusts move the follower by up to ~100 ft), or is
-#: made again with the route engine's keep-out margin wider by each of :data:`WIDER_FT` in
-#: turn (:meth:`FlyTask._clear_route`).
+#: objective's FR and ROI-edge margins, or is made again with the route engine's keep-out
+#: margin wider by each of :data:`WIDER_FT` in turn (:meth:`FlyTask._clear_route`). On the
+#: 30 drawn draws (``--replan-s 0``) 100 ft kept every tolerance in 23 (16 before); 200 ft
+#: with a third width fixed paper-s1-wind seed 2 (102 ft predicted, 90 ft inside FR8 flown)
+#: but kept paper-s2 in 6 of 10 against 7: the wider routes moved the final arrivals.
 CLEAR_SLACK_FT = 100.0
 WIDER_FT = (150.0, 300.0)
 

@@ -73,8 +73,8 @@ def test_a_route_flying_too_close_is_made_again_in_a_wider_world(monkeypatch):
     made = []
 
     def fake_replan_route(w, *args, **kw):
-        # the route engine's route keeps 120 ft from the FR at margin 200 and 280 ft at 350:
-        # the follower's turns eat 200 ft of it (the paper-s3 case, in numbers)
+        # the route engine's route, flown, keeps its margin less 80 ft from the FR (the
+        # follower's turns eat into it: on paper-s3, 314 ft planned, -110 ft flown)
         clear = w.area.margin_ft - 80.0
         made.append(w.area.margin_ft)
         return SimpleNamespace(clear=clear), False
@@ -92,8 +92,9 @@ def test_a_route_flying_too_close_is_made_again_in_a_wider_world(monkeypatch):
     world = task.worlds[0]
     route, escaping = task._clear_route(world, resources, None, 100, TASK, fit, [], check,
                                         flown)
-    assert made == [200.0, 350.0] and not escaping
-    assert route.clear == 270.0  # slack 170 >= CLEAR_SLACK_FT: the first wider world is taken
+    # slack 20 at the scenario's margin, 170 at +150 (>= CLEAR_SLACK_FT, 100): taken
+    assert replan.CLEAR_SLACK_FT == 100.0 and replan.WIDER_FT == (150.0, 300.0)
+    assert made == [200.0, 350.0] and not escaping and route.clear == 270.0
     # where no width keeps the slack, the route keeping the most is taken
     made.clear()
     monkeypatch.setattr(replan, "CLEAR_SLACK_FT", 1000.0)
@@ -104,3 +105,4 @@ def test_a_route_flying_too_close_is_made_again_in_a_wider_world(monkeypatch):
     near = (TASK, None, np.array([2300.0, 1500.0]), 0.0)
     route, _ = task._clear_route(world, resources, None, 100, TASK, near, [], check, flown)
     assert made == [200.0] and route.clear == 120.0
+
