@@ -13,7 +13,9 @@ seed) and, at each event time ``at_s`` (:mod:`scenarios.events`):
    executed coverage up to ``T`` on the regions as they are then
    (:func:`planning.paths.online.world_at`), the DRs re-assigned
    (:func:`planning.paths.online.reassign`), a route-engine route of the rest from each state
-   (:func:`planning.paths.online.replan_route`), then, with the GA on (:attr:`FlyTask.ga`,
+   (:func:`planning.paths.online.replan_route`; made again with a wider keep-out margin where
+   its flight, predicted in the mean wind, keeps under :data:`CLEAR_SLACK_FT` beyond the FR
+   and ROI-edge margins: :meth:`FlyTask._clear_route`), then, with the GA on (:attr:`FlyTask.ga`,
    ``--replan-s``), the final GA warm-started from each new route within the event's wall
    budget, its route kept only where it keeps every tolerance the route kept and gathers more
    information (:mod:`planning.objective.replan_ga`);
