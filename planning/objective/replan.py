@@ -142,8 +142,12 @@ class FlyTask:
 
     # ----------------------------------------------------------------- one draw
 
-    def fly_draw(self, resources, draw: int, progress=None) -> DrawOutcome:
-        """Fly draw ``draw``: the missions, re-planned at every event time (module docstring)."""
+    def fly_draw(self, resources, draw: int) -> DrawOutcome:
+        """Fly draw ``draw``: the missions, re-planned at every event time (module docstring).
+
+        The re-plans' progress is the caller's to print, from the outcome's ``replans`` rows
+        (``uavplan fly`` does, per draw).
+        """
         m = self.mission
         n = len(m.uav_tasks)
         w0 = self.worlds[0]
@@ -184,9 +188,6 @@ class FlyTask:
             rows += self._replan_rows(k, world, t_switch, latency, wall, old, flights,
                                       new_assigned, plans, ga)
             assigned = new_assigned
-            if progress is not None:
-                progress(f"draw {draw}: event {k} at {world.t_s:g} s ({self.events[k - 1]}): "
-                         f"re-planned in {wall:.1f} s, switch at {t_switch} s{_ga_note(ga)}")
         scores, team_info, ok = score_events(self.worlds, m.uav_tasks, flights, history,
                                              resources.terrain)
         by_key = {(s["event"], s["uav_id"]): s for s in scores}
@@ -455,14 +456,6 @@ class FlyTask:
                          lead_s=m.pursuit_s[1], state=state, t0_s=int(t_switch),
                          wind=m.wind.mean())
 
-    def _end_errors(self, resources, route, state, t_switch: int,
-                    task) -> tuple[float, float, bool]:
-        """``(horizontal, altitude error at the predicted end, arrived early)``.
-
-        Early: the route's end was reached more than a command period before the mission's.
-        """
-        return _end_errors(self._fly(resources, route, state, t_switch, task), task)
-
     def _still_good(self, world, task, resources, rest, state, t_switch: int) -> bool:
         """Whether the old plan's rest holds.
 
@@ -517,7 +510,10 @@ class FlyTask:
 
 
 def _end_errors(f, task) -> tuple[float, float, bool]:
-    """:meth:`FlyTask._end_errors` of the flight ``f``."""
+    """``(horizontal, altitude error at the end, arrived early)`` of the predicted flight ``f``.
+
+    Early: the route's end was reached more than a command period before the mission's.
+    """
     tr = f.trajectory
     if tr.diverged:
         return math.inf, math.inf, False
@@ -542,30 +538,14 @@ def _slack(world, task, tr) -> float:
     least distance to the ROI's edge (the start's and final point's discs excepted, as the
     objective has them) less ``roi.edge_margin_ft``; -inf for a diverged flight.
     """
-    from planning.objective.clearance import fr_clearance_ft
-    from planning.world.arrays import EDGE_EXEMPT_MARGINS
+    from planning.objective.clearance import edge_clearance_ft, fr_clearance_ft
 
     if tr.diverged:
         return -math.inf
     arrays = world.arrays
     e, n = tr["east_ft"], tr["north_ft"]
-    slack = fr_clearance_ft(e, n, world.fr_polygons) - float(arrays.fr_margin_ft)
-    edge_m = float(arrays.edge_margin_ft)
     roi = world.scenario.roi
-    free = np.ones(len(e), dtype=bool)
-    for p in (task.start, task.final):
-        free &= np.hypot(e - p[0], n - p[1]) > EDGE_EXEMPT_MARGINS * edge_m
-    if free.any():
-        edge = np.minimum(np.minimum(e[free], roi.width_ft - e[free]),
-                          np.minimum(n[free], roi.height_ft - n[free]))
-        slack = min(slack, float(edge.min()) - edge_m)
-    return float(slack)
-
-
-def _ga_note(ga) -> str:
-    """The progress line's GA part (empty where no GA ran)."""
-    ran = [g for g in ga if not math.isnan(g.info_before)]
-    if not ran:
-        return ""
-    return (f"; GA {sum(g.generations for g in ran)} generation(s), kept "
-            f"{sum(g.kept for g in ran)}/{len(ran)}")
+    edge_m = float(arrays.edge_margin_ft)
+    return float(min(fr_clearance_ft(e, n, world.fr_polygons) - float(arrays.fr_margin_ft),
+                     edge_clearance_ft(e, n, (roi.width_ft, roi.height_ft), task.start,
+                                       task.final, edge_m) - edge_m))

@@ -382,6 +382,7 @@ def warm_start_event(ga: ReplanGa, world, resources, rests: list, covered, t0: i
     list
         Per UAV ``(route or None, GaResult)``: the GA's route where it was kept.
     """
+    from planning.objective.information import team_coverage
     from planning.objective.weights import Weights
 
     weights = Weights.from_settings(world.scenario.planner.weights, world.arrays)
@@ -396,7 +397,7 @@ def warm_start_event(ga: ReplanGa, world, resources, rests: list, covered, t0: i
             and r.task.mission_time_s - t0 >= MIN_REST_S]
     for n_left, j in zip(range(len(todo), 0, -1), todo, strict=True):
         r = rests[j]
-        team = np.maximum.reduce([covered, *[c for i, c in cover.items() if i != j]])
+        team = team_coverage([covered, *[c for i, c in cover.items() if i != j]])
         until = None
         if deadline is not None:
             until = time.perf_counter() + (deadline - time.perf_counter()) / n_left - _FINISH_S
