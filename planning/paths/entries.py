@@ -35,18 +35,11 @@ def grid_pattern(lanes: Sequence[Lane], gap: int, entry: np.ndarray,
     The corner whose first waypoint is nearest ``entry`` and last nearest ``exit_to`` (the
     sum of the two distances); ``(0, 2)`` when there are no lanes.
     """
-    if not lanes:
-        return np.zeros((0, 2))
-    lanes = sorted(lanes, key=lambda ln: ln.offset_ft)
-    best, best_cost = None, math.inf
-    for reverse in (False, True):
-        seq = lanes[::-1] if reverse else lanes
-        order = skip_order(len(seq), gap)
-        for forward in (True, False):
-            pts = lane_pattern(seq, order, forward)
-            cost = float(np.hypot(*(pts[0] - entry)) + np.hypot(*(pts[-1] - exit_to)))
-            if cost < best_cost:
-                best, best_cost = pts, cost
+    best, best_cost = np.zeros((0, 2)), math.inf
+    for pts in grid_patterns(lanes, gap):
+        cost = float(np.hypot(*(pts[0] - entry)) + np.hypot(*(pts[-1] - exit_to)))
+        if cost < best_cost:
+            best, best_cost = pts, cost
     return best
 
 

@@ -136,15 +136,18 @@ def _agl_for_full_grid(ctx: RouteContext, speed: float, lead: float, top: float)
     """The lowest AGL at which a full first-pass grid fits the time (bisection)."""
     lo_agl, hi_agl = ctx.agl_min, max(ctx.agl_min * 8.0, 4000.0)
     drs = ctx.task.dr_order
-    entries = ctx.settings.route_entries
-    if fits_full_grid(ctx, drs, RouteSpec(speed, lo_agl, lead, top, route_entries=entries)):
+
+    def fits(agl: float) -> bool:
+        spec = RouteSpec(speed, agl, lead, top, route_entries=ctx.settings.route_entries)
+        return fits_full_grid(ctx, drs, spec)
+
+    if fits(lo_agl):
         return lo_agl
-    if not fits_full_grid(ctx, drs, RouteSpec(speed, hi_agl, lead, top, route_entries=entries)):
+    if not fits(hi_agl):
         return hi_agl
     for _ in range(_BISECTIONS):
         mid = math.sqrt(lo_agl * hi_agl)
-        fits = fits_full_grid(ctx, drs, RouteSpec(speed, mid, lead, top, route_entries=entries))
-        lo_agl, hi_agl = (lo_agl, mid) if fits else (mid, hi_agl)
+        lo_agl, hi_agl = (lo_agl, mid) if fits(mid) else (mid, hi_agl)
     return hi_agl
 
 
