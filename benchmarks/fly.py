@@ -459,7 +459,7 @@ def _study(run: Path, events: Path, gusts: str, draws: int, seed: int,
 
 
 def fly_study(run: Path, events: Path, *, gusts: str, draws: int, seed: int, cpus: int,
-              reuse: bool = False, replan_s: float = 10.0) -> tuple[pd.DataFrame, float | None]:
+              replan_s: float, reuse: bool = False) -> tuple[pd.DataFrame, float | None]:
     """``uavplan fly RUN --events FILE`` in this process; the study's ``replans`` rows, seconds.
 
     The fly command's output goes to stderr (the bench prints one JSON object); no tracks
@@ -635,6 +635,8 @@ def bench_clairvoyant(args, runs: Runs, shared: dict) -> dict:
 
 def build_parser() -> argparse.ArgumentParser:
     """The bench's arguments."""
+    from orchestrator.fly import DEFAULT_REPLAN_S
+
     p = argparse.ArgumentParser(prog="uavplan bench fly", description=__doc__.split("\n")[0])
     p.add_argument("what", choices=("robustness", "replan", "events", "clairvoyant", "all"))
     p.add_argument("--run-dir", action="append", metavar="RUN",
@@ -661,9 +663,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--popup-scenario", default=POPUP_SCENARIO, metavar="SCENARIO")
     g.add_argument("--popup-events", default=POPUP_EVENTS, metavar="FILE")
     g.add_argument("--replan-draws", type=int, default=10, help="draws of the replan study (10)")
-    g.add_argument("--replan-s", type=float, default=10.0,
-                   help="the fly studies' GA budget per event time, s (10, uavplan fly's "
-                        "default; 0: the route engine alone)")
+    g.add_argument("--replan-s", type=float, default=DEFAULT_REPLAN_S,
+                   help=f"the fly studies' GA budget per event time, s ({DEFAULT_REPLAN_S:g}, "
+                        f"uavplan fly's default; 0: the route engine alone)")
     g.add_argument("--fly-seed", type=int, default=0, help="gust seed of the replan study (0)")
     g.add_argument("--shipped", action="append", metavar="SCENARIO=EVENTS",
                    help="an events file and the scenario (or run) it is for (repeatable)")
