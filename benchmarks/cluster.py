@@ -115,7 +115,10 @@ class Cluster:
                         RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0", RAY_USAGE_STATS_ENABLED="0",
                         # Ray gives its dashboard 60 s to start: not enough on a loaded
                         # 2-core machine
-                        RAY_DASHBOARD_STARTUP_TIMEOUT_S="300", **(env or {}))
+                        RAY_DASHBOARD_STARTUP_TIMEOUT_S="300",
+                        # Ray drains a node for 30 s on SIGTERM (for Serve's proxies); nothing
+                        # here serves, so a node stops at once
+                        RAY_GRACEFUL_SHUTDOWN_DRAIN_TIMEOUT_S="0", **(env or {}))
         self.env.pop("RAY_ADDRESS", None)
         self.head = None
         self.temp = None
