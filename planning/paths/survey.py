@@ -190,49 +190,80 @@ def plan_survey(final_task, area: SurveyArea, turn: TurnModel, resources,
                              route_entries=settings.route_entries)
             densify = agl <= ctx.agl_min + 1e-6 and factor == 1.0
             tried.append(_candidate(ctx, final_task, resources, spec, densify))
-    rows = np.stack([t[5] for t in tried])
+    rows = np.stack([t.row for t in tried])
     ok = feasible_rows(rows, task.tolerances, task.min_agl_ft)
     for spec, densify in _refinements(tried, ok, settings):
         got = _candidate(ctx, final_task, resources, spec, densify, tried)
         if got is not None:
             tried.append(got)
-    rows = np.stack([t[5] for t in tried])
+    rows = np.stack([t.row for t in tried])
     ok = feasible_rows(rows, task.tolerances, task.min_agl_ft)
     info = rows[:, ROW["info"]]
     best = int(np.argmax(np.where(ok, info, -np.inf))) if ok.any() else reference_best(
         ok, score_rows(rows, weights))
-    spec, grids, loops, points, genome, row, densify = tried[best]
-    kept, total = lanes_flown(grids)
+    chosen = tried[best]
+    spec = chosen.spec
+    kept, total = lanes_flown(chosen.grids)
     return SurveyPlan(
-        uav_id=task.uav_id, genome=genome, row=row, airspeed_fps=spec.speed, agl_ft=spec.agl,
-        spacing_ft=ctx.spacing(spec.agl, spec.spacing_factor), lanes_kept=kept,
-        lanes_total=total, loops=loops, route_ft=points,
-        candidates=tuple(_candidate_record(ctx, c, loops_, r, f, task)
-                         for (c, _g, loops_, _p, _genome, r, _d), f in zip(tried, ok, strict=True)),
-        spec=spec, densify=densify)
+        uav_id=task.uav_id, genome=chosen.genome, row=chosen.row, airspeed_fps=spec.speed,
+        agl_ft=spec.agl, spacing_ft=ctx.spacing(spec.agl, spec.spacing_factor),
+        lanes_kept=kept, lanes_total=total, loops=chosen.loops, route_ft=chosen.points,
+        candidates=tuple(_candidate_record(ctx, c, f, task)
+                         for c, f in zip(tried, ok, strict=True)),
+        spec=spec, densify=chosen.densify)
+
+
+@dataclass(frozen=True, eq=False)
+class _Candidate:
+    """One survey candidate: its route's parameters, the fitted grids and route, its score.
+
+    Attributes
+    ----------
+    spec : RouteSpec
+    grids : list
+        The fitted lanes per DR (:func:`planning.paths.routes.fit_grids`).
+    loops : int
+        Loiter loops before the final point.
+    points : numpy.ndarray
+        The route's points (ft).
+    genome : numpy.ndarray
+        The route as a final-stage genome.
+    row : numpy.ndarray
+        Its components row.
+    densify : bool
+        Whether a denser pass was added where time was left.
+    """
+
+    spec: RouteSpec
+    grids: list
+    loops: int
+    points: np.ndarray
+    genome: np.ndarray
+    row: np.ndarray
+    densify: bool
+
+    def flies(self, points: np.ndarray, loops: int, spec: RouteSpec, densify: bool) -> bool:
+        """Whether a route of these points, loops and settings is this one's (not flown again)."""
+        return (self.densify == densify and self.loops == loops
+                and len(self.points) == len(points) and np.array_equal(self.points, points)
+                and self.spec.climb_share == spec.climb_share)
 
 
 def _candidate(ctx: RouteContext, final_task, resources, spec: RouteSpec, densify: bool,
-               tried: list | None = None):
-    """One candidate fitted, flown and scored.
-
-    ``(spec, grids, loops, points, genome, row, densify)``; None when its fitted route is one
-    of ``tried`` already (it is not flown again).
-    """
+               tried: list[_Candidate] | None = None) -> _Candidate | None:
+    """One candidate fitted, flown and scored; None when its route is one of ``tried``'s."""
     task = final_task.uav_task
     grids, loops = fit_grids(ctx, task.dr_order, spec, densify=densify)
     route, points = route_of(ctx, grids, spec, loops)
-    if tried is not None and any(
-            t[6] == densify and t[2] == loops and len(t[3]) == len(points)
-            and np.array_equal(t[3], points) and t[0].climb_share == spec.climb_share
-            for t in tried):
+    if tried is not None and any(t.flies(points, loops, spec, densify) for t in tried):
         return None
     genome = plan_genome(ctx, route)
     ev = final_task.fly(resources, genome)
-    return (spec, grids, loops, points, genome, evaluation_row(ev, task.dr_order), densify)
+    return _Candidate(spec, grids, loops, points, genome, evaluation_row(ev, task.dr_order),
+                      densify)
 
 
-def _refinements(tried: list, ok: np.ndarray, settings: SurveySettings):
+def _refinements(tried: list[_Candidate], ok: np.ndarray, settings: SurveySettings):
     """Variants of the best :attr:`SurveySettings.refine` feasible candidates (by information).
 
     Each with the climb to the final altitude partly over its last lanes
@@ -241,25 +272,26 @@ def _refinements(tried: list, ok: np.ndarray, settings: SurveySettings):
     second instead of fairly (where lanes were dropped:
     :attr:`~planning.paths.routes.RouteSpec.efficient_drop`).
     """
-    info = np.array([t[5][ROW["info"]] for t in tried])
+    info = np.array([t.row[ROW["info"]] for t in tried])
     order = [i for i in np.argsort(-info, kind="stable") if ok[i]][:settings.refine]
     out = []
     for i in order:
-        spec, grids, loops, _points, _genome, _row, densify = tried[i]
-        kept, total = lanes_flown(grids)
+        t = tried[i]
+        kept, total = lanes_flown(t.grids)
         dropped = any(k < n for k, n in zip(kept, total, strict=True))
         drops = (False, True) if dropped else (False,)
-        shares = [0.0] + ([c for c in settings.climb_shares if c > 0.0] if loops > 0 else [])
+        shares = [0.0] + ([c for c in settings.climb_shares if c > 0.0] if t.loops > 0 else [])
         for share, efficient in itertools.product(shares, drops):
             if share == 0.0 and not efficient:
                 continue
-            out.append((replace(spec, climb_share=share, efficient_drop=efficient), densify))
+            out.append((replace(t.spec, climb_share=share, efficient_drop=efficient), t.densify))
     return out
 
 
-def _candidate_record(ctx: RouteContext, spec: RouteSpec, loops: int, row: np.ndarray,
-                      feasible: bool, task: UavTask) -> dict:
+def _candidate_record(ctx: RouteContext, candidate: _Candidate, feasible: bool,
+                      task: UavTask) -> dict:
     """What a candidate gave: its settings, information and the tolerances' figures."""
+    spec, loops, row = candidate.spec, candidate.loops, candidate.row
     return {"airspeed_fps": spec.speed, "agl_ft": spec.agl,
             "spacing_ft": ctx.spacing(spec.agl, spec.spacing_factor),
             "lead_turns": spec.lead, "climb_share": spec.climb_share,
