@@ -4,6 +4,23 @@ planner run on it that the tests which only read a run share."""
 import pytest
 
 
+def pytest_sessionstart(session):
+    """Byte-compile the project's packages once, before any process imports them.
+
+    Where the environment forbids writing bytecode on import (``PYTHONDONTWRITEBYTECODE``, as
+    on this project's CI machines) every process the suite starts — Ray's actor processes,
+    the CLI subprocesses, the jobs — would compile the project's 44k lines again (some 0.35 s
+    of CPU each, hundreds of processes); an editable install compiles nothing. Explicit
+    compilation writes the ``__pycache__`` files such imports read; up-to-date ones are kept.
+    """
+    import compileall
+
+    from benchmarks.machine import PACKAGES, ROOT
+
+    for name in (*PACKAGES, "benchmarks"):
+        compileall.compile_dir(ROOT / name, quiet=1, workers=0)
+
+
 @pytest.fixture(scope="session")
 def ray_session():
     """A 2-CPU Ray bound to loopback, no dashboard; shut down at the end of the session."""
