@@ -110,9 +110,9 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
                                              checkpoint, faults, info, progress, resume=resume)
             ctx = StageContext(prep, workers.evaluators, writer, progress, info, checkpoint,
                                faults, workers.island_cls, injector, resume)
-            plans, islands = _plan(ctx, world, refined, workers.islands)
+            plans, _ = _plan(ctx, world, refined, workers.islands)
             t2 = time.perf_counter()
-            _stop(workers.evaluators, islands)
+            _stop(workers.evaluators, workers.island_cls)
         summaries = {p.stage: write_plan(writer, p.stage, p.uav_tasks, p.flights, world.arrays,
                                          world.terrain, world.weights0, world.bounds,
                                          world.fr_polygons, world.turn) for p in plans}
@@ -247,13 +247,10 @@ def _fly_stage(ctx: StageContext, stage, islands: list):
     return best, reflown(ctx.evaluators, task_refs, genomes, ctx.faults), islands
 
 
-def _stop(evaluators, islands: list) -> None:
-    """End the session's actors (evaluators and every island)."""
-    import ray
-
+def _stop(evaluators, hosts) -> None:
+    """End the session's actors (evaluators and every island host)."""
     evaluators.kill()
-    for h in (h for row in islands for h in row):
-        ray.kill(h)
+    hosts.kill()
 
 
 def _result(plan: _Plan, summaries: dict) -> dict:

@@ -5,7 +5,8 @@
 launches that epoch of that stage:
 
 ``island``
-    ``ray.kill`` the UAV's island 0 (its epoch is lost; the driver restores and re-runs it).
+    ``ray.kill`` the host of the UAV's island 0 (:mod:`orchestrator.island_hosts`): every
+    island on it is lost; each UAV with one restores and re-runs its epoch.
 ``evaluator``
     ``ray.kill`` the first evaluator of the pool (its chunks are retried, it is replaced).
 ``driver``
@@ -75,7 +76,7 @@ class Injector:
                 continue
             f.fired = True
             if f.kind == "island":
-                ray.kill(uav.islands[0], no_restart=True)
+                uav.islands[0].kill()
             elif f.kind == "evaluator" and evaluators.handles:
                 ray.kill(evaluators.handles[0], no_restart=True)
             elif f.kind == "driver":

@@ -1,14 +1,16 @@
-"""A GA stage's island actors on the driver side: what they need, start, load and repair (SPEC §8).
+"""A GA stage's islands on the driver side: what they need, start, load and repair (SPEC §8).
 
 The driver hands :func:`start_stage` one :class:`UavSetup` per UAV (its evaluation task, the
 operators' problem, the fitness model, the initial weights and how to draw an initial
-population); ``islands.per_uav`` island actors per UAV are started on their own random
-streams, or the previous stage's running actors load the stage, from a resume's epoch
-checkpoints where given. :class:`UavStage` is one UAV's stage as the driver keeps it: its
-island handles, their states at the start of the running epoch and what an island is loaded
-with. An island found lost, before the stage's first epoch (:func:`islands_ready`) or when an
-epoch fails (:func:`restore_epoch`), is replaced by a fresh actor and loaded with those states
-(:mod:`orchestrator.recovery`). The epoch loop itself is :mod:`orchestrator.epoch_loop`.
+population); ``islands.per_uav`` islands per UAV are started on their own random streams (on
+the run's island hosts, :mod:`orchestrator.island_hosts`), or the previous stage's running
+islands load the stage, from a resume's epoch checkpoints where given. :class:`UavStage` is
+one UAV's stage as the driver keeps it: its island handles, their states at the start of the
+running epoch and what an island is loaded with. An island found lost, before the stage's
+first epoch (:func:`islands_ready`) or when an epoch fails (:func:`restore_epoch`), is
+replaced by a fresh island (on a fresh host: a lost host loses all its islands) and loaded
+with those states (:mod:`orchestrator.recovery`). The epoch loop itself is
+:mod:`orchestrator.epoch_loop`.
 """
 
 from __future__ import annotations
@@ -22,7 +24,6 @@ import numpy as np
 
 from orchestrator.recovery import retry_lost
 from planning.ga import engine as ga
-from workers.evaluator import actor_id
 
 if TYPE_CHECKING:
     from planning.objective.fitness import ObjectiveFitness
@@ -79,7 +80,7 @@ class UavStage:
 
     setup: UavSetup
     params: ga.GaParams
-    islands: list  # actor handles
+    islands: list  # island handles (orchestrator.island_hosts.IslandHandle)
     states: list = field(default_factory=list)
     load_args: tuple = ()
     epoch: int = 0  # the running epoch
@@ -100,14 +101,14 @@ def start_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, cfg, po
                 problem_refs: list | None = None,
                 reuse: list[list] | None = None,
                 restored: dict | None = None, faults=None) -> list[UavStage]:
-    """Start (or load) ``cfg.islands.per_uav`` island actors per UAV for ``stage``.
+    """Start (or load) ``cfg.islands.per_uav`` islands per UAV for ``stage``.
 
     ``task_refs[j]`` is the object-store ref of ``setups[j].task`` (wrapped so it travels by
-    reference); ``problem_refs[j]``, if given, replaces ``setups[j].problem`` in the actor's
+    reference); ``problem_refs[j]``, if given, replaces ``setups[j].problem`` in the island's
     arguments (a ref Ray resolves once, when the island receives it). ``reuse[j]``, if given,
-    are running island actors of UAV ``j`` (the previous stage's) that load this stage
+    are running islands of UAV ``j`` (the previous stage's) that load this stage
     instead of new ones starting; one that was lost since (its node left the cluster) is
-    replaced by a fresh actor and the replacement recorded in ``faults``. ``restored[uav_id]``,
+    replaced by a fresh island and the replacement recorded in ``faults``. ``restored[uav_id]``,
     if given, is the UAV's :class:`~orchestrator.checkpoint.EpochCheckpoint` to continue from
     (``uavplan resume``).
     """
@@ -127,7 +128,8 @@ def start_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, cfg, po
         if reuse is not None:
             handles = list(reuse[j])
         else:
-            handles = [island_cls.remote(state, *load_args) for state in states]
+            handles = [island_cls.remote(state, *load_args, name=f"{s.uav_id}/{i}")
+                       for i, state in enumerate(states)]
         u = UavStage(s, params, handles, [st.copy() for st in states], load_args)
         if ckpt is not None:
             u.epoch, u.stopped = ckpt.epoch + 1, ckpt.stopped
@@ -142,7 +144,7 @@ def start_stage(stage: str, setups: list[UavSetup], params: ga.GaParams, cfg, po
 def _load_islands(u: UavStage, island_cls, faults, which=None) -> None:
     """Load ``u.states`` into ``u``'s islands (``which`` of them; all by default).
 
-    An island that turns out lost (its node left the cluster) is replaced by a fresh actor and
+    An island that turns out lost (its node left the cluster) is replaced by a fresh island and
     loaded again; a replacement Ray placed on a node it did not yet know was dead is replaced
     in turn, a little later, up to ``MAX_RETRIES`` times.
     """
@@ -175,19 +177,20 @@ def islands_ready(uavs: list[UavStage], island_cls, faults) -> None:
 
 
 def _replace_island(u: UavStage, i: int, island_cls, faults) -> None:
-    """Put a fresh, empty island actor in place of ``u``'s lost island ``i``."""
-    import ray
+    """Put a fresh, empty island in place of ``u``'s lost island ``i``.
 
+    ``island_cls`` is the run's :class:`~orchestrator.island_hosts.IslandHosts`: the lost
+    island's host is replaced (once) and the island starts again on the replacement.
+    """
     h = u.islands[i]
     if faults is not None:
         faults.add("island_replaced", stage=u.states[i].stage, uav=u.uav_id, island=i,
-                   actor=actor_id(h))
-    ray.kill(h, no_restart=True)
-    u.islands[i] = island_cls.remote()
+                   actor=h.host_id)
+    u.islands[i] = island_cls.replace(h, faults)
 
 
 def restore_epoch(u: UavStage, island_cls, exc: BaseException, faults) -> None:
-    """Put every island of ``u`` back at the start of its epoch (fresh actors where dead)."""
+    """Put every island of ``u`` back at the start of its epoch (fresh islands where dead)."""
     import ray
 
     u.retries += 1

@@ -3,7 +3,8 @@
 :class:`RaySession` starts a local loopback Ray (or joins a cluster) and shuts down only what
 it started. :func:`start_workers` puts the scenario arrays in the object store once, starts
 one evaluator actor per CPU (they load the compiled kernels from the cache) and the islands'
-processes meanwhile, and re-aims each UAV's straight-leg plan by flying it
+hosts meanwhile (a few processes holding every island, :mod:`orchestrator.island_hosts`),
+and re-aims each UAV's straight-leg plan by flying it
 (:func:`planning.paths.seed_path.refine_plan`, kept if it raises the plan's fitness).
 :class:`StageContext` is what every stage of the session shares.
 """
@@ -18,15 +19,13 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from collections.abc import Callable
 
-    from ray.actor import ActorClass
-
     from orchestrator.checkpoint import Checkpoint
+    from orchestrator.island_hosts import IslandHandle, IslandHosts
     from orchestrator.islands import UavStage
     from orchestrator.options import Prepared
     from orchestrator.progress import Progress
     from orchestrator.recovery import EvaluatorSet, FaultLog
     from results.writer import ResultsWriter
-    from workers.island import IslandRunner
 
 __all__ = ["RaySession", "StageContext", "Workers", "reflown", "start_workers"]
 
@@ -80,7 +79,7 @@ class StageContext:
     info: dict  # run.json, kept current
     checkpoint: Checkpoint
     faults: FaultLog
-    island_cls: ActorClass[IslandRunner]  # workers.island.island_actor_class()
+    island_cls: IslandHosts  # starts and replaces islands (on the run's island hosts)
     #: a fault injector, ``injector(stage, uav, evaluators)`` (tests, orchestrator.faults)
     injector: Callable[[str, UavStage, EvaluatorSet], None] | None = None
     resume: bool = False
@@ -88,11 +87,11 @@ class StageContext:
 
 @dataclass
 class Workers:
-    """The session's actors: the evaluator pool, the island class and the first islands."""
+    """The session's actors: the evaluator pool, the island hosts and the first islands."""
 
     evaluators: EvaluatorSet
-    island_cls: ActorClass[IslandRunner]
-    islands: list[list]  # per UAV, ``islands.per_uav`` actor handles
+    island_cls: IslandHosts
+    islands: list[list[IslandHandle]]  # per UAV, ``islands.per_uav`` islands
 
 
 def start_workers(prep: Prepared, arrays, seed_setups: list, session: RaySession,
@@ -105,10 +104,10 @@ def start_workers(prep: Prepared, arrays, seed_setups: list, session: RaySession
     """
     import ray
 
+    from orchestrator.island_hosts import IslandHosts, host_count
     from orchestrator.options import STAGE_SEED
     from orchestrator.recovery import EvaluatorSet, owned
     from workers.evaluator import PoolClient, evaluator_actor_class
-    from workers.island import island_actor_class
 
     t1 = time.perf_counter()
     n_eval = prep.options.cpus or session.n_cpus()
@@ -121,10 +120,12 @@ def start_workers(prep: Prepared, arrays, seed_setups: list, session: RaySession
         return h, h.warm_up.remote(warm_task)
 
     evaluators = EvaluatorSet.start(n_eval, evaluator, PoolClient)
-    # the islands' processes start while the evaluators warm up; stages load into them
-    island_cls = island_actor_class()
-    islands = [[island_cls.remote() for _ in range(prep.scenario.planner.islands.per_uav)]
-               for _ in seed_setups]
+    # the islands' hosts start while the evaluators warm up; stages load into the islands
+    per_uav = prep.scenario.planner.islands.per_uav
+    n_islands = per_uav * len(seed_setups)
+    island_cls = IslandHosts(host_count(n_islands, n_eval), n_islands)
+    islands = [[island_cls.remote(name=f"{s.uav_id}/{i}") for i in range(per_uav)]
+               for s in seed_setups]
     evaluators.wait_for_one(faults)  # on a shared cluster the others may come later
     handles, warm = evaluators.handles, evaluators.warm_up_s
     info["timings"]["first_evaluator_s"] = time.perf_counter() - t1
@@ -135,6 +136,7 @@ def start_workers(prep: Prepared, arrays, seed_setups: list, session: RaySession
         checkpoint.save_setups(STAGE_SEED, refined)
     info["timings"]["ray_start_s"] = time.perf_counter() - t1
     info["runtime"].update({"evaluators": n_eval, "evaluators_at_start": len(handles),
+                            "island_hosts": len(island_cls.hosts),
                             "address": prep.options.address
                             or os.environ.get("RAY_ADDRESS") or "local",
                             "evaluator_warm_up_s": max(warm),

@@ -13,10 +13,18 @@ The class is plain Python (usable in-process, as the tests and a serial runner d
 :func:`island_actor_class` wraps it as a Ray actor lazily, so importing this module does not
 import Ray. The controller (the driver) restores an island by handing it an
 :class:`~planning.ga.engine.IslandState` (Ray's "controller restores the actor" pattern).
+
+A run packs its islands into few processes: an :class:`IslandHost` (a threaded Ray actor,
+:func:`island_host_class`) holds several runners by key and runs each island's calls one at
+a time, in the order the driver made them, while the islands of other keys run alongside
+(they sleep in ``ray.get`` on the evaluators). The driver's side, one handle per island, is
+:mod:`orchestrator.island_hosts`.
 """
 
 from __future__ import annotations
 
+import copy
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -32,7 +40,8 @@ if TYPE_CHECKING:
     from planning.paths.tasks import PathTask
     from workers.evaluator import TaskHandle
 
-__all__ = ["EpochReport", "IslandRunner", "island_actor_class"]
+__all__ = ["ISLAND_CALLS", "EpochReport", "IslandHost", "IslandRunner", "island_actor_class",
+           "island_host_class"]
 
 
 @dataclass
@@ -230,6 +239,66 @@ class IslandRunner:
         """``(genome, fitness, components)`` of the current best individual."""
         s = self.state
         return s.genomes[0].copy(), float(s.fitness[0]), s.components[0].copy()
+
+
+#: What a host lets the driver call on one of its islands (:meth:`IslandHost.call`).
+ISLAND_CALLS = frozenset({"load", "set_team", "run_epoch", "emigrants", "immigrate",
+                          "get_state", "set_state", "set_pool", "ping", "best"})
+
+
+class IslandHost:
+    """Several islands (:class:`IslandRunner`) in one process, keyed by the driver.
+
+    A threaded Ray actor runs calls side by side and does not promise their order, so every
+    call carries its island's sequence number: a call waits until its island's previous call
+    has returned, and then runs alone on that island. Islands of different keys run
+    concurrently (each in its own thread, mostly asleep in ``ray.get``). A call's result is
+    deep-copied before the island's next call may start: Ray serialises a result after the
+    method returned, while the next call may already be changing the island.
+    """
+
+    def __init__(self):
+        self._islands: dict[int, IslandRunner] = {}
+        self._next: dict[int, int] = {}  # key -> the sequence number allowed to run next
+        self._turn = threading.Condition()
+
+    def call(self, key: int, seq: int, method: str, *args):
+        """Run ``method(*args)`` on island ``key`` as its call number ``seq``; its result.
+
+        Call ``0`` of a key creates the island (an empty :class:`IslandRunner`). ``args`` are
+        separate arguments so that Ray resolves ObjectRefs among them.
+
+        Raises
+        ------
+        ValueError
+            If ``method`` is not one of :data:`ISLAND_CALLS`.
+        """
+        if method not in ISLAND_CALLS:
+            raise ValueError(f"not an island call: {method!r}")
+        with self._turn:
+            self._turn.wait_for(lambda: self._next.get(key, 0) == seq)
+        try:
+            island = self._islands.setdefault(key, IslandRunner())
+            return copy.deepcopy(getattr(island, method)(*args))
+        finally:
+            with self._turn:
+                self._next[key] = seq + 1
+                self._turn.notify_all()
+
+    def islands(self) -> int:
+        """How many islands the host holds."""
+        return len(self._islands)
+
+
+def island_host_class(max_concurrency: int):
+    """The Ray actor class of :class:`IslandHost` (``num_cpus=0``); imports Ray lazily.
+
+    ``max_concurrency`` is the threads of each host: at least the calls its islands can have
+    outstanding at once (:mod:`orchestrator.island_hosts`).
+    """
+    import ray
+
+    return ray.remote(num_cpus=0, max_restarts=0, max_concurrency=max_concurrency)(IslandHost)
 
 
 def island_actor_class():

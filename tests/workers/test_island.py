@@ -110,3 +110,56 @@ def test_ray_islands_and_pool(ray_session):
     finally:
         for e in evaluators:
             ray.kill(e)
+
+
+@pytest.mark.ray
+def test_islands_on_shared_hosts_run_as_actors_did(ray_session):
+    """Three islands on one host: each runs its calls in order and gives the in-process result.
+
+    Calls are sent without waiting (an epoch, the states read, the next epoch...), as the
+    epoch loop sends them; a killed host's islands come back, together, on one fresh host.
+    """
+    import workers_helpers
+    from ray import cloudpickle
+
+    from orchestrator.island_hosts import IslandHosts
+    from orchestrator.recovery import FaultLog
+    from workers.evaluator import evaluator_actor_class
+
+    cloudpickle.register_pickle_by_value(workers_helpers)
+    ray = ray_session
+    layout = workers_helpers.seed_layout()
+    task = SyntheticTask(layout.plan.astype(np.float64) + 1.0)
+    model, params = SyntheticModel(), workers_helpers.SEED_PARAMS
+    evaluators = [evaluator_actor_class().remote(None) for _ in range(2)]
+    hosts = IslandHosts(1, 3)
+    try:
+        pool = PoolClient(evaluators)
+        args = (params, model, layout, pool, TaskHandle(ray.put(task)), None, 3)
+        islands = [hosts.remote(workers_helpers.seed_state(layout, i), *args, name=f"U/{i}")
+                   for i in range(3)]
+        refs = [[h.run_epoch.remote(1), h.get_state.remote(), h.run_epoch.remote(2),
+                 h.get_state.remote()] for h in islands]
+        got = [ray.get(r) for r in refs]
+        assert [[g[0].generation, g[1].generation, g[2].generation, g[3].generation]
+                for g in got] == [[1, 1, 3, 3]] * 3
+        local = [IslandRunner(workers_helpers.seed_state(layout, i), params, model, layout,
+                              LocalPool([Evaluator(None)]), task, None, 3) for i in range(3)]
+        for r, g in zip(local, got, strict=True):
+            r.run_epoch(1)
+            np.testing.assert_array_equal(g[1].genomes, r.state.genomes)
+            r.run_epoch(2)
+            np.testing.assert_array_equal(g[3].genomes, r.state.genomes)
+        assert ray.get(hosts.hosts[0].islands.remote()) == 3
+        islands[0].kill()
+        with pytest.raises(ray.exceptions.RayActorError):
+            ray.get(islands[1].ping.remote())
+        log = FaultLog()
+        again = [hosts.replace(h, log) for h in islands]
+        assert len({h.host_id for h in again}) == 1 and again[0].host_id != islands[0].host_id
+        assert [e["islands"] for e in log.events] == [["U/0", "U/1", "U/2"]]
+        assert ray.get([h.ping.remote() for h in again]) == [True] * 3
+    finally:
+        hosts.kill()
+        for e in evaluators:
+            ray.kill(e)
