@@ -1,4 +1,4 @@
-"""Faults survived (SPEC §8): dead island and evaluator actors, a killed driver, damaged files.
+"""Faults survived (SPEC §8): dead island hosts and evaluators, a killed driver, damaged files.
 
 Every faulty run must end with the tables and plan of an uninterrupted run of the same seed:
 the same generations (every one exactly once), elites, operator counts, paths and summary.
@@ -52,11 +52,31 @@ def test_dead_islands_and_evaluators_change_nothing(ray_session, scenario, refer
     out = tmp_path / "run"
     assert run_command([str(scenario), "--out", str(out), "--cpus", "2", "--quiet"]) == EXIT_OK
     assert_same_run(reference, out)
-    events = [e["event"] for e in results.read_run_json(out)["faults"]]
-    # two island epochs re-run; an evaluator lost before its replacement is ready can cost
-    # one more (the pool waits for the replacement)
-    assert events.count("island_replaced") == 2 and events.count("epoch_retried") >= 2
+    faults = results.read_run_json(out)["faults"]
+    events = [e["event"] for e in faults]
+    # an island fault kills the host of UAV1's island 0 (two hosts on two CPUs, each holding
+    # one island of each UAV): at least two epochs re-run; an evaluator lost before its
+    # replacement is ready can cost one more (the pool waits for the replacement)
+    assert events.count("island_host_replaced") == 2 and events.count("epoch_retried") >= 2
     assert events.count("evaluator_lost") == 2 and events.count("evaluator_replaced") >= 1
+    _assert_hosts_islands_replaced(faults)
+
+
+def _assert_hosts_islands_replaced(faults):
+    """Every island of the host killed in the seed stage came back (UAV1's 0 from both kills).
+
+    The seed stage's UAVs all run every epoch, so each island of the killed host is found
+    lost, replaced and restored (in the seed stage or when the final stage loads it); in
+    the final stage an island of a UAV that stopped before its turn is not needed again.
+    """
+    lost = [e for e in faults if e["event"] == "island_host_replaced"]
+    replaced = {}
+    for e in faults:
+        if e["event"] == "island_replaced":
+            replaced.setdefault(e["actor"], set()).add(f"{e['uav']}/{e['island']}")
+    assert all(len(e["islands"]) == 2 for e in lost)  # 4 islands on 2 hosts
+    assert replaced[lost[0]["host"]] == set(lost[0]["islands"])
+    assert "UAV1/0" in replaced[lost[1]["host"]] <= set(lost[1]["islands"])
 
 
 @pytest.fixture(scope="module")
