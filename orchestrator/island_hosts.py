@@ -22,6 +22,11 @@ good and one fresh host started in its place (``island_host_replaced`` in the fa
 the islands it held); that island and each other of the dead host's islands, when its UAV
 finds it lost, get a fresh island on the replacement and are restored from their epoch-start
 states (the controller-restores pattern of :mod:`orchestrator.recovery`).
+
+This module and what it needs are imported with :mod:`orchestrator.session`, before Ray
+starts: under ``ray job submit`` the node's runtime-env agent unpacks the job's working
+directory again (it removes the copy the driver runs from first) once the driver has
+connected, and a module first imported in that window is not found.
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ import math
 from typing import TYPE_CHECKING
 
 from workers.evaluator import actor_id
+from workers.island import ISLAND_CALLS, island_host_class
 
 if TYPE_CHECKING:
     from ray import ObjectRef
@@ -90,8 +96,6 @@ class IslandHandle:
 
     def submit(self, method: str, args: tuple) -> ObjectRef:
         """Send ``method(*args)`` to the island as its next call; the ref of its result."""
-        from workers.island import ISLAND_CALLS
-
         if method not in ISLAND_CALLS:
             raise AttributeError(f"an island has no call {method!r}")
         return self.host.call.remote(self.key, next(self._seq), method, *args)
@@ -123,8 +127,6 @@ class IslandHosts:
     """
 
     def __init__(self, n_hosts: int, n_islands: int):
-        from workers.island import island_host_class
-
         per_host = math.ceil(max(n_islands, 1) / n_hosts)
         self._cls = island_host_class(CALLS_PER_ISLAND * per_host + CALLS_PER_ISLAND)
         self.hosts = [self._cls.remote() for _ in range(n_hosts)]

@@ -16,11 +16,14 @@ import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+# imported before Ray starts (a job's working directory is unpacked again once it connects)
+from orchestrator.island_hosts import IslandHosts, host_count
+
 if TYPE_CHECKING:
     from collections.abc import Callable
 
     from orchestrator.checkpoint import Checkpoint
-    from orchestrator.island_hosts import IslandHandle, IslandHosts
+    from orchestrator.island_hosts import IslandHandle
     from orchestrator.islands import UavStage
     from orchestrator.options import Prepared
     from orchestrator.progress import Progress
@@ -104,7 +107,6 @@ def start_workers(prep: Prepared, arrays, seed_setups: list, session: RaySession
     """
     import ray
 
-    from orchestrator.island_hosts import IslandHosts, host_count
     from orchestrator.options import STAGE_SEED
     from orchestrator.recovery import EvaluatorSet, owned
     from workers.evaluator import PoolClient, evaluator_actor_class
