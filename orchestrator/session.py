@@ -86,6 +86,9 @@ class StageContext:
     #: a fault injector, ``injector(stage, uav, evaluators)`` (tests, orchestrator.faults)
     injector: Callable[[str, UavStage, EvaluatorSet], None] | None = None
     resume: bool = False
+    #: the scenario arrays and their ref in the object store (the evaluators' copy), which
+    #: the final stage's problems share (:class:`workers.island.SharedProblem`)
+    arrays: tuple | None = None
 
 
 @dataclass
@@ -95,6 +98,7 @@ class Workers:
     evaluators: EvaluatorSet
     island_cls: IslandHosts
     islands: list[list[IslandHandle]]  # per UAV, ``islands.per_uav`` islands
+    arrays_ref: object = None  # the scenario arrays in the object store
 
 
 def start_workers(prep: Prepared, arrays, seed_setups: list, session: RaySession,
@@ -146,7 +150,7 @@ def start_workers(prep: Prepared, arrays, seed_setups: list, session: RaySession
                                              ray.nodes() if n["Alive"]})})
     progress and progress.log(f"ray: {len(handles)} of {n_eval} evaluators ready in "
                               f"{info['timings']['ray_start_s']:.1f} s")
-    return Workers(evaluators, island_cls, islands), refined
+    return Workers(evaluators, island_cls, islands, arrays_ref), refined
 
 
 def reflown(evaluators, task_refs, genomes, faults=None) -> list:

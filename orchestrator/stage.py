@@ -45,6 +45,24 @@ def best_of(u: UavStage) -> dict:
             "weights": s.weights, "generation": s.generation}
 
 
+def _problem_refs(problems: list | None, arrays: tuple | None) -> list | None:
+    """Each problem in the object store, sharing the run's arrays where given.
+
+    ``arrays`` is ``(scenario arrays, their ref)``: the problems are put without the arrays
+    they hold (:class:`workers.island.SharedProblem`), so the store holds one copy, not one
+    per UAV.
+    """
+    import ray
+
+    from workers.island import SharedProblem
+
+    if problems is None:
+        return None
+    if arrays is None:
+        return [ray.put(p) for p in problems]
+    return [ray.put(SharedProblem(p, *arrays)) for p in problems]
+
+
 def run_to_end(stage, ctx, reuse=None) -> tuple[dict, list, list]:
     """Start (or load) a stage's islands, run them to the end, pick each UAV's best.
 
@@ -60,7 +78,7 @@ def run_to_end(stage, ctx, reuse=None) -> tuple[dict, list, list]:
     from orchestrator.streams import stage_streams
 
     name, setups, params = stage.name, stage.setups, stage.params
-    problem_refs = None if stage.problems is None else [ray.put(p) for p in stage.problems]
+    problem_refs = _problem_refs(stage.problems, ctx.arrays)
     cfg = ctx.prep.scenario.planner
     task_refs = [ray.put(s.task) for s in setups]
     done = ctx.checkpoint.load_done(name) if ctx.resume else None

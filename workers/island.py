@@ -24,6 +24,8 @@ a time, in the order the driver made them, while the islands of other keys run a
 from __future__ import annotations
 
 import copy
+import io
+import pickle
 import threading
 import time
 from dataclasses import dataclass, field
@@ -40,8 +42,8 @@ if TYPE_CHECKING:
     from planning.paths.tasks import PathTask
     from workers.evaluator import TaskHandle
 
-__all__ = ["ISLAND_CALLS", "EpochReport", "IslandHost", "IslandRunner", "island_actor_class",
-           "island_host_class"]
+__all__ = ["ISLAND_CALLS", "EpochReport", "IslandHost", "IslandRunner", "SharedProblem",
+           "island_actor_class", "island_host_class"]
 
 
 @dataclass
@@ -91,6 +93,63 @@ class EpochReport:
     dead_evaluators: list = field(default_factory=list)
 
 
+class _ArraysPickler(pickle.Pickler):
+    """Pickles an object with one given object (the scenario arrays) left out, by name."""
+
+    def __init__(self, file, arrays):
+        super().__init__(file, protocol=5)
+        self._arrays = arrays
+
+    def persistent_id(self, obj):
+        return "arrays" if obj is self._arrays else None
+
+
+class _ArraysUnpickler(pickle.Unpickler):
+    """Unpickles what :class:`_ArraysPickler` wrote, putting ``arrays`` back."""
+
+    def __init__(self, file, arrays):
+        super().__init__(file)
+        self._arrays = arrays
+
+    def persistent_load(self, pid):
+        if pid != "arrays":
+            raise pickle.UnpicklingError(f"unknown persistent id {pid!r}")
+        return self._arrays
+
+
+class SharedProblem:
+    """A stage's ``problem`` whose scenario arrays travel apart, shared by every island.
+
+    The final stage's problem holds the run's :class:`~planning.world.arrays.ScenarioArrays`
+    (27 MB at 16 UAVs over a 1,000 x 1,000 cell ROI); put in the object store one problem per
+    UAV, each held its own copy, and the driver wrote them all (its RSS counts the pages). A
+    shared problem is the problem pickled without them and the ref of the one copy the
+    evaluators use: :meth:`resolve` reads that copy in place (Ray maps it, no copy), so the
+    problem an island gets is the one it would have got.
+
+    Parameters
+    ----------
+    problem : object
+        The problem (pickled here, the arrays left out where ``problem`` refers to them).
+    arrays : planning.world.arrays.ScenarioArrays
+        The run's arrays, the object ``arrays_ref`` holds.
+    arrays_ref : ray.ObjectRef
+        Their ref in the object store (nested: Ray passes it as it is).
+    """
+
+    def __init__(self, problem, arrays, arrays_ref):
+        buf = io.BytesIO()
+        _ArraysPickler(buf, arrays).dump(problem)
+        self.data = buf.getvalue()
+        self.arrays_ref = arrays_ref
+
+    def resolve(self):
+        """The problem, with the shared arrays in place."""
+        import ray
+
+        return _ArraysUnpickler(io.BytesIO(self.data), ray.get(self.arrays_ref)).load()
+
+
 class IslandRunner:
     """One island of the island model.
 
@@ -106,7 +165,8 @@ class IslandRunner:
     model : planning.ga.engine.FitnessModel
         Scores components under the island's weights and adapts them.
     problem : planning.paths.seed_path.SeedLayout or planning.paths.final.problem.FinalProblem
-        The operators' ``problem`` (the seed stage's layout, the final stage's problem).
+        The operators' ``problem`` (the seed stage's layout, the final stage's problem), or a
+        :class:`SharedProblem` of it.
     pool : workers.evaluator.PoolClient
         Where genomes are evaluated.
     task : workers.evaluator.TaskHandle or planning.paths.tasks.PathTask
@@ -133,6 +193,8 @@ class IslandRunner:
         A run's islands serve both GA stages: loading the final stage into the seed stage's
         actors saves starting new processes.
         """
+        if isinstance(problem, SharedProblem):
+            problem = problem.resolve()
         self.state = state
         self.params = params
         self.model = model

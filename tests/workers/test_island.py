@@ -163,3 +163,20 @@ def test_islands_on_shared_hosts_run_as_actors_did(ray_session):
         hosts.kill()
         for e in evaluators:
             ray.kill(e)
+
+
+@pytest.mark.ray
+def test_a_shared_problem_travels_without_its_arrays(ray_session):
+    """The problem's arrays stay out of its bytes and come back from the one stored copy."""
+    from workers.island import SharedProblem
+
+    ray = ray_session
+    arrays = {"heights": np.arange(1_000_000, dtype=np.float64)}  # a ScenarioArrays stand-in
+    problem = {"arrays": arrays, "again": arrays, "own": np.ones(3)}
+    shared = SharedProblem(problem, arrays, ray.put(arrays))
+    assert len(shared.data) < 10_000  # 8 MB of arrays left out
+    back = ray.get(ray.put(shared)).resolve()
+    assert back["arrays"] is back["again"]
+    np.testing.assert_array_equal(back["arrays"]["heights"], arrays["heights"])
+    assert not back["arrays"]["heights"].flags.writeable  # read in place from the store
+    np.testing.assert_array_equal(back["own"], np.ones(3))
