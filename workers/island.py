@@ -13,10 +13,20 @@ The class is plain Python (usable in-process, as the tests and a serial runner d
 :func:`island_actor_class` wraps it as a Ray actor lazily, so importing this module does not
 import Ray. The controller (the driver) restores an island by handing it an
 :class:`~planning.ga.engine.IslandState` (Ray's "controller restores the actor" pattern).
+
+A run packs its islands into few processes: an :class:`IslandHost` (a threaded Ray actor,
+:func:`island_host_class`) holds several runners by key and runs each island's calls one at
+a time, in the order the driver made them, while the islands of other keys run alongside
+(they sleep in ``ray.get`` on the evaluators). The driver's side, one handle per island, is
+:mod:`orchestrator.island_hosts`.
 """
 
 from __future__ import annotations
 
+import copy
+import io
+import pickle
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -32,7 +42,8 @@ if TYPE_CHECKING:
     from planning.paths.tasks import PathTask
     from workers.evaluator import TaskHandle
 
-__all__ = ["EpochReport", "IslandRunner", "island_actor_class"]
+__all__ = ["ISLAND_CALLS", "EpochReport", "IslandHost", "IslandRunner", "SharedProblem",
+           "island_actor_class", "island_host_class"]
 
 
 @dataclass
@@ -82,6 +93,63 @@ class EpochReport:
     dead_evaluators: list = field(default_factory=list)
 
 
+class _ArraysPickler(pickle.Pickler):
+    """Pickles an object with one given object (the scenario arrays) left out, by name."""
+
+    def __init__(self, file, arrays):
+        super().__init__(file, protocol=5)
+        self._arrays = arrays
+
+    def persistent_id(self, obj):
+        return "arrays" if obj is self._arrays else None
+
+
+class _ArraysUnpickler(pickle.Unpickler):
+    """Unpickles what :class:`_ArraysPickler` wrote, putting ``arrays`` back."""
+
+    def __init__(self, file, arrays):
+        super().__init__(file)
+        self._arrays = arrays
+
+    def persistent_load(self, pid):
+        if pid != "arrays":
+            raise pickle.UnpicklingError(f"unknown persistent id {pid!r}")
+        return self._arrays
+
+
+class SharedProblem:
+    """A stage's ``problem`` whose scenario arrays travel apart, shared by every island.
+
+    The final stage's problem holds the run's :class:`~planning.world.arrays.ScenarioArrays`
+    (27 MB at 16 UAVs over a 1,000 x 1,000 cell ROI); put in the object store one problem per
+    UAV, each held its own copy, and the driver wrote them all (its RSS counts the pages). A
+    shared problem is the problem pickled without them and the ref of the one copy the
+    evaluators use: :meth:`resolve` reads that copy in place (Ray maps it, no copy), so the
+    problem an island gets is the one it would have got.
+
+    Parameters
+    ----------
+    problem : object
+        The problem (pickled here, the arrays left out where ``problem`` refers to them).
+    arrays : planning.world.arrays.ScenarioArrays
+        The run's arrays, the object ``arrays_ref`` holds.
+    arrays_ref : ray.ObjectRef
+        Their ref in the object store (nested: Ray passes it as it is).
+    """
+
+    def __init__(self, problem, arrays, arrays_ref):
+        buf = io.BytesIO()
+        _ArraysPickler(buf, arrays).dump(problem)
+        self.data = buf.getvalue()
+        self.arrays_ref = arrays_ref
+
+    def resolve(self):
+        """The problem, with the shared arrays in place."""
+        import ray
+
+        return _ArraysUnpickler(io.BytesIO(self.data), ray.get(self.arrays_ref)).load()
+
+
 class IslandRunner:
     """One island of the island model.
 
@@ -97,7 +165,8 @@ class IslandRunner:
     model : planning.ga.engine.FitnessModel
         Scores components under the island's weights and adapts them.
     problem : planning.paths.seed_path.SeedLayout or planning.paths.final.problem.FinalProblem
-        The operators' ``problem`` (the seed stage's layout, the final stage's problem).
+        The operators' ``problem`` (the seed stage's layout, the final stage's problem), or a
+        :class:`SharedProblem` of it.
     pool : workers.evaluator.PoolClient
         Where genomes are evaluated.
     task : workers.evaluator.TaskHandle or planning.paths.tasks.PathTask
@@ -124,6 +193,8 @@ class IslandRunner:
         A run's islands serve both GA stages: loading the final stage into the seed stage's
         actors saves starting new processes.
         """
+        if isinstance(problem, SharedProblem):
+            problem = problem.resolve()
         self.state = state
         self.params = params
         self.model = model
@@ -230,6 +301,66 @@ class IslandRunner:
         """``(genome, fitness, components)`` of the current best individual."""
         s = self.state
         return s.genomes[0].copy(), float(s.fitness[0]), s.components[0].copy()
+
+
+#: What a host lets the driver call on one of its islands (:meth:`IslandHost.call`).
+ISLAND_CALLS = frozenset({"load", "set_team", "run_epoch", "emigrants", "immigrate",
+                          "get_state", "set_state", "set_pool", "ping", "best"})
+
+
+class IslandHost:
+    """Several islands (:class:`IslandRunner`) in one process, keyed by the driver.
+
+    A threaded Ray actor runs calls side by side and does not promise their order, so every
+    call carries its island's sequence number: a call waits until its island's previous call
+    has returned, and then runs alone on that island. Islands of different keys run
+    concurrently (each in its own thread, mostly asleep in ``ray.get``). A call's result is
+    deep-copied before the island's next call may start: Ray serialises a result after the
+    method returned, while the next call may already be changing the island.
+    """
+
+    def __init__(self):
+        self._islands: dict[int, IslandRunner] = {}
+        self._next: dict[int, int] = {}  # key -> the sequence number allowed to run next
+        self._turn = threading.Condition()
+
+    def call(self, key: int, seq: int, method: str, *args):
+        """Run ``method(*args)`` on island ``key`` as its call number ``seq``; its result.
+
+        Call ``0`` of a key creates the island (an empty :class:`IslandRunner`). ``args`` are
+        separate arguments so that Ray resolves ObjectRefs among them.
+
+        Raises
+        ------
+        ValueError
+            If ``method`` is not one of :data:`ISLAND_CALLS`.
+        """
+        if method not in ISLAND_CALLS:
+            raise ValueError(f"not an island call: {method!r}")
+        with self._turn:
+            self._turn.wait_for(lambda: self._next.get(key, 0) == seq)
+        try:
+            island = self._islands.setdefault(key, IslandRunner())
+            return copy.deepcopy(getattr(island, method)(*args))
+        finally:
+            with self._turn:
+                self._next[key] = seq + 1
+                self._turn.notify_all()
+
+    def islands(self) -> int:
+        """How many islands the host holds."""
+        return len(self._islands)
+
+
+def island_host_class(max_concurrency: int):
+    """The Ray actor class of :class:`IslandHost` (``num_cpus=0``); imports Ray lazily.
+
+    ``max_concurrency`` is the threads of each host: at least the calls its islands can have
+    outstanding at once (:mod:`orchestrator.island_hosts`).
+    """
+    import ray
+
+    return ray.remote(num_cpus=0, max_restarts=0, max_concurrency=max_concurrency)(IslandHost)
 
 
 def island_actor_class():
