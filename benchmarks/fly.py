@@ -39,7 +39,10 @@ stderr), so the numba kernels stay warm from one study to the next.
     ``numpy.random.default_rng(seed)``, written under ``--work``/events). ``--seeds K`` seeds
     ``0 .. K-1`` each: the seed is the fly study's gust seed (``--seed``) and, for a drawn
     file, the events' rng. A SCENARIO may also be a finished run directory. Giving
-    ``--shipped`` or ``--generate`` replaces both defaults.
+    ``--shipped`` or ``--generate`` replaces both defaults. ``--events-latency-s L`` flies
+    these studies at a fixed latency: with the default (the re-plan's own wall time) a loaded
+    machine switches later (on two cores at a load of 50, paper-s1-wind's re-plans took up
+    to 8.5 s and switched 10-15 s after the event), so the share depends on the load.
 ``clairvoyant``
     The plan made from the start knowing every event: the popup run's scenario with every
     event applied at t = 0 (:meth:`scenarios.events.EventSchedule.regions_at` at ``inf``:
@@ -448,27 +451,29 @@ def _replans(run: Path) -> pd.DataFrame:
 
 
 def _study(run: Path, events: Path, gusts: str, draws: int, seed: int,
-           replan_s: float) -> str:
-    """The name ``uavplan fly`` gives the study (default latency)."""
+           replan_s: float, latency_s: float | None = None) -> str:
+    """The name ``uavplan fly`` gives the study (``latency_s`` None: the default latency)."""
     from orchestrator.fly import study_name
     from scenarios.events import load_events
     from scenarios.loader import load_scenario
 
     scenario = load_scenario(run / "scenario.yaml", check_environment=False)
-    return study_name(gusts, draws, None, seed, load_events(events, scenario), replan_s)
+    return study_name(gusts, draws, latency_s, seed, load_events(events, scenario), replan_s)
 
 
 def fly_study(run: Path, events: Path, *, gusts: str, draws: int, seed: int, cpus: int,
-              replan_s: float, reuse: bool = False) -> tuple[pd.DataFrame, float | None]:
+              replan_s: float, reuse: bool = False,
+              latency_s: float | None = None) -> tuple[pd.DataFrame, float | None]:
     """``uavplan fly RUN --events FILE`` in this process; the study's ``replans`` rows, seconds.
 
     The fly command's output goes to stderr (the bench prints one JSON object); no tracks
-    are kept (``--tracks 0``).
+    are kept (``--tracks 0``). ``latency_s``: ``--latency-s`` (None: the re-plan's own wall
+    time, which depends on the machine's load).
     """
     from orchestrator.fly import fly_command
     from orchestrator.run import EXIT_OK
 
-    study = _study(run, events, gusts, draws, seed, replan_s)
+    study = _study(run, events, gusts, draws, seed, replan_s, latency_s)
     if reuse:
         df = _replans(run)
         df = df[df["study"] == study]
@@ -477,6 +482,8 @@ def fly_study(run: Path, events: Path, *, gusts: str, draws: int, seed: int, cpu
     argv = [str(run), "--events", str(events), "--gusts", gusts, "--draws", str(draws),
             "--seed", str(seed), "--tracks", "0", "--cpus", str(cpus), "--replan-s",
             repr(float(replan_s)), "--quiet"]
+    if latency_s is not None:
+        argv += ["--latency-s", repr(float(latency_s))]
     t0 = time.perf_counter()
     with contextlib.redirect_stdout(sys.stderr):
         code = fly_command(argv)
@@ -565,7 +572,7 @@ def bench_events(args, runs: Runs) -> dict:
                 run, seed, args, runs.work / "events" / f"{name}-s{seed}.yaml"))
             df, wall = fly_study(run, events, gusts=args.gusts, draws=args.events_draws,
                                  seed=seed, cpus=args.fly_cpus, reuse=args.reuse,
-                                 replan_s=args.replan_s)
+                                 replan_s=args.replan_s, latency_s=args.events_latency_s)
             kept = kept_summary(df)
             per_seed.append({"seed": seed, "events_file": str(events),
                              "study": str(df["study"].iloc[0]) if len(df) else None,
@@ -582,6 +589,7 @@ def bench_events(args, runs: Runs) -> dict:
     total = sum(f["draws"] for f in files.values())
     ok = sum(f["draws_ok"] for f in files.values())
     return {"gusts": args.gusts, "draws_per_seed": args.events_draws, "seeds": seeds,
+            "latency_s": args.events_latency_s,
             "random_events": {"n_frs": args.n_frs, "n_drs": args.n_drs,
                               "n_removals": args.n_removals},
             "files": files, "share_ok": {k: f["share_ok"] for k, f in files.items()},
@@ -676,6 +684,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--n-frs", type=int, default=2, help="pop-up FRs drawn (2)")
     g.add_argument("--n-drs", type=int, default=1, help="pop-up DRs drawn (1)")
     g.add_argument("--n-removals", type=int, default=0, help="removals drawn (0)")
+    g.add_argument("--events-latency-s", type=float, metavar="L",
+                   help="fixed re-plan latency of the events studies, s (default: the "
+                        "re-plan's own wall time, which depends on the machine's load)")
     return p
 
 
