@@ -449,9 +449,9 @@ def lane_height(route, world):
     (:attr:`planning.paths.routes.RouteContext.agl_min`) over the terrain ahead; the rest
     (the way home) keeps the GA path's altitudes.
     """
-    from planning.flight.commands import TERRAIN_MARGIN_FT
     from planning.flight.guidance import Route
     from planning.objective.kernel import sample_regions
+    from planning.paths.routes import lane_agl_ft
 
     p = route.points_ft
     dr, _fr = sample_regions(world.arrays, p[:, 0], p[:, 1])
@@ -459,7 +459,7 @@ def lane_height(route, world):
     if not len(over):
         return None
     lanes = np.arange(len(p) - 1) <= over[-1]
-    lane = float(world.arrays.min_agl_ft) + TERRAIN_MARGIN_FT + 20.0
+    lane = lane_agl_ft(float(world.arrays.min_agl_ft))
     agl = np.where(lanes, np.fmax(route.agl_ft, lane), route.agl_ft)
     return Route(p, route.airspeed_fps, np.where(lanes, np.nan, route.alt_ft), agl,
                  arrive_s=route.arrive_s)

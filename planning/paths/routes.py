@@ -54,7 +54,7 @@ from planning.world.scenario import SurveySettings
 
 __all__ = ["GAIN_SHARE", "LOITER_RADIUS_TURNS", "DrSpec", "RouteContext", "RouteSpec",
            "RouteStart", "SurveyArea", "build_survey_area", "fit_grids", "fits_full_grid",
-           "lanes_flown", "plan_genome", "route_of", "to_gain"]
+           "lane_agl_ft", "lanes_flown", "plan_genome", "route_of", "to_gain"]
 
 #: Denser passes, in the order they are added: lanes halfway between the first pass's (a
 #: footprint's best ring over the cells the first pass saw at its edge), then at the quarters.
@@ -158,6 +158,16 @@ class RouteStart:
     covered: np.ndarray | None = None
 
 
+def lane_agl_ft(min_agl_ft: float) -> float:
+    """Lowest AGL a route's lanes hold: min AGL + the decoder's terrain margin + 20 ft.
+
+    The final genome's decoder raises any altitude command lower than min AGL plus its
+    terrain margin (:data:`planning.flight.commands.TERRAIN_MARGIN_FT`); 20 ft more keeps the
+    lanes clear of that.
+    """
+    return min_agl_ft + TERRAIN_MARGIN_FT + 20.0
+
+
 @dataclass(frozen=True, eq=False)
 class RouteContext:
     """What every route of one UAV shares.
@@ -187,8 +197,8 @@ class RouteContext:
 
     @property
     def agl_min(self) -> float:
-        """Lowest route AGL: min AGL + the decoder's terrain margin (it would raise lower)."""
-        return self.layout.min_agl_ft + TERRAIN_MARGIN_FT + 20.0
+        """Lowest route AGL (:func:`lane_agl_ft` of the layout's min AGL)."""
+        return lane_agl_ft(self.layout.min_agl_ft)
 
     @property
     def typical_ground_ft(self) -> float:
