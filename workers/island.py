@@ -9,16 +9,15 @@ and objective run. The final stage's breeder sends a proposed child back to the 
 application of its operators (§5.5.7). Islands request no CPU (``num_cpus=0``): they sleep in
 ``ray.get`` while the evaluators work.
 
-The class is plain Python (usable in-process, as the tests and a serial runner do);
-:func:`island_actor_class` wraps it as a Ray actor lazily, so importing this module does not
-import Ray. The controller (the driver) restores an island by handing it an
+The class is plain Python (usable in-process, as the tests and a serial runner do). The
+controller (the driver) restores an island by handing it an
 :class:`~planning.ga.engine.IslandState` (Ray's "controller restores the actor" pattern).
 
 A run packs its islands into few processes: an :class:`IslandHost` (a threaded Ray actor,
-:func:`island_host_class`) holds several runners by key and runs each island's calls one at
-a time, in the order the driver made them, while the islands of other keys run alongside
-(they sleep in ``ray.get`` on the evaluators). The driver's side, one handle per island, is
-:mod:`orchestrator.island_hosts`.
+:func:`island_host_class`, which imports Ray lazily) holds several runners by key and runs
+each island's calls one at a time, in the order the driver made them, while the islands of
+other keys run alongside (they sleep in ``ray.get`` on the evaluators). The driver's side,
+one handle per island, is :mod:`orchestrator.island_hosts`.
 """
 
 from __future__ import annotations
@@ -43,7 +42,7 @@ if TYPE_CHECKING:
     from workers.evaluator import TaskHandle
 
 __all__ = ["ISLAND_CALLS", "EpochReport", "IslandHost", "IslandRunner", "SharedProblem",
-           "island_actor_class", "island_host_class"]
+           "island_host_class"]
 
 
 @dataclass
@@ -361,10 +360,3 @@ def island_host_class(max_concurrency: int):
     import ray
 
     return ray.remote(num_cpus=0, max_restarts=0, max_concurrency=max_concurrency)(IslandHost)
-
-
-def island_actor_class():
-    """The Ray actor class of :class:`IslandRunner` (``num_cpus=0``); imports Ray lazily."""
-    import ray
-
-    return ray.remote(num_cpus=0, max_restarts=0)(IslandRunner)

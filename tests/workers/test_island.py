@@ -76,8 +76,8 @@ def test_ray_islands_and_pool(ray_session):
     import workers_helpers
     from ray import cloudpickle
 
+    from orchestrator.island_hosts import IslandHosts
     from workers.evaluator import evaluator_actor_class
-    from workers.island import island_actor_class
 
     cloudpickle.register_pickle_by_value(workers_helpers)  # workers cannot import tests/
     ray = ray_session
@@ -85,11 +85,12 @@ def test_ray_islands_and_pool(ray_session):
     task = SyntheticTask(layout.plan.astype(np.float64) + 1.0)
     model, params = SyntheticModel(), workers_helpers.SEED_PARAMS
     evaluators = [evaluator_actor_class().remote(None) for _ in range(2)]
+    hosts = IslandHosts(2, 2)  # one island on each host: migrants travel between processes
     try:
         pool = PoolClient(evaluators)
-        cls = island_actor_class()
-        islands = [cls.remote(workers_helpers.seed_state(layout, i), params, model, layout, pool,
-                              TaskHandle(ray.put(task)), None, 3) for i in range(2)]
+        islands = [hosts.remote(workers_helpers.seed_state(layout, i), params, model, layout,
+                                pool, TaskHandle(ray.put(task)), None, 3) for i in range(2)]
+        assert islands[0].host_id != islands[1].host_id
         reps = ray.get([h.run_epoch.remote(3) for h in islands])
         assert [r.generation for r in reps] == [3, 3]
         out = [h.emigrants.remote(2) for h in islands]
@@ -105,9 +106,8 @@ def test_ray_islands_and_pool(ray_session):
             r.run_epoch(3)
         local[1].immigrate(local[0].emigrants(2))
         np.testing.assert_array_equal(state1.genomes, local[1].state.genomes)
-        for h in islands:
-            ray.kill(h)
     finally:
+        hosts.kill()
         for e in evaluators:
             ray.kill(e)
 
