@@ -109,8 +109,8 @@ def execute(prep: Prepared, progress=None, *, resume: bool = False,
             workers, refined = start_workers(prep, world.arrays, world.seed_setups, session,
                                              checkpoint, faults, info, progress, resume=resume)
             ctx = StageContext(prep, workers.evaluators, writer, progress, info, checkpoint,
-                               faults, workers.island_cls, injector, resume,
-                               (world.arrays, workers.arrays_ref))
+                               faults, workers.island_cls, (world.arrays, workers.arrays_ref),
+                               injector, resume)
             plans, _ = _plan(ctx, world, refined, workers.islands)
             t2 = time.perf_counter()
             _stop(workers.evaluators, workers.island_cls)

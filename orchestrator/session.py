@@ -83,12 +83,12 @@ class StageContext:
     checkpoint: Checkpoint
     faults: FaultLog
     island_cls: IslandHosts  # starts and replaces islands (on the run's island hosts)
+    #: the scenario arrays and their ref in the object store (the evaluators' copy), which
+    #: the final stage's problems share (:class:`workers.island.SharedProblem`)
+    arrays: tuple
     #: a fault injector, ``injector(stage, uav, evaluators)`` (tests, orchestrator.faults)
     injector: Callable[[str, UavStage, EvaluatorSet], None] | None = None
     resume: bool = False
-    #: the scenario arrays and their ref in the object store (the evaluators' copy), which
-    #: the final stage's problems share (:class:`workers.island.SharedProblem`)
-    arrays: tuple | None = None
 
 
 @dataclass
@@ -98,7 +98,7 @@ class Workers:
     evaluators: EvaluatorSet
     island_cls: IslandHosts
     islands: list[list[IslandHandle]]  # per UAV, ``islands.per_uav`` islands
-    arrays_ref: object = None  # the scenario arrays in the object store
+    arrays_ref: object  # the scenario arrays in the object store
 
 
 def start_workers(prep: Prepared, arrays, seed_setups: list, session: RaySession,

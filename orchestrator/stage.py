@@ -45,8 +45,8 @@ def best_of(u: UavStage) -> dict:
             "weights": s.weights, "generation": s.generation}
 
 
-def _problem_refs(problems: list | None, arrays: tuple | None) -> list | None:
-    """Each problem in the object store, sharing the run's arrays where given.
+def _problem_refs(problems: list | None, arrays: tuple) -> list | None:
+    """Each problem in the object store, sharing the run's arrays (None: no problems).
 
     ``arrays`` is ``(scenario arrays, their ref)``: the problems are put without the arrays
     they hold (:class:`workers.island.SharedProblem`), so the store holds one copy, not one
@@ -58,8 +58,6 @@ def _problem_refs(problems: list | None, arrays: tuple | None) -> list | None:
 
     if problems is None:
         return None
-    if arrays is None:
-        return [ray.put(p) for p in problems]
     return [ray.put(SharedProblem(p, *arrays)) for p in problems]
 
 
