@@ -1,5 +1,6 @@
 import itertools
 import pickle
+import time
 
 import numpy as np
 import pytest
@@ -152,8 +153,12 @@ def test_islands_on_shared_hosts_run_as_actors_did(ray_session):
             np.testing.assert_array_equal(g[3].genomes, r.state.genomes)
         assert ray.get(hosts.hosts[0].islands.remote()) == 3
         islands[0].kill()
+        # ray.kill only asks for the kill: a call already on its way may still be answered.
+        deadline = time.monotonic() + 60.0
         with pytest.raises(ray.exceptions.RayActorError):
-            ray.get(islands[1].ping.remote())
+            while time.monotonic() < deadline:
+                ray.get(islands[1].ping.remote())
+                time.sleep(0.05)
         log = FaultLog()
         again = [hosts.replace(h, log) for h in islands]
         assert len({h.host_id for h in again}) == 1 and again[0].host_id != islands[0].host_id
