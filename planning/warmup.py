@@ -12,10 +12,10 @@ process only loads them:
     The still-air 6-DOF flight (:func:`planning.flight.simulator.simulate`) and the objective
     (the seed and final stages' evaluations, the turn model's calibration flights).
 ``flight_finish``
-    The still-air flight's last-sample unit (``simulator._finish_still``), compiled alone
-    with the argument types the flight kernel passes it, so that it compiles on another core
-    while ``flight_objective`` compiles the one-second unit (``_second_still``, the costliest
-    kernel of all); ``flight_objective`` then loads it from the cache.
+    The flight's last-sample unit (``closed_loop._finish_body``), compiled alone with the
+    argument types the flight kernel passes it, so that it compiles on another core while
+    ``flight_objective`` compiles the one-second unit (``closed_loop._second_body``, the
+    costliest kernel of all); ``flight_objective`` then loads it from the cache.
 ``terrain``
     :class:`planning.world.terrain.Terrain` lookups.
 ``final_operators``
@@ -28,8 +28,9 @@ process only loads them:
     It calls the still-air flight kernels, so it follows ``flight_objective`` in the same
     process (``after``) and loads them from the cache instead of compiling them twice.
 ``wind``
-    The same flight, objective and route-follower kernels in wind and gusts (SPEC §13; only
-    for scenarios with wind: still air has kernels of its own).
+    The flight, objective and route-follower kernels in wind and gusts (SPEC §13; only for
+    scenarios with wind). They call the same two units as still air (one compiled body for
+    both), so this group compiles only their own, smaller kernels.
 
 :func:`start_warm_up` compiles the groups a run needs in child processes side by side, one
 per core (:func:`plan_lanes` balances them), while the driver solves the mTSP (which
@@ -93,7 +94,7 @@ GROUPS: tuple[Group, ...] = (
     Group("terrain", "_warm_terrain", 1.0),
     Group("final_operators", "_warm_final_operators", 10.0),
     Group("route_follower", "_warm_route_follower", 8.0, after="flight_objective"),
-    Group("wind", "_warm_wind", 60.0, wind=True),
+    Group("wind", "_warm_wind", 45.0, wind=True),
 )
 
 
@@ -181,25 +182,25 @@ def _flight_kernel_args() -> tuple:
 
 
 def _warm_flight_finish() -> None:
-    """Compile ``simulator._finish_still`` for the types ``_run`` (through ``_fly``) passes.
+    """Compile ``closed_loop._finish_body`` for the types ``_run`` (through ``_finish``) passes.
 
     ``x`` and ``wind`` are copies of the kernel's arguments, ``chi_c`` a float64 and ``v_c``,
-    ``h_c`` elements of the command arrays, ``sample_every`` an int64, the clock and the
-    eight work arrays fresh float64 vectors (``simulator._workspace``). Should these types
-    drift from the kernel's, the flight compiles its own unit: slower, never wrong.
+    ``h_c`` elements of the command arrays, ``windy`` a bool, ``sample_every`` an int64, the
+    clock and the eight work arrays fresh float64 vectors (``closed_loop._workspace``). Should
+    these types drift from the kernel's, the flight compiles its own unit: slower, never wrong.
     """
     from numba import typeof, types
     from numba.np.numpy_support import from_dtype
 
-    from planning.flight import simulator
+    from planning.flight import closed_loop
 
     (x0, _chi, v_cmd, h_cmd, p, ap, schedule, wind0, noise, _heights, _cell, n_sub, _every,
      _method, out) = _flight_kernel_args()
     vec = types.Array(types.float64, 1, "C")
-    simulator._finish_still.compile((
+    closed_loop._finish_body.compile((
         typeof(x0.copy()), types.float64, from_dtype(v_cmd.dtype), from_dtype(h_cmd.dtype),
-        typeof(p), typeof(ap), typeof(schedule), typeof(wind0.copy()), typeof(noise),
-        typeof(n_sub), types.int64, typeof(out), vec, types.UniTuple(vec, 8)))
+        typeof(p), typeof(ap), typeof(schedule), typeof(wind0.copy()), types.literal(False),
+        typeof(noise), typeof(n_sub), types.int64, typeof(out), vec, types.UniTuple(vec, 8)))
 
 
 def _warm_terrain() -> None:

@@ -6,12 +6,12 @@ in wind the course command turned into a heading and the Dryden gusts advanced,
 :mod:`planning.flight.dryden`), the energy bookkeeping, a sample
 (:func:`planning.flight.trajectory._write_sample`), the envelope check, and the Runge-Kutta
 stages (:mod:`planning.flight.integrators`). :func:`_finish_body` writes the flight's last
-sample. Both are compiled once each in still air and in wind (:func:`_second_still`,
-:func:`_second_wind`, :func:`_finish_still`, :func:`_finish_wind`), and every flight kernel —
-the replay of commands and the state after a second (:mod:`planning.flight.simulator`), the
-route followers (:mod:`planning.flight.guidance`, :mod:`planning.flight.l1`) — calls them
-through :func:`_fly_second` and :func:`_finish` with scratch arrays from :func:`_workspace`, so
-a guided flight and the replay of its commands take the same steps.
+sample. Each is one compiled unit (``cache=True``), specialised on ``windy`` (still air never
+compiles the wind code), and every flight kernel — the replay of commands and the state after
+a second (:mod:`planning.flight.simulator`), the route followers
+(:mod:`planning.flight.guidance`, :mod:`planning.flight.l1`) — calls them through
+:func:`_fly_second` and :func:`_finish` with scratch arrays from :func:`_workspace`, so a
+guided flight and the replay of its commands take the same steps.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import literally, njit
 
 from planning.flight.aircraft import P_G, P_MASS
 from planning.flight.autopilot import (
@@ -66,7 +66,15 @@ def _gust_second(x, wind, heights, cell_ft, dt):
     return va, agl
 
 
-@njit(inline="always")
+# The compiled units of a flight. Every flight kernel (the replay of a genome, the state after
+# a second, the route follower; each in still air and in wind) calls these instead of inlining
+# the step body: numba types and lowers the 6-DOF step once, not once per kernel. One call per
+# second of flight; the floating-point operations are those of the inlined body (tables bit for
+# bit). They are real calls, not ``inline="always"`` into wrappers of their own: numba's IR
+# inliner deep-copies an inlined callee block by block, each block with the callee's whole
+# variable scope, so inlining this body anywhere cost ~45 s of a ~50 s compile
+# (docs/decisions.md, kernel warm-up).
+@njit(cache=True, error_model="numpy")
 def _second_body(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft, n_sub,
                  sample_every, method, out, clock, work):
     """One second of the sampled-data closed loop under held commands, in place.
@@ -78,14 +86,14 @@ def _second_body(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_
     ``chi_c`` itself in still air). ``wind`` is the wind vector (updated in place: the Dryden
     filters advance one step per step on ``noise[step]``, :mod:`planning.flight.dryden`);
     ``heights``/``cell_ft`` the terrain the turbulence's height above ground is taken over.
-    ``windy`` must be a constant at the call site (:func:`_second_still`,
-    :func:`_second_wind`, the compiled units every flight kernel calls): False compiles to the
-    still-air step of before wind existed (the wind code is folded away), True to the step in
-    wind.
+    ``windy`` is made a literal (``numba.literally``): numba compiles one specialisation per
+    value and prunes the other branch, so False is the still-air step of before wind existed
+    (the wind code folded away) and True the step in wind, compiled on first use.
     ``clock`` is ``[row, step, countdown, energy, e_prev]`` (float64, updated in place);
     ``work`` the scratch arrays ``(xt, kk, acc, dy, delta, zdot, hold, fm)``. Returns True
     when the flight left the envelope (the sample before is written).
     """
+    literally(windy)
     xt, kk, acc, dy, delta, zdot, hold, fm = work
     dt = 1.0 / n_sub
     mass = P[P_MASS]
@@ -147,13 +155,14 @@ def _second_body(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_
     return diverged
 
 
-@njit(inline="always")
+@njit(cache=True, error_model="numpy")
 def _finish_body(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub, sample_every, out,
                  clock, work):
     """The last sample after the final step; ``(rows_written, status)`` of the flight.
 
-    ``windy`` a constant at the call site, as for :func:`_second_body`.
+    ``windy`` as for :func:`_second_body`.
     """
+    literally(windy)
     _xt, kk, _acc, _dy, delta, zdot, hold, fm = work
     dt = 1.0 / n_sub
     row = int(clock[0])
@@ -184,74 +193,27 @@ def _finish_body(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub, sample_
     return row, status
 
 
-# The compiled units of a flight. Every flight kernel (the replay of a genome, the state after
-# a second, the route follower; each in still air and in wind) calls these instead of inlining
-# the step body, so numba types and lowers the 6-DOF step twice (still air, wind), not once per
-# kernel: on a cold cache that is most of the compile time. One call per second of flight; the
-# floating-point operations are those of the inlined body (tables bit for bit).
-@njit(cache=True, error_model="numpy")
-def _second_still(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
-                  sample_every, method, out, clock, work):
-    """:func:`_second_body` in still air."""
-    return _second_body(x, chi_c, v_c, h_c, P, A, S, wind, False, noise, heights, cell_ft,
-                        n_sub, sample_every, method, out, clock, work)
-
-
-@njit(cache=True, error_model="numpy")
-def _second_wind(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
-                 sample_every, method, out, clock, work):
-    """:func:`_second_body` in wind (compiled on first use)."""
-    return _second_body(x, chi_c, v_c, h_c, P, A, S, wind, True, noise, heights, cell_ft,
-                        n_sub, sample_every, method, out, clock, work)
-
-
 @njit(inline="always")
 def _fly_second(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, heights, cell_ft, n_sub,
                 sample_every, method, out, clock, work):
-    """One second of flight (:func:`_second_body`): the still-air or the wind unit.
+    """One second of flight: :func:`_second_body`, the compiled unit.
 
-    ``windy`` a constant at the call site: the other branch is pruned, so a still-air kernel
-    never compiles the wind unit. The scalars are passed as float64/int64 whatever the caller
-    holds (the route follower's float32 heading gene, :func:`_after`'s literal sample period),
-    so that every kernel calls one compiled signature of each unit (a float32 ``chi_c`` enters
-    the body's arithmetic only against float64 values: the same results).
+    ``windy`` a constant of the calling kernel (its value picks the unit's specialisation).
+    The scalars are passed as float64/int64 whatever the caller holds (the route follower's
+    float32 heading gene, :func:`_after`'s literal sample period), so that every kernel calls
+    one compiled signature per ``windy`` (a float32 ``chi_c`` enters the body's arithmetic
+    only against float64 values: the same results).
     """
-    chi_c = np.float64(chi_c)
-    sample_every = int(sample_every)
-    if windy:
-        return _second_wind(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
-                            sample_every, method, out, clock, work)
-    return _second_still(x, chi_c, v_c, h_c, P, A, S, wind, noise, heights, cell_ft, n_sub,
-                         sample_every, method, out, clock, work)
-
-
-@njit(cache=True, error_model="numpy")
-def _finish_still(x, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every, out, clock,
-                  work):
-    """:func:`_finish_body` in still air."""
-    return _finish_body(x, chi_c, v_c, h_c, P, A, S, wind, False, noise, n_sub, sample_every,
-                        out, clock, work)
-
-
-@njit(cache=True, error_model="numpy")
-def _finish_wind(x, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every, out, clock,
-                 work):
-    """:func:`_finish_body` in wind."""
-    return _finish_body(x, chi_c, v_c, h_c, P, A, S, wind, True, noise, n_sub, sample_every,
-                        out, clock, work)
+    return _second_body(x, np.float64(chi_c), v_c, h_c, P, A, S, wind, windy, noise,
+                        heights, cell_ft, n_sub, int(sample_every), method, out, clock, work)
 
 
 @njit(inline="always")
 def _finish(x, chi_c, v_c, h_c, P, A, S, wind, windy, noise, n_sub, sample_every, out, clock,
             work):
-    """The flight's last sample (:func:`_finish_body`); ``windy`` as for :func:`_fly_second`."""
-    chi_c = np.float64(chi_c)
-    sample_every = int(sample_every)
-    if windy:
-        return _finish_wind(x, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every, out,
-                            clock, work)
-    return _finish_still(x, chi_c, v_c, h_c, P, A, S, wind, noise, n_sub, sample_every, out,
-                         clock, work)
+    """The flight's last sample (:func:`_finish_body`), arguments as for :func:`_fly_second`."""
+    return _finish_body(x, np.float64(chi_c), v_c, h_c, P, A, S, wind, windy, noise,
+                        n_sub, int(sample_every), out, clock, work)
 
 
 @njit(inline="always")

@@ -55,10 +55,6 @@ from numba import njit
 
 from planning.flight.autopilot import ClosedLoopModel
 from planning.flight.closed_loop import _finish, _fly_second, _workspace
-from planning.flight.closed_loop import _finish_still as _finish_still
-from planning.flight.closed_loop import _finish_wind as _finish_wind
-from planning.flight.closed_loop import _second_still as _second_still
-from planning.flight.closed_loop import _second_wind as _second_wind
 from planning.flight.commands import COMMAND_PERIOD_S
 from planning.flight.inputs import _check_commands, _steps, flight_wind, initial_state
 from planning.flight.inputs import _initial_state as _initial_state
