@@ -336,10 +336,11 @@ def fly_command(args) -> int:
     progress = Progress(quiet=args.quiet)
     try:
         from planning.paths.tasks import build_resources
-        from planning.warmup import warm_kernels
+        from planning.warmup import start_warm_up
 
         t0 = time.perf_counter()
-        progress.log(f"fly: kernels ready in {warm_kernels(wind=True)['total_s']:.1f} s")
+        ready = start_warm_up(wind=True, skip_warmed=True).result()["total_s"]
+        progress.log(f"fly: kernels ready in {ready:.1f} s")
         task = build_fly_task(plan, schedule, gusts, seed, args.latency_s, args.replan_s,
                               args.replan_generations)
         progress.log(f"fly: missions and {len(task.worlds) - 1} event world(s) ready in "

@@ -169,10 +169,12 @@ def robustness_command(args) -> int:
         return EXIT_BAD_INPUT
     progress = Progress(quiet=args.quiet)
     try:
-        from planning.warmup import warm_kernels
+        from planning.warmup import start_warm_up
 
-        # compile (or load) the kernels in wind here once, so the evaluators only load them
-        progress.log(f"robustness: kernels ready in {warm_kernels(wind=True)['total_s']:.1f} s")
+        # compile the kernels in wind not yet in the cache, side by side, so the evaluators
+        # only load them
+        ready = start_warm_up(wind=True, skip_warmed=True).result()["total_s"]
+        progress.log(f"robustness: kernels ready in {ready:.1f} s")
         with RaySession(args.address, args.cpus) as session:
             import ray
 

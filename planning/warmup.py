@@ -27,10 +27,10 @@ process only loads them:
     state a replanned flight continues from (:func:`~planning.flight.simulator.state_after`).
     It calls the still-air flight kernels, so it follows ``flight_objective`` in the same
     process (``after``) and loads them from the cache instead of compiling them twice.
-``wind``
+``wind``, ``wind_finish``
     The flight, objective and route-follower kernels in wind and gusts (SPEC §13; only for
-    scenarios with wind). They call the same two units as still air (one compiled body for
-    both), so this group compiles only their own, smaller kernels.
+    scenarios and commands with wind), and the wind specialisation of the last-sample unit
+    compiled alone on another core, as ``flight_finish`` does for still air.
 
 :func:`start_warm_up` compiles the groups a run needs in child processes side by side, one
 per core (:func:`plan_lanes` balances them), while the driver solves the mTSP (which
@@ -95,6 +95,7 @@ GROUPS: tuple[Group, ...] = (
     Group("final_operators", "_warm_final_operators", 10.0),
     Group("route_follower", "_warm_route_follower", 8.0, after="flight_objective"),
     Group("wind", "_warm_wind", 45.0, wind=True),
+    Group("wind_finish", "_warm_wind_finish", 15.0, wind=True),
 )
 
 
@@ -181,13 +182,14 @@ def _flight_kernel_args() -> tuple:
     return captured[0]
 
 
-def _warm_flight_finish() -> None:
+def _compile_finish(windy: bool) -> None:
     """Compile ``closed_loop._finish_body`` for the types ``_run`` (through ``_finish``) passes.
 
     ``x`` and ``wind`` are copies of the kernel's arguments, ``chi_c`` a float64 and ``v_c``,
-    ``h_c`` elements of the command arrays, ``windy`` a bool, ``sample_every`` an int64, the
-    clock and the eight work arrays fresh float64 vectors (``closed_loop._workspace``). Should
-    these types drift from the kernel's, the flight compiles its own unit: slower, never wrong.
+    ``h_c`` elements of the command arrays, ``windy`` the literal of the still-air or the wind
+    kernel, ``sample_every`` an int64, the clock and the eight work arrays fresh float64
+    vectors (``closed_loop._workspace``). Should these types drift from the kernel's, the
+    flight compiles its own unit: slower, never wrong.
     """
     from numba import typeof, types
     from numba.np.numpy_support import from_dtype
@@ -199,8 +201,16 @@ def _warm_flight_finish() -> None:
     vec = types.Array(types.float64, 1, "C")
     closed_loop._finish_body.compile((
         typeof(x0.copy()), types.float64, from_dtype(v_cmd.dtype), from_dtype(h_cmd.dtype),
-        typeof(p), typeof(ap), typeof(schedule), typeof(wind0.copy()), types.literal(False),
+        typeof(p), typeof(ap), typeof(schedule), typeof(wind0.copy()), types.literal(windy),
         typeof(noise), typeof(n_sub), types.int64, typeof(out), vec, types.UniTuple(vec, 8)))
+
+
+def _warm_flight_finish() -> None:
+    _compile_finish(False)
+
+
+def _warm_wind_finish() -> None:
+    _compile_finish(True)
 
 
 def _warm_terrain() -> None:

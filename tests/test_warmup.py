@@ -22,7 +22,8 @@ OLD_GROUPS = {"flight_objective", "terrain", "final_operators", "route_follower"
 def test_groups_cover_the_single_process_warm_up():
     assert OLD_GROUPS <= set(warmup.groups_for(wind=True))
     assert "wind" not in warmup.groups_for(wind=False)
-    assert set(warmup.groups_for(wind=True)) - set(warmup.groups_for(wind=False)) == {"wind"}
+    assert set(warmup.groups_for(wind=True)) - set(warmup.groups_for(wind=False)) == {
+        "wind", "wind_finish"}
     for g in warmup.GROUPS:
         assert callable(getattr(warmup, g.warm)), g.name
         assert g.after is None or g.after in warmup.groups_for(wind=True)
@@ -43,9 +44,11 @@ def test_lanes_hold_every_group_once_in_order(wind, workers):
             assert where[g.after][1] < where[g.name][1]
     for lane in lanes[1:] if workers > 1 else []:
         assert lane  # no empty lanes
-    if workers >= 2:  # the flight's two costly units on two cores
+    if workers >= 2:  # the flight's two costly units on two cores (in wind too)
         assert where["flight_finish"][0] != where["flight_objective"][0]
         assert where["flight_finish"][1] == 0
+        if wind:
+            assert where["wind_finish"][0] != where["wind"][0]
 
 
 def test_plan_lanes_rejects_unknown_groups():
@@ -64,6 +67,7 @@ def test_warm_kernels_runs_every_group_and_sums_them(monkeypatch):
     assert all(isinstance(v, float) for v in out.values())  # bench.children rounds them
     ran.clear()
     assert "wind_s" not in warmup.warm_kernels(wind=False) and "wind" not in ran
+    assert "wind_finish" not in ran
 
 
 def test_start_warm_up_compiles_in_a_child_process():
