@@ -141,7 +141,7 @@ def route_patterns(start: np.ndarray, options: Sequence[Sequence[np.ndarray]],
 def transit_path(area, p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """FR-free polyline ``p -> q`` without ``p`` (straight if no detour is found).
 
-    ``area`` is the route's :class:`~planning.paths.routes.SurveyArea` (its detour graph).
+    ``area`` is the route's :class:`~planning.paths.survey_area.SurveyArea` (its detour graph).
     The polyline keeps inside the margin of the ROI's edge: a ``p`` or ``q`` on the edge strip
     (a start or final point on the ROI's corner) is left or reached straight from its nearest
     point inside.

@@ -4,7 +4,7 @@ The pieces :mod:`planning.objective.replan` puts together at each event time:
 
 - :func:`world_at`: the regions as they are after the events up to a time, as a scenario of
   their own (``dataclasses.replace`` on the frozen scenario's regions) with its arrays (DR
-  cell rasters, FR rasters) and its :class:`~planning.paths.routes.SurveyArea` (the keep-out
+  cell rasters, FR rasters) and its :class:`~planning.paths.survey_area.SurveyArea` (the keep-out
   area and detour graph of the FRs present);
 - :func:`reassign`: which DRs each UAV still images (the rule below);
 - :func:`replan_route`: a route-engine route from a UAV's state (lanes over area still to
@@ -68,7 +68,7 @@ class World:
     scenario : planning.world.scenario.Scenario
         The scenario with those regions.
     arrays : planning.world.arrays.ScenarioArrays
-    area : planning.paths.routes.SurveyArea
+    area : planning.paths.survey_area.SurveyArea
     dr_ids, fr_ids : tuple of str
         Region ids in the arrays' order.
     popups : tuple of str
@@ -103,7 +103,7 @@ def world_at(scenario, schedule, t_s: float, turn, *, popups=()) -> World:
         Ids of the regions added at ``t_s`` (reported).
     """
     from planning.paths.final.problem import detour_margin_ft
-    from planning.paths.routes import build_survey_area
+    from planning.paths.survey_area import build_survey_area
     from planning.world.arrays import build_scenario_arrays
 
     desired, forbidden = schedule.regions_at(scenario, t_s)
@@ -128,7 +128,7 @@ def wider(world: World, extra_ft: float) -> World:
     the ROI's edge is made again in a wider world
     (:meth:`planning.objective.replan.FlyTask._fit`).
     """
-    from planning.paths.routes import build_survey_area
+    from planning.paths.survey_area import build_survey_area
 
     sc = world.scenario
     area = build_survey_area([r.polygon for r in sc.regions.desired], list(world.fr_polygons),

@@ -26,11 +26,9 @@ A plan that starts at ``t0`` continues the exact flown state there
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
-import shapely
-from shapely.geometry import Polygon, box
 
 from planning.flight.commands import COMMAND_PERIOD_S, TERRAIN_MARGIN_FT
 from planning.flight.guidance import (
@@ -45,16 +43,16 @@ from planning.flight.wind import Wind, ground_speed
 from planning.objective.task import UavTask
 from planning.paths.entries import grid_pattern, grid_patterns, route_patterns, transit_path
 from planning.paths.final.chromosome import FinalLayout, decode, repair
-from planning.paths.final.detours import DetourGraph, build_detour_graph
 from planning.paths.final.kinematics import KinState, TurnModel, steer
 from planning.paths.lanes import Lane, lane_lines, sweep_direction
 from planning.paths.loops import loops_at
+from planning.paths.survey_area import SurveyArea
 from planning.world.arrays import ScenarioArrays
 from planning.world.scenario import SurveySettings
 
 __all__ = ["GAIN_SHARE", "LOITER_RADIUS_TURNS", "DrSpec", "RouteContext", "RouteSpec",
-           "RouteStart", "SurveyArea", "build_survey_area", "fit_grids", "fits_full_grid",
-           "lane_agl_ft", "lanes_flown", "plan_genome", "route_of", "to_gain"]
+           "RouteStart", "fit_grids", "fits_full_grid", "lane_agl_ft", "lanes_flown",
+           "plan_genome", "route_of", "to_gain"]
 
 #: Denser passes, in the order they are added: lanes halfway between the first pass's (a
 #: footprint's best ring over the cells the first pass saw at its edge), then at the quarters.
@@ -69,67 +67,6 @@ _FLOOR_ROUNDS = 6  # rounds of raising altitude floors until the decoder keeps t
 _NEW_SHARE = 0.3  # a lane is flown where this share of the cells under its swath are new
 #: A DR with at least this share of its cells still to gain (:func:`to_gain`) is worth a visit.
 GAIN_SHARE = 0.15
-
-
-@dataclass(frozen=True, eq=False)
-class SurveyArea:
-    """The scenario's geometry as coverage routes see it (shared by every UAV).
-
-    Attributes
-    ----------
-    dr_polygons : tuple of numpy.ndarray
-        DR polygons, scenario order.
-    roi_ft : tuple of float
-        ``(width, height)``.
-    margin_ft : float
-        How far lanes, turns and transits keep from FRs and the ROI's edge.
-    keep_out : shapely geometry
-        FRs grown by the margin and the strip of the ROI within the margin of its edge (and
-        everything outside it).
-    detours : DetourGraph
-        FR-free transits with the same margin.
-    """
-
-    dr_polygons: tuple[np.ndarray, ...]
-    roi_ft: tuple[float, float]
-    margin_ft: float
-    keep_out: object = field(repr=False)
-    detours: DetourGraph = field(repr=False)
-
-    def free(self, geometry) -> bool:
-        """Whether a shapely geometry stays out of the keep-out area."""
-        return not self.keep_out.intersects(geometry)
-
-
-def build_survey_area(dr_polygons, fr_polygons, roi_ft: tuple[float, float], margin_ft: float,
-                      cell_ft: float, detours: DetourGraph | None = None) -> SurveyArea:
-    """The :class:`SurveyArea` of a scenario's regions.
-
-    Parameters
-    ----------
-    dr_polygons, fr_polygons : sequence of array_like
-        ``(k, 2)`` polygons, scenario order.
-    roi_ft : tuple of float
-        ``(width, height)`` of the region of interest.
-    margin_ft : float
-        Clearance from FRs and the ROI's edge (the final stage's detour margin).
-    cell_ft : float
-        Raster cell (the detour graph's sight-line raster).
-    detours : DetourGraph, optional
-        The detour graph of the same FRs and margin, if built already.
-    """
-    w, h = float(roi_ft[0]), float(roi_ft[1])
-    m = float(margin_ft)
-    grown = [Polygon(np.asarray(p, dtype=np.float64)).buffer(m, join_style="mitre",
-                                                              mitre_limit=4.0)
-             for p in fr_polygons]
-    outside = box(-1e6, -1e6, w + 1e6, h + 1e6).difference(box(m, m, w - m, h - m))
-    keep_out = shapely.union_all([outside, *grown])
-    if detours is None:
-        detours = build_detour_graph([np.asarray(p, dtype=np.float64) for p in fr_polygons],
-                                     (w, h), m, cell_ft)
-    return SurveyArea(tuple(np.asarray(p, dtype=np.float64) for p in dr_polygons), (w, h), m,
-                      keep_out, detours)
 
 
 @dataclass(frozen=True, eq=False)

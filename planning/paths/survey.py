@@ -63,14 +63,13 @@ from planning.paths.routes import (
     RouteContext,
     RouteSpec,
     RouteStart,
-    SurveyArea,
-    build_survey_area,
     fit_grids,
     fits_full_grid,
     lanes_flown,
     plan_genome,
     route_of,
 )
+from planning.paths.survey_area import SurveyArea, build_survey_area
 from planning.world.scenario import SurveySettings
 
 __all__ = ["SurveyArea", "SurveyPlan", "SurveySettings", "build_survey_area", "plan_survey",

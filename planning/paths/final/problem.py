@@ -77,7 +77,7 @@ class FinalProblem:
         ``(F,)`` bounding-box diagonal of each FR (PFFR's b, §5.5.2).
     flight_model : planning.flight.autopilot.ClosedLoopModel
         The 6-DOF and its autopilot (the information operators fly their re-plans with it).
-    survey_area : planning.paths.routes.SurveyArea
+    survey_area : planning.paths.survey_area.SurveyArea
         The regions as the route engine sees them (keep-out area, detours).
     survey_settings : planning.world.scenario.SurveySettings
         Lane overlap and the like, shared with the survey grid.
@@ -243,7 +243,7 @@ def build_problem(*, layout: FinalLayout, task: UavTask, arrays: ScenarioArrays,
     chosen = tuple(name for name in PROPOSED_ORDER if name in use)
     information, area = (), None
     if desired is not None:
-        from planning.paths.routes import build_survey_area
+        from planning.paths.survey_area import build_survey_area
         from planning.world.scenario import SurveySettings
 
         information = tuple(name for name in INFORMATION if name in use)

@@ -15,7 +15,7 @@ from shapely.geometry import Point
 
 import planning.objective.replan as replan
 from planning.paths.online import World, wider
-from planning.paths.routes import build_survey_area
+from planning.paths.survey_area import build_survey_area
 
 FR = np.array([[1000.0, 1000.0], [2000.0, 1000.0], [2000.0, 2000.0], [1000.0, 2000.0]])
 ROI = (5000.0, 5000.0)
