@@ -339,7 +339,7 @@ def fly_command(args) -> int:
         from planning.warmup import start_warm_up
 
         t0 = time.perf_counter()
-        ready = start_warm_up(wind=True, skip_warmed=True).result()["total_s"]
+        ready = start_warm_up(wind=True, workers=args.cpus, skip_warmed=True).result()["total_s"]
         progress.log(f"fly: kernels ready in {ready:.1f} s")
         task = build_fly_task(plan, schedule, gusts, seed, args.latency_s, args.replan_s,
                               args.replan_generations)

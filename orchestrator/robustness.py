@@ -173,7 +173,7 @@ def robustness_command(args) -> int:
 
         # compile the kernels in wind not yet in the cache, side by side, so the evaluators
         # only load them
-        ready = start_warm_up(wind=True, skip_warmed=True).result()["total_s"]
+        ready = start_warm_up(wind=True, workers=args.cpus, skip_warmed=True).result()["total_s"]
         progress.log(f"robustness: kernels ready in {ready:.1f} s")
         with RaySession(args.address, args.cpus) as session:
             import ray

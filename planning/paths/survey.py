@@ -244,7 +244,7 @@ class _Candidate:
     def flies(self, points: np.ndarray, loops: int, spec: RouteSpec, densify: bool) -> bool:
         """Whether a route of these points, loops and settings is this one's (not flown again)."""
         return (self.densify == densify and self.loops == loops
-                and len(self.points) == len(points) and np.array_equal(self.points, points)
+                and np.array_equal(self.points, points)
                 and self.spec.climb_share == spec.climb_share)
 
 
