@@ -8,34 +8,35 @@ once on a tiny synthetic problem with the argument types of a real run (read-onl
 arrays, a C-contiguous trajectory buffer, ...), so the cache holds them and every later
 process only loads them:
 
-``flight_objective``
-    The still-air 6-DOF flight (:func:`planning.flight.simulator.simulate`) and the objective
-    (the seed and final stages' evaluations, the turn model's calibration flights).
+``flight_second``
+    The one-second unit of the still-air flight (``closed_loop._second_body``, the costliest
+    kernel of all), compiled alone from the argument types the flight kernel passes it.
 ``flight_finish``
-    The flight's last-sample unit (``closed_loop._finish_body``), compiled alone with the
-    argument types the flight kernel passes it, so that it compiles on another core while
-    ``flight_objective`` compiles the one-second unit (``closed_loop._second_body``, the
-    costliest kernel of all); ``flight_objective`` then loads it from the cache.
+    The start's trim (``inputs._initial_state``) and the flight's last-sample unit
+    (``closed_loop._finish_body``), on another core meanwhile.
 ``terrain``
     :class:`planning.world.terrain.Terrain` lookups.
 ``final_operators``
     The final stage's kinematic model (:mod:`planning.paths.final.kinematics`: pursuit,
     open-loop flight, the calibration's responses) and the footprint rule
     (:func:`~planning.objective.information.collect_information`).
+``flight_objective``
+    The still-air 6-DOF flight (:func:`planning.flight.simulator.simulate`) and the objective
+    (the seed and final stages' evaluations, the turn model's calibration flights).
 ``route_follower``
     The survey grid's route follower (:func:`planning.flight.guidance.fly_route`) and the
     state a replanned flight continues from (:func:`~planning.flight.simulator.state_after`).
-    It calls the still-air flight kernels, so it follows ``flight_objective`` in the same
-    process (``after``) and loads them from the cache instead of compiling them twice.
-``wind``, ``wind_finish``
-    The flight, objective and route-follower kernels in wind and gusts (SPEC §13; only for
-    scenarios and commands with wind), and the wind specialisation of the last-sample unit
-    compiled alone on another core, as ``flight_finish`` does for still air.
+``wind_second``, ``wind_finish``, ``wind``
+    The same in wind and gusts (SPEC §13; only for scenarios and commands with wind): the
+    two units' wind specialisations, then the flight, objective and route-follower kernels.
 
-:func:`start_warm_up` compiles the groups a run needs in child processes side by side, one
-per core (:func:`plan_lanes` balances them), while the driver solves the mTSP (which
-compiles its own kernels in the driver); :func:`warm_kernels` compiles them one after the
-other in the calling process. ``uavplan warmup [--wind]`` (or ``python -m planning.warmup``)
+A group that calls another's kernels *needs* it (:attr:`Group.needs`: ``flight_objective``
+and ``route_follower`` need both units) and starts once they are in the cache, so it loads
+them instead of compiling them again. :func:`start_warm_up` compiles the groups a run needs
+in child processes side by side, one per core (:func:`plan_lanes` schedules them; a lane
+waits for what another lane compiles), while the driver solves the mTSP (which compiles
+its own kernels in the driver); :func:`warm_kernels` compiles them one after the other in
+the calling process. ``uavplan warmup [--wind]`` (or ``python -m planning.warmup``)
 warms a machine's cache by hand.
 """
 
@@ -70,32 +71,40 @@ class Group:
         Name of the module-level function of this module that compiles the group's kernels.
     cost_s : float
         Rough compile seconds on one free core with an empty cache (what :func:`plan_lanes`
-        balances).
-    after : str or None
-        A group whose kernels this one calls: both run in the same process, that one first.
+        schedules by).
+    needs : tuple of str
+        Groups whose kernels this one calls: it starts after they are in the cache (in its
+        own process after them, or waiting for another process's, :func:`warm_lane`), so
+        it loads them instead of compiling them a second time.
     wind : bool
         Only for scenarios with wind.
-    lead : bool
-        Feeds another lane: first in its own lane.
     """
 
     name: str
     warm: str
     cost_s: float
-    after: str | None = None
+    needs: tuple[str, ...] = ()
     wind: bool = False
-    lead: bool = False
 
 
-#: Every kernel group, in the order :func:`warm_kernels` compiles them.
+#: Every kernel group, in an order that puts every group after the groups it needs (the
+#: order :func:`warm_kernels` compiles them in one process). The one-second unit of flight
+#: (``closed_loop._second_body``) and the last-sample unit with the start's trim
+#: (``_finish_body``, ``inputs._initial_state``) compile first, side by side; what flies
+#: (the objective's flights, the route follower) follows once both are in the cache.
 GROUPS: tuple[Group, ...] = (
-    Group("flight_objective", "_warm_flight_objective", 60.0),
-    Group("flight_finish", "_warm_flight_finish", 25.0, lead=True),
+    Group("flight_second", "_warm_flight_second", 28.0),
+    Group("flight_finish", "_warm_flight_finish", 33.0),
     Group("terrain", "_warm_terrain", 1.0),
-    Group("final_operators", "_warm_final_operators", 10.0),
-    Group("route_follower", "_warm_route_follower", 8.0, after="flight_objective"),
-    Group("wind", "_warm_wind", 45.0, wind=True),
+    Group("final_operators", "_warm_final_operators", 12.0),
+    Group("flight_objective", "_warm_flight_objective", 6.0,
+          needs=("flight_second", "flight_finish")),
+    Group("route_follower", "_warm_route_follower", 6.0,
+          needs=("flight_second", "flight_finish")),
+    Group("wind_second", "_warm_wind_second", 28.0, wind=True),
     Group("wind_finish", "_warm_wind_finish", 15.0, wind=True),
+    Group("wind", "_warm_wind", 15.0, wind=True,
+          needs=("flight_objective", "wind_second", "wind_finish")),
 )
 
 
@@ -142,6 +151,14 @@ def _tiny():
 # --------------------------------------------------------------------------- the groups
 
 
+def _warm_flight_second() -> None:
+    _compile_unit("second", False)
+
+
+def _warm_wind_second() -> None:
+    _compile_unit("second", True)
+
+
 def _warm_flight_objective() -> None:
     from planning.objective.evaluator import evaluate
 
@@ -155,14 +172,16 @@ class _Captured(Exception):
     """Stops a warm-up flight at the flight kernel's call (:func:`_flight_kernel_args`)."""
 
 
-def _flight_kernel_args() -> tuple:
+def _flight_kernel_args(trim: bool = True) -> tuple:
     """The arguments the still-air flight kernel (``simulator._run``) gets in a warm-up flight.
 
     The evaluator's own path (:meth:`~planning.objective.evaluator.Evaluator.fly`) up to the
     kernel's call, the kernel swapped for one that records its arguments: nothing of the
-    6-DOF flight compiles but :func:`~planning.flight.simulator.initial_state`.
+    6-DOF flight compiles but the start's trim (``inputs._initial_state``), and not that
+    either without ``trim`` (the trim then swapped for one that leaves the state at zero:
+    the arguments' types are those of a real flight, their values are not).
     """
-    from planning.flight import simulator
+    from planning.flight import inputs, simulator
 
     _arrays, _model, task, commands, _weights, ev = _tiny()
     captured = []
@@ -171,46 +190,56 @@ def _flight_kernel_args() -> tuple:
         captured.append(args)
         raise _Captured
 
-    real = simulator._kernel
+    real, real_trim = simulator._kernel, inputs._initial_state
     simulator._kernel = lambda _wind: record
+    if not trim:
+        inputs._initial_state = lambda *args: 0.0
     try:
         ev.fly(task, commands, copy=False)
     except _Captured:
         pass
     finally:
-        simulator._kernel = real
+        simulator._kernel, inputs._initial_state = real, real_trim
     return captured[0]
 
 
-def _compile_finish(windy: bool) -> None:
-    """Compile ``closed_loop._finish_body`` for the types ``_run`` (through ``_finish``) passes.
+def _compile_unit(unit: str, windy: bool) -> None:
+    """Compile one of ``closed_loop``'s units for the types ``_run`` passes it.
 
-    ``x`` and ``wind`` are copies of the kernel's arguments, ``chi_c`` a float64 and ``v_c``,
-    ``h_c`` elements of the command arrays, ``windy`` the literal of the still-air or the wind
-    kernel, ``sample_every`` an int64, the clock and the eight work arrays fresh float64
-    vectors (``closed_loop._workspace``). Should these types drift from the kernel's, the
-    flight compiles its own unit: slower, never wrong.
+    ``unit`` is ``"second"`` (``_second_body``, through ``_fly_second``) or ``"finish"``
+    (``_finish_body``, through ``_finish``). ``x`` and ``wind`` are copies of the kernel's
+    arguments, ``chi_c`` a float64 and ``v_c``, ``h_c`` elements of the command arrays,
+    ``windy`` the literal of the still-air or the wind kernel, ``sample_every`` an int64, the
+    clock and the eight work arrays fresh float64 vectors (``closed_loop._workspace``).
+    Should these types drift from the kernel's, the flight compiles its own unit: slower,
+    never wrong.
     """
     from numba import typeof, types
     from numba.np.numpy_support import from_dtype
 
     from planning.flight import closed_loop
 
-    (x0, _chi, v_cmd, h_cmd, p, ap, schedule, wind0, noise, _heights, _cell, n_sub, _every,
-     _method, out) = _flight_kernel_args()
+    (x0, _chi, v_cmd, h_cmd, p, ap, schedule, wind0, noise, heights, cell_ft, n_sub, _every,
+     method, out) = _flight_kernel_args(trim=unit == "finish" and not windy)
     vec = types.Array(types.float64, 1, "C")
-    closed_loop._finish_body.compile((
-        typeof(x0.copy()), types.float64, from_dtype(v_cmd.dtype), from_dtype(h_cmd.dtype),
-        typeof(p), typeof(ap), typeof(schedule), typeof(wind0.copy()), types.literal(windy),
-        typeof(noise), typeof(n_sub), types.int64, typeof(out), vec, types.UniTuple(vec, 8)))
+    head = (typeof(x0.copy()), types.float64, from_dtype(v_cmd.dtype),
+            from_dtype(h_cmd.dtype), typeof(p), typeof(ap), typeof(schedule),
+            typeof(wind0.copy()), types.literal(windy), typeof(noise))
+    tail = (types.int64, typeof(out), vec, types.UniTuple(vec, 8))
+    if unit == "second":
+        closed_loop._second_body.compile(
+            (*head, typeof(heights), typeof(cell_ft), typeof(n_sub), tail[0], typeof(method),
+             *tail[1:]))
+    else:
+        closed_loop._finish_body.compile((*head, typeof(n_sub), *tail))
 
 
 def _warm_flight_finish() -> None:
-    _compile_finish(False)
+    _compile_unit("finish", False)
 
 
 def _warm_wind_finish() -> None:
-    _compile_finish(True)
+    _compile_unit("finish", True)
 
 
 def _warm_terrain() -> None:
@@ -289,13 +318,23 @@ def _group(name: str) -> Group:
     raise ValueError(f"unknown kernel group {name!r} (one of {', '.join(groups_for(True))})")
 
 
-def warm_lane(names) -> dict[str, float]:
+def warm_lane(names, elsewhere=(), wait_s: float = 300.0) -> dict[str, float]:
     """Compile (or load) the groups ``names`` one after the other here; seconds per group.
+
+    A group whose needs (:attr:`Group.needs`) are among ``elsewhere`` (groups another
+    process of the same warm-up compiles) first waits until their markers are in the cache
+    (:func:`warmed`), at most ``wait_s`` seconds in all; after that, or if that process
+    failed, it compiles what it calls itself (slower, never wrong). The wait counts in the
+    group's seconds.
 
     Parameters
     ----------
     names : sequence of str
         Group names (:data:`GROUPS`).
+    elsewhere : sequence of str
+        Groups other processes compile in this warm-up.
+    wait_s : float
+        The longest wait for them.
 
     Returns
     -------
@@ -303,10 +342,13 @@ def warm_lane(names) -> dict[str, float]:
         ``{f"{name}_s": seconds}`` in the order run.
     """
     out = {}
+    deadline = time.monotonic() + wait_s
     for name in names:
-        warm = globals()[_group(name).warm]
         t0 = time.perf_counter()
-        warm()
+        waits = [d for d in _group(name).needs if d in elsewhere]
+        while waits and len(warmed(waits)) < len(waits) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        globals()[_group(name).warm]()
         out[f"{name}_s"] = time.perf_counter() - t0
         _mark_warmed(name)
     return out
@@ -351,38 +393,46 @@ def warmed(names) -> tuple[str, ...]:
 def plan_lanes(names, workers: int) -> list[list[str]]:
     """Split the groups ``names`` into at most ``workers`` lanes, one child process each.
 
-    A group and the groups ``after`` it form one chain (one lane, in order); the chains go,
-    costliest first, to the lane with the least estimated work (:attr:`Group.cost_s`), a
-    ``lead`` chain to the front of its lane.
+    List scheduling on the estimated costs (:attr:`Group.cost_s`): while groups are left,
+    of those whose needs (:attr:`Group.needs`, among ``names``) are placed, the one heading
+    the costliest chain of groups that need it goes to the lane where it starts first — when
+    that lane is free and, for needs on other lanes, when they are estimated done (the lane
+    waits for them, :func:`warm_lane`).
 
     Parameters
     ----------
     names : sequence of str
-        Group names (:data:`GROUPS`); an ``after`` group not among them is ignored.
+        Group names (:data:`GROUPS`); a need not among them is taken as done.
     workers : int
         Processes available (at least 1).
 
     Returns
     -------
     list of list of str
-        Non-empty lanes; every name in exactly one.
+        Non-empty lanes, each in the order it runs; every name in exactly one.
     """
     asked = set(names)
     for n in asked:
         _group(n)
     names = [n for n in groups_for(True) if n in asked]
-    chains: dict[str, list[str]] = {}
-    for n in names:
-        root = n
-        while _group(root).after in names:
-            root = _group(root).after
-        chains.setdefault(root, []).append(n)
-    lanes: list[list[str]] = [[] for _ in range(max(1, min(workers, len(chains))))]
-    load = [0.0] * len(lanes)
-    for chain in sorted(chains.values(), key=lambda c: -sum(_group(n).cost_s for n in c)):
-        i = load.index(min(load))
-        lanes[i] = chain + lanes[i] if _group(chain[0]).lead else lanes[i] + chain
-        load[i] += sum(_group(n).cost_s for n in chain)
+    needs = {n: [d for d in _group(n).needs if d in asked] for n in names}
+    chain: dict[str, float] = {}  # the group's cost and the costliest chain needing it
+    for n in reversed(names):
+        chain[n] = _group(n).cost_s + max(
+            (chain[m] for m in names if n in needs[m]), default=0.0)
+    lanes: list[list[str]] = [[] for _ in range(max(1, min(workers, len(names))))]
+    free = [0.0] * len(lanes)
+    done_at: dict[str, float] = {}
+    left = list(names)
+    while left:
+        ready = [n for n in left if all(d in done_at for d in needs[n])]
+        n = max(ready, key=lambda m: chain[m])  # the first of equals, in GROUPS order
+        after = max((done_at[d] for d in needs[n]), default=0.0)
+        starts = [max(f, after) for f in free]
+        i = starts.index(min(starts))
+        lanes[i].append(n)
+        free[i] = done_at[n] = starts[i] + _group(n).cost_s
+        left.remove(n)
     return [lane for lane in lanes if lane]
 
 
@@ -480,7 +530,8 @@ def start_warm_up(wind: bool = False, workers: int | None = None, groups=None, *
 
     for i, lane in enumerate(lanes):
         pool = ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn"))
-        future = pool.submit(warm_lane, lane)
+        elsewhere = [n for other in lanes if other is not lane for n in other]
+        future = pool.submit(warm_lane, lane, elsewhere)
         future.add_done_callback(lambda _f, p=pool: p.shutdown(wait=False))
         future.add_done_callback(lambda f, i=i: finished(i, f))
     return done

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 from concurrent.futures import Future
 
 import pytest
@@ -23,32 +24,62 @@ def test_groups_cover_the_single_process_warm_up():
     assert OLD_GROUPS <= set(warmup.groups_for(wind=True))
     assert "wind" not in warmup.groups_for(wind=False)
     assert set(warmup.groups_for(wind=True)) - set(warmup.groups_for(wind=False)) == {
-        "wind", "wind_finish"}
-    for g in warmup.GROUPS:
+        "wind", "wind_second", "wind_finish"}
+    order = [g.name for g in warmup.GROUPS]
+    for i, g in enumerate(warmup.GROUPS):
         assert callable(getattr(warmup, g.warm)), g.name
-        assert g.after is None or g.after in warmup.groups_for(wind=True)
+        assert all(d in order[:i] for d in g.needs), g.name  # one process: GROUPS order
+        assert g.wind or not any(warmup._group(d).wind for d in g.needs), g.name
 
 
 @pytest.mark.parametrize("wind", [False, True])
 @pytest.mark.parametrize("workers", [1, 2, 3, 8])
-def test_lanes_hold_every_group_once_in_order(wind, workers):
+def test_lanes_hold_every_group_once_after_what_it_needs(wind, workers):
     names = warmup.groups_for(wind)
     lanes = warmup.plan_lanes(names, workers)
     assert 1 <= len(lanes) <= workers
     flat = [n for lane in lanes for n in lane]
     assert sorted(flat) == sorted(names)
-    where = {n: (i, lane.index(n)) for i, lane in enumerate(lanes) for n in lane}
-    for g in warmup.GROUPS:
-        if g.name in where and g.after in where:  # after its group, in its process
-            assert where[g.after][0] == where[g.name][0]
-            assert where[g.after][1] < where[g.name][1]
-    for lane in lanes[1:] if workers > 1 else []:
-        assert lane  # no empty lanes
-    if workers >= 2:  # the flight's two costly units on two cores (in wind too)
-        assert where["flight_finish"][0] != where["flight_objective"][0]
-        assert where["flight_finish"][1] == 0
-        if wind:
-            assert where["wind_finish"][0] != where["wind"][0]
+    assert all(lanes)  # no empty lanes
+    # Each group's estimated start, lanes waiting for the needs other lanes compile.
+    start, end = {}, {}
+    while len(end) < len(names):
+        for lane in lanes:
+            t = 0.0
+            for n in lane:
+                needs = warmup._group(n).needs
+                if not all(d in end for d in needs):
+                    break
+                t = max([t, *(end[d] for d in needs)])
+                start[n], end[n] = t, t + warmup._group(n).cost_s
+                t = end[n]
+    for n in names:  # never before what it calls is in the cache
+        assert all(end[d] <= start[n] for d in warmup._group(n).needs), n
+    if workers >= 2:  # the flight's two costly units first, side by side (in wind too)
+        where = {n: (i, lane.index(n)) for i, lane in enumerate(lanes) for n in lane}
+        assert where["flight_finish"][0] != where["flight_second"][0]
+        assert where["flight_finish"][1] == where["flight_second"][1] == 0
+        assert max(end.values()) < sum(warmup._group(n).cost_s for n in names)
+
+
+def test_plan_lanes_of_two_cores_end_near_the_longest_chain():
+    lanes = warmup.plan_lanes(warmup.groups_for(False), 2)
+    assert lanes == [["flight_finish", "flight_objective", "route_follower"],
+                     ["flight_second", "final_operators", "terrain"]]
+
+
+def test_a_lane_waits_for_what_another_lane_compiles(monkeypatch, tmp_path):
+    monkeypatch.setenv("UAVPLAN_CACHE", str(tmp_path))
+    ran = []
+    monkeypatch.setattr(warmup, "_warm_flight_objective", lambda: ran.append("objective"))
+    t0 = time.monotonic()
+    out = warmup.warm_lane(["flight_objective"], elsewhere=["flight_second"], wait_s=0.5)
+    assert ran == ["objective"] and out["flight_objective_s"] >= 0.5  # waited, then compiled
+    assert time.monotonic() - t0 < 5.0
+    warmup._mark_warmed("flight_second")
+    warmup._mark_warmed("flight_finish")
+    out = warmup.warm_lane(["flight_objective"], elsewhere=["flight_second"], wait_s=60.0)
+    assert out["flight_objective_s"] < 0.5  # its needs in the cache: no wait
 
 
 def test_plan_lanes_rejects_unknown_groups():
