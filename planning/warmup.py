@@ -18,8 +18,9 @@ process only loads them:
     :class:`planning.world.terrain.Terrain` lookups.
 ``final_operators``
     The final stage's kinematic model (:mod:`planning.paths.final.kinematics`: pursuit,
-    open-loop flight, the calibration's responses) and the footprint rule
-    (:func:`~planning.objective.information.collect_information`).
+    open-loop flight, the calibration's responses), the footprint rule
+    (:func:`~planning.objective.information.collect_information`) and the detours' sight
+    lines (:class:`~planning.paths.final.detours.DetourGraph`).
 ``flight_objective``
     The still-air 6-DOF flight (:func:`planning.flight.simulator.simulate`) and the objective
     (the seed and final stages' evaluations, the turn model's calibration flights).
@@ -253,6 +254,7 @@ def _warm_terrain() -> None:
 
 def _warm_final_operators() -> None:
     from planning.objective.information import collect_information
+    from planning.paths.final.detours import _sight_lines
     from planning.paths.final.kinematics import KinState, TurnModel, _response, fly, steer
 
     arrays = _tiny_arrays()
@@ -265,6 +267,12 @@ def _warm_final_operators() -> None:
     _response((0.8, 0.2, 0.5), np.full(8, 0.3), 70.0, 8)
     track = np.linspace(100.0, 300.0, 5, dtype=np.float32)
     collect_information(arrays, track, track, np.full(5, 400.0), np.zeros(5))
+    # the detours' sight lines, over a mask of the process's own and one shared read-only
+    mask = np.zeros((4, 4), dtype=np.bool_)
+    shared = mask.copy()
+    shared.flags.writeable = False
+    for m in (mask, shared):
+        _sight_lines(0.0, 0.0, np.ones((1, 2)), np.array([2]), m, 20.0)
 
 
 def _fly_routes(mean) -> None:

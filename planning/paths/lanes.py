@@ -18,7 +18,9 @@ stage's sweep operators:
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import shapely
@@ -28,6 +30,11 @@ from shapely.geometry.base import BaseGeometry
 __all__ = ["Lane", "lane_lines", "lane_pattern", "skip_order", "sweep_direction"]
 
 _PULL_BACK_STEPS = 8  # a lane end is pulled back in this many steps of its turn reach
+#: Grids :func:`lane_lines` keeps per process (first in, first out): the survey's candidates,
+#: the route search and the final stage's operators ask for the same DR's lanes many times.
+_MEMO_SIZE = 4096
+_memo: dict = {}
+_memo_lock = threading.Lock()
 
 
 def sweep_direction(polygon: np.ndarray) -> np.ndarray:
@@ -66,7 +73,7 @@ class Lane:
     offset_ft: float
     pieces: np.ndarray
 
-    @property
+    @cached_property
     def length_ft(self) -> float:
         """Length of the pieces."""
         return float(np.hypot(*(self.pieces[:, 1] - self.pieces[:, 0]).T).sum())
@@ -113,13 +120,36 @@ def lane_lines(polygon: np.ndarray, direction: np.ndarray, spacing_ft: float, *,
     Returns
     -------
     list of Lane
-        In across-track order; lines that keep no piece are left out.
+        In across-track order; lines that keep no piece are left out. The same arguments give
+        the same lanes, which are kept (read-only pieces) and handed out again in a new list.
     """
     if not spacing_ft > 0:
         raise ValueError(f"spacing_ft must be > 0, got {spacing_ft}")
-    d = np.asarray(direction, dtype=np.float64)
+    poly = np.ascontiguousarray(polygon, dtype=np.float64)
+    d = np.ascontiguousarray(direction, dtype=np.float64)
+    # keep_out by identity: the entry holds it, so its id cannot be reused while it is kept
+    key = (poly.shape, poly.tobytes(), d.tobytes(), float(spacing_ft), id(keep_out),
+           float(turn_reach_ft), float(phase), float(min_piece_ft), float(inset_ft),
+           float(lead_ft))
+    with _memo_lock:
+        hit = _memo.get(key)
+    if hit is not None and hit[0] is keep_out:
+        return list(hit[1])
+    lanes = _lane_lines(poly, d, float(spacing_ft), keep_out, float(turn_reach_ft),
+                        float(phase), float(min_piece_ft), float(inset_ft), float(lead_ft))
+    for ln in lanes:
+        ln.pieces.flags.writeable = False
+    with _memo_lock:
+        if len(_memo) >= _MEMO_SIZE:
+            del _memo[next(iter(_memo))]
+        _memo[key] = (keep_out, tuple(lanes))
+    return lanes
+
+
+def _lane_lines(poly, d, spacing_ft, keep_out, turn_reach_ft, phase, min_piece_ft, inset_ft,
+                lead_ft) -> list[Lane]:
+    """:func:`lane_lines`' geometry (its arguments checked and converted)."""
     normal = np.array([-d[1], d[0]])
-    poly = np.asarray(polygon, dtype=np.float64)
     area = Polygon(poly)
     if keep_out is not None and not keep_out.is_empty:
         area = area.difference(keep_out)

@@ -14,9 +14,11 @@ convex, so a straight segment between two points inside it stays inside).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from planning.assignment.distances import _blocked_length, _convex_vertices, inflate_polygon
 from planning.world.geometry import points_in_polygon
@@ -74,18 +76,18 @@ class DetourGraph:
         return i, j
 
     def free(self, p, targets: np.ndarray) -> np.ndarray:
-        """``(T,)`` whether each segment ``p -> targets[t]`` avoids the grown FRs."""
+        """``(T,)`` whether each segment ``p -> targets[t]`` avoids the grown FRs.
+
+        A segment is sampled at ``max(2, ceil(length / cell) + 1)`` evenly spaced points
+        (both ends included) and blocked where one falls on a masked cell (cells clipped to
+        the raster); :func:`_sight_lines` stops at a segment's first blocked sample.
+        """
         p = np.asarray(p, dtype=np.float64)
-        targets = np.asarray(targets, dtype=np.float64).reshape(-1, 2)
+        targets = np.ascontiguousarray(np.asarray(targets, dtype=np.float64).reshape(-1, 2))
         lengths = np.hypot(*(targets - p).T)
         counts = np.maximum(2, np.ceil(lengths / self.cell_ft).astype(np.int64) + 1)
-        owner = np.repeat(np.arange(len(targets)), counts)
-        start = np.cumsum(counts) - counts
-        u = (np.arange(counts.sum()) - start[owner]) / (counts[owner] - 1)
-        pts = p + u[:, None] * (targets[owner] - p)
-        i, j = self._cell(pts)
-        hit = self.mask[i, j]
-        return np.bincount(owner, weights=hit, minlength=len(targets)) == 0
+        return _sight_lines(float(p[0]), float(p[1]), targets, counts, self.mask,
+                            float(self.cell_ft))
 
     def segment_free(self, p, q) -> bool:
         """Whether the segment ``p q`` avoids the grown FRs."""
@@ -175,3 +177,27 @@ def _grown_mask(forbidden, roi_ft, margin_ft: float, cell_ft: float) -> np.ndarr
                                   (np.arange(i0, i1) + 0.5) * cell_ft)
         mask[i0:i1, j0:j1] |= points_in_polygon(east, north, grown)
     return mask
+
+
+@njit(cache=True, nogil=True)
+def _sight_lines(px, py, targets, counts, mask, cell_ft):
+    """Kernel of :meth:`DetourGraph.free`: per target, no sample of ``p -> target`` masked.
+
+    Sample ``k`` of ``counts[t]`` is ``p + k / (counts[t] - 1) * (target - p)``, its cell
+    ``floor(north / cell_ft)``, ``floor(east / cell_ft)`` clipped to the mask (the
+    floating-point operations of the vectorised form it replaces).
+    """
+    rows, cols = mask.shape
+    out = np.ones(targets.shape[0], dtype=np.bool_)
+    for t in range(targets.shape[0]):
+        dx = targets[t, 0] - px
+        dy = targets[t, 1] - py
+        c = counts[t]
+        for k in range(c):
+            u = k / (c - 1)
+            i = min(max(math.floor((py + u * dy) / cell_ft), 0), rows - 1)
+            j = min(max(math.floor((px + u * dx) / cell_ft), 0), cols - 1)
+            if mask[i, j]:
+                out[t] = False
+                break
+    return out
