@@ -32,7 +32,7 @@ __all__ = ["Lane", "lane_lines", "lane_pattern", "skip_order", "sweep_direction"
 _PULL_BACK_STEPS = 8  # a lane end is pulled back in this many steps of its turn reach
 #: Grids :func:`lane_lines` keeps per process (first in, first out): the survey's candidates,
 #: the route search and the final stage's operators ask for the same DR's lanes many times.
-_MEMO_SIZE = 4096
+_MEMO_SIZE = 2048
 _memo: dict = {}
 _memo_lock = threading.Lock()
 
