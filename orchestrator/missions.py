@@ -122,7 +122,8 @@ def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *
                                  (float(lo), float(hi)), LOITER_TURNS * turn.turn_radius_ft(hi),
                                  wind, entropy, key, forbidden, plan.weights,
                                  follower=FOLLOWERS[0],
-                                 pursuit_s=(MISSION_LOOKAHEAD_S, MISSION_LEAD_S))
+                                 pursuit_s=(MISSION_LOOKAHEAD_S, MISSION_LEAD_S),
+                                 agl_guard_ft=AGL_GUARD_FT)
 
 
 def rest_route(path, task, world):

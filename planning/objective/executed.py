@@ -96,6 +96,10 @@ class MissionRobustnessTask(_GustDraws):
         0, so that a required time of arrival flies to the final point itself — with the
         default capture (a second at the top speed) and the follower's lead the aircraft
         turned onto its circle some 3 s and 150 ft early, and ended a circle's radius away.
+    agl_guard_ft : float
+        The autopilot's terrain floor above each UAV's lowest AGL on its routes
+        (:meth:`planning.flight.guidance.Route.above`): the missions carry it already, and
+        routes re-planned online (:mod:`planning.objective.replan`) get it too.
 
     Raises
     ------
@@ -117,6 +121,7 @@ class MissionRobustnessTask(_GustDraws):
     follower: str = "pursuit"
     pursuit_s: tuple = (2.0, 2.0)
     capture_ft: float = 0.0
+    agl_guard_ft: float = 0.0
 
     def __post_init__(self):
         n = len(self.uav_tasks)
