@@ -62,7 +62,7 @@ def test_lanes_hold_every_group_once_after_what_it_needs(wind, workers):
         assert max(end.values()) < sum(warmup._group(n).cost_s for n in names)
 
 
-def test_plan_lanes_of_two_cores_end_near_the_longest_chain():
+def test_two_cores_compile_the_two_units_first_and_what_flies_after_them():
     lanes = warmup.plan_lanes(warmup.groups_for(False), 2)
     assert lanes == [["flight_finish", "flight_objective", "route_follower"],
                      ["flight_second", "final_operators", "terrain"]]
