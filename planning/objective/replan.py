@@ -425,9 +425,8 @@ class FlyTask:
             route, escaping = replan_route(w, t, state, t_switch, pos, drs, covered,
                                            m.turn_model, resources.flight_model,
                                            resources.terrain, course_rad=course,
-                                           speed_fraction=self.speed_fraction, check=check)
-            # the autopilot's terrain floor, as on the mission's own routes
-            route = route.above(task.min_agl_ft + m.agl_guard_ft)
+                                           speed_fraction=self.speed_fraction, check=check,
+                                           agl_floor_ft=task.min_agl_ft + m.agl_guard_ft)
             if escaping:
                 return route, escaping
             check(route)

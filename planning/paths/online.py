@@ -297,7 +297,7 @@ def _turn_about(area, position: np.ndarray, course_rad: float, target: np.ndarra
 def replan_route(world: World, task, start_state: np.ndarray, t0: int, position,
                  drs, covered: np.ndarray, turn, flight_model, terrain, *,
                  course_rad: float, speed_fraction: float = 0.7,
-                 check=None) -> tuple[Route, bool]:
+                 check=None, agl_floor_ft: float | None = None) -> tuple[Route, bool]:
     """The route of the rest of a mission from a flown state; ``(route, escaping)``.
 
     Lanes over the DRs ``drs`` (ids, in order) where ``covered`` leaves cells to gain, at
@@ -333,6 +333,9 @@ def replan_route(world: World, task, start_state: np.ndarray, t0: int, position,
         The course at ``t0``.
     speed_fraction : float
     check : callable, optional
+    agl_floor_ft : float, optional
+        An autopilot's terrain floor (:meth:`~planning.flight.guidance.Route.above`) every
+        route tried carries, so that ``check`` times the route as it will be flown.
     """
     from planning.paths.routes import RouteContext, RouteSpec, RouteStart, fit_grids, route_of
 
@@ -364,6 +367,8 @@ def replan_route(world: World, task, start_state: np.ndarray, t0: int, position,
             else:  # from the position, a turn about where the first leg lies behind
                 turn_pts = _turn_about(world.area, pos, course_rad, route.points_ft[1], radius)
                 route = _prepend(route, [], float(lo), after_first=turn_pts)  # tightest turn
+            if agl_floor_ft is not None:
+                route = route.above(agl_floor_ft)
             miss, early = (0.0, False) if check is None else check(route)
             if best is None or miss < best[0]:
                 best = (miss, route)

@@ -70,13 +70,6 @@ def test_wider_grows_the_keep_out_and_the_detours_by_the_extra():
     assert path is not None and LineString(path).distance(Polygon(FR)) >= 349.0
 
 
-class _Route(SimpleNamespace):
-    """A stand-in route: its clearance as flown, and the terrain floor it was given."""
-
-    def above(self, agl_ft):
-        return _Route(clear=self.clear, floor_ft=agl_ft)
-
-
 def test_a_route_flying_too_close_is_made_again_in_a_wider_world(monkeypatch):
     made = []
 
@@ -85,7 +78,7 @@ def test_a_route_flying_too_close_is_made_again_in_a_wider_world(monkeypatch):
         # follower's turns eat into it: on paper-s3, 314 ft planned, -110 ft flown)
         clear = w.area.margin_ft - 80.0
         made.append(w.area.margin_ft)
-        return _Route(clear=clear), False
+        return SimpleNamespace(clear=clear, floor_ft=kw["agl_floor_ft"]), False
 
     monkeypatch.setattr(replan, "replan_route", fake_replan_route)
     task = replan.FlyTask(SimpleNamespace(turn_model=None, agl_guard_ft=100.0), (_world(),), ())
@@ -103,7 +96,7 @@ def test_a_route_flying_too_close_is_made_again_in_a_wider_world(monkeypatch):
     # slack 20 at the scenario's margin, 170 at +150 (>= CLEAR_SLACK_FT, 100): taken
     assert replan.CLEAR_SLACK_FT == 100.0 and replan.WIDER_FT == (150.0, 300.0)
     assert made == [200.0, 350.0] and not escaping and route.clear == 270.0
-    assert route.floor_ft == 400.0  # the autopilot's floor over the lowest AGL, as flown
+    assert route.floor_ft == 400.0  # made with the autopilot's floor over the lowest AGL
     # where no width keeps the slack, the route keeping the most is taken
     made.clear()
     monkeypatch.setattr(replan, "CLEAR_SLACK_FT", 1000.0)
