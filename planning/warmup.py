@@ -226,13 +226,13 @@ def _compile_unit(unit: str, windy: bool) -> None:
     head = (typeof(x0.copy()), types.float64, from_dtype(v_cmd.dtype),
             from_dtype(h_cmd.dtype), typeof(p), typeof(ap), typeof(schedule),
             typeof(wind0.copy()), types.literal(windy), typeof(noise))
-    tail = (types.int64, typeof(out), vec, types.UniTuple(vec, 8))
+    every = types.int64
+    buffers = (typeof(out), vec, types.UniTuple(vec, 8))  # out, clock, work
     if unit == "second":
-        closed_loop._second_body.compile(
-            (*head, typeof(heights), typeof(cell_ft), typeof(n_sub), tail[0], typeof(method),
-             *tail[1:]))
+        closed_loop._second_body.compile((*head, typeof(heights), typeof(cell_ft),
+                                          typeof(n_sub), every, typeof(method), *buffers))
     else:
-        closed_loop._finish_body.compile((*head, typeof(n_sub), *tail))
+        closed_loop._finish_body.compile((*head, typeof(n_sub), every, *buffers))
 
 
 def _warm_flight_finish() -> None:
