@@ -78,6 +78,10 @@ def add_fly_arguments(parser: argparse.ArgumentParser) -> None:
                              f"{DEFAULT_TRACKS})")
     parser.add_argument("--cpus", type=int, metavar="N",
                         help="worker processes (default: all CPUs, at most one per draw)")
+    parser.add_argument("--to-mission-end", action="store_true",
+                        help="fly every mission on to its mission time, circling the final "
+                             "point after an early arrival (default: a mission ends at the "
+                             "first pass of its final point within the tolerances)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -101,8 +105,12 @@ def _event_lines(schedule) -> list[tuple[float, str, tuple]]:
 
 
 def build_fly_task(plan, schedule, gusts: str, seed: int, latency_s=None, replan_s=0.0,
-                   replan_generations=None):
-    """The :class:`~planning.objective.replan.FlyTask` of a run's plan and events."""
+                   replan_generations=None, to_mission_end: bool = False):
+    """The :class:`~planning.objective.replan.FlyTask` of a run's plan and events.
+
+    Each mission ends at the first pass of its final point within the tolerances
+    (:func:`planning.objective.executed.ended_at_final`) unless ``to_mission_end``.
+    """
     from orchestrator.missions import mission_task, replan_ga, study_world
     from planning.objective.replan import FlyTask
     from planning.paths.online import world_at
@@ -110,7 +118,8 @@ def build_fly_task(plan, schedule, gusts: str, seed: int, latency_s=None, replan
 
     sc = plan.scenario
     w = study_world(plan, gusts, seed)
-    mission = mission_task(plan, w.wind, w.entropy, w.key, w.forbidden)
+    mission = mission_task(plan, w.wind, w.entropy, w.key, w.forbidden,
+                           end_at_final=not to_mission_end)
     turn = mission.turn_model
     lines = _event_lines(schedule)
     worlds = [world_at(sc, EventSchedule(), 0.0, turn)]
@@ -190,14 +199,19 @@ def _log_draw(progress, task, out) -> None:
 
 
 def study_name(gusts: str, draws: int, latency_s, seed: int, schedule, replan_s=0.0,
-               replan_generations=None) -> str:
-    """The study's name: its settings and the events' digest (the GA's where it is on)."""
+               replan_generations=None, to_mission_end: bool = False) -> str:
+    """The study's name: its settings and the events' digest (the GA's where it is on).
+
+    ``-T`` marks a study flown on to the mission time (``--to-mission-end``).
+    """
     doc = json.dumps(schedule.to_dict(), sort_keys=True)
     ga = f":{replan_s!r}:{replan_generations!r}" if replan_s > 0 else ""
-    digest = hashlib.sha256(f"{gusts}:{draws}:{latency_s!r}:{seed}:{doc}{ga}".encode())
+    end = ":to-end" if to_mission_end else ""
+    digest = hashlib.sha256(f"{gusts}:{draws}:{latency_s!r}:{seed}:{doc}{ga}{end}".encode())
     lat = "auto" if latency_s is None else f"{latency_s:g}"
     gen = "" if replan_generations is None else f"g{replan_generations}"
     tag = f"-G{replan_s:g}{gen}" if replan_s > 0 else ""
+    tag += "-T" if to_mission_end else ""
     return f"{gusts}-{draws}-L{lat}{tag}-s{seed}-{digest.hexdigest()[:10]}"
 
 
@@ -342,7 +356,7 @@ def fly_command(args) -> int:
         ready = start_warm_up(wind=True, workers=args.cpus, skip_warmed=True).result()["total_s"]
         progress.log(f"fly: kernels ready in {ready:.1f} s")
         task = build_fly_task(plan, schedule, gusts, seed, args.latency_s, args.replan_s,
-                              args.replan_generations)
+                              args.replan_generations, args.to_mission_end)
         progress.log(f"fly: missions and {len(task.worlds) - 1} event world(s) ready in "
                      f"{time.perf_counter() - t0:.1f} s")
         for line in schedule.summary_lines(plan.scenario):
@@ -351,7 +365,7 @@ def fly_command(args) -> int:
         outs = run_draws(task, plan.arrays, args.draws, cpus=cpus, tracks=args.tracks,
                          progress=progress)
         study = study_name(gusts, args.draws, args.latency_s, seed, schedule, args.replan_s,
-                           args.replan_generations)
+                           args.replan_generations, args.to_mission_end)
         write_events(plan.run_dir, study, schedule)  # before the tables that name it
         writer = ResultsWriter(plan.run_dir)
         terrain = build_resources(plan.arrays).terrain

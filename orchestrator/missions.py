@@ -71,7 +71,7 @@ def study_world(plan: Plan, gusts: str, seed: int, wind_fps=None) -> StudyWorld:
 
 
 def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *,
-                 progress=None):
+                 progress=None, end_at_final: bool = True):
     """The :class:`~planning.objective.executed.MissionRobustnessTask` of a run's plan.
 
     The missions are the export's (default tolerance; timed in the scenario's mean wind), flown
@@ -79,7 +79,9 @@ def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *
     autopilot's floor of :data:`AGL_GUARD_FT` over the lowest AGL
     (:meth:`~planning.flight.guidance.Route.above`), the last :data:`ARRIVAL_WINDOW_S` of each
     to a required time of arrival, the mission's end
-    (:meth:`~planning.flight.guidance.Route.on_time`).
+    (:meth:`~planning.flight.guidance.Route.on_time`); each mission ends at the first pass of
+    its final point within the tolerances unless ``end_at_final`` is False
+    (:func:`~planning.objective.executed.ended_at_final`).
     """
     from planning.flight.guidance import LOITER_TURNS
     from planning.objective.executed import MissionRobustnessTask, MissionStart
@@ -123,7 +125,7 @@ def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *
                                  wind, entropy, key, forbidden, plan.weights,
                                  follower=FOLLOWERS[0],
                                  pursuit_s=(MISSION_LOOKAHEAD_S, MISSION_LEAD_S),
-                                 agl_guard_ft=AGL_GUARD_FT)
+                                 agl_guard_ft=AGL_GUARD_FT, end_at_final=end_at_final)
 
 
 def rest_route(path, task, world):

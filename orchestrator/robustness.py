@@ -23,7 +23,11 @@ exported waypoint mission (:func:`results.export.build_mission`, timed in the me
 (:mod:`planning.objective.executed`; the pursuit follower until the L1 one holds dense
 missions); with ``--open-loop`` the genome's commands re-flown as
 they are (:class:`planning.objective.executed.RobustnessTask`). The follower is in the study's part
-name (``part-<follower>-<gusts>-<draws>-<hash>``; ``follower`` or ``open-loop``) and printed.
+name (``part-<follower>-<gusts>-<draws>-<hash>``; ``follower``, ``follower-to-end`` or
+``open-loop``) and printed. A mission flown by the follower ends at the first pass of its
+final point within the tolerances (:func:`planning.objective.executed.ended_at_final`: an
+aircraft early at its slowest airspeed has finished there; circling, its tightest turn is wider
+than the tolerance); ``--to-mission-end`` flies every mission on to its mission time instead.
 
 Exit status: 0 done, 2 bad input (not a finished run, no checkpoint, bad arguments), 1
 failure.
@@ -52,17 +56,20 @@ def _study_part(gusts: str, draws: int, east: float, north: float,
 
 
 def study_rows(summary: list[dict], *, gusts: str, draws: int, wind, seed: int,
-               wind_seed: int, plan_wind, wall_s: float) -> list[dict]:
+               wind_seed: int, plan_wind, wall_s: float,
+               ends: str = "final point") -> list[dict]:
     """``robustness`` table rows of one study (schema in :mod:`results.schemas`)."""
     return [{"gusts": gusts, "draws": draws, "wind_east_fps": wind.east_fps,
              "wind_north_fps": wind.north_fps, "plan_wind_east_fps": plan_wind[0],
              "plan_wind_north_fps": plan_wind[1], "seed": seed, "wind_seed": wind_seed,
-             **{k: v for k, v in row.items() if k != "draws"}, "wall_s": wall_s}
+             **{k: v for k, v in row.items() if k != "draws"}, "wall_s": wall_s,
+             "ends": ends}
             for row in summary]
 
 
 def run_robustness(plan: Plan, draws: int, gusts: str, wind_fps=None, *, pool=None,
-                   progress=None, open_loop: bool = False) -> list[dict]:
+                   progress=None, open_loop: bool = False,
+                   to_mission_end: bool = False) -> list[dict]:
     """Fly ``draws`` gust realisations of ``plan`` on ``pool``; the study's table rows.
 
     Parameters
@@ -78,6 +85,10 @@ def run_robustness(plan: Plan, draws: int, gusts: str, wind_fps=None, *, pool=No
     open_loop : bool
         Re-fly the genomes' commands (the default flies the waypoint missions through the
         follower, :func:`mission_task`).
+    to_mission_end : bool
+        Fly every mission on to its mission time (default: a mission ends at the first pass
+        of its final point within the tolerances,
+        :func:`planning.objective.executed.ended_at_final`).
     """
     from planning.objective.executed import RobustnessTask
     from planning.objective.robustness import summarize_draws
@@ -91,7 +102,8 @@ def run_robustness(plan: Plan, draws: int, gusts: str, wind_fps=None, *, pool=No
         task = RobustnessTask(tuple(plan.tasks), tuple(plan.commands), wind, w.entropy, w.key,
                               w.forbidden, plan.weights)
     else:
-        task = mission_task(plan, wind, w.entropy, w.key, w.forbidden, progress=progress)
+        task = mission_task(plan, wind, w.entropy, w.key, w.forbidden, progress=progress,
+                            end_at_final=not to_mission_end)
     pool = LocalPool([Evaluator(plan.arrays)]) if pool is None else pool
     t0 = time.perf_counter()
     rows = pool.evaluate(task, np.arange(draws, dtype=np.float64).reshape(-1, 1)).components
@@ -102,7 +114,8 @@ def run_robustness(plan: Plan, draws: int, gusts: str, wind_fps=None, *, pool=No
     summary = summarize_draws(rows, [t.uav_id for t in plan.tasks])
     return study_rows(summary, gusts=gusts, draws=draws, wind=wind, seed=seed,
                       wind_seed=sc.wind.seed, plan_wind=(sc.wind.east_fps, sc.wind.north_fps),
-                      wall_s=wall)
+                      wall_s=wall,
+                      ends="mission time" if open_loop or to_mission_end else "final point")
 
 
 def add_robustness_arguments(parser: argparse.ArgumentParser) -> None:
@@ -118,6 +131,10 @@ def add_robustness_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--open-loop", action="store_true",
                         help="re-fly the genomes' commands as they are (default: the waypoint "
                              "missions through the follower, as an autopilot flies them)")
+    parser.add_argument("--to-mission-end", action="store_true",
+                        help="fly every mission on to its mission time, circling the final "
+                             "point after an early arrival (default: a mission ends at the "
+                             "first pass of its final point within the tolerances)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -145,12 +162,13 @@ def _format(rows: list[dict]) -> str:
             f"({r0['wind_east_fps']:g}, {r0['wind_north_fps']:g}) ft/s (plan made for "
             f"({r0['plan_wind_east_fps']:g}, {r0['plan_wind_north_fps']:g}))")
     lines = [head, f"{'uav':<8}{'all ok':>8}{'no FR':>8}{'final':>8}{'DRs':>8}{'AGL':>8}"
-                   f"{'info p05':>12}{'FR clear min':>14}{'final p95':>11}"]
+                   f"{'info p05':>12}{'FR clear min':>14}{'final p95':>11}{'early':>8}"]
     for r in rows:
         lines.append(f"{r['uav_id']:<8}{r['share_ok']:>8.1%}{r['share_fr_free']:>8.1%}"
                      f"{r['share_final_ok']:>8.1%}{r['share_dr_visited']:>8.1%}"
                      f"{r['share_agl_ok']:>8.1%}{r['info_p05']:>12.1f}"
-                     f"{r['fr_clearance_min_ft']:>13.0f}ft{r['final_error_p95_ft']:>9.0f}ft")
+                     f"{r['fr_clearance_min_ft']:>13.0f}ft{r['final_error_p95_ft']:>9.0f}ft"
+                     f"{r['share_early']:>8.1%}")
     return "\n".join(lines)
 
 
@@ -187,7 +205,8 @@ def robustness_command(args) -> int:
             ray.get([h.warm_up.remote() for h in handles])
             progress.log(f"robustness: {n} evaluators ready")
             rows = run_robustness(plan, args.draws, gusts, wind, pool=PoolClient(handles),
-                                  progress=progress, open_loop=args.open_loop)
+                                  progress=progress, open_loop=args.open_loop,
+                                  to_mission_end=args.to_mission_end)
             for h in handles:
                 ray.kill(h)
     except KeyboardInterrupt:
@@ -201,7 +220,8 @@ def robustness_command(args) -> int:
     ResultsWriter(plan.run_dir).write(
         "robustness", rows,
         part=_study_part(gusts, args.draws, r0["wind_east_fps"], r0["wind_north_fps"],
-                         "open-loop" if args.open_loop else "follower"))
+                         "open-loop" if args.open_loop
+                         else "follower-to-end" if args.to_mission_end else "follower"))
     print("follower: " + ("open loop (the genomes' commands)" if args.open_loop
                           else "waypoint follower (the missions)"))
     print(_format(rows))

@@ -237,6 +237,10 @@ TABLES: dict[str, TableSpec] = {
                 ("final_error_p95_ft", _F64), ("final_alt_error_p95_ft", _F64),
                 ("min_agl_ft", _F64),  # the lowest of all draws
                 ("wall_s", _F64),  # the study's flight time on the pool
+                # draws whose mission ended at its final point before the mission time, and
+                # the most seconds early (SPEC §14; null in studies before the rule)
+                ("share_early", _F64), ("early_s_max", _F64),
+                ("ends", _STR),  # "final point" (the default) or "mission time" (--to-mission-end)
             ]),
             key=("gusts", "draws", "wind_east_fps", "wind_north_fps", "uav_id"),
         ),

@@ -16,7 +16,8 @@ once per event time ``t_k`` and UAV, over the flight from ``t_k`` to its end:
 - ``dr_ok``: every DR the UAV was given at that event and still present at the end imaged by
   the team (the objective's visit flags on the final regions, whole mission);
 - ``final_error_ft``, ``final_alt_error_ft``, ``final_ok``: the end against the tolerances;
-- ``min_agl_ft``, ``agl_ok``: the lowest height above the terrain from ``t_k`` on (no crash);
+- ``min_agl_ft``, ``agl_ok``: the lowest height above the terrain from ``t_k`` on (no crash;
+  NaN and kept where the mission had ended at its final point before ``t_k``);
 - ``ok``: all of them.
 
 The draw's team information is the final regions' shared map
@@ -159,9 +160,9 @@ def score_events(worlds, tasks, flights, history, terrain):
                                                        world.fr_polygons))
             fr_s = float(dt[after & in_fr].sum())
             roi_s = float(dt[after & out_roi].sum())
-            low = float(agl[t >= h["world"].t_s].min()) if (t >= h["world"].t_s).any() else (
-                float("nan"))
-            agl_ok = bool(low >= arrays.min_agl_ft and not ev.crashed)
+            flown = t >= h["world"].t_s  # none: the mission had ended at its final point
+            low = float(agl[flown].min()) if flown.any() else float("nan")
+            agl_ok = bool((low >= arrays.min_agl_ft or not flown.any()) and not ev.crashed)
             drs = [d for d in h["assigned"][j] if d in final_world.dr_ids]
             dr_ok = all(d in seen for d in drs)
             ok = fr_s <= 0.0 and roi_s <= 0.0 and final_ok and dr_ok and agl_ok

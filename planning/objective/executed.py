@@ -12,11 +12,62 @@ flown closed loop on position.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MissionRobustnessTask", "MissionStart", "RobustnessTask"]
+__all__ = ["MissionRobustnessTask", "MissionStart", "RobustnessTask", "ended_at_final"]
+
+#: The first pass of the final point is looked for from this many seconds before the follower
+#: took it as reached (its projection leads the aircraft by ``lead_s``, 2 s in the missions).
+PASS_LOOKBACK_S = 5.0
+
+
+def ended_at_final(flight, task):
+    """``flight`` ended where it first passes its final point within the tolerances.
+
+    A mission ends at its final point (SPEC §7: the path ends there, within the UAV's mission
+    time): an aircraft that reaches it early, at the slowest airspeed and still ahead of time in
+    a lasting gust, has finished its mission there. It cannot wait within the tolerance instead:
+    its tightest circle at that airspeed (228 ft on paper-s1-wind) is wider than the 200 ft the
+    tolerance allows, so a UAV 5 s early ended a chord of that circle away. The pass is the
+    closest approach to the final point's ground position after the follower took the last
+    waypoint as reached (from :data:`PASS_LOOKBACK_S` before it); if the aircraft is then
+    within the final tolerances (horizontal and altitude, :class:`~planning.objective.task.
+    Tolerances`) before the mission time, the trajectory ends at that sample, else it is flown
+    on to the mission time as before.
+
+    Parameters
+    ----------
+    flight : planning.flight.guidance.RouteFlight
+        A mission flown to its mission time (its last waypoint the final point).
+    task : planning.objective.task.UavTask
+        Final point, tolerances and mission time.
+
+    Returns
+    -------
+    planning.flight.guidance.RouteFlight
+        ``flight`` itself, or a copy whose trajectory stops at the pass (commands unchanged).
+    """
+    tr = flight.trajectory
+    t_arr = float(flight.vertex_s[-1])
+    if not flight.arrived or not math.isfinite(t_arr) or tr.diverged or len(tr.data) < 2:
+        return flight
+    t = tr["t_s"]
+    d = np.hypot(tr["east_ft"] - task.final[0], tr["north_ft"] - task.final[1])
+    i0 = int(np.searchsorted(t, t_arr - PASS_LOOKBACK_S))
+    i1 = max(int(np.searchsorted(t, t_arr)), i0)
+    rising = np.flatnonzero(np.diff(d[i1:]) > 0.0)
+    if not len(rising):
+        return flight
+    j = i1 + int(rising[0])
+    i = i0 + int(np.argmin(d[i0:j + 1]))
+    alt_err = abs(float(tr["alt_ft"][i]) - task.final[2])
+    if t[i] >= task.mission_time_s - 1e-9 or not bool(task.tolerances.final_ok(d[i], alt_err)):
+        return flight
+    return dataclasses.replace(flight, trajectory=dataclasses.replace(tr, data=tr.data[:i + 1]))
 
 
 class _GustDraws:
@@ -100,6 +151,10 @@ class MissionRobustnessTask(_GustDraws):
         The autopilot's terrain floor above each UAV's lowest AGL on its routes
         (:meth:`planning.flight.guidance.Route.above`): the missions carry it already, and
         routes re-planned online (:mod:`planning.objective.replan`) get it too.
+    end_at_final : bool
+        A mission ends where it first passes its final point within the tolerances
+        (:func:`ended_at_final`); False: every flight is flown on to the mission time,
+        circling the final point after an early arrival (the rule before, for comparison).
 
     Raises
     ------
@@ -122,6 +177,7 @@ class MissionRobustnessTask(_GustDraws):
     pursuit_s: tuple = (2.0, 2.0)
     capture_ft: float = 0.0
     agl_guard_ft: float = 0.0
+    end_at_final: bool = True
 
     def __post_init__(self):
         n = len(self.uav_tasks)
@@ -129,7 +185,11 @@ class MissionRobustnessTask(_GustDraws):
             raise ValueError("mission robustness: one route and start per UAV, at least one")
 
     def fly(self, resources, draw: int, uav: int, duration_s: int | None = None):
-        """The flight (a :class:`~planning.flight.guidance.RouteFlight`) of one UAV, one draw."""
+        """The flight (a :class:`~planning.flight.guidance.RouteFlight`) of one UAV, one draw.
+
+        Flown for the mission time (or ``duration_s``), then ended at the final point's pass
+        where :attr:`end_at_final` (:meth:`ended`).
+        """
         from planning.flight.guidance import fly_route
         from planning.flight.l1 import fly_l1
         from planning.flight.simulator import DEFAULT_STEPS_PER_SECOND
@@ -145,9 +205,15 @@ class MissionRobustnessTask(_GustDraws):
                   loiter_radius_ft=self.loiter_radius_ft, capture_ft=self.capture_ft,
                   wind=self.wind, gust_noise=noise)
         if self.follower == "l1":
-            return fly_l1(resources.flight_model, self.routes[uav], self.turn_model, **kw)
-        return fly_route(resources.flight_model, self.routes[uav], lookahead_s=self.pursuit_s[0],
-                         lead_s=self.pursuit_s[1], **kw)
+            flight = fly_l1(resources.flight_model, self.routes[uav], self.turn_model, **kw)
+        else:
+            flight = fly_route(resources.flight_model, self.routes[uav],
+                               lookahead_s=self.pursuit_s[0], lead_s=self.pursuit_s[1], **kw)
+        return self.ended(flight, uav) if duration_s is None else flight
+
+    def ended(self, flight, uav: int):
+        """``flight`` of UAV ``uav`` ended at its final point's pass where :attr:`end_at_final`."""
+        return ended_at_final(flight, self.uav_tasks[uav]) if self.end_at_final else flight
 
     def fly_draw(self, resources, draw: int) -> np.ndarray:
         """One draw's row (:func:`planning.objective.robustness.draw_row`)."""

@@ -253,7 +253,7 @@ class FlyTask:
             traj = f.trajectory
             t = traj["t_s"]
             i = int(np.searchsorted(t, t_switch - 1e-6))
-            if i >= len(t) or f.trajectory.diverged:
+            if i >= len(t) or f.trajectory.diverged:  # ended (at its final point) or lost
                 states.append(None)
                 continue
             cut = dataclasses.replace(traj, data=traj.data[:i + 1])
@@ -269,8 +269,8 @@ class FlyTask:
             s = states[j]
             pos = (np.asarray(task.start[:2], dtype=np.float64) if s is None
                    else np.array([s[1], s[2]]))
-            now.append(UavNow(pos, np.asarray(task.final[:2], dtype=np.float64),
-                              max(0.0, task.mission_time_s - t_switch),
+            left = 0.0 if s is None else max(0.0, task.mission_time_s - t_switch)
+            now.append(UavNow(pos, np.asarray(task.final[:2], dtype=np.float64), left,
                               tuple(d for d in assigned[j] if d in open_)))
         popups = [d for d in world.dr_ids if d in open_ and d not in held]
         lo, hi = arrays.airspeed_range_fps
@@ -437,12 +437,11 @@ class FlyTask:
                 break
         return best[1], best[2]
 
-    def _predict(self, resources, route, state, t_switch: int, task):
-        """``route`` flown from ``state`` at ``t_switch`` in the mean wind to the mission's end."""
-        return self._fly(resources, route, state, t_switch, task).trajectory
-
     def _fly(self, resources, route, state, t_switch: int, task):
-        """The :class:`~planning.flight.guidance.RouteFlight` of :meth:`_predict`."""
+        """``route`` flown from ``state`` at ``t_switch`` in the mean wind to the mission's end.
+
+        A :class:`~planning.flight.guidance.RouteFlight`: the re-plan's prediction.
+        """
         from planning.flight.guidance import fly_route
 
         m = self.mission
@@ -461,11 +460,16 @@ class FlyTask:
         """Whether the old plan's rest holds.
 
         Flown from ``state`` in the mean wind, it keeps out of ``world``'s FRs and ends on
-        its final point.
+        its final point (as the mission ends: :meth:`~planning.objective.executed.
+        MissionRobustnessTask.ended`).
         """
+        from planning.objective.executed import ended_at_final
         from planning.objective.kernel import sample_regions
 
-        tr = self._predict(resources, rest, state, t_switch, task)
+        flight = self._fly(resources, rest, state, t_switch, task)
+        if self.mission.end_at_final:
+            flight = ended_at_final(flight, task)
+        tr = flight.trajectory
         if tr.diverged:
             return False
         _dr, fr = sample_regions(world.arrays, tr["east_ft"], tr["north_ft"])

@@ -26,14 +26,16 @@ __all__ = ["METRICS", "draw_row", "gust_generator", "score_draw", "summarize_dra
 #: Per-UAV figures of one draw, in row order (then the same for the team). The first five are
 #: 1/0 flags: every tolerance kept, and each on its own: 0 s inside FRs and outside the ROI,
 #: the final point within its tolerances, every assigned DR visited, never below the minimum
-#: AGL (and no crash).
+#: AGL (and no crash). ``early_s``: how long before its mission time the flight ended at its
+#: final point (:func:`planning.objective.executed.ended_at_final`; 0 when flown to the end).
 METRICS = ("ok", "fr_free", "final_ok", "dr_visited", "agl_ok", "info", "fr_clearance_ft",
-           "final_error_ft", "final_alt_error_ft", "min_agl_ft")
+           "final_error_ft", "final_alt_error_ft", "min_agl_ft", "early_s")
 _FLAGS = METRICS[:5]
 _M = {m: i for i, m in enumerate(METRICS)}
 
 
-def _uav_figures(ev: Evaluation, task: UavTask, min_agl_ft: float, clearance: float) -> list:
+def _uav_figures(ev: Evaluation, task: UavTask, min_agl_ft: float, clearance: float,
+                 early_s: float) -> list:
     row = evaluation_row(ev, task.dr_order)
     ok = bool(feasible_rows(row, task.tolerances, min_agl_ft)[0])
     fr_free = ev.forbidden_s <= 0.0 and ev.outside_roi_s <= 0.0
@@ -42,14 +44,16 @@ def _uav_figures(ev: Evaluation, task: UavTask, min_agl_ft: float, clearance: fl
     agl_ok = ev.min_agl_ft >= min_agl_ft and not ev.crashed
     return [float(ok), float(fr_free), float(final_ok), float(visited), float(agl_ok),
             ev.components.info, clearance, ev.final_horizontal_ft, ev.final_alt_error_ft,
-            ev.min_agl_ft]
+            ev.min_agl_ft, early_s]
 
 
-def draw_row(evaluations, tasks, clearances, team_info: float, min_agl_ft: float) -> np.ndarray:
+def draw_row(evaluations, tasks, clearances, team_info: float, min_agl_ft: float,
+             early_s=None) -> np.ndarray:
     """One draw's row: :data:`METRICS` per UAV (scenario order), then the team's.
 
     The team keeps a tolerance when every UAV does (in the same draw); its information is
-    ``team_info``, its clearance and AGL the smallest, its final errors the largest.
+    ``team_info``, its clearance and AGL the smallest, its final errors and ``early_s`` the
+    largest.
 
     Parameters
     ----------
@@ -62,13 +66,17 @@ def draw_row(evaluations, tasks, clearances, team_info: float, min_agl_ft: float
         Team information of the draw (shared coverage counted once).
     min_agl_ft : float
         The scenario's minimum AGL (a tolerance).
+    early_s : sequence of float, optional
+        Seconds each flight ended before its mission time (default none).
     """
-    per = [_uav_figures(ev, t, min_agl_ft, c)
-           for ev, t, c in zip(evaluations, tasks, clearances, strict=True)]
+    early = [0.0] * len(tasks) if early_s is None else early_s
+    per = [_uav_figures(ev, t, min_agl_ft, c, float(e))
+           for ev, t, c, e in zip(evaluations, tasks, clearances, early, strict=True)]
     arr = np.array(per, dtype=np.float64)
     team = [*arr[:, :len(_FLAGS)].min(axis=0), team_info,
             arr[:, _M["fr_clearance_ft"]].min(), arr[:, _M["final_error_ft"]].max(),
-            arr[:, _M["final_alt_error_ft"]].max(), arr[:, _M["min_agl_ft"]].min()]
+            arr[:, _M["final_alt_error_ft"]].max(), arr[:, _M["min_agl_ft"]].min(),
+            arr[:, _M["early_s"]].max()]
     return np.concatenate([arr.ravel(), np.asarray(team, dtype=np.float64)])
 
 
@@ -82,20 +90,24 @@ def score_draw(arrays, tasks, flown, forbidden, weights) -> np.ndarray:
     """One draw's row (:func:`draw_row`) from each UAV's ``(evaluation, trajectory)``.
 
     The FR clearance counts the track up to a crash; the team's information is the shared
-    map's (:func:`planning.objective.team.combine_team`, every cell once).
+    map's (:func:`planning.objective.team.combine_team`, every cell once); a flight that ends
+    before its mission time without a crash ended at its final point (``early_s``).
     """
     from planning.objective.clearance import fr_clearance_ft
     from planning.objective.team import combine_team
 
-    evals, clearances = [], []
-    for ev, traj in flown:
+    evals, clearances, early = [], [], []
+    for (ev, traj), task in zip(flown, tasks, strict=True):
         end = len(traj) if not ev.crashed else int(np.searchsorted(
             traj["t_s"], ev.crash_t_s, side="right"))
         clearances.append(fr_clearance_ft(traj["east_ft"][:end], traj["north_ft"][:end],
                                           forbidden))
         evals.append(ev)
+        last = float(traj["t_s"][-1]) if len(traj["t_s"]) else task.mission_time_s
+        early.append(0.0 if ev.crashed or getattr(traj, "diverged", False)
+                     else max(0.0, task.mission_time_s - last))
     team = combine_team(arrays, evals, weights)
-    return draw_row(evals, tasks, clearances, team.info, arrays.min_agl_ft)
+    return draw_row(evals, tasks, clearances, team.info, arrays.min_agl_ft, early)
 
 
 def summarize_draws(rows: np.ndarray, uav_ids) -> list[dict]:
@@ -128,6 +140,8 @@ def summarize_draws(rows: np.ndarray, uav_ids) -> list[dict]:
             final_error_p95_ft=float(np.percentile(col["final_error_ft"], 95)),
             final_alt_error_p95_ft=float(np.percentile(col["final_alt_error_ft"], 95)),
             min_agl_ft=float(col["min_agl_ft"].min()),
+            share_early=float(np.mean(col["early_s"] > 0.0)),
+            early_s_max=float(col["early_s"].max()),
         )
         out.append(entry)
     return out
