@@ -66,6 +66,19 @@ def test_robustness_writes_its_table_and_is_reproducible(windy_run, capsys):
     assert len(again) == 3
     cols = [c for c in again.columns if c != "wall_s"]
     assert again[cols].equals(first[cols])
+    # each mission ended at its final point's pass (or at its mission time): how often, how
+    # early; flown on to the mission time, none ends early and it is a study of its own
+    assert (first.ends == "final point").all() and first.share_early.between(0.0, 1.0).all()
+    assert (first.early_s_max >= 0.0).all() and (first.early_s_max < 60.0).all()
+    assert robustness_command([str(windy_run), "--draws", "6", "--cpus", "2", "--quiet",
+                               "--to-mission-end"]) == 0
+    both = results.load(windy_run, "robustness")
+    on = both[both.ends == "mission time"]
+    assert len(on) == 3 and (on.share_early == 0.0).all() and (on.early_s_max == 0.0).all()
+    assert len(both) == 6
+    # a mission ended at its pass ended within the tolerances; one not ended is flown as before
+    ended = first.set_index("uav_id").share_final_ok
+    assert (ended >= on.set_index("uav_id").share_final_ok.reindex(ended.index)).all()
 
 
 def test_a_plan_in_another_wind_is_another_study(windy_run):
