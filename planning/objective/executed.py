@@ -3,7 +3,9 @@
 The robustness study (:mod:`orchestrator.robustness`) flies a plan as an autopilot flies it:
 each UAV's exported waypoint mission (:mod:`results.export`, timed in the mean wind) flown by
 :func:`planning.flight.l1.fly_l1` on the 6-DOF and autopilot, in the mean wind and Dryden gusts;
-each flight is scored by the objective as the planner scores its paths
+each mission ends at the first pass of its final point within the tolerances
+(:func:`ended_at_final`), and each flight is scored by the objective as the planner scores its
+paths
 (:func:`planning.objective.kernel.objective_from_trajectory`) and the draw's row is
 :func:`planning.objective.robustness.draw_row`'s, so the study's figures are the open-loop
 study's (:class:`RobustnessTask`: each UAV's planned commands re-flown open loop, ``--open-loop``),
@@ -209,11 +211,11 @@ class MissionRobustnessTask(_GustDraws):
         else:
             flight = fly_route(resources.flight_model, self.routes[uav],
                                lookahead_s=self.pursuit_s[0], lead_s=self.pursuit_s[1], **kw)
-        return self.ended(flight, uav) if duration_s is None else flight
+        return self.ended(flight, self.uav_tasks[uav]) if duration_s is None else flight
 
-    def ended(self, flight, uav: int):
-        """``flight`` of UAV ``uav`` ended at its final point's pass where :attr:`end_at_final`."""
-        return ended_at_final(flight, self.uav_tasks[uav]) if self.end_at_final else flight
+    def ended(self, flight, task):
+        """``flight`` of ``task`` ended at its final point's pass (where :attr:`end_at_final`)."""
+        return ended_at_final(flight, task) if self.end_at_final else flight
 
     def fly_draw(self, resources, draw: int) -> np.ndarray:
         """One draw's row (:func:`planning.objective.robustness.draw_row`)."""

@@ -24,6 +24,10 @@ seed) and, at each event time ``at_s`` (:mod:`scenarios.events`):
    start in the same gusts: up to ``T`` it is the old flight (the follower's look-ahead sees
    the new route at most its carrot's seconds early), after ``T`` the new plan flown on.
 
+A mission ends at the first pass of its final point within the tolerances
+(:func:`planning.objective.executed.ended_at_final`); a UAV whose mission has ended before a
+switch is not re-planned (no time left, no DR given to it).
+
 A gusty flight cannot be continued from a state (the Dryden filters' state is the kernel's
 own), which is why the spliced mission is re-flown from the start: the turbulence stays one
 continuous realisation. The tolerances after each event are
@@ -463,13 +467,10 @@ class FlyTask:
         its final point (as the mission ends: :meth:`~planning.objective.executed.
         MissionRobustnessTask.ended`).
         """
-        from planning.objective.executed import ended_at_final
         from planning.objective.kernel import sample_regions
 
-        flight = self._fly(resources, rest, state, t_switch, task)
-        if self.mission.end_at_final:
-            flight = ended_at_final(flight, task)
-        tr = flight.trajectory
+        tr = self.mission.ended(self._fly(resources, rest, state, t_switch, task),
+                                task).trajectory
         if tr.diverged:
             return False
         _dr, fr = sample_regions(world.arrays, tr["east_ft"], tr["north_ft"])
