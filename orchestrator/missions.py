@@ -111,8 +111,7 @@ def mission_task(plan: Plan, wind, entropy: int, key: tuple, forbidden: tuple, *
         m = timed_mission(rp, build_mission(task.uav_id, rp.paths[task.uav_id],
                                             DEFAULT_TOLERANCE_FT, keepout, v_range,
                                             final_ft=uav.final), model=model)
-        routes.append(mission_route(m).on_time(uav.mission_time_s, ARRIVAL_WINDOW_S)
-                      .above(task.min_agl_ft + AGL_GUARD_FT))
+        routes.append(_as_flown(mission_route(m), task))
         e, n, a = uav.start
         starts.append(MissionStart(e, n, a, uav.start_heading_rad, uav.start_airspeed_fps,
                                    int(np.ceil(uav.mission_time_s - 1e-9))))
@@ -158,8 +157,17 @@ def rest_route(path, task, world):
     m = build_mission(task.uav_id, path, DEFAULT_TOLERANCE_FT,
                       Keepout(arrays.fr_labels, arrays.cell_ft),
                       tuple(world.scenario.aircraft.airspeed_fps), final_ft=task.final)
-    return (mission_route(m).on_time(task.mission_time_s, ARRIVAL_WINDOW_S)
-            .above(task.min_agl_ft + AGL_GUARD_FT))
+    return _as_flown(mission_route(m), task)
+
+
+def _as_flown(route, task):
+    """``route`` as every executed mission flies it: timed and floored.
+
+    Its last :data:`ARRIVAL_WINDOW_S` to a required time of arrival at the mission's end, and
+    :data:`AGL_GUARD_FT` over the UAV's lowest AGL.
+    """
+    return route.on_time(task.mission_time_s, ARRIVAL_WINDOW_S).above(
+        task.min_agl_ft + AGL_GUARD_FT)
 
 
 def replan_ga(wall_s: float, generations, seed: int):

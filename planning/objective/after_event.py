@@ -162,7 +162,7 @@ def score_events(worlds, tasks, flights, history, terrain):
             roi_s = float(dt[after & out_roi].sum())
             flown = t >= h["world"].t_s  # none: the mission had ended at its final point
             low = float(agl[flown].min()) if flown.any() else float("nan")
-            agl_ok = bool((low >= arrays.min_agl_ft or not flown.any()) and not ev.crashed)
+            agl_ok = bool((not flown.any() or low >= arrays.min_agl_ft) and not ev.crashed)
             drs = [d for d in h["assigned"][j] if d in final_world.dr_ids]
             dr_ok = all(d in seen for d in drs)
             ok = fr_s <= 0.0 and roi_s <= 0.0 and final_ok and dr_ok and agl_ok

@@ -60,7 +60,7 @@ def ended_at_final(flight, task):
     t = tr["t_s"]
     d = np.hypot(tr["east_ft"] - task.final[0], tr["north_ft"] - task.final[1])
     i0 = int(np.searchsorted(t, t_arr - PASS_LOOKBACK_S))
-    i1 = max(int(np.searchsorted(t, t_arr)), i0)
+    i1 = int(np.searchsorted(t, t_arr))  # >= i0: t is sorted
     rising = np.flatnonzero(np.diff(d[i1:]) > 0.0)
     if not len(rising):
         return flight
