@@ -35,6 +35,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+import threading
 import time
 from dataclasses import dataclass
 from functools import cache
@@ -162,6 +163,12 @@ class Checkpoint:
         self.run_dir = Path(run_dir)
         self.root = self.run_dir / CHECKPOINT_DIR
         self.seconds = 0.0  # time spent writing (the cost of checkpointing)
+        self._lock = threading.Lock()  # writes may run on a write-behind thread
+
+    def add_seconds(self, dt: float) -> None:
+        """Count ``dt`` seconds of checkpointing (from any thread)."""
+        with self._lock:
+            self.seconds += dt
 
     # -- generic sealed files
     def _write(self, name: Path, obj: object) -> None:
@@ -174,7 +181,7 @@ class Checkpoint:
         manifest = _HEAD + _seal(body, arrays).encode() + _MID + body + b"}"
         atomic_write_bytes(name.with_suffix(".npz"), arrays)
         atomic_write_bytes(name.with_suffix(".json"), manifest)
-        self.seconds += time.perf_counter() - t0
+        self.add_seconds(time.perf_counter() - t0)
 
     def _read(self, name: Path, keys: tuple[str, ...] = ()) -> Any:
         """The value of checkpoint ``name`` (raises :class:`CheckpointError`).

@@ -13,9 +13,15 @@ The driver's own seconds in the loop are timed by part (``perf_counter``; the st
 ``serial_s`` in ``run.json``, SPEC §16): ``reports`` (a finished epoch's island reports
 fetched), ``team_map`` (a turn's maps handed out and its epoch launched, the turn's end: team
 rows and standings), ``migration`` (migrants exchanged, the next epoch launched),
-``checkpoint`` (the islands' states fetched and saved), ``tables`` (table rows built and their
-parts written); ``total`` their sum. ``waited`` (not in ``total``) is the time blocked in
-``ray.wait`` for islands, so ``wall_s - waited - total`` is the loop's untimed rest.
+``checkpoint`` (the islands' states fetched and handed over; at the stage's end, the wait for
+the last writes), ``tables`` (the rows handed over); ``total`` their sum. ``waited`` (not in
+``total``) is the time blocked in ``ray.wait`` for islands, so ``wall_s - waited - total`` is
+the loop's untimed rest.
+
+Table parts and checkpoints are written behind the loop, in the order it hands them over
+(:class:`orchestrator.write_behind.WriteBehind`; the stage's ``written_behind_s`` is that
+thread's busy seconds): encoding island states and ``fsync``-ing their files no longer holds
+up the next epoch or the next class's turn.
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ from orchestrator.recovery import MAX_RETRIES, get_owned, is_fault
 from orchestrator.streams import migration_sources
 from orchestrator.tables import elite_rows as elites_of
 from orchestrator.tables import generation_rows, operator_rows
+from orchestrator.write_behind import WriteBehind
 from planning.objective.rows import ROW, ROW_COLUMNS
 
 __all__ = ["SERIAL_PARTS", "run_stage"]
@@ -75,6 +82,19 @@ def _migrate_and_continue(u: UavStage, islands_cfg, sources: list, generations: 
                  for j, h in enumerate(u.islands)])
     state_refs = [h.get_state.remote() for h in u.islands]
     return (None if u.stopped or not go else _launch(u, generations)), state_refs
+
+
+def _write_epoch_tables(writer, stage: str, uav_id: str, reports: list, epoch: int) -> None:
+    """A UAV epoch's ``generations``, ``elites`` and ``operators`` parts (``e<epoch>``)."""
+    rows, elite_rows, op_rows = [], [], []
+    for rep in reports:
+        rows += generation_rows(stage, uav_id, rep.records)
+        elite_rows += elites_of(stage, uav_id, rep.elites)
+        op_rows += operator_rows(stage, uav_id, rep.records)
+    part = f"e{epoch:05d}"
+    writer.write("generations", rows, part=part)
+    writer.write("elites", elite_rows, part=part)
+    writer.write("operators", op_rows, part=f"{uav_id}-{part}")
 
 
 def _share_pool(uavs: list[UavStage], evaluators) -> None:
@@ -183,106 +203,106 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
             if injector is not None and u.uav_id in pending:
                 injector(stage, u, evaluators)
     ready: set = set()
-    while pending:
-        waiting = [r for refs in pending.values() for r in refs if r not in ready]
-        if waiting:  # block (no polling) until at least one more island finishes its epoch
-            t_s = time.perf_counter()
-            done, _ = ray.wait(waiting, num_returns=1)
-            waited += time.perf_counter() - t_s
-            ready.update(done)
-            done, _ = ray.wait(waiting, num_returns=len(waiting), timeout=0)
-            ready.update(done)
-        if evaluators.ready(faults):  # replacements warmed up: every island gets them
-            _share_pool(uavs, evaluators)
-        for uav_id in [k for k, refs in pending.items() if all(r in ready for r in refs)]:
-            refs = pending.pop(uav_id)
-            ready.difference_update(refs)
-            u = by_id[uav_id]
-            try:
+    with WriteBehind() as behind:
+        while pending:
+            waiting = [r for refs in pending.values() for r in refs if r not in ready]
+            if waiting:  # block (no polling) until at least one more island finishes its epoch
                 t_s = time.perf_counter()
-                reports = ray.get(refs)
-                serial["reports"] += time.perf_counter() - t_s
-                u.generation = min(rep.generation for rep in reports)
-                u.stopped = all(rep.stopped for rep in reports)
+                done, _ = ray.wait(waiting, num_returns=1)
+                waited += time.perf_counter() - t_s
+                ready.update(done)
+                done, _ = ray.wait(waiting, num_returns=len(waiting), timeout=0)
+                ready.update(done)
+            if evaluators.ready(faults):  # replacements warmed up: every island gets them
+                _share_pool(uavs, evaluators)
+            for uav_id in [k for k, refs in pending.items() if all(r in ready for r in refs)]:
+                refs = pending.pop(uav_id)
+                ready.difference_update(refs)
+                u = by_id[uav_id]
+                try:
+                    t_s = time.perf_counter()
+                    reports = ray.get(refs)
+                    serial["reports"] += time.perf_counter() - t_s
+                    u.generation = min(rep.generation for rep in reports)
+                    u.stopped = all(rep.stopped for rep in reports)
+                    t_s = time.perf_counter()
+                    following, state_refs = _migrate_and_continue(u, islands_cfg, sources[uav_id],
+                                                                  gens_per_epoch, go=not lockstep)
+                    serial["migration"] += time.perf_counter() - t_s
+                except Exception as exc:
+                    if not is_fault(exc) or u.retries >= MAX_RETRIES:
+                        raise
+                    _recover(u, uavs, evaluators, island_cls, exc, faults)
+                    pending[uav_id] = _launch(u, gens_per_epoch)
+                    continue
                 t_s = time.perf_counter()
-                following, state_refs = _migrate_and_continue(u, islands_cfg, sources[uav_id],
-                                                              gens_per_epoch, go=not lockstep)
-                serial["migration"] += time.perf_counter() - t_s
-            except Exception as exc:
-                if not is_fault(exc) or u.retries >= MAX_RETRIES:
-                    raise
-                _recover(u, uavs, evaluators, island_cls, exc, faults)
-                pending[uav_id] = _launch(u, gens_per_epoch)
-                continue
-            t_s = time.perf_counter()
-            rows, elite_rows, op_rows, shown = [], [], [], []
-            for rep in reports:
-                rows += generation_rows(stage, uav_id, rep.records)
-                elite_rows += elites_of(stage, uav_id, rep.elites)
-                op_rows += operator_rows(stage, uav_id, rep.records)
-                busy += rep.eval_s
-                cpu += rep.eval_cpu_s
-                evals += rep.evaluations
-                evaluators.replace(rep.dead_evaluators, faults)
-                row = _progress_row(u, rep)
-                latest[(uav_id, rep.island)] = row
-                shown.append(row)
-            part = f"e{u.epoch:05d}"
-            writer.write("generations", rows, part=part)
-            writer.write("elites", elite_rows, part=part)
-            writer.write("operators", op_rows, part=f"{uav_id}-{part}")
-            t_ck = time.perf_counter()
-            serial["tables"] += t_ck - t_s
-            try:
-                states = [get_owned(r) for r in state_refs]
-            except Exception as exc:
-                if not is_fault(exc) or u.retries >= MAX_RETRIES:
-                    raise
-                _recover(u, uavs, evaluators, island_cls, exc, faults)  # parts rewritten
-                pending[uav_id] = _launch(u, gens_per_epoch)
-                continue
-            if checkpoint is not None:  # its cost: fetching the states and writing them
-                checkpoint.seconds += time.perf_counter() - t_ck
-                if lockstep:
-                    held.append((u, states, u.epoch, u.stopped))
-                else:
-                    checkpoint.save_epoch(stage, uav_id, u.epoch, states, u.stopped)
-            serial["checkpoint"] += time.perf_counter() - t_ck
-            u.states, u.epoch, u.retries = states, u.epoch + 1, 0
-            if following is not None:
-                pending[uav_id] = following
-                if injector is not None:
-                    injector(stage, u, evaluators)
-            if lockstep:
-                turn_reports[uav_id] = reports
-            if lockstep and not pending:  # the class's turn is over: team rows, next class
-                turn, epoch = turns.turn, u.epoch - 1
-                t_s = time.perf_counter()
-                team_rows = turns.close_turn(uavs, turn_reports)
-                t_w = time.perf_counter()
-                writer.write("generations", team_rows, part=f"c{turn}-e{epoch:05d}")
+                behind.submit(_write_epoch_tables, writer, stage, uav_id, reports, u.epoch)
+                shown = []
+                for rep in reports:
+                    busy += rep.eval_s
+                    cpu += rep.eval_cpu_s
+                    evals += rep.evaluations
+                    evaluators.replace(rep.dead_evaluators, faults)
+                    row = _progress_row(u, rep)
+                    latest[(uav_id, rep.island)] = row
+                    shown.append(row)
                 t_ck = time.perf_counter()
-                serial["team_map"] += t_w - t_s
-                serial["tables"] += t_ck - t_w
-                if checkpoint is not None:  # the team kept, then the class's epochs
-                    checkpoint.save_team(stage, epoch, turns.saved())
-                    for v, st, ep, stopped in held:
-                        checkpoint.save_epoch(stage, v.uav_id, ep, st, stopped)
-                    checkpoint.seconds += time.perf_counter() - t_ck
-                    serial["checkpoint"] += time.perf_counter() - t_ck
-                held, turn_reports = [], {}
-                t_s = time.perf_counter()
-                pending = _start_turn(turns, uavs, gens_per_epoch, stage, evaluators,
-                                      injector, recover)
-                serial["team_map"] += time.perf_counter() - t_s
-            if progress:
-                wall = time.perf_counter() - t0
-                left = sum(v.params.max_generations - max(v.generation, 0)
-                           for v in uavs if not v.stopped)
-                done = sum(max(v.generation, 0) for v in uavs)
-                eta = wall / max(done, 1) * left
-                progress.epoch(stage, list(latest.values()) if progress.tty else shown,
-                               evals / max(wall, 1e-9), eta)
+                serial["tables"] += t_ck - t_s
+                try:
+                    states = [get_owned(r) for r in state_refs]
+                except Exception as exc:
+                    if not is_fault(exc) or u.retries >= MAX_RETRIES:
+                        raise
+                    _recover(u, uavs, evaluators, island_cls, exc, faults)  # parts rewritten
+                    pending[uav_id] = _launch(u, gens_per_epoch)
+                    continue
+                if checkpoint is not None:  # its cost: fetching the states, then writing them
+                    checkpoint.add_seconds(time.perf_counter() - t_ck)
+                    if lockstep:
+                        held.append((u, states, u.epoch, u.stopped))
+                    else:
+                        behind.submit(checkpoint.save_epoch, stage, uav_id, u.epoch, states,
+                                      u.stopped)
+                serial["checkpoint"] += time.perf_counter() - t_ck
+                u.states, u.epoch, u.retries = states, u.epoch + 1, 0
+                if following is not None:
+                    pending[uav_id] = following
+                    if injector is not None:
+                        injector(stage, u, evaluators)
+                if lockstep:
+                    turn_reports[uav_id] = reports
+                if lockstep and not pending:  # the class's turn is over: team rows, next class
+                    turn, epoch = turns.turn, u.epoch - 1
+                    t_s = time.perf_counter()
+                    team_rows = turns.close_turn(uavs, turn_reports)
+                    t_w = time.perf_counter()
+                    behind.submit(writer.write, "generations", team_rows,
+                                  part=f"c{turn}-e{epoch:05d}")
+                    t_ck = time.perf_counter()
+                    serial["team_map"] += t_w - t_s
+                    serial["tables"] += t_ck - t_w
+                    if checkpoint is not None:  # the team kept, then the class's epochs
+                        behind.submit(checkpoint.save_team, stage, epoch, turns.saved())
+                        for v, st, ep, stopped in held:
+                            behind.submit(checkpoint.save_epoch, stage, v.uav_id, ep, st,
+                                          stopped)
+                        serial["checkpoint"] += time.perf_counter() - t_ck
+                    held, turn_reports = [], {}
+                    t_s = time.perf_counter()
+                    pending = _start_turn(turns, uavs, gens_per_epoch, stage, evaluators,
+                                          injector, recover)
+                    serial["team_map"] += time.perf_counter() - t_s
+                if progress:
+                    wall = time.perf_counter() - t0
+                    left = sum(v.params.max_generations - max(v.generation, 0)
+                               for v in uavs if not v.stopped)
+                    done = sum(max(v.generation, 0) for v in uavs)
+                    eta = wall / max(done, 1) * left
+                    progress.epoch(stage, list(latest.values()) if progress.tty else shown,
+                                   evals / max(wall, 1e-9), eta)
+        t_s = time.perf_counter()
+        behind.drain()  # the stage's last parts and checkpoints are on disk at its end
+        serial["checkpoint"] += time.perf_counter() - t_s
     wall = time.perf_counter() - t0
     return {"wall_s": wall, "eval_busy_s": busy, "eval_cpu_s": cpu,
             "contention_s": max(0.0, busy - cpu), "evaluations": evals,
@@ -291,6 +311,7 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
             "utilization": busy / max(wall * n_evaluators, 1e-9),
             "cpu_utilization": cpu / max(wall * n_evaluators, 1e-9),
             "checkpoint_s": checkpoint.seconds - ck0 if checkpoint is not None else 0.0,
+            "written_behind_s": behind.busy_s,
             "team_serial_s": turns.serial_s if lockstep else 0.0,
             "team_turns": turns.turns_run if lockstep else 0,
             "team_turns_rejected": turns.rejected if lockstep else 0,

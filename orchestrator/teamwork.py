@@ -105,7 +105,7 @@ class TeamTurns:
     def saved(self) -> dict:
         """The accepted team as plain data (a checkpoint's value: genomes, not maps)."""
         return {"members": {str(j): m.genome for j, m in self.members.items()},
-                "picks": self.picks}
+                "picks": dict(self.picks)}  # a copy: later turns replace picks
 
     def _fly(self, plans: dict) -> dict:
         """``{uav index: _Member}`` of ``{uav index: genome}``, flown on the evaluators."""
