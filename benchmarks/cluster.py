@@ -162,6 +162,23 @@ class Cluster:
         raise AssertionError(f"the head did not start in {attempts} attempts:\n"
                              + log.read_text()[-3000:])
 
+    def add_node(self, cpus: int, log: Path, timeout_s: float = 360) -> Node:
+        """Start a second node of ``cpus`` CPUs (``loopback_node.py``, the spare ports).
+
+        Returns once it has joined (``node started`` in ``log``); the caller stops it. Only one
+        extra node per cluster: it takes the four spare ports.
+        """
+        node = Node([sys.executable, str(Path(__file__).with_name("loopback_node.py")),
+                     f"127.0.0.1:{self.gcs}", str(cpus), str(self.temp),
+                     *map(str, self.spare_ports)], self.env, log)
+        try:  # generous: on a loaded 2-core machine the node waits minutes for the head's GCS
+            wait_for(lambda: "node started" in log.read_text(), timeout_s, "the second node",
+                     node.proc)
+        except BaseException:
+            node.stop()
+            raise
+        return node
+
     @property
     def address(self) -> str:
         """The dashboard's address (what ``ray job`` talks to)."""

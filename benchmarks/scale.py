@@ -27,7 +27,8 @@ The printed JSON object (:func:`assemble`, from the run directories alone):
     (``run.json`` ``timings``: seconds per step, the kernels' ``waited_s`` added),
     ``stages`` (per GA stage ``seed``, ``final``: ``wall_s``, ``evaluations``,
     ``evals_per_s``, ``epochs``, ``serial_s`` (the driver's measured seconds by part:
-    ``team_map``, ``migration``, ``checkpoint``, ``tables``, ``total``; from
+    ``team_map``, ``migration``, ``checkpoint``, ``tables``, ``total``; ``waited`` and
+    ``overlapped``, not in the total; from
     :mod:`orchestrator.epoch_loop`), ``serial_s_per_epoch``, ``serial_fraction`` = serial
     total / stage wall), ``serial_s_per_epoch`` and ``serial_fraction`` of the two stages
     together, ``memory`` (``tree_rss_peak_gb``, ``tree_pss_peak_gb``, ``driver_rss_peak_gb``,
@@ -102,7 +103,8 @@ MEMORY_LIMIT_GB = 4.0
 PROJECT_CPUS = 64
 SERIAL_TARGET, EFFICIENCY_TARGET = 0.01, 0.6
 GA_STAGES = ("seed", "final")
-SERIAL_PARTS = ("reports", "team_map", "migration", "checkpoint", "tables", "total", "waited")
+SERIAL_PARTS = ("reports", "team_map", "migration", "checkpoint", "tables", "total", "waited",
+                "overlapped")
 #: ``run.json`` ``timings`` of the steps the driver runs alone (no evaluator works meanwhile).
 DRIVER_STEPS = ("load_s", "distances_s", "mtsp_s", "arrays_s", "final_setup_s", "tables_s")
 _GB = 1024.0 ** 3

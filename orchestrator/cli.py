@@ -167,6 +167,7 @@ _BENCHES = {
     "architecture": "benchmarks.architecture",
     "load": "benchmarks.load",
     "mtsp": "benchmarks.mtsp",
+    "nodes": "benchmarks.nodes",
     "operators": "benchmarks.operators",
     "plan": "benchmarks.plan",
     "runtime": "benchmarks.runtime",

@@ -16,7 +16,10 @@ rows and standings), ``migration`` (migrants exchanged, the next epoch launched)
 ``checkpoint`` (the islands' states fetched and handed over; at the stage's end, the wait for
 the last writes), ``tables`` (the rows handed over); ``total`` their sum. ``waited`` (not in
 ``total``) is the time blocked in ``ray.wait`` for islands, so ``wall_s - waited - total`` is
-the loop's untimed rest.
+the loop's untimed rest. In a team-aware stage a class's migrations and its islands' states
+(:func:`_settle`) wait until the next class's turn has started: nothing of them is needed
+before the class's next turn, so they run beside it (``overlapped``, not in ``total``; at the
+stage's last turn, with nothing beside them, in ``migration``).
 
 Table parts and checkpoints are written behind the loop, in the order it hands them over
 (:class:`orchestrator.write_behind.WriteBehind`; the stage's ``written_behind_s`` is that
@@ -95,6 +98,28 @@ def _write_epoch_tables(writer, stage: str, uav_id: str, reports: list, epoch: i
     writer.write("generations", rows, part=part)
     writer.write("elites", elite_rows, part=part)
     writer.write("operators", op_rows, part=f"{uav_id}-{part}")
+
+
+def _settle(u: UavStage, islands_cfg, sources: list, generations: int, recover) -> list:
+    """A team turn's UAV after its epoch: migration, then its islands' states (fetched).
+
+    Run once the next class's turn has started (nothing of it is needed before ``u``'s next
+    turn). An actor lost meanwhile is recovered by replaying the epoch: ``recover(u, exc)``
+    puts ``u``'s islands back at its start under the same team map, and the epoch, a
+    function of those states alone, runs again to the same reports (its rows and the team's
+    are written already).
+    """
+    import ray
+
+    while True:
+        try:
+            _, state_refs = _migrate_and_continue(u, islands_cfg, sources, generations, go=False)
+            return [get_owned(r) for r in state_refs]
+        except Exception as exc:
+            if not is_fault(exc) or u.retries >= MAX_RETRIES:
+                raise
+            recover(u, exc)
+            ray.get(_launch(u, generations))
 
 
 def _share_pool(uavs: list[UavStage], evaluators) -> None:
@@ -184,9 +209,9 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
     latest: dict[tuple[str, int], dict] = {}
     by_id = {u.uav_id: u for u in uavs}
     lockstep = turns is not None
-    held: list = []  # a turn's (UAV, states) whose checkpoints wait for the team rows
-    turn_reports: dict = {}
+    turn_reports: dict = {}  # a turn's reports of the class's UAVs
     serial = dict.fromkeys(SERIAL_PARTS, 0.0)  # the driver's own seconds by part
+    overlapped = 0.0  # a team turn's migrations and states while the next class runs
     waited = 0.0  # blocked in ray.wait
 
     def recover(u, exc):
@@ -225,10 +250,11 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                     serial["reports"] += time.perf_counter() - t_s
                     u.generation = min(rep.generation for rep in reports)
                     u.stopped = all(rep.stopped for rep in reports)
-                    t_s = time.perf_counter()
-                    following, state_refs = _migrate_and_continue(u, islands_cfg, sources[uav_id],
-                                                                  gens_per_epoch, go=not lockstep)
-                    serial["migration"] += time.perf_counter() - t_s
+                    if not lockstep:
+                        t_s = time.perf_counter()
+                        following, state_refs = _migrate_and_continue(
+                            u, islands_cfg, sources[uav_id], gens_per_epoch)
+                        serial["migration"] += time.perf_counter() - t_s
                 except Exception as exc:
                     if not is_fault(exc) or u.retries >= MAX_RETRIES:
                         raise
@@ -246,52 +272,60 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                     row = _progress_row(u, rep)
                     latest[(uav_id, rep.island)] = row
                     shown.append(row)
-                t_ck = time.perf_counter()
-                serial["tables"] += t_ck - t_s
-                try:
-                    states = [get_owned(r) for r in state_refs]
-                except Exception as exc:
-                    if not is_fault(exc) or u.retries >= MAX_RETRIES:
-                        raise
-                    _recover(u, uavs, evaluators, island_cls, exc, faults)  # parts rewritten
-                    pending[uav_id] = _launch(u, gens_per_epoch)
-                    continue
-                if checkpoint is not None:  # its cost: fetching the states, then writing them
-                    checkpoint.add_seconds(time.perf_counter() - t_ck)
-                    if lockstep:
-                        held.append((u, states, u.epoch, u.stopped))
-                    else:
-                        behind.submit(checkpoint.save_epoch, stage, uav_id, u.epoch, states,
-                                      u.stopped)
-                serial["checkpoint"] += time.perf_counter() - t_ck
-                u.states, u.epoch, u.retries = states, u.epoch + 1, 0
-                if following is not None:
-                    pending[uav_id] = following
-                    if injector is not None:
-                        injector(stage, u, evaluators)
+                serial["tables"] += time.perf_counter() - t_s
                 if lockstep:
                     turn_reports[uav_id] = reports
+                else:
+                    t_ck = time.perf_counter()
+                    try:
+                        states = [get_owned(r) for r in state_refs]
+                    except Exception as exc:
+                        if not is_fault(exc) or u.retries >= MAX_RETRIES:
+                            raise
+                        _recover(u, uavs, evaluators, island_cls, exc, faults)  # parts again
+                        pending[uav_id] = _launch(u, gens_per_epoch)
+                        continue
+                    if checkpoint is not None:  # fetching the states; written behind
+                        checkpoint.add_seconds(time.perf_counter() - t_ck)
+                        behind.submit(checkpoint.save_epoch, stage, uav_id, u.epoch, states,
+                                      u.stopped)
+                    serial["checkpoint"] += time.perf_counter() - t_ck
+                    u.states, u.epoch, u.retries = states, u.epoch + 1, 0
+                    if following is not None:
+                        pending[uav_id] = following
+                        if injector is not None:
+                            injector(stage, u, evaluators)
                 if lockstep and not pending:  # the class's turn is over: team rows, next class
-                    turn, epoch = turns.turn, u.epoch - 1
+                    turn, epoch = turns.turn, u.epoch
                     t_s = time.perf_counter()
                     team_rows = turns.close_turn(uavs, turn_reports)
                     t_w = time.perf_counter()
                     behind.submit(writer.write, "generations", team_rows,
                                   part=f"c{turn}-e{epoch:05d}")
-                    t_ck = time.perf_counter()
-                    serial["team_map"] += t_w - t_s
-                    serial["tables"] += t_ck - t_w
                     if checkpoint is not None:  # the team kept, then the class's epochs
                         behind.submit(checkpoint.save_team, stage, epoch, turns.saved())
-                        for v, st, ep, stopped in held:
-                            behind.submit(checkpoint.save_epoch, stage, v.uav_id, ep, st,
-                                          stopped)
-                        serial["checkpoint"] += time.perf_counter() - t_ck
-                    held, turn_reports = [], {}
-                    t_s = time.perf_counter()
+                    t_n = time.perf_counter()
+                    serial["team_map"] += t_w - t_s
+                    serial["tables"] += t_n - t_w
                     pending = _start_turn(turns, uavs, gens_per_epoch, stage, evaluators,
                                           injector, recover)
-                    serial["team_map"] += time.perf_counter() - t_s
+                    t_s = time.perf_counter()
+                    serial["team_map"] += t_s - t_n
+                    for v in [by_id[k] for k in turn_reports]:  # while the next class runs
+                        states = _settle(v, islands_cfg, sources[v.uav_id], gens_per_epoch,
+                                         recover)
+                        if checkpoint is not None:
+                            behind.submit(checkpoint.save_epoch, stage, v.uav_id, v.epoch,
+                                          states, v.stopped)
+                        v.states, v.epoch, v.retries = states, v.epoch + 1, 0
+                    settle_s = time.perf_counter() - t_s
+                    if checkpoint is not None:
+                        checkpoint.add_seconds(settle_s)
+                    if pending:
+                        overlapped += settle_s
+                    else:  # the stage's last turn: nothing runs beside it
+                        serial["migration"] += settle_s
+                    turn_reports = {}
                 if progress:
                     wall = time.perf_counter() - t0
                     left = sum(v.params.max_generations - max(v.generation, 0)
@@ -316,4 +350,5 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
             "team_turns": turns.turns_run if lockstep else 0,
             "team_turns_rejected": turns.rejected if lockstep else 0,
             "team_info_mismatch": turns.mismatch if lockstep else 0.0,
-            "serial_s": {**serial, "total": sum(serial.values()), "waited": waited}}
+            "serial_s": {**serial, "total": sum(serial.values()), "waited": waited,
+                         "overlapped": overlapped}}

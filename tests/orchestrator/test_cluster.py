@@ -1,8 +1,8 @@
 """``ray job submit`` on a two-node loopback cluster that loses a node mid-GA (SPEC §8).
 
 The test owns every process: a head started with ``ray start --head --block`` and a second
-node (``loopback_node.py``), each in its own process group, every process bound to 127.0.0.1
-(Ray's single-machine mode; token authentication with a token of the test's own, passed to
+node (``benchmarks/loopback_node.py``), each in its own process group, every process bound to
+127.0.0.1 (Ray's single-machine mode; token authentication with a token of the test's own, passed to
 every process, so ``~/.ray/auth_token`` plays no part). The job plans a small tiny.yaml; once the
 seed stage has checkpointed its first epoch, the second node is killed (its ``ray start``
 process group, raylet included). The job must still succeed, with the tables and best paths
@@ -11,13 +11,12 @@ of an uninterrupted run of the same seed.
 
 import signal
 import sys
-from pathlib import Path
 
 import pytest
 from run_compare import assert_same_run
 
 import results
-from benchmarks.cluster import Cluster, Node, wait_for, working_dir
+from benchmarks.cluster import Cluster, wait_for, working_dir
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
 
@@ -38,12 +37,7 @@ def test_job_survives_the_loss_of_a_node(small_scenario, small_run, tmp_path):
     worker = None
     with Cluster(tmp_path, cpus=1, env=FAST_HEALTH_CHECK) as cluster:
         try:
-            worker = Node([sys.executable, str(Path(__file__).with_name("loopback_node.py")),
-                           f"127.0.0.1:{cluster.gcs}", "1", str(cluster.temp),
-                           *map(str, cluster.spare_ports)], cluster.env, tmp_path / "node2.log")
-            # generous: on a loaded 2-core machine the node waits minutes for the head's GCS
-            wait_for(lambda: "node started" in (tmp_path / "node2.log").read_text(), 360,
-                     "the second node", worker.proc)
+            worker = cluster.add_node(1, tmp_path / "node2.log")
             out = tmp_path / "job-run"
             job = cluster.submit(wd, [sys.executable, "-m", "orchestrator", "run",
                                       "scenarios/cluster.yaml", "--out", str(out), "--quiet"])

@@ -3,7 +3,9 @@
 What ``ray start --address GCS_ADDRESS --node-ip-address 127.0.0.1 --block`` does, without its
 refusal to join a cluster in Ray's single-machine mode (``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0``).
 That mode is what keeps every process of the node on loopback: outside it, Ray replaces
-127.0.0.1 by the machine's network address. Tests only; the process group is the node.
+127.0.0.1 by the machine's network address. Started by
+:meth:`benchmarks.cluster.Cluster.add_node` (tests and benchmarks); the process group is the
+node.
 """
 
 import signal
