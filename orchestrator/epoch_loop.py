@@ -100,14 +100,16 @@ def _write_epoch_tables(writer, stage: str, uav_id: str, reports: list, epoch: i
     writer.write("operators", op_rows, part=f"{uav_id}-{part}")
 
 
-def _settle(u: UavStage, islands_cfg, sources: list, generations: int, recover) -> list:
+def _settle(u: UavStage, islands_cfg, sources: list, generations: int, recover,
+            faults=None) -> list:
     """A team turn's UAV after its epoch: migration, then its islands' states (fetched).
 
     Run once the next class's turn has started (nothing of it is needed before ``u``'s next
     turn). An actor lost meanwhile is recovered by replaying the epoch: ``recover(u, exc)``
     puts ``u``'s islands back at its start under the same team map, and the epoch, a
     function of those states alone, runs again to the same reports (its rows and the team's
-    are written already).
+    are written already). The replay is the fault log's ``epoch_replayed``, after the
+    ``epoch_retried`` of the restore.
     """
     import ray
 
@@ -119,6 +121,9 @@ def _settle(u: UavStage, islands_cfg, sources: list, generations: int, recover) 
             if not is_fault(exc) or u.retries >= MAX_RETRIES:
                 raise
             recover(u, exc)
+            if faults is not None:
+                faults.add("epoch_replayed", stage=u.states[0].stage, uav=u.uav_id,
+                           epoch=u.epoch)
             ray.get(_launch(u, generations))
 
 
@@ -313,7 +318,7 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                     serial["team_map"] += t_s - t_n
                     for v in [by_id[k] for k in turn_reports]:  # while the next class runs
                         states = _settle(v, islands_cfg, sources[v.uav_id], gens_per_epoch,
-                                         recover)
+                                         recover, faults)
                         if checkpoint is not None:
                             behind.submit(checkpoint.save_epoch, stage, v.uav_id, v.epoch,
                                           states, v.stopped)

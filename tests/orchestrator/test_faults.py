@@ -58,6 +58,9 @@ def test_dead_islands_and_evaluators_change_nothing(ray_session, scenario, refer
     # one island of each UAV): at least two epochs re-run; an evaluator lost before its
     # replacement is ready can cost one more (the pool waits for the replacement)
     assert events.count("island_host_replaced") == 2 and events.count("epoch_retried") >= 2
+    # the final-stage kill comes right after a class's launch, before the class before it is
+    # settled (its migration and states): that class's epoch is replayed to the same reports
+    assert any(e["event"] == "epoch_replayed" and e["stage"] == "final" for e in faults)
     assert events.count("evaluator_lost") == 2 and events.count("evaluator_replaced") >= 1
     _assert_hosts_islands_replaced(faults)
 
