@@ -76,11 +76,11 @@ def run(work: Path, scenario: str, budget: str, seed: int) -> dict:
     runs = [read_scale_run(one), read_scale_run(two)]
     sp = speedup(*runs)
     kf = sp["karp_flatt"]
+    runtime = results.read_run_json(two)["runtime"]
     return {
         "benchmark": "nodes", "scenario": scenario, "budget": budget, "seed": seed,
         "nodes": NODES, "cpus_per_node": CPUS_PER_NODE,
-        "node_ips": results.read_run_json(two)["runtime"].get("nodes"),
-        "evaluators": results.read_run_json(two)["runtime"].get("evaluators"),
+        "node_ips": runtime.get("nodes"), "evaluators": runtime.get("evaluators"),
         "runs": runs, "speedup": sp,
         "check": {"ga_speedup_over_amdahl_2": (sp["ga_stages"] / sp["amdahl_2"]
                                                if sp["ga_stages"] and sp["amdahl_2"] else None),

@@ -101,8 +101,10 @@ def _write_epoch_tables(writer, stage: str, uav_id: str, reports: list, epoch: i
 
 
 def _settle(u: UavStage, islands_cfg, sources: list, generations: int, recover,
-            faults=None) -> list:
+            faults=None) -> tuple[list, float]:
     """A team turn's UAV after its epoch: migration, then its islands' states (fetched).
+
+    Returns the states and the seconds their fetch took (the checkpoint's share).
 
     Run once the next class's turn has started (nothing of it is needed before ``u``'s next
     turn). An actor lost meanwhile is recovered by replaying the epoch: ``recover(u, exc)``
@@ -116,7 +118,8 @@ def _settle(u: UavStage, islands_cfg, sources: list, generations: int, recover,
     while True:
         try:
             _, state_refs = _migrate_and_continue(u, islands_cfg, sources, generations, go=False)
-            return [get_owned(r) for r in state_refs]
+            t0 = time.perf_counter()
+            return [get_owned(r) for r in state_refs], time.perf_counter() - t0
         except Exception as exc:
             if not is_fault(exc) or u.retries >= MAX_RETRIES:
                 raise
@@ -317,15 +320,14 @@ def run_stage(stage: str, uavs: list[UavStage], islands_cfg, writer, progress,
                     t_s = time.perf_counter()
                     serial["team_map"] += t_s - t_n
                     for v in [by_id[k] for k in turn_reports]:  # while the next class runs
-                        states = _settle(v, islands_cfg, sources[v.uav_id], gens_per_epoch,
-                                         recover, faults)
+                        states, fetch_s = _settle(v, islands_cfg, sources[v.uav_id],
+                                                  gens_per_epoch, recover, faults)
                         if checkpoint is not None:
+                            checkpoint.add_seconds(fetch_s)
                             behind.submit(checkpoint.save_epoch, stage, v.uav_id, v.epoch,
                                           states, v.stopped)
                         v.states, v.epoch, v.retries = states, v.epoch + 1, 0
                     settle_s = time.perf_counter() - t_s
-                    if checkpoint is not None:
-                        checkpoint.add_seconds(settle_s)
                     if pending:
                         overlapped += settle_s
                     else:  # the stage's last turn: nothing runs beside it

@@ -15,7 +15,7 @@ and nothing handed over after it is written (a checkpoint never follows a lost t
 from __future__ import annotations
 
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 
 __all__ = ["WriteBehind"]
 
@@ -31,7 +31,6 @@ class WriteBehind:
 
     def __init__(self):
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="uavplan-writes")
-        self._pending: list[Future] = []
         self._error: BaseException | None = None
         self.busy_s = 0.0
 
@@ -48,14 +47,11 @@ class WriteBehind:
         """
         if self._error is not None:
             raise self._error
-        self._pending = [f for f in self._pending if not f.done()]
-        self._pending.append(self._pool.submit(self._run, fn, args, kwargs))
+        self._pool.submit(self._run, fn, args, kwargs)
 
     def drain(self) -> None:
         """Wait for every write handed over so far; raise the failed one, if one failed."""
-        for fut in self._pending:
-            fut.result()
-        self._pending = []
+        self._pool.submit(lambda: None).result()  # one thread, in order: a barrier
         if self._error is not None:
             raise self._error
 
